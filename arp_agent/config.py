@@ -1,0 +1,129 @@
+"""Typed, validated parameters of the single robot, with the defaults of ``DESIGN.md`` section 1.
+
+Every knob the paper leaves open lives here once. The scenario schema of :mod:`fleet` embeds
+these models unchanged, so a YAML file and Python code set the same fields with the same checks.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+Trapezoid = tuple[float, float, float, float]
+"""Breakpoints ``(a, b, c, d)``: 0 below a, rising to 1 at b, 1 up to c, falling to 0 at d."""
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+def _check_trapezoid(name: str, points: Trapezoid) -> Trapezoid:
+    a, b, c, d = points
+    if not (0.0 <= a <= b <= c <= d <= 100.0):
+        raise ValueError(f"{name} breakpoints {list(points)} must satisfy 0 <= a <= b <= c <= d <= 100")
+    return points
+
+
+class FuzzyConfig(_Frozen):
+    """The membership functions of Fig. 2 (not published as numbers: these are our defaults).
+
+    Each input has three sets on [0, 100]; adjacent sets cross at 0.5 so every input value
+    fires at least one rule.
+    """
+
+    battery: dict[Literal["VLB", "LB", "FB"], Trapezoid] = Field(
+        default_factory=lambda: {
+            "VLB": (0.0, 0.0, 15.0, 35.0),
+            "LB": (15.0, 35.0, 55.0, 75.0),
+            "FB": (55.0, 75.0, 100.0, 100.0),
+        }
+    )
+    """BL sets: very low, low, full battery."""
+    distance: dict[Literal["C", "N", "F"], Trapezoid] = Field(
+        default_factory=lambda: {
+            "C": (0.0, 0.0, 15.0, 35.0),
+            "N": (15.0, 35.0, 55.0, 75.0),
+            "F": (55.0, 75.0, 100.0, 100.0),
+        }
+    )
+    """DRD and DRC sets: very near (C), near (N), far (F)."""
+
+    @field_validator("battery", "distance")
+    @classmethod
+    def _three_valid_sets(cls, sets: dict[str, Trapezoid]) -> dict[str, Trapezoid]:
+        if len(sets) != 3:
+            raise ValueError(f"needs all three sets, got {sorted(sets)}")
+        for name, points in sets.items():
+            _check_trapezoid(name, points)
+        return sets
+
+
+class LearningConfig(_Frozen):
+    """FQL and QL hyperparameters (eq 7-9 and the exploration schedule)."""
+
+    alpha: float = Field(0.01, gt=0.0, le=1.0)
+    """Learning rate of eq 8 (the paper writes epsilon there; its text says alpha = 0.01)."""
+    gamma: float = Field(0.9, ge=0.0, le=1.0)
+    """Discount factor."""
+    lam: float = Field(0.9, ge=0.0, lt=1.0)
+    """Eligibility-trace decay lambda of eq 7 (not given by the paper)."""
+    epsilon_scale: float = Field(10.0, gt=0.0)
+    """Exploration eps = c / (c + T), T the steps since training began; the paper's c is 10."""
+
+
+class ApfConfig(_Frozen):
+    """The potential field of eq 1-3 (Khatib's repulsion; eq 2 is garbled in the paper)."""
+
+    xi: float = Field(2.3, ge=0.0)
+    """Attractive factor."""
+    eta: float = Field(61.5, ge=0.0)
+    """Repulsive factor."""
+    rho0: float = Field(2.0, gt=0.0)
+    """Obstacle influence radius, in cells."""
+
+
+class BatteryConfig(_Frozen):
+    """The paper's linear battery, BL(t) = capacity - drain * t, full again at the station."""
+
+    model: Literal["linear"] = "linear"
+    capacity: float = Field(100.0, gt=0.0)
+    """Full charge, in %."""
+    drain_per_step: float = Field(1.8245, gt=0.0)
+    """Charge lost per move, in %."""
+
+
+class PolicyConfig(_Frozen):
+    """Parameters of the rule-based baselines."""
+
+    threshold: float = Field(30.0, ge=0.0, le=100.0)
+    """Threshold policy: go to the station when BL < threshold."""
+    reserve_threshold: float = Field(10.0, ge=0.0, le=100.0)
+    """Reserve policy: the battery that must be left after D and then the nearest charger..."""
+    reserve_safety: float = Field(1.2, ge=1.0)
+    """...times this safety factor (Open-RMF's fleet adapter uses 1.2)."""
+
+
+class AgentConfig(_Frozen):
+    """Everything one robot needs besides the world it is in."""
+
+    fuzzy: FuzzyConfig = Field(default_factory=FuzzyConfig)
+    learning: LearningConfig = Field(default_factory=LearningConfig)
+    apf: ApfConfig = Field(default_factory=ApfConfig)
+    battery: BatteryConfig = Field(default_factory=BatteryConfig)
+    policy: PolicyConfig = Field(default_factory=PolicyConfig)
+    sensing: Literal["bump", "full"] = "bump"
+    """``bump``: obstacles are learnt by bumping into them (Algorithm 1); ``full``: known."""
+    planner: Literal["apf", "shortest"] = "apf"
+    """``apf``: the paper's field (with a shortest-path fallback); ``shortest``: BFS routes."""
+
+
+class TrainingConfig(_Frozen):
+    """When an episode and a training run end."""
+
+    max_steps: int = Field(100, gt=0)
+    """Steps before an episode is truncated."""
+    successes: int = Field(5, gt=0)
+    """Training stops at this many successful episodes (the paper trains until five)."""
+    max_episodes: int = Field(500, gt=0)
+    """Give up ("not converged") after this many episodes."""

@@ -1,0 +1,1 @@
+"""Decision policies: FQL and its baselines behind one interface."""

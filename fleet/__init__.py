@@ -1,0 +1,1 @@
+"""The fleet: scenarios, the command line, experiments (and, later, the PettingZoo env)."""

@@ -1,0 +1,1 @@
+"""Charging stations on SimPy: chargers, queue disciplines, charge models, statistics."""
