@@ -2,12 +2,70 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from arp_agent.config import AgentConfig, TrainingConfig
-from arp_agent.records import RunResult
+from arp_agent.fuzzy import FuzzyRuleBase
+from arp_agent.navigation import Navigator
+from arp_agent.policies.base import Policy
+from arp_agent.policies.factory import METHODS, agent_for, make_policy
+from arp_agent.records import EpisodeRecord, Outcome, RunResult
+from arp_agent.reward import paper_reward
 from arp_agent.world import World
 
-METHODS: tuple[str, ...] = ("fql", "ql", "fis", "threshold", "reserve", "oracle", "random")
-"""Every decision method, the paper's three first."""
+__all__ = ["METHODS", "robot_generators", "run_episode", "run_method"]
+
+
+def robot_generators(seed: int, n: int) -> list[np.random.Generator]:
+    """One independent generator per robot, all from one seed.
+
+    The single robot takes the first of them, so a fleet of one draws exactly the same numbers.
+    """
+    return [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(n)]
+
+
+def run_episode(
+    navigator: Navigator, policy: Policy, rules: FuzzyRuleBase, max_steps: int, index: int
+) -> EpisodeRecord:
+    """One episode from the start with a full battery, until D, depletion or ``max_steps``."""
+    navigator.reset()
+    policy.begin_episode()
+    percept = navigator.percept(policy.needs_routes)
+    trajectory = [navigator.position]
+    battery = [navigator.battery.level]
+    actions: list[int] = []
+    total_reward = 0.0
+    bumps = charges = 0
+    outcome: Outcome = "truncated"
+    for _ in range(max_steps):
+        action = policy.act(percept)
+        result = navigator.step(action)
+        percept = navigator.percept(policy.needs_routes)
+        reward = paper_reward(rules, percept.bl, percept.drd, percept.drc)
+        policy.learn(reward, percept, terminal=result.terminated)
+        actions.append(action)
+        trajectory.append(navigator.position)
+        battery.append(navigator.battery.level)
+        total_reward += reward
+        bumps += result.bumps
+        charges += result.charged
+        if result.terminated:
+            outcome = "success" if result.reached else "depleted"
+            break
+    return EpisodeRecord(
+        episode=index,
+        outcome=outcome,
+        steps=len(actions),
+        final_bl=navigator.battery.level,
+        a1=actions.count(0),
+        a2=actions.count(1),
+        total_reward=total_reward,
+        bumps=bumps,
+        charges=charges,
+        trajectory=trajectory,
+        battery=battery,
+        actions=actions,
+    )
 
 
 def run_method(
@@ -17,7 +75,31 @@ def run_method(
     agent: AgentConfig | None = None,
     training: TrainingConfig | None = None,
 ) -> RunResult:
-    """Run ``method`` on ``world``: learners and ``random`` until ``training.successes``
-    successful episodes (or ``training.max_episodes``), deterministic baselines for one episode.
+    """Run ``method`` on ``world`` with one seed.
+
+    Learners and the random policy run episodes until ``training.successes`` successes (or
+    ``training.max_episodes``: "not converged"); deterministic baselines run one episode, since
+    every further one would be the same.
     """
-    raise NotImplementedError("being written")
+    agent = agent or AgentConfig()
+    training = training or TrainingConfig()
+    policy = make_policy(method, agent, robot_generators(seed, 1)[0])
+    navigator = Navigator(world, agent_for(method, agent))
+    rules = FuzzyRuleBase(agent.fuzzy)
+    episodes: list[EpisodeRecord] = []
+    wins = 0
+    wanted = training.successes if policy.stochastic else 1
+    budget = training.max_episodes if policy.stochastic else 1
+    while wins < wanted and len(episodes) < budget:
+        record = run_episode(navigator, policy, rules, training.max_steps, len(episodes) + 1)
+        episodes.append(record)
+        wins += record.success
+    return RunResult(
+        method=method,
+        seed=seed,
+        episodes=episodes,
+        learns=policy.learns,
+        converged=wins >= wanted,
+        table_bytes=policy.table_bytes,
+        successes_wanted=wanted,
+    )

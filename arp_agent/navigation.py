@@ -1,0 +1,191 @@
+"""The navigation loop of Algorithm 1 for one robot, one decision at a time.
+
+A :class:`Navigator` holds what one robot is: its position, battery, the obstacles it has
+discovered and its two routes (to D and to the station). ``step(action)`` carries out one
+decision: a1 follows the route to D, a2 the route to the station. A robot that finds an
+obstacle in its next cell records it, does not move, replans both routes and tries again in the
+same step: bumps are neither steps nor moves and drain nothing (the paper's step counts equal
+its action counts). The fleet embeds this object per robot, unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from arp_agent.battery import make_battery
+from arp_agent.config import AgentConfig
+from arp_agent.planner import Planner, Route
+from arp_agent.world import Cell, World
+
+A1, A2 = 0, 1
+"""The two actions: a1 = go to D, a2 = go to the charging station."""
+
+StepKind = Literal["move", "standby", "stuck"]
+
+
+def distance_ratio(current: float, initial: float) -> float:
+    """Eq 10-11: ``min(100 * current / initial, 100)``; 0 when the initial distance is 0."""
+    if initial == 0:
+        return 0.0
+    return min(100.0 * current / initial, 100.0)
+
+
+@dataclass(frozen=True)
+class RouteLengths:
+    """Moves along the routes the robot would follow now, on its known map (None: unreachable)."""
+
+    to_destination: int | None
+    to_station: int | None
+    destination_to_station: int | None
+    """From D on to the station: the reserve a robot wants left after its task."""
+
+
+@dataclass(frozen=True)
+class Percept:
+    """What a decision policy sees before it acts: the paper's three inputs, and for the
+    rule-based baselines that ask for them, route lengths."""
+
+    bl: float
+    """Battery level, %."""
+    drd: float
+    """Eq 10: normalised distance to D."""
+    drc: float
+    """Eq 11: normalised distance to the station."""
+    at_station: bool
+    drain_per_step: float
+    routes: RouteLengths | None = None
+    """Filled only when asked for (``percept(routes=True)``): planning them costs time."""
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one decision did."""
+
+    kind: StepKind
+    """``move``; ``standby`` (a2 while at the station); ``stuck`` (no known route: stays)."""
+    bumps: int
+    """Obstacles discovered during this step."""
+    charged: bool
+    """Whether the robot arrived at the station and recharged."""
+    reached: bool
+    """Whether the robot is now at D with charge left: a success."""
+    depleted: bool
+    """Whether the battery ran out during this step: a failure."""
+
+    @property
+    def terminated(self) -> bool:
+        """Whether the episode is over."""
+        return self.reached or self.depleted
+
+
+class Navigator:
+    """One robot in a :class:`World`: Algorithm 1 with the decision taken from outside."""
+
+    def __init__(self, world: World, config: AgentConfig, planner: Planner | None = None) -> None:
+        self.world = world
+        self.config = config
+        self.planner = planner or Planner(world.size, config.apf, config.planner)
+        self.battery = make_battery(config.battery)
+        self.initial_to_destination = math.dist(world.start, world.destination)
+        """IDD of eq 10."""
+        self.initial_to_station = math.dist(world.start, world.station)
+        """IDC of eq 11."""
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the start with a full battery, knowing no obstacle (or all, with full sensing)."""
+        self.position: Cell = self.world.start
+        self.battery.reset()
+        full = self.config.sensing == "full"
+        self.known: frozenset[Cell] = self.world.obstacles if full else frozenset()
+        self._routes: dict[Cell, Route | None] = {}
+
+    # --- what the robot senses -------------------------------------------------------------
+
+    @property
+    def drd(self) -> float:
+        """Eq 10 at the current position."""
+        here = math.dist(self.position, self.world.destination)
+        return distance_ratio(here, self.initial_to_destination)
+
+    @property
+    def drc(self) -> float:
+        """Eq 11 at the current position."""
+        return distance_ratio(math.dist(self.position, self.world.station), self.initial_to_station)
+
+    def inputs(self) -> tuple[float, float, float]:
+        """(BL, DRD, DRC): the three inputs of the paper's decision module."""
+        return self.battery.level, self.drd, self.drc
+
+    def percept(self, routes: bool = False) -> Percept:
+        """Everything a policy may use for the next decision (route lengths if ``routes``)."""
+        return Percept(
+            bl=self.battery.level,
+            drd=self.drd,
+            drc=self.drc,
+            at_station=self.position == self.world.station,
+            drain_per_step=self.config.battery.drain_per_step,
+            routes=self.route_lengths() if routes else None,
+        )
+
+    def route_lengths(self) -> RouteLengths:
+        """Lengths of the routes to D and to the station from here, and from D to the station."""
+        to_d = self.route(self.world.destination)
+        to_s = self.route(self.world.station)
+        d_to_s = self.planner.plan(self.world.destination, self.world.station, self.known)
+        return RouteLengths(
+            to_destination=None if to_d is None else len(to_d),
+            to_station=None if to_s is None else len(to_s),
+            destination_to_station=None if d_to_s is None else len(d_to_s),
+        )
+
+    def route(self, target: Cell) -> Route | None:
+        """The route to ``target`` the robot follows from here (planned when first needed)."""
+        if target not in self._routes:
+            self._routes[target] = self.planner.plan(self.position, target, self.known)
+        return self._routes[target]
+
+    # --- acting ----------------------------------------------------------------------------
+
+    def step(self, action: int) -> StepResult:
+        """Carry out one decision: 0 = a1 (go to D), 1 = a2 (go to the station)."""
+        if action not in (A1, A2):
+            raise ValueError(f'"action" must be 0 (a1) or 1 (a2), got {action!r}.')
+        target = self.world.destination if action == A1 else self.world.station
+        if self.position == target:
+            # a2 at the station: the Discussion's standby. No move, no drain.
+            return StepResult("standby", 0, charged=False, reached=False, depleted=False)
+        bumps = 0
+        while True:
+            route = self.route(target)
+            if not route:
+                return StepResult("stuck", bumps, charged=False, reached=False, depleted=False)
+            nxt = route[0]
+            if nxt in self.world.obstacles and nxt not in self.known:
+                self._discover(nxt)
+                bumps += 1
+                continue
+            self._move_along(target, route)
+            return self._arrive(bumps)
+
+    def _discover(self, cell: Cell) -> None:
+        """Algorithm 1: record the obstacle and update both routes."""
+        self.known = self.known | {cell}
+        self._routes.clear()
+
+    def _move_along(self, target: Cell, route: Route) -> None:
+        self.position = route.pop(0)
+        # Only the route being followed stays valid; the other is replanned from here when chosen.
+        self._routes = {target: route}
+        self.battery.drain()
+
+    def _arrive(self, bumps: int) -> StepResult:
+        if self.battery.depleted:
+            return StepResult("move", bumps, charged=False, reached=False, depleted=True)
+        charged = self.position == self.world.station
+        if charged:
+            self.battery.recharge()
+        reached = self.position == self.world.destination
+        return StepResult("move", bumps, charged=charged, reached=reached, depleted=False)

@@ -1,0 +1,116 @@
+"""Route planning on the robot's known map: the APF of eq 1-3 / Algorithm 2, always ending.
+
+The field's score of a free cell q is ``-xi * rho(q, g) - sum_j eta * (1/d_j - 1/rho0)`` over
+the known obstacles j with ``d_j < rho0`` (eq 1 plus Khatib's repulsion, our reading of the
+garbled eq 2). Algorithm 2 steps to the 4-neighbour with the highest score. A greedy field has
+local minima and cycles on a grid, so the moment it would revisit a cell or has no free
+neighbour, the rest of the route is a shortest path on the known map (networkx). Either way a
+plan ends, with a route or with ``None`` for "unreachable", in at most ``size**2`` greedy steps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import networkx as nx
+import numpy as np
+
+from arp_agent.config import ApfConfig
+from arp_agent.world import Cell, neighbours
+
+Route = list[Cell]
+"""The cells to move through, the goal last, the current cell not included."""
+
+
+def apf_scores(size: int, goal: Cell, obstacles: Iterable[Cell], config: ApfConfig) -> np.ndarray:
+    """The field's score of every cell, indexed ``[x, y]`` (obstacle cells included)."""
+    xs, ys = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
+    scores = -config.xi * np.hypot(xs - goal[0], ys - goal[1])
+    for ox, oy in obstacles:
+        d = np.hypot(xs - ox, ys - oy)
+        near = (d > 0) & (d < config.rho0)
+        scores[near] -= config.eta * (1.0 / d[near] - 1.0 / config.rho0)
+    return scores
+
+
+def known_graph(size: int, obstacles: Iterable[Cell]) -> nx.Graph:
+    """The 4-connected grid graph without the given obstacle cells."""
+    graph = nx.grid_2d_graph(size, size)
+    graph.remove_nodes_from(list(obstacles))
+    return graph
+
+
+def shortest_route(graph: nx.Graph, start: Cell, goal: Cell) -> Route | None:
+    """A shortest route on ``graph`` from ``start`` to ``goal``, or ``None`` if there is none."""
+    if start not in graph or goal not in graph:
+        return None
+    try:
+        return nx.shortest_path(graph, start, goal)[1:]
+    except nx.NetworkXNoPath:
+        return None
+
+
+class Planner:
+    """Plans routes for one known map; remembers what it planned, since plans are pure.
+
+    ``method`` is ``"apf"`` (the paper's field with the fallback) or ``"shortest"`` (shortest
+    paths only, for the oracle). Results are cached per (obstacle set, start, goal): a robot
+    rediscovers the same obstacles episode after episode and asks the same questions again.
+    """
+
+    def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
+        if method not in ("apf", "shortest"):
+            raise ValueError(f'"method" must be "apf" or "shortest", got {method!r}.')
+        self.size = size
+        self.config = config
+        self.method = method
+        self._grid = nx.grid_2d_graph(size, size)
+        self._graphs: dict[frozenset[Cell], nx.Graph] = {}
+        self._fields: dict[tuple[frozenset[Cell], Cell], np.ndarray] = {}
+        self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
+
+    def plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
+        """The route from ``start`` to ``goal`` avoiding ``obstacles``, or ``None``."""
+        key = (obstacles, start, goal)
+        if key not in self._routes:
+            self._routes[key] = self._plan(start, goal, obstacles)
+        route = self._routes[key]
+        return None if route is None else list(route)
+
+    def _plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
+        if goal in obstacles or start in obstacles:
+            return None
+        if start == goal:
+            return []
+        if self.method == "shortest":
+            return shortest_route(self._graph(obstacles), start, goal)
+        return self._apf_route(start, goal, obstacles)
+
+    def _apf_route(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
+        scores = self._field(obstacles, goal)
+        route: Route = []
+        visited = {start}
+        here = start
+        while here != goal:
+            free = [c for c in neighbours(here, self.size) if c not in obstacles]
+            best = max(free, key=lambda c: scores[c], default=None)  # first of equals: MOVES order
+            if best is None or best in visited:
+                # Dead end or a cycle of the greedy field: finish with a shortest path.
+                rest = shortest_route(self._graph(obstacles), here, goal)
+                return None if rest is None else route + rest
+            route.append(best)
+            visited.add(best)
+            here = best
+        return route
+
+    def _field(self, obstacles: frozenset[Cell], goal: Cell) -> np.ndarray:
+        key = (obstacles, goal)
+        if key not in self._fields:
+            self._fields[key] = apf_scores(self.size, goal, obstacles, self.config)
+        return self._fields[key]
+
+    def _graph(self, obstacles: frozenset[Cell]) -> nx.Graph:
+        if obstacles not in self._graphs:
+            # A view hides the obstacles without copying the grid for every map version.
+            self._graphs[obstacles] = nx.restricted_view(self._grid, obstacles, [])
+        return self._graphs[obstacles]

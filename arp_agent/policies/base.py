@@ -1,0 +1,62 @@
+"""The decision interface every method implements, and the fuzzy action aggregation they share."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from arp_agent.navigation import Percept
+
+
+class Policy(Protocol):
+    """Chooses a1 (0) or a2 (1) from a percept and, if it learns, learns from what followed.
+
+    The runner calls ``begin_episode`` once per episode, then for every step ``act`` and,
+    after the step, ``learn`` with the reward and the next percept.
+    """
+
+    name: str
+    learns: bool
+    """Whether ``learn`` changes anything (FQL, QL)."""
+    stochastic: bool
+    """Whether two episodes can differ (exploration, random choice)."""
+    needs_routes: bool
+    """Whether ``act`` reads ``percept.routes`` (the runner plans them only then)."""
+
+    def begin_episode(self) -> None:
+        """Forget per-episode state (eligibility traces)."""
+
+    def act(self, percept: Percept) -> int:
+        """The action for this step."""
+
+    def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
+        """Update from the transition that the last ``act`` started."""
+
+    @property
+    def table_bytes(self) -> int:
+        """Memory of the learned table, in bytes (0 without one)."""
+
+
+def aggregate(strengths: np.ndarray, local_actions: np.ndarray) -> int:
+    """Eq 5 read as a vote: each action scores the strengths of the rules that chose it.
+
+    The action with the larger sum wins; a tie goes to a1 (0).
+    """
+    for_a2 = float(strengths[local_actions == 1].sum())
+    for_a1 = float(strengths[local_actions == 0].sum())
+    return 1 if for_a2 > for_a1 else 0
+
+
+class NoLearning:
+    """Mixin for the fixed baselines: nothing to learn, no table."""
+
+    learns = False
+    needs_routes = False
+    table_bytes = 0
+
+    def begin_episode(self) -> None:
+        pass
+
+    def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
+        pass

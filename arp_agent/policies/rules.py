@@ -1,0 +1,85 @@
+"""Rule-of-thumb baselines: a battery threshold, a reserve rule, an oracle, and coin flips."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from arp_agent.navigation import A1, A2, Percept, RouteLengths
+from arp_agent.policies.base import NoLearning
+
+
+def _routes(percept: Percept) -> RouteLengths:
+    if percept.routes is None:
+        raise ValueError("this policy needs route lengths: build its percept with routes=True.")
+    return percept.routes
+
+
+class Threshold(NoLearning):
+    """The introduction's "straightforward approach": charge when BL < threshold.
+
+    Once charged at the station (BL back above the threshold) it heads for D again.
+    """
+
+    name = "threshold"
+    stochastic = False
+
+    def __init__(self, threshold: float) -> None:
+        self.threshold = threshold
+
+    def act(self, percept: Percept) -> int:
+        return A2 if percept.bl < self.threshold else A1
+
+
+class Reserve(NoLearning):
+    """Charge when the battery predicted after reaching D and then the nearest charger would
+    fall below ``safety * threshold``: the rule of Open-RMF's fleet adapter.
+
+    The prediction uses the route lengths on the robot's known map and the drain per move.
+    """
+
+    name = "reserve"
+    stochastic = False
+    needs_routes = True
+
+    def __init__(self, threshold: float, safety: float = 1.2) -> None:
+        self.threshold = threshold
+        self.safety = safety
+
+    def act(self, percept: Percept) -> int:
+        routes = _routes(percept)
+        if routes.to_destination is None:
+            return A2
+        after_task = routes.to_destination + (routes.destination_to_station or 0)
+        predicted = percept.bl - percept.drain_per_step * after_task
+        return A2 if predicted < self.safety * self.threshold else A1
+
+
+class Oracle(NoLearning):
+    """Goes straight to D when the charge allows, else charges first.
+
+    Run with the full map and shortest-path routes (the runner sees to it), this takes the
+    shortest feasible route with charging: a lower bound on the steps of any method.
+    """
+
+    name = "oracle"
+    stochastic = False
+    needs_routes = True
+
+    def act(self, percept: Percept) -> int:
+        moves = _routes(percept).to_destination
+        if moves is not None and percept.bl - percept.drain_per_step * moves > 0:
+            return A1
+        return A1 if percept.at_station else A2
+
+
+class RandomChoice(NoLearning):
+    """a1 or a2 with equal odds at every step: what learning has to beat."""
+
+    name = "random"
+    stochastic = True
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def act(self, percept: Percept) -> int:
+        return int(self.rng.integers(0, 2))

@@ -1,0 +1,21 @@
+"""The reward of eq 12, read on the state after the move."""
+
+from __future__ import annotations
+
+from arp_agent.fuzzy import FuzzyRuleBase
+
+
+def paper_reward(rules: FuzzyRuleBase, bl: float, drd: float, drc: float) -> float:
+    """+1 near D, else +0.1 near the station, else -1 far from it on a very low battery, else 0.
+
+    "Near" is DRD's (or DRC's) strongest fuzzy set being C (very near); "far" is F; "very low"
+    is BL's strongest set being VLB. The cases are tried in the paper's order.
+    """
+    battery, destination, station = rules.strongest(bl, drd, drc)
+    if destination == "C":
+        return 1.0
+    if station == "C":
+        return 0.1
+    if station == "F" and battery == "VLB":
+        return -1.0
+    return 0.0

@@ -1,0 +1,151 @@
+"""The ``fleet`` command line: ``fleet reproduce`` and ``fleet validate``.
+
+Commands import what they need when they run, so ``fleet validate`` never loads the agent's
+runners or matplotlib. A scenario file with problems prints one line per problem on stderr and
+exits with 2, like a bad argument does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+DEFAULT_SCENARIOS = Path("scenarios") / "paper.yaml"
+"""``fleet reproduce``'s file when none is given, looked up in the working directory first."""
+
+_REPO_SCENARIOS = Path(__file__).resolve().parents[1] / DEFAULT_SCENARIOS
+"""The same file in the repository next to the package, for runs from anywhere else."""
+
+EXIT_PROBLEMS = 2
+"""Exit status for unusable input, the same as argparse's for bad arguments."""
+
+
+def default_scenarios() -> Path:
+    """``scenarios/paper.yaml`` of the working directory, else the repository's."""
+    return DEFAULT_SCENARIOS if DEFAULT_SCENARIOS.is_file() else _REPO_SCENARIOS
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _methods(text: str) -> tuple[str, ...]:
+    from arp_agent.runner import METHODS
+
+    chosen = tuple(m.strip().lower() for m in text.split(",") if m.strip())
+    unknown = [m for m in chosen if m not in METHODS]
+    if not chosen or unknown:
+        raise argparse.ArgumentTypeError(
+            f"unknown method(s) {unknown or [text]}; choose from {','.join(METHODS)}"
+        )
+    return chosen
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with its two subcommands."""
+    parser = argparse.ArgumentParser(
+        prog="fleet", description="Autonomous recharging problem: scenarios and experiments."
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    rep = commands.add_parser(
+        "reproduce", help="run the paper's experiment and print Tables 2-5 beside the paper's"
+    )
+    rep.add_argument(
+        "file",
+        nargs="?",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help=f"scenario file (default: {DEFAULT_SCENARIOS})",
+    )
+    rep.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out"),
+        metavar="DIR",
+        help="folder for results.csv and the figures (default: out)",
+    )
+    rep.add_argument(
+        "--seeds", type=_positive, default=1, metavar="N", help="run seeds 0..N-1 (default: 1)"
+    )
+    rep.add_argument(
+        "--methods",
+        type=_methods,
+        default=None,
+        metavar="M1,M2",
+        help="comma-separated methods (default: all)",
+    )
+    rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.set_defaults(handler=_cmd_reproduce)
+
+    val = commands.add_parser("validate", help="check scenario files without running them")
+    val.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    val.set_defaults(handler=_cmd_validate)
+    return parser
+
+
+def _problems(lines: Sequence[str]) -> int:
+    for line in lines:
+        print(line, file=sys.stderr)
+    return EXIT_PROBLEMS
+
+
+def _missing(path: Path) -> list[str]:
+    return [] if path.is_file() else [f"{path}: no such file"]
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from fleet.loader import ScenarioError, load_scenarios
+
+    status = 0
+    for path in args.files:
+        if missing := _missing(path):
+            status = _problems(missing)
+            continue
+        try:
+            scenarios = load_scenarios(path)
+        except ScenarioError as err:
+            status = _problems(err.problems)
+            continue
+        print(f"{path}: {len(scenarios)} scenarios OK")
+    return status
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from arp_agent.runner import METHODS
+    from fleet.loader import ScenarioError
+    from fleet.reproduce import reproduce
+    from fleet.tables import format_report
+
+    path = args.file if args.file is not None else default_scenarios()
+    if missing := _missing(path):
+        return _problems(missing)
+    methods = args.methods or METHODS
+    print(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)", file=sys.stderr)
+    try:
+        report = reproduce(
+            path, args.out, args.seeds, methods, figures=not args.no_figures, progress=True
+        )
+    except ScenarioError as err:
+        return _problems(err.problems)
+    print(format_report(report))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``fleet`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    args = build_parser().parse_args(argv)
+    return int(args.handler(args))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

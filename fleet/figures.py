@@ -1,0 +1,208 @@
+"""The paper's Figures 3-7 drawn from our runs, as PNG files (seed 0 of every scenario).
+
+Matplotlib is imported inside the functions, and figures are drawn on ``matplotlib.figure.Figure``
+objects (the Agg canvas) rather than through pyplot: importing this module stays cheap, no GUI
+backend is ever chosen, and no global figure state is left behind.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from arp_agent.records import EpisodeRecord, RunResult
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from fleet.reproduce import ScenarioRuns
+
+FIGURE_NAMES: dict[str, str] = {
+    "fig3": "fig3_epochs.png",
+    "fig4": "fig4_battery.png",
+    "fig5": "fig5_actions.png",
+    "fig6": "fig6_reward.png",
+    "fig7": "fig7_trajectories.png",
+    "fig7_all": "fig7_overview.png",
+}
+"""File written for each figure."""
+
+_DPI = 120
+
+
+def _figure(width: float, height: float) -> Figure:
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=_DPI)
+    return path
+
+
+def _run(s: ScenarioRuns, method: str, seed: int) -> RunResult | None:
+    runs = s.runs.get(method, [])
+    return runs[seed] if seed < len(runs) else None
+
+
+def _labels(scenarios: Sequence[ScenarioRuns]) -> list[str]:
+    return [s.label for s in scenarios]
+
+
+def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
+    """Fig. 3: epochs to five successes per scenario, FQL and QL bars (mean over seeds).
+
+    Runs that did not converge count with the episodes they ran and are marked "n.c.".
+    """
+    fig = _figure(8, 3.5)
+    ax = fig.add_subplot()
+    x = range(len(scenarios))
+    shown = [m for m in ("fql", "ql") if any(m in s.runs for s in scenarios)]
+    width = 0.8 / max(len(shown), 1)
+    for j, method in enumerate(shown):
+        runs = [s.runs.get(method, []) for s in scenarios]
+        means = [sum(r.epochs for r in rs) / len(rs) if rs else 0.0 for rs in runs]
+        offsets = [i + (j - (len(shown) - 1) / 2) * width for i in x]
+        ax.bar(offsets, means, width, label=method.upper())
+        for xi, mean, rs in zip(offsets, means, runs, strict=True):
+            if rs and not all(r.converged for r in rs):
+                # Rotated: neighbouring bars are narrower than the label.
+                ax.annotate("n.c.", (xi, mean), ha="center", va="bottom", rotation=90, fontsize=7)
+    _scenario_axis(ax, scenarios)
+    ax.set_ylabel("epochs to 5 successes")
+    ax.set_title("Fig. 3: epochs until the 5th successful episode")
+    if shown:
+        ax.legend()
+    return _save(fig, path)
+
+
+def _scenario_axis(ax: Axes, scenarios: Sequence[ScenarioRuns]) -> None:
+    ax.set_xticks(range(len(scenarios)), _labels(scenarios))
+    ax.set_xlabel("scenario")
+
+
+def fig4_battery(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
+    """Fig. 4: battery level against step in the reported FQL episode, one line per scenario."""
+    fig = _figure(7, 4)
+    ax = fig.add_subplot()
+    for s in scenarios:
+        run = _run(s, "fql", seed)
+        if run is not None and run.reported.battery:
+            battery = run.reported.battery
+            ax.plot(range(len(battery)), battery, marker=".", label=s.label)
+    ax.set_xlabel("step")
+    ax.set_ylabel("battery level (%)")
+    ax.set_ylim(0, 105)
+    ax.set_title("Fig. 4: battery in the 5th successful FQL episode")
+    if ax.lines:
+        ax.legend(title="scenario", fontsize=7, ncols=3)
+    return _save(fig, path)
+
+
+def fig5_actions(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
+    """Fig. 5: a1/a2 counts per scenario in the reported FQL episode, stacked bars."""
+    fig = _figure(8, 3.5)
+    ax = fig.add_subplot()
+    shown = [_run(s, "fql", seed) for s in scenarios]
+    a1 = [r.reported.a1 if r else 0 for r in shown]
+    a2 = [r.reported.a2 if r else 0 for r in shown]
+    ax.bar(range(len(scenarios)), a1, label="a1 (go to D)")
+    ax.bar(range(len(scenarios)), a2, bottom=a1, label="a2 (go to BCS)")
+    _scenario_axis(ax, scenarios)
+    ax.set_ylabel("times chosen")
+    ax.set_title("Fig. 5: actions in the 5th successful FQL episode")
+    ax.legend()
+    return _save(fig, path)
+
+
+def fig6_reward(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
+    """Fig. 6: reward accumulated over the whole FQL training run, per scenario."""
+    fig = _figure(8, 3.5)
+    ax = fig.add_subplot()
+    runs = [_run(s, "fql", seed) for s in scenarios]
+    totals = [sum(e.total_reward for e in r.episodes) if r else 0.0 for r in runs]
+    ax.bar(range(len(scenarios)), totals, color="tab:green")
+    _scenario_axis(ax, scenarios)
+    ax.set_ylabel("accumulated reward")
+    ax.set_title("Fig. 6: reward accumulated over FQL training")
+    return _save(fig, path)
+
+
+def draw_route(ax: Axes, s: ScenarioRuns, episode: EpisodeRecord | None, title: str) -> None:
+    """Fig. 7's five elements on ``ax``: obstacles (squares), BCS (cross), D (star), the start
+    (circle) and the route (a line with circles)."""
+    world = s.world
+    style: dict[str, Any] = {"linestyle": "none", "markersize": 9}
+    if world.obstacles:
+        ox, oy = zip(*sorted(world.obstacles), strict=True)
+        ax.plot(ox, oy, marker="s", color="0.3", label="obstacle", **style)
+    if episode is not None and episode.trajectory:
+        tx, ty = zip(*episode.trajectory, strict=True)
+        ax.plot(tx, ty, marker="o", markersize=4, color="tab:blue", label="route")
+    ax.plot(*world.station, marker="X", color="tab:red", label="BCS", **style)
+    ax.plot(
+        *world.destination, marker="*", color="tab:orange", label="D", **{**style, "markersize": 13}
+    )
+    ax.plot(*world.start, marker="o", mfc="none", color="k", label="start", **style)
+    ax.set_xlim(-0.5, world.size - 0.5)
+    ax.set_ylim(-0.5, world.size - 0.5)
+    ax.set_xticks(range(world.size))
+    ax.set_yticks(range(world.size))
+    ax.tick_params(labelsize=6)
+    ax.grid(True, linewidth=0.3)
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=9)
+
+
+def _route_method(s: ScenarioRuns) -> str | None:
+    """FQL's route like the paper; another method's when FQL was not run."""
+    return "fql" if "fql" in s.runs else next(iter(s.runs), None)
+
+
+def _route_title(s: ScenarioRuns, method: str | None, episode: EpisodeRecord | None) -> str:
+    if method is None or episode is None:
+        return f"scenario {s.label}: no run"
+    name = "" if method == "fql" else f" ({method})"
+    text = f"scenario {s.label}{name}: {episode.steps} steps, BL {episode.final_bl:.1f}"
+    # A run without its 5th success reports its last episode: say how that one ended.
+    return text if episode.success else f"{text} ({episode.outcome})"
+
+
+def fig7_routes(
+    scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0, columns: int = 3
+) -> Path:
+    """Fig. 7: the grid and the reported FQL route of each scenario given, ``columns`` per row
+    (another method's route where FQL was not run)."""
+    rows = max(math.ceil(len(scenarios) / columns), 1)
+    fig = _figure(3.2 * columns, 3.4 * rows)
+    for i, s in enumerate(scenarios):
+        ax = fig.add_subplot(rows, columns, i + 1)
+        method = _route_method(s)
+        run = _run(s, method, seed) if method else None
+        episode = run.reported if run else None
+        draw_route(ax, s, episode, _route_title(s, method, episode))
+    if scenarios:
+        handles, names = fig.axes[0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize=8)
+    return _save(fig, path)
+
+
+def write_figures(
+    scenarios: Sequence[ScenarioRuns], out_dir: Path, seed: int = 0, showcase: int = 3
+) -> list[Path]:
+    """Write Figures 3-7 into ``out_dir``; Fig. 7 shows the first ``showcase`` scenarios like the
+    paper, and its overview all of them. Returns the files written."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = FIGURE_NAMES
+    return [
+        fig3_epochs(scenarios, out_dir / names["fig3"]),
+        fig4_battery(scenarios, out_dir / names["fig4"], seed),
+        fig5_actions(scenarios, out_dir / names["fig5"], seed),
+        fig6_reward(scenarios, out_dir / names["fig6"], seed),
+        fig7_routes(scenarios[:showcase], out_dir / names["fig7"], seed),
+        fig7_routes(scenarios, out_dir / names["fig7_all"], seed, columns=5),
+    ]

@@ -1,0 +1,289 @@
+"""Read scenario files: YAML in, checked :class:`~fleet.scenario.Scenario` objects out.
+
+Whatever is wrong with a file comes back as one :class:`ScenarioError` listing every problem
+found, one line each, ``<file>:<line>: <field path>: <what is wrong>``, the way compilers
+report, so an editor can jump to it. No traceback escapes for bad input.
+"""
+
+from __future__ import annotations
+
+import types
+import typing
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+from pydantic_core import ErrorDetails
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from fleet.scenario import (
+    PROBLEMS_ERROR_TYPE,
+    Loc,
+    Problem,
+    Scenario,
+    ScenarioSuite,
+    format_loc,
+)
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+class ScenarioError(Exception):
+    """A scenario file that cannot be used, with every problem found in it."""
+
+    def __init__(self, problems: list[str]) -> None:
+        super().__init__("\n".join(problems))
+        self.problems: list[str] = problems
+        """One line per problem: ``<file>:<line>: <field path>: <what is wrong>``."""
+
+
+def load_scenarios(path: str | Path) -> list[Scenario]:
+    """Load the scenarios of a YAML file: one scenario at the top level, or ``scenarios: [...]``.
+
+    Top-level keys starting with ``x-`` are ignored, so they can hold YAML anchors shared by
+    the scenarios (``x-paper: &paper`` ... ``<<: *paper``).
+
+    Raises:
+        ScenarioError: listing every problem, one line each, if the file cannot be used.
+    """
+    name = str(path)
+    text = _read(path, name)
+    data = _parse(text, name)
+    # Composed separately from safe_load: construction flattens merge keys in place.
+    root = yaml.compose(text, Loader=yaml.SafeLoader)
+    found = [(line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
+    model: type[Scenario | ScenarioSuite] = ScenarioSuite if "scenarios" in data else Scenario
+    scenarios: list[Scenario] = []
+    try:
+        checked = model.model_validate(data)
+        scenarios = list(checked.scenarios) if isinstance(checked, ScenarioSuite) else [checked]
+    except ValidationError as exc:
+        found += [(_line_of(root, loc), loc, msg) for loc, msg in _problems(exc, model)]
+    except RecursionError:
+        # A YAML alias that contains itself (&a [*a]) makes a cyclic structure.
+        found.append((None, (), "the document refers to itself (a cyclic alias)"))
+    if found:
+        # In file order, as a compiler reports; a stable sort keeps pydantic's order per line.
+        found.sort(key=lambda item: item[0] if item[0] is not None else 1 << 30)
+        raise ScenarioError([_line(name, line, loc, msg) for line, loc, msg in found])
+    return scenarios
+
+
+def _line(file: str, line: int | None, loc: Loc, message: str) -> str:
+    """One problem line; the line number and the field path are left out when unknown."""
+    where = f"{file}:{line}" if line is not None else file
+    message = " ".join(message.split())  # one line, whatever pydantic or YAML wrote
+    return f"{where}: {format_loc(loc)}: {message}" if loc else f"{where}: {message}"
+
+
+def _read(path: str | Path, name: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError([f"{name}: file not found"]) from None
+    except UnicodeDecodeError as exc:
+        problem = f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+        raise ScenarioError([problem]) from None
+    except OSError as exc:
+        raise ScenarioError([f"{name}: cannot read the file: {exc.strerror or exc}"]) from None
+
+
+def _parse(text: str, name: str) -> dict[Any, Any]:
+    """The document as plain data, which must be a non-empty mapping."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        raise ScenarioError([_yaml_problem(exc, name)]) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError([_line(name, None, (), f"YAML error: {exc}")]) from None
+    if data is None:
+        raise ScenarioError([f"{name}: the file is empty: expected a scenario or 'scenarios:'"])
+    if not isinstance(data, dict):
+        raise ScenarioError(
+            [
+                f"{name}:1: the top level must be a mapping (a scenario, or 'scenarios:' with "
+                f"a list of them), got {_kind(data)}"
+            ]
+        )
+    return data
+
+
+def _yaml_problem(exc: yaml.MarkedYAMLError, name: str) -> str:
+    """A YAML error as one line, at the line where the parser gave up."""
+    mark = exc.problem_mark or exc.context_mark
+    syntax = isinstance(exc, yaml.scanner.ScannerError | yaml.parser.ParserError)
+    message = f"YAML {'syntax ' if syntax else ''}error: {exc.problem or 'cannot parse'}"
+    if exc.context:
+        context = exc.context
+        if exc.context_mark and exc.context_mark is not mark:
+            context += f" started at line {exc.context_mark.line + 1}"
+        message += f" ({context})"
+    return _line(name, mark.line + 1 if mark else None, (), message)
+
+
+def _kind(value: object) -> str:
+    """A YAML reader's name for the type of ``value``."""
+    names = {list: "a list", str: "a string", int: "a number", float: "a number", bool: "a bool"}
+    return names.get(type(value), type(value).__name__)
+
+
+# --- pydantic errors to problems -------------------------------------------------------------
+
+
+def _problems(exc: ValidationError, model: type[BaseModel]) -> Iterator[tuple[Loc, str]]:
+    """Each error of ``exc`` as ``(full field path, message)``, cross-field lists unpacked."""
+    for error in exc.errors():
+        loc = tuple(error["loc"])
+        if _echo_of_item_errors(error):
+            continue
+        if error["type"] == PROBLEMS_ERROR_TYPE:
+            problems: tuple[Problem, ...] = error.get("ctx", {}).get("problems", ())
+            for problem in problems:
+                yield loc + problem.loc, problem.message
+        else:
+            yield loc, _message(error, model)
+
+
+def _echo_of_item_errors(error: ErrorDetails) -> bool:
+    """Whether ``error`` only repeats its items' errors.
+
+    Pydantic checks a tuple's ``min_length`` after dropping the items that failed, so a list
+    with one bad item is also reported "too short"; the file's list was long enough.
+    """
+    if error["type"] != "too_short":
+        return False
+    written = error.get("input")
+    minimum = error.get("ctx", {}).get("min_length", 0)
+    return isinstance(written, list | tuple) and len(written) >= minimum
+
+
+def _message(error: ErrorDetails, model: type[BaseModel]) -> str:
+    """Pydantic's message, said for a file: unknown fields name the allowed ones."""
+    kind, msg, value = error["type"], error["msg"], error.get("input")
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "extra_forbidden":
+        allowed = _fields_at(model, tuple(error["loc"])[:-1])
+        return f"unknown field (allowed: {', '.join(allowed)})" if allowed else "unknown field"
+    if kind == "too_short":
+        least = error.get("ctx", {}).get("min_length", 1)
+        return f"needs at least {least} item{'s' if least != 1 else ''}, got {len(value or ())}"
+    if kind == "value_error":
+        msg = msg.removeprefix("Value error, ")
+    elif kind == "tuple_type":  # the file has lists; tuples are how the models keep them
+        msg = "Input should be a list"
+    elif kind in ("model_type", "model_attributes_type", "dict_type"):
+        msg = "Input should be a mapping"
+    # Show a scalar the file gave; a long string or a mapping would drown the message.
+    if isinstance(value, str | int | float | bool) and len(repr(value)) <= 40:
+        msg += f", got {value!r}"
+    return msg
+
+
+def _fields_at(model: type[BaseModel], loc: Loc) -> list[str]:
+    """The field names of the model found by following ``loc`` from ``model`` (or ``[]``)."""
+    current: Any = model
+    for step in loc:
+        current = _inner_model(current, step)
+        if current is None:
+            return []
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    return []
+
+
+def _inner_model(annotation: Any, step: str | int) -> Any:
+    """The model (or annotation) one step of a field path below ``annotation``."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        if isinstance(step, int) or step not in annotation.model_fields:
+            return None
+        return _strip_optional(annotation.model_fields[step].annotation)
+    if isinstance(step, int):  # an item of tuple[X, ...] or list[X]
+        args = [a for a in typing.get_args(annotation) if a is not Ellipsis]
+        return _strip_optional(args[0]) if len(args) == 1 else None
+    return None
+
+
+def _strip_optional(annotation: Any) -> Any:
+    """``X | None`` -> ``X``; anything else unchanged."""
+    if isinstance(annotation, types.UnionType) or typing.get_origin(annotation) is typing.Union:
+        args = [a for a in typing.get_args(annotation) if a is not type(None)]
+        return args[0] if len(args) == 1 else annotation
+    return annotation
+
+
+# --- YAML lines ------------------------------------------------------------------------------
+
+
+def _line_of(root: Node | None, loc: Loc) -> int | None:
+    """The 1-based line of the deepest node of ``loc`` found in the composed document.
+
+    A mapping key points at the key's line (that is where a reader looks for the field);
+    a list item at the item.
+    """
+    if root is None:
+        return None
+    node, line = root, root.start_mark.line + 1
+    for step in loc:
+        found = _child(node, step)
+        if found is None:
+            break
+        marker, node = found
+        line = marker.start_mark.line + 1
+    return line
+
+
+def _child(node: Node, step: str | int) -> tuple[Node, Node] | None:
+    """``(node to point at, value node)`` one step below ``node``, following merge keys."""
+    if isinstance(node, SequenceNode):
+        if isinstance(step, int) and 0 <= step < len(node.value):
+            return node.value[step], node.value[step]
+        return None
+    if not isinstance(node, MappingNode):
+        return None
+    explicit = [
+        (key, value)
+        for key, value in node.value
+        if isinstance(key, ScalarNode) and key.tag != _MERGE_TAG and key.value == str(step)
+    ]
+    if explicit:
+        return explicit[-1]  # the last of duplicate keys is the one safe_load keeps
+    for key, value in node.value:  # a key not written here may come from a merged anchor
+        if key.tag == _MERGE_TAG:
+            sources = value.value if isinstance(value, SequenceNode) else [value]
+            for source in sources:
+                found = _child(source, step)
+                if found is not None:
+                    return found
+    return None
+
+
+def _duplicate_keys(
+    node: Node | None, loc: Loc, seen: set[int] | None = None
+) -> Iterator[tuple[Loc, int, str]]:
+    """``(field path, line, message)`` for each key written twice in one mapping.
+
+    YAML keeps the last silently, which hides a mistake; an anchor's node is walked once.
+    """
+    seen = set() if seen is None else seen
+    if node is None or id(node) in seen:
+        return
+    seen.add(id(node))
+    if isinstance(node, SequenceNode):
+        for i, item in enumerate(node.value):
+            yield from _duplicate_keys(item, (*loc, i), seen)
+    elif isinstance(node, MappingNode):
+        first_line: dict[str, int] = {}
+        for key, value in node.value:
+            if isinstance(key, ScalarNode) and key.tag != _MERGE_TAG:
+                line = key.start_mark.line + 1
+                if key.value in first_line:
+                    message = f"duplicate key (first at line {first_line[key.value]})"
+                    yield (*loc, key.value), line, message
+                else:
+                    first_line[key.value] = line
+                yield from _duplicate_keys(value, (*loc, key.value), seen)
+            else:
+                yield from _duplicate_keys(value, loc, seen)

@@ -1,0 +1,298 @@
+"""Reproduce the paper's section 6: every scenario x method x seed, then results.csv and figures.
+
+:func:`reproduce` loads a scenario file and hands it to :func:`reproduce_scenarios`, which runs
+:func:`arp_agent.runner.run_method` for each combination, times the whole batch, writes
+``results.csv`` (one row per run, the reported episode's numbers) and the figures into the
+output folder, and returns a :class:`ReproductionReport` that :mod:`fleet.tables` prints beside
+the paper's Tables 2-5.
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+import sys
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+from arp_agent.config import AgentConfig, TrainingConfig
+from arp_agent.records import RunResult
+from arp_agent.runner import METHODS, run_method
+from arp_agent.world import World
+
+CSV_COLUMNS: tuple[str, ...] = (
+    "scenario",
+    "method",
+    "seed",
+    "epochs",
+    "final_bl",
+    "steps",
+    "a1",
+    "a2",
+    "converged",
+    "outcome",
+    "total_reward",
+    "charges",
+    "bumps",
+    "episodes",
+    "run_reward",
+    "table_bytes",
+)
+"""Columns of ``results.csv``; the episode columns describe the reported (5th successful)
+episode, ``episodes`` and ``run_reward`` the whole run."""
+
+_PAPER_NAME = re.compile(r"paper-0*(\d+)$")
+
+
+class ScenarioLike(Protocol):
+    """What the reproduction needs of a scenario (``fleet.scenario.Scenario`` has it)."""
+
+    @property
+    def name(self) -> str:
+        """Unique name within its file."""
+        ...
+
+    @property
+    def agent(self) -> AgentConfig:
+        """The robot's parameters."""
+        ...
+
+    @property
+    def training(self) -> TrainingConfig:
+        """When episodes and training runs end."""
+        ...
+
+    def to_world(self) -> World:
+        """The single-robot world of the scenario."""
+        ...
+
+
+@dataclass(frozen=True)
+class ScenarioRuns:
+    """One scenario and every run made on it."""
+
+    name: str
+    number: int | None
+    """The paper's scenario number (1-15) when the file is the paper's, else ``None``."""
+    world: World
+    agent: AgentConfig
+    training: TrainingConfig
+    runs: dict[str, list[RunResult]]
+    """Method -> one result per seed, in seed order."""
+
+    @property
+    def label(self) -> str:
+        """How tables and figures name the scenario: the paper's number, else its name."""
+        return str(self.number) if self.number is not None else self.name
+
+
+@dataclass(frozen=True)
+class ResultRow:
+    """One line of ``results.csv``: one method on one scenario with one seed."""
+
+    scenario: str
+    method: str
+    seed: int
+    epochs: int | None
+    """Episodes to the wanted successes; ``None`` for methods that do not learn."""
+    final_bl: float
+    steps: int
+    a1: int
+    a2: int
+    converged: bool
+    outcome: str
+    total_reward: float
+    charges: int
+    bumps: int
+    episodes: int
+    """Episodes run, for every method (``random`` also runs until five successes)."""
+    run_reward: float
+    """Reward summed over every episode of the run (the paper's Fig. 6)."""
+    table_bytes: int
+
+    @classmethod
+    def from_run(cls, scenario: str, run: RunResult) -> ResultRow:
+        """The row of ``run``, its episode columns taken from the reported episode."""
+        shown = run.reported
+        return cls(
+            scenario=scenario,
+            method=run.method,
+            seed=run.seed,
+            epochs=run.epochs if run.learns else None,
+            final_bl=shown.final_bl,
+            steps=shown.steps,
+            a1=shown.a1,
+            a2=shown.a2,
+            converged=run.converged,
+            outcome=shown.outcome,
+            total_reward=shown.total_reward,
+            charges=shown.charges,
+            bumps=shown.bumps,
+            episodes=len(run.episodes),
+            run_reward=sum(e.total_reward for e in run.episodes),
+            table_bytes=run.table_bytes,
+        )
+
+    def as_csv(self) -> dict[str, str | int | float]:
+        """The row as CSV fields: empty epochs for non-learners, floats rounded against noise."""
+        return {
+            "scenario": self.scenario,
+            "method": self.method,
+            "seed": self.seed,
+            "epochs": "" if self.epochs is None else self.epochs,
+            "final_bl": round(self.final_bl, 4),
+            "steps": self.steps,
+            "a1": self.a1,
+            "a2": self.a2,
+            "converged": self.converged,
+            "outcome": self.outcome,
+            "total_reward": round(self.total_reward, 4),
+            "charges": self.charges,
+            "bumps": self.bumps,
+            "episodes": self.episodes,
+            "run_reward": round(self.run_reward, 4),
+            "table_bytes": self.table_bytes,
+        }
+
+
+@dataclass
+class ReproductionReport:
+    """Everything a reproduction produced, for the tables and for callers."""
+
+    source: str
+    """The scenario file, as given."""
+    methods: tuple[str, ...]
+    seeds: int
+    scenarios: list[ScenarioRuns]
+    rows: list[ResultRow]
+    seconds: float
+    """Wall time of all the runs (not of writing files), by ``time.perf_counter``."""
+    paper: bool
+    """Whether the file is the paper's: its k-th scenario is the paper's scenario k."""
+    csv_path: Path
+    figures: list[Path] = field(default_factory=list)
+
+
+def paper_numbers(names: Sequence[str]) -> list[int] | None:
+    """The paper's scenario numbers if ``names`` are paper-01 .. paper-15 in order, else None.
+
+    The paper's scenario k is the k-th scenario of the file; checking the names as well keeps
+    a different file of 15 scenarios from being printed beside the paper's numbers.
+    """
+    numbers = list(range(1, len(names) + 1))
+    if len(names) != 15:
+        return None
+    for k, name in zip(numbers, names, strict=True):
+        match = _PAPER_NAME.match(name)
+        if match is None or int(match.group(1)) != k:
+            return None
+    return numbers
+
+
+def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
+    """Validate the seed count and method names; return the methods as a tuple."""
+    if seeds < 1:
+        raise ValueError(f'"seeds" must be >= 1, got {seeds}.')
+    chosen = tuple(methods)
+    if not chosen:
+        raise ValueError('"methods" must name at least one method.')
+    unknown = [m for m in chosen if m not in METHODS]
+    if unknown:
+        raise ValueError(f"unknown method(s) {unknown}; choose from {list(METHODS)}.")
+    return chosen
+
+
+def _run_scenario(
+    scenario: ScenarioLike, number: int | None, methods: Sequence[str], seeds: int
+) -> ScenarioRuns:
+    world = scenario.to_world()
+    runs = {
+        method: [
+            run_method(world, method, seed, scenario.agent, scenario.training)
+            for seed in range(seeds)
+        ]
+        for method in methods
+    }
+    return ScenarioRuns(scenario.name, number, world, scenario.agent, scenario.training, runs)
+
+
+def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
+    """Write ``rows`` to ``path`` with :data:`CSV_COLUMNS`; return the path."""
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=CSV_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(row.as_csv() for row in rows)
+    return path
+
+
+def reproduce_scenarios(
+    scenarios: Sequence[ScenarioLike],
+    out_dir: Path | str = "out",
+    seeds: int = 1,
+    methods: Iterable[str] = METHODS,
+    *,
+    source: str = "<memory>",
+    figures: bool = True,
+    progress: bool = False,
+) -> ReproductionReport:
+    """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
+
+    ``progress`` prints one line per finished scenario to stderr (stdout stays the tables').
+    """
+    chosen = check_request(seeds, methods)
+    numbers = paper_numbers([s.name for s in scenarios])
+    done: list[ScenarioRuns] = []
+    start = time.perf_counter()
+    for k, scenario in enumerate(scenarios):
+        done.append(_run_scenario(scenario, numbers[k] if numbers else None, chosen, seeds))
+        if progress:
+            print(f"  {scenario.name}: done ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
+    seconds = time.perf_counter() - start
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [
+        ResultRow.from_run(s.name, run) for s in done for method in chosen for run in s.runs[method]
+    ]
+    report = ReproductionReport(
+        source=source,
+        methods=chosen,
+        seeds=seeds,
+        scenarios=done,
+        rows=rows,
+        seconds=seconds,
+        paper=numbers is not None,
+        csv_path=write_results_csv(rows, out / "results.csv"),
+    )
+    if figures and done:
+        # Imported here so that runs without figures never load matplotlib.
+        from fleet.figures import write_figures
+
+        report.figures = write_figures(done, out)
+    return report
+
+
+def reproduce(
+    path: Path | str,
+    out_dir: Path | str = "out",
+    seeds: int = 1,
+    methods: Iterable[str] = METHODS,
+    *,
+    figures: bool = True,
+    progress: bool = False,
+) -> ReproductionReport:
+    """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`).
+
+    Raises ``fleet.loader.ScenarioError`` when the file has problems.
+    """
+    # Imported here: reproduce_scenarios needs only the agent, so in-memory scenarios
+    # (tests, notebooks) run without the YAML schema stack.
+    from fleet.loader import load_scenarios
+
+    scenarios = load_scenarios(Path(path))
+    return reproduce_scenarios(
+        scenarios, out_dir, seeds, methods, source=str(path), figures=figures, progress=progress
+    )

@@ -1,0 +1,325 @@
+"""The typed scenario schema: the one place where a scenario file becomes checked Python objects.
+
+A scenario is a static world (a square grid and its obstacles), the robots' tasks (start and
+destination), the charging stations, and the single-robot :class:`~arp_agent.config.AgentConfig`
+and :class:`~arp_agent.config.TrainingConfig`, embedded unchanged. Pydantic checks each field;
+the checks that span fields (on the grid, off the obstacles, reachable) are collected as
+:class:`Problem` records that name the field they are about, so :mod:`fleet.loader` can point
+at the YAML line of every one of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any, Self
+
+import networkx as nx
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, model_validator
+from pydantic_core import PydanticCustomError
+
+from arp_agent.config import AgentConfig, TrainingConfig
+from arp_agent.world import Cell, World
+
+Loc = tuple[str | int, ...]
+"""A field path as pydantic writes it: names of fields, indices of list items."""
+
+GridCell = tuple[StrictInt, StrictInt]
+"""A cell ``[x, y]`` as written in a file; strict, so ``true`` or ``"3"`` is not a coordinate."""
+
+MAX_SIZE = 256
+"""Largest grid side accepted: the reachability check builds a networkx graph of every cell,
+and a typo such as ``size: 100000`` should fail at once rather than exhaust memory."""
+
+FREE = "."
+"""An ASCII-map cell a robot can enter."""
+OBSTACLE = "#"
+"""An ASCII-map cell no robot can enter."""
+
+PROBLEMS_ERROR_TYPE = "scenario_problems"
+"""The pydantic error type that carries a tuple of :class:`Problem` in ``ctx["problems"]``."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One cross-field problem, located relative to the model that found it."""
+
+    loc: Loc
+    """The field it is about, relative to the validated model (``()`` = the model itself)."""
+    message: str
+    """What is wrong, in one line."""
+
+
+def format_loc(loc: Loc) -> str:
+    """Write a field path the way a reader of the file sees it: ``scenarios[2].grid.size``."""
+    parts: list[str] = []
+    for step in loc:
+        if isinstance(step, int):
+            parts.append(f"[{step}]")
+        else:
+            parts.append(f".{step}" if parts else str(step))
+    return "".join(parts)
+
+
+def _raise_problems(problems: list[Problem]) -> None:
+    """Raise all ``problems`` at once as one pydantic error that still holds each field path.
+
+    Pydantic keeps one error per validator; packing the list into ``ctx`` lets the loader
+    report every problem on its own line, while a plain ``ValidationError`` still reads well.
+    """
+    if not problems:
+        return
+    summary = "; ".join(
+        f"{format_loc(p.loc)}: {p.message}" if p.loc else p.message for p in problems
+    )
+    raise PydanticCustomError(
+        PROBLEMS_ERROR_TYPE, "{summary}", {"summary": summary, "problems": tuple(problems)}
+    )
+
+
+def _outside(cell: Cell, size: int) -> str | None:
+    """The complaint about ``cell`` if it is off a ``size`` x ``size`` grid, else ``None``."""
+    x, y = cell
+    if 0 <= x < size and 0 <= y < size:
+        return None
+    return f"{cell} is outside the {size}x{size} grid"
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class _Extensible(_Frozen):
+    """A model that ignores keys starting with ``x-``: room for YAML anchors (``x-paper:``)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _drop_extension_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            return {k: v for k, v in data.items() if not _is_extension(k)}
+        return data
+
+
+def _is_extension(key: object) -> bool:
+    return isinstance(key, str) and key.startswith("x-")
+
+
+class GridSpec(_Frozen):
+    """A square grid and its static obstacles, given as coordinates or as an ASCII map."""
+
+    size: StrictInt = Field(gt=0, le=MAX_SIZE)
+    """Side of the square grid, in cells."""
+    obstacles: tuple[GridCell, ...] | None = None
+    """Obstacle cells ``[x, y]``; give this or :attr:`ascii`, not both."""
+    ascii: StrictStr | None = None
+    """A map of ``size`` lines of ``size`` characters, ``.`` free and ``#`` obstacle; line 1 is
+    y = 0 and the column is x. Blank lines and surrounding spaces are ignored."""
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        _raise_problems(list(self._problems()))
+        return self
+
+    def _problems(self) -> Iterator[Problem]:
+        if self.obstacles is not None and self.ascii is not None:
+            yield Problem(("ascii",), "give either 'obstacles' or 'ascii', not both")
+        elif self.obstacles is None and self.ascii is None:
+            yield Problem((), "give the obstacles, as 'obstacles: [[x, y], ...]' or as 'ascii:'")
+        elif self.ascii is not None:
+            yield from self._ascii_problems(self.ascii)
+        else:
+            yield from self._obstacle_problems(self.obstacles or ())
+
+    def _ascii_problems(self, text: str) -> Iterator[Problem]:
+        rows = _ascii_rows(text)
+        if len(rows) != self.size:
+            yield Problem(("ascii",), f"the map has {len(rows)} rows, expected {self.size}")
+        for y, row in enumerate(rows):
+            if len(row) != self.size:
+                yield Problem(
+                    ("ascii",), f"row {y} has {len(row)} columns, expected {self.size}"
+                )
+            bad = sorted({ch for ch in row if ch not in (FREE, OBSTACLE)})
+            if bad:
+                yield Problem(
+                    ("ascii",),
+                    f"row {y} has {', '.join(repr(ch) for ch in bad)}: "
+                    f"use {FREE!r} for free and {OBSTACLE!r} for obstacle",
+                )
+
+    def _obstacle_problems(self, obstacles: tuple[Cell, ...]) -> Iterator[Problem]:
+        first_at: dict[Cell, int] = {}
+        for i, cell in enumerate(obstacles):
+            outside = _outside(cell, self.size)
+            if outside:
+                yield Problem(("obstacles", i), outside)
+            elif cell in first_at:
+                yield Problem(
+                    ("obstacles", i), f"{cell} is listed twice (also obstacles[{first_at[cell]}])"
+                )
+            else:
+                first_at[cell] = i
+
+    def cells(self) -> frozenset[Cell]:
+        """The obstacle cells, from whichever form the file used."""
+        if self.obstacles is not None:
+            return frozenset(self.obstacles)
+        rows = _ascii_rows(self.ascii or "")
+        return frozenset(
+            (x, y) for y, row in enumerate(rows) for x, ch in enumerate(row) if ch == OBSTACLE
+        )
+
+    def free_graph(self) -> nx.Graph:
+        """The 4-connected graph of the free cells, nodes ``(x, y)``."""
+        graph = nx.grid_2d_graph(self.size, self.size)
+        graph.remove_nodes_from(self.cells())
+        return graph
+
+
+def _ascii_rows(text: str) -> list[str]:
+    """The non-blank lines of an ASCII map, stripped: YAML block scalars add a final newline."""
+    return [line.strip() for line in text.splitlines() if line.strip()]
+
+
+class RobotSpec(_Frozen):
+    """One robot's task: where it starts and where it must go."""
+
+    start: GridCell
+    """Where the robot starts every episode, with a full battery."""
+    destination: GridCell
+    """D, the goal of its task."""
+
+
+class StationSpec(_Frozen):
+    """A battery charging station (BCS)."""
+
+    position: GridCell
+    """The station's cell."""
+    chargers: StrictInt = Field(1, ge=1)
+    """How many robots can charge there at once."""
+
+
+class Scenario(_Extensible):
+    """One scenario: a world, its robots and stations, and how the agents learn in it."""
+
+    name: StrictStr = Field(min_length=1)
+    """Identifier used in results and on the command line (``paper-01``)."""
+    description: StrictStr | None = None
+    """Free text for people."""
+    grid: GridSpec
+    """The grid and its obstacles."""
+    robots: tuple[RobotSpec, ...] = Field(min_length=1)
+    """The robots; the single-robot runner needs exactly one."""
+    stations: tuple[StationSpec, ...] = Field(min_length=1)
+    """The charging stations; the single-robot runner needs exactly one."""
+    agent: AgentConfig = Field(default_factory=AgentConfig)
+    """Parameters of every robot's agent (the defaults of ``DESIGN.md`` section 1)."""
+    training: TrainingConfig = Field(default_factory=TrainingConfig)
+    """Episode and training-run limits."""
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        _raise_problems(list(self._problems()))
+        return self
+
+    def _problems(self) -> Iterator[Problem]:
+        placed = list(self._placement_problems())
+        yield from placed
+        bad_locs = {p.loc for p in placed}
+        yield from self._reachability_problems(bad_locs)
+
+    def _positions(self) -> Iterator[tuple[Loc, Cell]]:
+        for i, robot in enumerate(self.robots):
+            yield ("robots", i, "start"), robot.start
+            yield ("robots", i, "destination"), robot.destination
+        for k, station in enumerate(self.stations):
+            yield ("stations", k, "position"), station.position
+
+    def _placement_problems(self) -> Iterator[Problem]:
+        """Every position on the grid, off the obstacles; starts and stations distinct."""
+        blocked = self.grid.cells()
+        for loc, cell in self._positions():
+            outside = _outside(cell, self.grid.size)
+            if outside:
+                yield Problem(loc, outside)
+            elif cell in blocked:
+                yield Problem(loc, f"{cell} is on an obstacle")
+        yield from _duplicates("robots", "start", [r.start for r in self.robots])
+        yield from _duplicates("stations", "position", [s.position for s in self.stations])
+
+    def _reachability_problems(self, bad_locs: set[Loc]) -> Iterator[Problem]:
+        """Each robot reaches its destination and every station on the true map.
+
+        Positions already reported (off the grid, on an obstacle) are skipped: one problem
+        per mistake.
+        """
+        graph = self.grid.free_graph()
+        for i, robot in enumerate(self.robots):
+            if ("robots", i, "start") in bad_locs:
+                continue
+            reachable = nx.node_connected_component(graph, robot.start)
+            whose = f"start {robot.start}" + (f" of robots[{i}]" if len(self.robots) > 1 else "")
+            if ("robots", i, "destination") not in bad_locs and robot.destination not in reachable:
+                yield Problem(
+                    ("robots", i, "destination"),
+                    f"destination {robot.destination} is not reachable from {whose}",
+                )
+            for k, station in enumerate(self.stations):
+                loc = ("stations", k, "position")
+                if loc not in bad_locs and station.position not in reachable:
+                    yield Problem(loc, f"station {station.position} is not reachable from {whose}")
+
+    def obstacle_cells(self) -> frozenset[Cell]:
+        """The obstacle cells of the true map."""
+        return self.grid.cells()
+
+    def to_world(self) -> World:
+        """The single-robot :class:`~arp_agent.world.World` of this scenario.
+
+        Raises:
+            ValueError: unless the scenario has exactly one robot and one station.
+        """
+        if len(self.robots) != 1 or len(self.stations) != 1:
+            raise ValueError(
+                f"scenario {self.name!r} has {len(self.robots)} robots and "
+                f"{len(self.stations)} stations: the single-robot runner needs exactly one of each"
+            )
+        robot = self.robots[0]
+        return World.build(
+            size=self.grid.size,
+            obstacles=self.obstacle_cells(),
+            start=robot.start,
+            destination=robot.destination,
+            station=self.stations[0].position,
+        )
+
+
+def _duplicates(items: str, field: str, cells: list[Cell]) -> Iterator[Problem]:
+    """A problem for every repeat of a cell in ``cells`` (``items[j].field``)."""
+    first_at: dict[Cell, int] = {}
+    for j, cell in enumerate(cells):
+        if cell in first_at:
+            yield Problem(
+                (items, j, field), f"{cell} is also the {field} of {items}[{first_at[cell]}]"
+            )
+        else:
+            first_at[cell] = j
+
+
+class ScenarioSuite(_Extensible):
+    """A file of several scenarios: ``scenarios: [...]``, names distinct."""
+
+    scenarios: tuple[Scenario, ...] = Field(min_length=1)
+    """The scenarios, in file order."""
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        first_at: dict[str, int] = {}
+        problems = []
+        for i, scenario in enumerate(self.scenarios):
+            first = first_at.setdefault(scenario.name, i)
+            if first != i:
+                message = f"{scenario.name!r} is also the name of scenarios[{first}]"
+                problems.append(Problem(("scenarios", i, "name"), message))
+        _raise_problems(problems)
+        return self

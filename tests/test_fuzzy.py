@@ -1,0 +1,75 @@
+"""Fig. 2 memberships, Table 1's rule order, rule strengths, and the reward of eq 12."""
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from arp_agent.config import FuzzyConfig
+from arp_agent.fuzzy import FuzzyRuleBase, rule_labels, trapezoid
+from arp_agent.reward import paper_reward
+
+RULES = FuzzyRuleBase(FuzzyConfig())
+level = st.floats(min_value=0.0, max_value=100.0, allow_nan=False)
+
+
+@pytest.mark.parametrize(
+    ("x", "points", "expected"),
+    [
+        (25.0, (15, 35, 55, 75), 0.5),  # halfway up the rising edge
+        (65.0, (15, 35, 55, 75), 0.5),  # halfway down
+        (40.0, (15, 35, 55, 75), 1.0),  # on the plateau
+        (10.0, (15, 35, 55, 75), 0.0),  # below a
+        (0.0, (0, 0, 15, 35), 1.0),  # left shoulder includes 0
+        (100.0, (55, 75, 100, 100), 1.0),  # right shoulder includes 100
+        (74.457, (55, 75, 100, 100), 0.97285),  # (74.457 - 55) / 20
+    ],
+)
+def test_trapezoid_by_hand(x, points, expected):
+    assert trapezoid(x, points) == pytest.approx(expected)
+
+
+def test_rules_follow_table_1():
+    labels = rule_labels()
+    assert len(labels) == 27
+    assert labels[0] == ("VLB", "C", "C")  # rule 1
+    assert labels[5] == ("VLB", "N", "F")  # rule 6
+    assert labels[15] == ("LB", "F", "C")  # rule 16
+    assert labels[26] == ("FB", "F", "F")  # rule 27
+
+
+def test_strength_is_the_product_of_memberships():
+    # BL 74.457: LB 0.02715, FB 0.97285. DRD 25: C 0.5, N 0.5. DRC 100: F 1.
+    strengths = RULES.strengths(74.457, 25.0, 100.0)
+    by_label = dict(zip(rule_labels(), strengths, strict=True))
+    assert by_label[("FB", "C", "F")] == pytest.approx(0.97285 * 0.5)
+    assert by_label[("FB", "N", "F")] == pytest.approx(0.97285 * 0.5)
+    assert by_label[("LB", "C", "F")] == pytest.approx(0.02715 * 0.5)
+    assert by_label[("LB", "N", "F")] == pytest.approx(0.02715 * 0.5)
+    assert sum(s > 0 for s in strengths) == 4
+
+
+@given(level, level, level)
+def test_default_sets_partition_unity_so_strengths_sum_to_one(bl, drd, drc):
+    # Adjacent default sets cross at 0.5 and sum to 1, so every input fires some rule.
+    assert RULES.strengths(bl, drd, drc).sum() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("bl", "drd", "drc", "expected"),
+    [
+        (80.0, 10.0, 100.0, 1.0),  # DRD strongest C: +1, whatever else
+        (5.0, 10.0, 100.0, 1.0),  # +1 comes first even on a very low battery
+        (80.0, 50.0, 20.0, 0.1),  # near the station
+        (5.0, 50.0, 90.0, -1.0),  # far from the station, very low battery
+        (40.0, 50.0, 90.0, 0.0),  # far from the station, low (not very low) battery
+        (80.0, 50.0, 50.0, 0.0),  # nothing special
+        (80.0, 25.0, 100.0, 1.0),  # C and N tie at 0.5: ties go to C
+    ],
+)
+def test_reward_eq_12(bl, drd, drc, expected):
+    assert paper_reward(RULES, bl, drd, drc) == expected
+
+
+def test_breakpoints_are_validated():
+    with pytest.raises(ValueError, match="breakpoints"):
+        FuzzyConfig(battery={"VLB": (0, 0, 15, 35), "LB": (40, 35, 55, 75), "FB": (55, 75, 100, 100)})
