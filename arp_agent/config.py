@@ -21,7 +21,9 @@ class _Frozen(BaseModel):
 def _check_trapezoid(name: str, points: Trapezoid) -> Trapezoid:
     a, b, c, d = points
     if not (0.0 <= a <= b <= c <= d <= 100.0):
-        raise ValueError(f"{name} breakpoints {list(points)} must satisfy 0 <= a <= b <= c <= d <= 100")
+        raise ValueError(
+            f"{name} breakpoints {list(points)} must satisfy 0 <= a <= b <= c <= d <= 100"
+        )
     return points
 
 
@@ -93,6 +95,13 @@ class BatteryConfig(_Frozen):
     """Charge lost per move, in %."""
 
 
+class RewardConfig(_Frozen):
+    """Eq 12, plus what the paper leaves out: a signal when the battery runs out."""
+
+    depleted: float = Field(0.0, le=0.0)
+    """Added to eq 12's reward on the step the battery runs out; 0 (none) in the paper."""
+
+
 class PolicyConfig(_Frozen):
     """Parameters of the rule-based baselines."""
 
@@ -111,6 +120,7 @@ class AgentConfig(_Frozen):
     learning: LearningConfig = Field(default_factory=LearningConfig)
     apf: ApfConfig = Field(default_factory=ApfConfig)
     battery: BatteryConfig = Field(default_factory=BatteryConfig)
+    reward: RewardConfig = Field(default_factory=RewardConfig)
     policy: PolicyConfig = Field(default_factory=PolicyConfig)
     sensing: Literal["bump", "full"] = "bump"
     """``bump``: obstacles are learnt by bumping into them (Algorithm 1); ``full``: known."""

@@ -42,10 +42,14 @@ class FiringRules:
     At most 8 of the 27 rules fire at once (two sets per input), so learners work on these.
     """
 
-    index: tuple[int, ...]
-    """Rule numbers, ascending."""
-    weight: tuple[float, ...]
-    """alpha_i / sum_j alpha_j for each rule in ``index``."""
+    index: np.ndarray
+    """Rule numbers, ascending (read-only integer array)."""
+    weight: np.ndarray
+    """alpha_i / sum_j alpha_j for each rule in ``index`` (read-only)."""
+    rules: tuple[int, ...]
+    """``index`` as Python ints and ``weight`` as Python floats, for loops over the few
+    firing rules."""
+    weights: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -105,12 +109,14 @@ class FuzzyRuleBase:
         found = self._firing.get(key)
         if found is None:
             strengths = self.strengths(bl, drd, drc)
-            index = tuple(int(i) for i in np.flatnonzero(strengths))
-            if not index:
-                raise ValueError(f"no rule fires for BL={bl}, DRD={drd}, DRC={drc}: the fuzzy "
-                                 "sets leave a gap")
-            total = float(strengths.sum())
-            found = FiringRules(index, tuple(float(strengths[i]) / total for i in index))
+            index = np.flatnonzero(strengths)
+            if index.size == 0:
+                raise ValueError(
+                    f"no rule fires for BL={bl}, DRD={drd}, DRC={drc}: the fuzzy sets leave a gap"
+                )
+            weight = strengths[index] / strengths.sum()
+            index.flags.writeable = weight.flags.writeable = False
+            found = FiringRules(index, weight, tuple(index.tolist()), tuple(weight.tolist()))
             _remember(self._firing, key, found, self.CACHE_SIZE)
         return found
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from arp_agent.battery import make_battery
 from arp_agent.config import AgentConfig
@@ -42,8 +42,7 @@ class RouteLengths:
     """From D on to the station: the reserve a robot wants left after its task."""
 
 
-@dataclass(frozen=True)
-class Percept:
+class Percept(NamedTuple):
     """What a decision policy sees before it acts: the paper's three inputs, and for the
     rule-based baselines that ask for them, route lengths."""
 
@@ -59,8 +58,7 @@ class Percept:
     """Filled only when asked for (``percept(routes=True)``): planning them costs time."""
 
 
-@dataclass(frozen=True)
-class StepResult:
+class StepResult(NamedTuple):
     """What one decision did."""
 
     kind: StepKind
@@ -92,10 +90,11 @@ class Navigator:
         """IDD of eq 10."""
         self.initial_to_station = math.dist(world.start, world.station)
         """IDC of eq 11."""
+        self._ratios: dict[Cell, tuple[float, float]] = {}
         self.reset()
 
     def reset(self) -> None:
-        """Back to the start with a full battery, knowing no obstacle (or all, with full sensing)."""
+        """Back to the start, full, knowing no obstacle (or all of them, with full sensing)."""
         self.position: Cell = self.world.start
         self.battery.reset()
         full = self.config.sensing == "full"
@@ -104,27 +103,30 @@ class Navigator:
 
     # --- what the robot senses -------------------------------------------------------------
 
-    @property
-    def drd(self) -> float:
-        """Eq 10 at the current position."""
-        here = math.dist(self.position, self.world.destination)
-        return distance_ratio(here, self.initial_to_destination)
-
-    @property
-    def drc(self) -> float:
-        """Eq 11 at the current position."""
-        return distance_ratio(math.dist(self.position, self.world.station), self.initial_to_station)
+    def ratios(self) -> tuple[float, float]:
+        """(DRD, DRC) of eq 10-11 at the current position."""
+        found = self._ratios.get(self.position)
+        if found is None:
+            to_d = math.dist(self.position, self.world.destination)
+            to_s = math.dist(self.position, self.world.station)
+            found = (
+                distance_ratio(to_d, self.initial_to_destination),
+                distance_ratio(to_s, self.initial_to_station),
+            )
+            self._ratios[self.position] = found
+        return found
 
     def inputs(self) -> tuple[float, float, float]:
         """(BL, DRD, DRC): the three inputs of the paper's decision module."""
-        return self.battery.level, self.drd, self.drc
+        return (self.battery.level, *self.ratios())
 
     def percept(self, routes: bool = False) -> Percept:
         """Everything a policy may use for the next decision (route lengths if ``routes``)."""
+        drd, drc = self.ratios()
         return Percept(
             bl=self.battery.level,
-            drd=self.drd,
-            drc=self.drc,
+            drd=drd,
+            drc=drc,
             at_station=self.position == self.world.station,
             drain_per_step=self.config.battery.drain_per_step,
             routes=self.route_lengths() if routes else None,

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from arp_agent.config import RewardConfig
 from arp_agent.fuzzy import FuzzyRuleBase
+from arp_agent.navigation import Percept, StepResult
 
 
 def paper_reward(rules: FuzzyRuleBase, bl: float, drd: float, drc: float) -> float:
@@ -19,3 +21,11 @@ def paper_reward(rules: FuzzyRuleBase, bl: float, drd: float, drc: float) -> flo
     if station == "F" and battery == "VLB":
         return -1.0
     return 0.0
+
+
+def step_reward(
+    rules: FuzzyRuleBase, config: RewardConfig, after: Percept, result: StepResult
+) -> float:
+    """The reward of one step: eq 12 on the state after it, plus the depletion penalty."""
+    reward = paper_reward(rules, after.bl, after.drd, after.drc)
+    return reward + config.depleted if result.depleted else reward

@@ -10,7 +10,7 @@ from arp_agent.navigation import Navigator
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import METHODS, agent_for, make_policy
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
-from arp_agent.reward import paper_reward
+from arp_agent.reward import step_reward
 from arp_agent.world import World
 
 __all__ = ["METHODS", "robot_generators", "run_episode", "run_method"]
@@ -41,7 +41,7 @@ def run_episode(
         action = policy.act(percept)
         result = navigator.step(action)
         percept = navigator.percept(policy.needs_routes)
-        reward = paper_reward(rules, percept.bl, percept.drd, percept.drc)
+        reward = step_reward(rules, navigator.config.reward, percept, result)
         policy.learn(reward, percept, terminal=result.terminated)
         actions.append(action)
         trajectory.append(navigator.position)

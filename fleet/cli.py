@@ -1,8 +1,8 @@
 """The ``fleet`` command line: ``fleet reproduce`` and ``fleet validate``.
 
 Commands import what they need when they run, so ``fleet validate`` never loads the agent's
-runners or matplotlib. A scenario file with problems prints one line per problem on stderr and
-exits with 2, like a bad argument does.
+runners or matplotlib. A scenario file (or a ``--set``) with problems prints one line per
+problem on stderr and exits with 2, like a bad argument does.
 """
 
 from __future__ import annotations
@@ -85,12 +85,27 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated methods (default: all)",
     )
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    _add_set(rep)
     rep.set_defaults(handler=_cmd_reproduce)
 
     val = commands.add_parser("validate", help="check scenario files without running them")
     val.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    _add_set(val)
     val.set_defaults(handler=_cmd_validate)
     return parser
+
+
+def _add_set(parser: argparse.ArgumentParser) -> None:
+    """The repeatable ``--set KEY=VALUE`` option of both subcommands."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=None,
+        metavar="KEY=VALUE",
+        help="set a field of every scenario, VALUE read as YAML; repeatable "
+        "(e.g. --set agent.apf.rho0=1.0 --set training.max_episodes=200)",
+    )
 
 
 def _problems(lines: Sequence[str]) -> int:
@@ -103,16 +118,35 @@ def _missing(path: Path) -> list[str]:
     return [] if path.is_file() else [f"{path}: no such file"]
 
 
+def _overrides(args: argparse.Namespace) -> tuple[str, ...]:
+    """The ``--set`` options given, in order."""
+    return tuple(args.overrides or ())
+
+
+def _bad_overrides(overrides: Sequence[str]) -> list[str]:
+    """The problems of malformed ``--set`` options, checked once rather than per file."""
+    from fleet.loader import ScenarioError, parse_overrides
+
+    try:
+        parse_overrides(overrides)
+    except ScenarioError as err:
+        return err.problems
+    return []
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from fleet.loader import ScenarioError, load_scenarios
 
+    overrides = _overrides(args)
+    if bad := _bad_overrides(overrides):
+        return _problems(bad)
     status = 0
     for path in args.files:
         if missing := _missing(path):
             status = _problems(missing)
             continue
         try:
-            scenarios = load_scenarios(path)
+            scenarios = load_scenarios(path, overrides)
         except ScenarioError as err:
             status = _problems(err.problems)
             continue
@@ -127,13 +161,20 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from fleet.tables import format_report
 
     path = args.file if args.file is not None else default_scenarios()
-    if missing := _missing(path):
-        return _problems(missing)
+    overrides = _overrides(args)
+    if problems := _missing(path) or _bad_overrides(overrides):
+        return _problems(problems)
     methods = args.methods or METHODS
     print(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)", file=sys.stderr)
     try:
         report = reproduce(
-            path, args.out, args.seeds, methods, figures=not args.no_figures, progress=True
+            path,
+            args.out,
+            args.seeds,
+            methods,
+            figures=not args.no_figures,
+            progress=True,
+            overrides=overrides,
         )
     except ScenarioError as err:
         return _problems(err.problems)

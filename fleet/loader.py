@@ -3,13 +3,19 @@
 Whatever is wrong with a file comes back as one :class:`ScenarioError` listing every problem
 found, one line each, ``<file>:<line>: <field path>: <what is wrong>``, the way compilers
 report, so an editor can jump to it. No traceback escapes for bad input.
+
+Overrides (``--set agent.apf.rho0=1.0``) change a field of every scenario of a file without
+editing it. A problem they cause has no line (the value is not in the file) and ends with
+``(from --set KEY=VALUE)``.
 """
 
 from __future__ import annotations
 
+import copy
 import types
 import typing
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,15 +45,61 @@ class ScenarioError(Exception):
         """One line per problem: ``<file>:<line>: <field path>: <what is wrong>``."""
 
 
-def load_scenarios(path: str | Path) -> list[Scenario]:
+@dataclass(frozen=True)
+class Override:
+    """One ``--set KEY=VALUE``: a field path below each scenario and the value to put there."""
+
+    text: str
+    """As written, ``agent.apf.rho0=1.0``; the problems it causes quote it."""
+    path: tuple[str, ...]
+    """The dotted key split at the dots: ``("agent", "apf", "rho0")``."""
+    value: Any
+    """``VALUE`` read by ``yaml.safe_load``, so ``1.0``, ``true``, ``[1, 2]`` and ``fifo`` work."""
+
+
+_Written = dict[Loc, str]
+"""Field paths (relative to one scenario) that overrides wrote, each with the override's text."""
+
+
+def parse_overrides(texts: Sequence[str]) -> list[Override]:
+    """Each ``KEY=VALUE`` of ``texts`` as an :class:`Override`, in order.
+
+    Raises:
+        ScenarioError: one line per malformed override, ``--set <text>: <what is wrong>``.
+    """
+    overrides: list[Override] = []
+    problems: list[str] = []
+    for text in texts:
+        key, equals, raw = text.partition("=")
+        path = tuple(part.strip() for part in key.split("."))
+        if not equals or not all(path):
+            problems.append(f"--set {text}: expected KEY=VALUE")
+            continue
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            reason = getattr(exc, "problem", None) or "cannot parse"
+            problems.append(" ".join(f"--set {text}: VALUE is not valid YAML: {reason}".split()))
+            continue
+        overrides.append(Override(text, path, value))
+    if problems:
+        raise ScenarioError(problems)
+    return overrides
+
+
+def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scenario]:
     """Load the scenarios of a YAML file: one scenario at the top level, or ``scenarios: [...]``.
 
     Top-level keys starting with ``x-`` are ignored, so they can hold YAML anchors shared by
     the scenarios (``x-paper: &paper`` ... ``<<: *paper``).
 
+    Each of ``overrides`` (``dotted.key=value``, see :func:`parse_overrides`) sets that field
+    of every scenario before validation, creating the mappings on its path that are missing.
+
     Raises:
         ScenarioError: listing every problem, one line each, if the file cannot be used.
     """
+    changes = parse_overrides(overrides)
     name = str(path)
     text = _read(path, name)
     data = _parse(text, name)
@@ -55,12 +107,19 @@ def load_scenarios(path: str | Path) -> list[Scenario]:
     root = yaml.compose(text, Loader=yaml.SafeLoader)
     found = [(line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
     model: type[Scenario | ScenarioSuite] = ScenarioSuite if "scenarios" in data else Scenario
+    data, written, unapplied = _with_overrides(data, model is ScenarioSuite, changes)
+    found += [(None, loc, msg) for loc, msg in unapplied]
     scenarios: list[Scenario] = []
     try:
         checked = model.model_validate(data)
         scenarios = list(checked.scenarios) if isinstance(checked, ScenarioSuite) else [checked]
     except ValidationError as exc:
-        found += [(_line_of(root, loc), loc, msg) for loc, msg in _problems(exc, model)]
+        for loc, msg in _problems(exc, model):
+            source = _override_of(loc, model is ScenarioSuite, written)
+            if source is None:
+                found.append((_line_of(root, loc), loc, msg))
+            else:
+                found.append((None, loc, f"{msg} (from --set {source})"))
     except RecursionError:
         # A YAML alias that contains itself (&a [*a]) makes a cyclic structure.
         found.append((None, (), "the document refers to itself (a cyclic alias)"))
@@ -125,8 +184,83 @@ def _yaml_problem(exc: yaml.MarkedYAMLError, name: str) -> str:
 
 def _kind(value: object) -> str:
     """A YAML reader's name for the type of ``value``."""
-    names = {list: "a list", str: "a string", int: "a number", float: "a number", bool: "a bool"}
+    names = {
+        list: "a list",
+        str: "a string",
+        int: "a number",
+        float: "a number",
+        bool: "a bool",
+        type(None): "null",
+    }
     return names.get(type(value), type(value).__name__)
+
+
+# --- overrides -------------------------------------------------------------------------------
+
+
+def _with_overrides(
+    data: dict[Any, Any], suite: bool, overrides: Sequence[Override]
+) -> tuple[dict[Any, Any], list[_Written], list[tuple[Loc, str]]]:
+    """``data`` with ``overrides`` applied to each scenario mapping, and what they did.
+
+    Returns the new data, per scenario what the overrides wrote (to name them in problems),
+    and ``(field path, message)`` for each override that could not be applied. Every scenario
+    is a deep copy: merge keys and aliases share dicts between scenarios, which must not see
+    each other's changes. ``data`` itself is left as it was.
+    """
+    items = data.get("scenarios") if suite else [data]
+    if not overrides or not isinstance(items, list):
+        return data, [], []  # a suite that is not a list: validation reports it
+    copies = [copy.deepcopy(item) for item in items]
+    written: list[_Written] = [{} for _ in copies]
+    problems: list[tuple[Loc, str]] = []
+    for i, (scenario, table) in enumerate(zip(copies, written, strict=True)):
+        if not isinstance(scenario, dict):
+            continue  # validation reports it
+        prefix: Loc = ("scenarios", i) if suite else ()
+        for override in overrides:
+            problem = _apply(scenario, override, table)
+            if problem is not None:
+                loc, message = problem
+                problems.append(((*prefix, *loc), f"{message} (from --set {override.text})"))
+    return ({**data, "scenarios": copies} if suite else copies[0]), written, problems
+
+
+def _apply(
+    scenario: dict[Any, Any], override: Override, written: _Written
+) -> tuple[Loc, str] | None:
+    """Set ``override`` in ``scenario`` and note what it wrote; or the problem, if it cannot."""
+    node = scenario
+    for depth, key in enumerate(override.path[:-1], start=1):
+        if key not in node:
+            node[key] = {}
+            written[override.path[:depth]] = override.text
+        elif not isinstance(node[key], dict):
+            rest = ".".join(override.path[depth:])
+            return override.path[:depth], f"cannot set {rest!r} in {_kind(node[key])}"
+        node = node[key]
+    # Whatever earlier overrides wrote below this field is replaced now.
+    for loc in [loc for loc in written if loc[: len(override.path)] == override.path]:
+        del written[loc]
+    node[override.path[-1]] = copy.deepcopy(override.value)  # no value shared by two scenarios
+    written[override.path] = override.text
+    return None
+
+
+def _override_of(loc: Loc, suite: bool, written: list[_Written]) -> str | None:
+    """The override that wrote the field at ``loc`` (or a field above it), else ``None``."""
+    if suite:
+        if len(loc) < 2 or not isinstance(loc[1], int) or not 0 <= loc[1] < len(written):
+            return None
+        table, loc = written[loc[1]], loc[2:]
+    elif written:
+        table = written[0]
+    else:
+        return None
+    for end in range(len(loc), 0, -1):  # the deepest write wins: it came last
+        if loc[:end] in table:
+            return table[loc[:end]]
+    return None
 
 
 # --- pydantic errors to problems -------------------------------------------------------------

@@ -283,16 +283,20 @@ def reproduce(
     *,
     figures: bool = True,
     progress: bool = False,
+    overrides: Sequence[str] = (),
 ) -> ReproductionReport:
     """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`).
 
-    Raises ``fleet.loader.ScenarioError`` when the file has problems.
+    ``overrides`` (``agent.apf.rho0=1.0``, as ``fleet reproduce --set``) change every scenario
+    of the file, see :func:`fleet.loader.load_scenarios`.
+
+    Raises ``fleet.loader.ScenarioError`` when the file or an override has problems.
     """
     # Imported here: reproduce_scenarios needs only the agent, so in-memory scenarios
     # (tests, notebooks) run without the YAML schema stack.
     from fleet.loader import load_scenarios
 
-    scenarios = load_scenarios(Path(path))
+    scenarios = load_scenarios(Path(path), overrides)
     return reproduce_scenarios(
         scenarios, out_dir, seeds, methods, source=str(path), figures=figures, progress=progress
     )

@@ -15,8 +15,8 @@ scenarios:
   # ....................
   # .#...#.........#....
   # ...#.#..........#...
+  # ............C.......
   # ....................
-  # ..........C.........
   # .............#..#...
   # ....#..............#
   # ....#..........#....
@@ -28,7 +28,7 @@ scenarios:
   # ........##.#..#.....
   # .................#.D
   # shortest paths: S->D 38 steps = 114 % (> 100),
-  # S->C 19 = 57 %, C->D 19 = 57 % (each <= 75)
+  # S->C 20 = 60 %, C->D 18 = 54 % (each <= 75)
   - name: long-20x20
     grid:
       size: 20
@@ -40,10 +40,14 @@ scenarios:
     robots:
       - {start: [0, 0], destination: [19, 19]}
     stations:
-      - {position: [10, 9], chargers: 1}
+      - {position: [12, 8], chargers: 1}
     agent:
       battery:
         drain_per_step: 3.0
+      # Not in the paper: eq 12 alone never tells a learner that running out is bad,
+      # and here running out is the whole risk (docs/reproduction.md, long trips).
+      reward:
+        depleted: -10.0
     training:
       max_steps: 200
 
@@ -53,8 +57,8 @@ scenarios:
   # .##.#...........
   # ..........#.....
   # ....#...........
+  # .........C......
   # ................
-  # ........C.......
   # .......#...#....
   # ..#.............
   # ................
@@ -74,9 +78,13 @@ scenarios:
     robots:
       - {start: [0, 0], destination: [15, 15]}
     stations:
-      - {position: [8, 7], chargers: 1}
+      - {position: [9, 6], chargers: 1}
     agent:
       battery:
         drain_per_step: 3.5
+      # Not in the paper: eq 12 alone never tells a learner that running out is bad,
+      # and here running out is the whole risk (docs/reproduction.md, long trips).
+      reward:
+        depleted: -10.0
     training:
       max_steps: 200

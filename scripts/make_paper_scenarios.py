@@ -55,8 +55,8 @@ class LongTrip:
 
 
 LONG_TRIPS = (
-    LongTrip("long-20x20", Layout(20, (0, 0), (19, 19), (10, 9)), 40, 3.0, 200),
-    LongTrip("long-16x16", Layout(16, (0, 0), (15, 15), (8, 7)), 25, 3.5, 200),
+    LongTrip("long-20x20", Layout(20, (0, 0), (19, 19), (12, 8)), 40, 3.0, 200),
+    LongTrip("long-16x16", Layout(16, (0, 0), (15, 15), (9, 6)), 25, 3.5, 200),
 )
 CAPACITY = 100.0
 """Full battery, in % (AgentConfig's default)."""
@@ -234,6 +234,10 @@ def long_trip_yaml() -> str:
             "    agent:",
             "      battery:",
             f"        drain_per_step: {trip.drain}",
+            "      # Not in the paper: eq 12 alone never tells a learner that running out is bad,",
+            "      # and here running out is the whole risk (docs/reproduction.md, long trips).",
+            "      reward:",
+            "        depleted: -10.0",
             "    training:",
             f"      max_steps: {trip.max_steps}",
             "",

@@ -4,9 +4,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from arp_agent.config import FuzzyConfig
+from arp_agent.config import FuzzyConfig, RewardConfig
 from arp_agent.fuzzy import FuzzyRuleBase, rule_labels, trapezoid
-from arp_agent.reward import paper_reward
+from arp_agent.navigation import Percept, StepResult
+from arp_agent.reward import paper_reward, step_reward
 
 RULES = FuzzyRuleBase(FuzzyConfig())
 level = st.floats(min_value=0.0, max_value=100.0, allow_nan=False)
@@ -72,4 +73,15 @@ def test_reward_eq_12(bl, drd, drc, expected):
 
 def test_breakpoints_are_validated():
     with pytest.raises(ValueError, match="breakpoints"):
-        FuzzyConfig(battery={"VLB": (0, 0, 15, 35), "LB": (40, 35, 55, 75), "FB": (55, 75, 100, 100)})
+        FuzzyConfig(
+            battery={"VLB": (0, 0, 15, 35), "LB": (40, 35, 55, 75), "FB": (55, 75, 100, 100)}
+        )
+
+
+def test_depletion_penalty_is_added_only_when_the_battery_runs_out():
+    after = Percept(0.0, 50.0, 90.0, at_station=False, drain_per_step=1.8245)
+    died = StepResult("move", 0, charged=False, reached=False, depleted=True)
+    moved = died._replace(depleted=False)
+    assert step_reward(RULES, RewardConfig(), after, died) == -1.0  # the paper: eq 12 alone
+    assert step_reward(RULES, RewardConfig(depleted=-10.0), after, died) == -11.0
+    assert step_reward(RULES, RewardConfig(depleted=-10.0), after, moved) == -1.0

@@ -23,9 +23,11 @@ X_NEXT = percept(72.6325, 10.0, 100.0)  # FB 0.881625, LB 0.118375; C 1; F 1
 def greedy_fql() -> FuzzyQLearning:
     fql = FuzzyQLearning(FuzzyConfig(), LearningConfig(), np.random.default_rng(0))
     fql.steps = 10**15  # eps = 1e-14: the greedy choice, so the numbers below are exact
-    fql.q[20] = (0.2, 0.5)
-    fql.q[23] = (0.4, 0.1)
-    fql.q[14] = (0.3, 0.0)
+    q = np.zeros((27, 2))
+    q[20] = (0.2, 0.5)
+    q[23] = (0.4, 0.1)
+    q[14] = (0.3, 0.0)
+    fql.q = q
     return fql
 
 
@@ -96,8 +98,13 @@ def test_fql_traces_decay_by_lambda_gamma():
     assert not fql.traces.any()
 
 
-def test_fql_table_is_27_by_2():
-    assert greedy_fql().table_bytes == 27 * 2 * 8
+def test_fql_table_is_27_by_2_and_guarded():
+    fql = greedy_fql()
+    assert fql.table_bytes == 27 * 2 * 8
+    with pytest.raises(ValueError, match="read-only"):
+        fql.q[0, 0] = 1.0  # a copy: writing to it would silently do nothing
+    with pytest.raises(ValueError, match="27 x 2"):
+        fql.q = np.zeros((26, 2))
 
 
 def test_ql_state_and_update():

@@ -439,6 +439,50 @@ def test_reproduce_command_reports_scenario_errors(
     assert str(bad) in err and "Traceback" not in err
 
 
+def test_reproduce_passes_overrides_to_the_loader(fake_runs: list[tuple], tmp_path: Path) -> None:
+    overrides = ["agent.apf.rho0=1.0", "training.max_episodes=200"]
+    paper = REPO / "scenarios" / "paper.yaml"
+    report = rep.reproduce(paper, tmp_path, methods=["fis"], figures=False, overrides=overrides)
+    assert len(fake_runs) == 15
+    for _world, _method, _seed, agent, training in fake_runs:
+        assert agent.apf.rho0 == 1.0 and training.max_episodes == 200
+    assert all(s.agent.apf.rho0 == 1.0 for s in report.scenarios)
+
+
+def test_reproduce_command_set_shows_in_the_settings(
+    fake_runs: list[tuple], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["reproduce", "--out", str(tmp_path), "--methods", "fql", "--no-figures"]
+    argv += ["--set", "agent.apf.rho0=1.0", "--set", "training.max_episodes=200"]
+    assert cli.main(argv) == 0
+    text = " ".join(capsys.readouterr().out.split())  # the settings line may wrap
+    assert "rho0=1," in text and "max_episodes=200" in text and "others differ" not in text
+    assert {call[3].apf.rho0 for call in fake_runs} == {1.0}
+
+
+def test_validate_with_a_bad_set_value_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
+    paper = REPO / "scenarios" / "paper.yaml"
+    assert cli.main(["validate", str(paper), "--set", "agent.learning.gamma=2"]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.splitlines() == [
+        f"{paper}: scenarios[{k}].agent.learning.gamma: Input should be less than or equal to 1, "
+        "got 2 (from --set agent.learning.gamma=2)"
+        for k in range(15)
+    ]
+
+
+def test_a_malformed_set_is_reported_once(
+    fake_runs: list[tuple], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    paper = str(REPO / "scenarios" / "paper.yaml")
+    assert cli.main(["validate", paper, paper, "--set", "agent.apf.rho0"]) == 2
+    assert capsys.readouterr() == ("", "--set agent.apf.rho0: expected KEY=VALUE\n")
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--set", "=1"]) == 2
+    assert capsys.readouterr().err == "--set =1: expected KEY=VALUE\n"
+    assert fake_runs == []
+
+
 @pytest.mark.parametrize(
     "argv", [["reproduce", "--seeds", "0"], ["reproduce", "--methods", "fql,nope"], []]
 )

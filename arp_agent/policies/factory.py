@@ -26,7 +26,9 @@ def make_policy(method: str, agent: AgentConfig, rng: np.random.Generator) -> Po
     if method == "threshold":
         return Threshold(agent.policy.threshold)
     if method == "reserve":
-        return Reserve(agent.policy.reserve_threshold, agent.policy.reserve_safety)
+        return Reserve(
+            agent.policy.reserve_threshold, agent.policy.reserve_safety, agent.battery.capacity
+        )
     if method == "oracle":
         return Oracle()
     if method == "random":

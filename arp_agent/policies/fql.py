@@ -17,7 +17,12 @@ from arp_agent.navigation import Percept
 
 
 class FuzzyQLearning:
-    """The paper's FQL learner behind the :class:`~arp_agent.policies.base.Policy` interface."""
+    """The paper's FQL learner behind the :class:`~arp_agent.policies.base.Policy` interface.
+
+    The table is small (27 x 2) and at most 8 rules fire at a time, so the learner keeps it in
+    plain Python lists, indexed ``2 i + j``: for arrays this small, numpy's per-call overhead
+    costs more than the arithmetic. ``q`` and ``traces`` give numpy views of the state.
+    """
 
     name = "fql"
     learns = True
@@ -30,13 +35,34 @@ class FuzzyQLearning:
         self.rules = FuzzyRuleBase(fuzzy)
         self.learning = learning
         self.rng = rng
-        self.q = np.zeros((N_RULES, 2))
-        """q(i, j): the learned table, 27 rules x 2 actions, zero at first."""
-        self.traces = np.zeros((N_RULES, 2))
-        """e(i, j) of eq 7."""
+        self._q = [0.0] * (2 * N_RULES)
+        self._traces: dict[int, float] = {}
+        """Non-zero e(2 i + j) of eq 7; the others are zero."""
         self.steps = 0
         """T: steps since training began (drives eps)."""
         self._last_q = 0.0
+
+    @property
+    def q(self) -> np.ndarray:
+        """q(i, j): the learned table, 27 rules x 2 actions (a read-only copy)."""
+        table = np.array(self._q).reshape(N_RULES, 2)
+        table.flags.writeable = False
+        return table
+
+    @q.setter
+    def q(self, table: np.ndarray) -> None:
+        table = np.asarray(table, dtype=float)
+        if table.shape != (N_RULES, 2):
+            raise ValueError(f"a q table is {N_RULES} x 2, got shape {table.shape}.")
+        self._q = table.reshape(-1).tolist()
+
+    @property
+    def traces(self) -> np.ndarray:
+        """e(i, j) of eq 7, 27 x 2 (a copy)."""
+        flat = np.zeros(2 * N_RULES)
+        for key, value in self._traces.items():
+            flat[key] = value
+        return flat.reshape(N_RULES, 2)
 
     @property
     def epsilon(self) -> float:
@@ -46,46 +72,54 @@ class FuzzyQLearning:
 
     @property
     def table_bytes(self) -> int:
-        return self.q.nbytes
+        """The table as the float64 array it is: 27 x 2 x 8 bytes."""
+        return 2 * N_RULES * 8
 
     def begin_episode(self) -> None:
-        self.traces[:] = 0.0
+        self._traces.clear()
 
     def act(self, percept: Percept) -> int:
         firing = self.rules.firing(percept.bl, percept.drd, percept.drc)
-        n = len(firing.index)
+        n = len(firing.weights)
         # Two uniforms per firing rule: explore?, and which action if so.
         draws = self.rng.random(2 * n).tolist()
         epsilon = self.epsilon
-        q_rows = self.q[firing.index, :].tolist()
-        local: list[int] = []
+        q = self._q
+        chosen: list[int] = []
         fuzzy_q = vote_a1 = vote_a2 = 0.0
-        for k, (weight, (q1, q2)) in enumerate(zip(firing.weight, q_rows, strict=True)):
+        for k, (rule, weight) in enumerate(zip(firing.rules, firing.weights, strict=True)):
+            q1, q2 = q[2 * rule], q[2 * rule + 1]
             if draws[k] < epsilon:
-                choice = int(draws[n + k] < 0.5)
+                pick_a2 = draws[n + k] < 0.5
             else:
-                choice = int(q2 > q1)  # argmax, ties to a1
-            local.append(choice)
-            if choice:
+                pick_a2 = q2 > q1  # argmax, ties to a1
+            if pick_a2:
                 fuzzy_q += weight * q2
                 vote_a2 += weight
             else:
                 fuzzy_q += weight * q1
                 vote_a1 += weight
-        self._last_q = fuzzy_q  # eq 6
-        # Eq 7: every trace decays, the firing rules' chosen actions gain their strength.
-        self.traces *= self.learning.gamma * self.learning.lam
-        self.traces[firing.index, local] += firing.weight
+            chosen.append(2 * rule + pick_a2)
+        self._last_q = fuzzy_q  # eq 6 (the weights are already alpha_i / sum alpha)
+        # Eq 7: every trace decays, then each firing rule's chosen action gains its strength.
+        traces = self._traces
+        decay = self.learning.gamma * self.learning.lam
+        for key in traces:
+            traces[key] *= decay
+        for key, weight in zip(chosen, firing.weights, strict=True):
+            traces[key] = traces.get(key, 0.0) + weight
         self.steps += 1
         return 1 if vote_a2 > vote_a1 else 0  # eq 5 as a strength vote, ties to a1
 
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
-        if terminal:
-            value = 0.0
-        else:
-            # Eq 4 over the rules firing at x'.
+        value = 0.0
+        if not terminal:  # eq 4 over the rules firing at x'; 0 at a terminal state
             firing = self.rules.firing(next_percept.bl, next_percept.drd, next_percept.drc)
-            best = self.q[firing.index, :].max(axis=1).tolist()
-            value = sum(w * b for w, b in zip(firing.weight, best, strict=True))
+            q = self._q
+            for rule, weight in zip(firing.rules, firing.weights, strict=True):
+                value += weight * max(q[2 * rule], q[2 * rule + 1])
         td_error = reward + self.learning.gamma * value - self._last_q  # eq 9
-        self.q += (self.learning.alpha * td_error) * self.traces  # eq 8
+        step = self.learning.alpha * td_error
+        q = self._q
+        for key, trace in self._traces.items():  # eq 8
+            q[key] += step * trace

@@ -57,10 +57,12 @@ class TabularQLearning:
     def act(self, percept: Percept) -> int:
         state = discretise(percept)
         # Both draws every step keep the random stream independent of the branch taken.
-        explore = self.rng.random() < self.epsilon
-        random_action = int(self.rng.integers(0, 2))
-        values = self.q[state]
-        action = random_action if explore else int(values[1] > values[0])
+        explore, pick = self.rng.random(2).tolist()
+        if explore < self.epsilon:
+            action = int(pick < 0.5)
+        else:
+            q1, q2 = self.q[state].tolist()
+            action = int(q2 > q1)  # argmax, ties to a1
         self._last = (state, action)
         self.steps += 1
         return action
@@ -69,7 +71,7 @@ class TabularQLearning:
         if self._last is None:
             raise RuntimeError("learn() called before act().")
         state, action = self._last
-        future = 0.0 if terminal else float(self.q[discretise(next_percept)].max())
+        future = 0.0 if terminal else max(self.q[discretise(next_percept)].tolist())
         target = reward + self.learning.gamma * future
         index = (*state, action)
         self.q[index] += self.learning.alpha * (target - self.q[index])

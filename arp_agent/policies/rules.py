@@ -41,12 +41,15 @@ class Reserve(NoLearning):
     stochastic = False
     needs_routes = True
 
-    def __init__(self, threshold: float, safety: float = 1.2) -> None:
+    def __init__(self, threshold: float, safety: float = 1.2, capacity: float = 100.0) -> None:
         self.threshold = threshold
         self.safety = safety
+        self.capacity = capacity
 
     def act(self, percept: Percept) -> int:
         routes = _routes(percept)
+        if percept.at_station and percept.bl >= self.capacity:
+            return A1  # charging more is impossible: go, whatever the prediction says
         if routes.to_destination is None:
             return A2
         after_task = routes.to_destination + (routes.destination_to_station or 0)
@@ -82,4 +85,4 @@ class RandomChoice(NoLearning):
         self.rng = rng
 
     def act(self, percept: Percept) -> int:
-        return int(self.rng.integers(0, 2))
+        return int(self.rng.random() < 0.5)
