@@ -157,7 +157,8 @@ class Navigator:
             raise ValueError(f'"action" must be 0 (a1) or 1 (a2), got {action!r}.')
         target = self.world.destination if action == A1 else self.world.station
         if self.position == target:
-            # a2 at the station: the Discussion's standby. No move, no drain.
+            # a2 at the station: the Discussion's standby. No move, no drain. (a1 at D cannot
+            # happen: reaching D ends the episode, and a start on D is refused by World.)
             return StepResult("standby", 0, charged=False, reached=False, depleted=False)
         bumps = 0
         while True:

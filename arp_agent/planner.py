@@ -4,8 +4,9 @@ The field's score of a free cell q is ``-xi * rho(q, g) - sum_j eta * (1/d_j - 1
 the known obstacles j with ``d_j < rho0`` (eq 1 plus Khatib's repulsion, our reading of the
 garbled eq 2). Algorithm 2 steps to the 4-neighbour with the highest score. A greedy field has
 local minima and cycles on a grid, so the moment it would revisit a cell or has no free
-neighbour, the rest of the route is a shortest path on the known map (networkx). Either way a
-plan ends, with a route or with ``None`` for "unreachable", in at most ``size**2`` greedy steps.
+neighbour, the rest of the route is a shortest path on the known map (networkx), and the cycles
+the walk made are cut out. Either way a plan ends, with a simple route or with ``None`` for
+"unreachable", in at most ``size**2`` greedy steps.
 """
 
 from __future__ import annotations
@@ -26,11 +27,32 @@ def apf_scores(size: int, goal: Cell, obstacles: Iterable[Cell], config: ApfConf
     """The field's score of every cell, indexed ``[x, y]`` (obstacle cells included)."""
     xs, ys = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     scores = -config.xi * np.hypot(xs - goal[0], ys - goal[1])
-    for ox, oy in obstacles:
+    # Sorted: the sum's float rounding must not depend on the order obstacles were found in.
+    for ox, oy in sorted(obstacles):
         d = np.hypot(xs - ox, ys - oy)
         near = (d > 0) & (d < config.rho0)
         scores[near] -= config.eta * (1.0 / d[near] - 1.0 / config.rho0)
     return scores
+
+
+def loop_erased(start: Cell, walk: Route) -> Route:
+    """``walk`` with its cycles cut out: a simple route from ``start`` to the same end.
+
+    A greedy walk that runs into a dead end and a shortest path back out of it revisit cells;
+    a plan has no reason to send the robot in and out again.
+    """
+    route: Route = []
+    index = {start: -1}
+    for cell in walk:
+        if cell in index:
+            cut = index[cell] + 1
+            for dropped in route[cut:]:
+                del index[dropped]
+            del route[cut:]
+        else:
+            index[cell] = len(route)
+            route.append(cell)
+    return route
 
 
 def known_graph(size: int, obstacles: Iterable[Cell]) -> nx.Graph:
@@ -93,11 +115,12 @@ class Planner:
         here = start
         while here != goal:
             free = [c for c in neighbours(here, self.size) if c not in obstacles]
-            best = max(free, key=lambda c: scores[c], default=None)  # first of equals: MOVES order
+            # Rounded, so scores equal but for float noise tie, and the first in MOVES order wins.
+            best = max(free, key=lambda c: round(float(scores[c]), 9), default=None)
             if best is None or best in visited:
                 # Dead end or a cycle of the greedy field: finish with a shortest path.
                 rest = shortest_route(self._graph(obstacles), here, goal)
-                return None if rest is None else route + rest
+                return None if rest is None else loop_erased(start, route + rest)
             route.append(best)
             visited.add(best)
             here = best

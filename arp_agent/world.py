@@ -49,6 +49,8 @@ class World:
                 raise ValueError(f'"{name}" {cell} is outside the {self.size}x{self.size} grid.')
             if cell in self.obstacles:
                 raise ValueError(f'"{name}" {cell} is on an obstacle.')
+        if self.start == self.destination:
+            raise ValueError(f'"destination" {self.destination} is the start: nothing to do.')
 
     def inside(self, cell: Cell) -> bool:
         """Whether ``cell`` lies on the grid."""

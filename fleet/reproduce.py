@@ -163,7 +163,7 @@ class ReproductionReport:
     """Everything a reproduction produced, for the tables and for callers."""
 
     source: str
-    """The scenario file, as given."""
+    """The scenario file, as given, and any ``--set`` overrides."""
     methods: tuple[str, ...]
     seeds: int
     scenarios: list[ScenarioRuns]
@@ -297,6 +297,8 @@ def reproduce(
     from fleet.loader import load_scenarios
 
     scenarios = load_scenarios(Path(path), overrides)
+    # The heading names the overrides, so printed tables say which settings made them.
+    source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     return reproduce_scenarios(
-        scenarios, out_dir, seeds, methods, source=str(path), figures=figures, progress=progress
+        scenarios, out_dir, seeds, methods, source=source, figures=figures, progress=progress
     )

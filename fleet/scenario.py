@@ -246,6 +246,10 @@ class Scenario(_Extensible):
                 yield Problem(loc, f"{cell} is on an obstacle")
         yield from _duplicates("robots", "start", [r.start for r in self.robots])
         yield from _duplicates("stations", "position", [s.position for s in self.stations])
+        for i, robot in enumerate(self.robots):
+            if robot.start == robot.destination:
+                loc = ("robots", i, "destination")
+                yield Problem(loc, f"{robot.destination} is the start: there is nothing to do")
 
     def _reachability_problems(self, bad_locs: set[Loc]) -> Iterator[Problem]:
         """Each robot reaches its destination and every station on the true map.

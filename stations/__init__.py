@@ -1,1 +1,59 @@
-"""Charging stations on SimPy: chargers, queue disciplines, charge models, statistics."""
+"""Charging stations on SimPy: chargers, queue disciplines, charge models, statistics.
+
+A :class:`ChargingStation` is a cell, a SimPy resource of chargers, a charge model and a queue
+discipline. Robots ``arrive`` with a battery level and get a :class:`ChargingSession` handle;
+they ``leave`` when they want. The package knows nothing of the agents or the fleet env.
+"""
+
+from stations.charge_models import (
+    CcCvCharge,
+    ChargeModel,
+    ChargeModelName,
+    InstantCharge,
+    LinearCharge,
+    make_charge_model,
+)
+from stations.disciplines import (
+    DISCIPLINES,
+    Discipline,
+    DisciplineName,
+    Fifo,
+    LowestBatteryFirst,
+    Preemptive,
+    make_discipline,
+)
+from stations.session import ChargingSession, SessionState
+from stations.station import ChargingStation
+from stations.stats import (
+    OccupancySeries,
+    SessionRecord,
+    StationStats,
+    StationSummary,
+    nearest_rank,
+    summarise,
+)
+
+__all__ = [
+    "DISCIPLINES",
+    "CcCvCharge",
+    "ChargeModel",
+    "ChargeModelName",
+    "ChargingSession",
+    "ChargingStation",
+    "Discipline",
+    "DisciplineName",
+    "Fifo",
+    "InstantCharge",
+    "LinearCharge",
+    "LowestBatteryFirst",
+    "OccupancySeries",
+    "Preemptive",
+    "SessionRecord",
+    "SessionState",
+    "StationStats",
+    "StationSummary",
+    "make_charge_model",
+    "make_discipline",
+    "nearest_rank",
+    "summarise",
+]

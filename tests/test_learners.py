@@ -127,3 +127,41 @@ def test_fis_charges_only_when_the_table_says_so():
     assert fis.act(percept(5.0, 50.0, 10.0)) == 1  # VLB, D near, station very near: charge
     assert fis.act(percept(5.0, 5.0, 10.0)) == 0  # VLB but D very near: finish
     assert fis.act(percept(5.0, 90.0, 95.0)) == 0  # VLB, station far: no use turning back
+
+
+def test_exploration_follows_the_generator_and_counts_steps():
+    # At T = 0, eps = 1: every firing rule explores, its action is draws[n + k] < 0.5.
+    fql = FuzzyQLearning(FuzzyConfig(), LearningConfig(), np.random.default_rng(5))
+    twin = np.random.default_rng(5)
+    firing = fql.rules.firing(X.bl, X.drd, X.drc)  # 4 rules
+    actions = []
+    for _ in range(40):
+        draws = twin.random(8)
+        explore = draws[:4] < fql.epsilon
+        picks = np.where(explore, draws[4:] < 0.5, False)  # q = 0: greedy would be a1
+        weights = np.array(firing.weights)
+        expected = int(weights[picks].sum() > weights[~picks].sum())
+        actions.append(fql.act(X))
+        assert actions[-1] == expected
+    assert fql.steps == 40
+    assert set(actions) == {0, 1}
+    fql.begin_episode()
+    assert fql.steps == 40  # T counts since training began, across episodes
+
+
+def test_ql_terminal_and_ties():
+    ql = TabularQLearning(LearningConfig(), np.random.default_rng(0))
+    ql.steps = 10**15
+    assert ql.act(X) == 0  # all zero: ties go to a1
+    ql.q[73, 10, 100] = (5.0, 5.0)
+    ql.learn(1.0, X_NEXT, terminal=True)  # terminal: the next state's value is not used
+    assert ql.q[74, 25, 100, 0] == pytest.approx(0.01)
+
+
+def test_a_gap_in_the_fuzzy_sets_is_an_error():
+    gappy = FuzzyConfig(
+        battery={"VLB": (0, 0, 10, 20), "LB": (30, 40, 50, 60), "FB": (70, 80, 100, 100)}
+    )
+    fql = FuzzyQLearning(gappy, LearningConfig(), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="gap"):
+        fql.act(percept(25.0, 50.0, 50.0))

@@ -41,8 +41,11 @@ def test_a_bump_records_the_obstacle_and_is_not_a_step():
     result = nav.step(A1)  # the next cell (2, 0) holds an obstacle the robot did not know
     assert result.bumps == 1
     assert nav.known == frozenset({(2, 0)})
-    assert nav.position != (2, 0)
-    assert abs(nav.position[0] - 1) + abs(nav.position[1]) == 1  # still exactly one move
+    # Replanned from (1, 0) knowing (2, 0): the repulsion of the obstacle now known (30.75 at
+    # distance 1, 12.7 at sqrt 2) outweighs the pull, so the field steps back to (0, 0) and
+    # goes round through y = 1: one move this step, the rest of the route kept.
+    assert nav.position == (0, 0)
+    assert nav.route((4, 0)) == [(0, 1), (1, 1), (2, 1), (3, 1), (3, 0), (4, 0)]
     assert nav.battery.level == pytest.approx(100 - 2 * 1.8245)  # two moves drained, no bump
 
 

@@ -8,10 +8,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arp_agent.config import ApfConfig
-from arp_agent.planner import Planner, apf_scores, known_graph
+from arp_agent.planner import Planner, apf_scores, known_graph, loop_erased
 from arp_agent.world import Cell
 
 CONFIG = ApfConfig()  # xi 2.3, eta 61.5, rho0 2
+
+
+def test_scores_do_not_depend_on_the_order_obstacles_were_found():
+    found = [(2, 2), (0, 3), (4, 1), (3, 3), (1, 0)]
+    one = apf_scores(5, (4, 4), found, CONFIG)
+    other = apf_scores(5, (4, 4), list(reversed(found)), CONFIG)
+    assert (one == other).all()  # bit for bit
 
 
 def test_scores_by_hand():
@@ -50,11 +57,20 @@ def u_trap() -> frozenset[Cell]:
 
 def test_u_trap_ends_with_a_route_around_the_cup():
     obstacles = u_trap()
+    # The field pulls the robot up into the cup's closed end, where it would cycle; the
+    # fallback finishes with a shortest path and the walk in and out is cut from the plan.
     route = Planner(7, CONFIG).plan((3, 1), (3, 5), obstacles)
-    assert route is not None
-    assert route[-1] == (3, 5)
-    assert not set(route) & obstacles
-    assert_adjacent_steps((3, 1), route)
+    assert route == [
+        (3, 0), (2, 0), (1, 0), (0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (1, 4), (2, 4), (2, 5),
+        (3, 5),
+    ]  # fmt: skip
+    assert len(route) == nx.shortest_path_length(known_graph(7, obstacles), (3, 1), (3, 5))
+
+
+def test_loop_erasure_cuts_every_cycle():
+    walk = [(1, 0), (1, 1), (1, 0), (0, 0), (0, 1), (1, 1), (2, 1)]
+    assert loop_erased((0, 0), walk) == [(0, 1), (1, 1), (2, 1)]
+    assert loop_erased((0, 0), [(1, 0), (2, 0)]) == [(1, 0), (2, 0)]
 
 
 def test_walled_off_goal_is_unreachable():
@@ -102,4 +118,4 @@ def test_every_plan_ends_with_a_valid_route_exactly_when_one_exists(obstacles, s
         assert route[-1] == goal
         assert not set(route) & obstacles
         assert_adjacent_steps(start, route)
-        assert len(route) <= 2 * 64  # greedy prefix without revisits + a shortest path
+        assert len(set(route)) == len(route) and start not in route  # a simple path

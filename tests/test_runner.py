@@ -1,12 +1,17 @@
 """Training runs: bit-for-bit repeatable, the oracle a lower bound, long trips need the station."""
 
+import os
+import subprocess
+import sys
 from dataclasses import asdict
 from pathlib import Path
 
 import pytest
 
-from arp_agent.config import AgentConfig, TrainingConfig
-from arp_agent.runner import METHODS, robot_generators, run_method
+from arp_agent.config import AgentConfig, FuzzyConfig, TrainingConfig
+from arp_agent.fuzzy import FuzzyRuleBase
+from arp_agent.navigation import Navigator
+from arp_agent.runner import METHODS, robot_generators, run_episode, run_method
 from arp_agent.world import World
 from fleet.loader import load_scenarios
 
@@ -32,10 +37,40 @@ def test_a_seeded_run_repeats_bit_for_bit(paper, method):
     assert [asdict(e) for e in first.episodes] == [asdict(e) for e in again.episodes]
 
 
-def test_seeds_matter_for_learners(paper):
+@pytest.mark.parametrize("method", ["fql", "ql", "random"])
+def test_seeds_matter_for_stochastic_methods(paper, method):
     scenario = paper[0]
-    runs = [run_method(scenario.to_world(), "random", s, scenario.agent) for s in range(3)]
+    runs = [run_method(scenario.to_world(), method, s, scenario.agent) for s in range(3)]
     assert len({tuple(r.episodes[0].actions) for r in runs}) > 1
+
+
+DIGEST = """
+import hashlib, sys
+from dataclasses import asdict
+from fleet.loader import load_scenarios
+from arp_agent.runner import run_method
+digest = hashlib.sha256()
+for scenario in load_scenarios(sys.argv[1])[:3]:
+    for method in ("fql", "ql", "fis"):
+        run = run_method(scenario.to_world(), method, 11, scenario.agent, scenario.training)
+        digest.update(repr([asdict(e) for e in run.episodes]).encode())
+print(digest.hexdigest())
+"""
+
+
+def test_runs_do_not_depend_on_the_process_or_its_hash_seed():
+    # Sets and dicts of cells iterate in hash order; a result must not.
+    digests = {
+        subprocess.run(
+            [sys.executable, "-c", DIGEST, str(SCENARIOS / "paper.yaml")],
+            env={**os.environ, "PYTHONHASHSEED": hash_seed},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for hash_seed in ("0", "1", "12345")
+    }
+    assert len(digests) == 1
 
 
 def test_robot_generators_are_independent_and_the_first_is_the_single_robot():
@@ -51,10 +86,46 @@ def test_deterministic_baselines_run_one_episode_and_learners_stop_at_five(paper
     assert fis.epochs == 1 and not fis.learns and fis.table_bytes == 0
     fql = run_method(scenario.to_world(), "fql", 0, scenario.agent, scenario.training)
     wins = [e for e in fql.episodes if e.success]
-    assert fql.converged == (len(wins) == 5)
-    if fql.converged:
-        assert fql.episodes[-1].success  # training stops on the fifth success
-        assert fql.reported is wins[-1]
+    assert fql.converged and len(wins) == 5
+    assert fql.episodes[-1].success  # training stops on the fifth success
+    assert fql.reported is wins[-1]
+
+
+class Spy:
+    """A policy that always goes to D and records what the runner tells it."""
+
+    name, learns, stochastic, needs_routes, table_bytes = "spy", True, True, False, 0
+
+    def __init__(self):
+        self.calls = []
+
+    def begin_episode(self):
+        self.calls.append("begin")
+
+    def act(self, percept):
+        self.calls.append(("act", percept.bl))
+        return 0
+
+    def learn(self, reward, next_percept, terminal):
+        self.calls.append(("learn", reward, next_percept.bl, terminal))
+
+
+def test_the_runner_learns_from_the_state_after_each_move_and_truncation_is_not_terminal():
+    world = World.build(6, [], (0, 0), (5, 5), (5, 0))
+    navigator = Navigator(world, AgentConfig())
+    spy = Spy()
+    record = run_episode(navigator, spy, FuzzyRuleBase(FuzzyConfig()), 3, 1)
+    assert record.outcome == "truncated" and record.steps == 3
+    assert spy.calls[0] == "begin"
+    acts = [c for c in spy.calls if c[0] == "act"]
+    learns = [c for c in spy.calls if c[0] == "learn"]
+    assert [c[1] for c in acts] == pytest.approx([100.0, 98.1755, 96.351])
+    assert [c[2] for c in learns] == pytest.approx([98.1755, 96.351, 94.5265])  # after the move
+    assert [c[3] for c in learns] == [False, False, False]  # the cap bootstraps
+    spy = Spy()
+    done = run_episode(navigator, spy, FuzzyRuleBase(FuzzyConfig()), 20, 2)
+    assert done.outcome == "success" and spy.calls[-1][3] is True  # reaching D is terminal
+    assert spy.calls[-1][1] == 1.0  # eq 12 at D: DRD = 0 is C
 
 
 def test_not_converged_at_the_episode_cap():

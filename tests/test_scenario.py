@@ -389,3 +389,16 @@ def test_models_checked_from_python_too() -> None:
     }
     with pytest.raises(ValidationError, match=r"obstacles\[0\]: \(3, 0\) is outside the 3x3 grid"):
         Scenario.model_validate(data)
+
+
+def test_destination_on_the_start_is_refused(tmp_path):
+    path = tmp_path / "same.yaml"
+    path.write_text(
+        "name: s\ngrid: {size: 4, obstacles: []}\nrobots:\n"
+        "  - {start: [1, 1], destination: [1, 1]}\nstations:\n  - {position: [3, 3]}\n"
+    )
+    with pytest.raises(ScenarioError) as caught:
+        load_scenarios(path)
+    assert caught.value.problems == [
+        f"{path}:4: robots[0].destination: (1, 1) is the start: there is nothing to do"
+    ]

@@ -1,0 +1,157 @@
+"""A charging session: the handle of one robot's visit to a station, readable at any time.
+
+A session is ``"queued"`` (waiting for a charger), ``"charging"`` (on one), ``"done"`` (full;
+the charger is already released) or ``"left"`` (gone before full). ``state`` changes by SimPy
+events, driven by the station; ``level``, ``wait`` and ``charge_time`` are functions of the
+clock, so they are exact at any ``env.now``, even between two ``env.run`` calls: after
+``env.run(until=t)`` a robot that got its charger at ``g`` shows
+``charge_model.charge(level_at_g, t - g)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from typing import TYPE_CHECKING, Literal
+
+import simpy
+from simpy.core import SimTime
+
+from stations.charge_models import ChargeModel
+from stations.stats import SessionRecord
+
+if TYPE_CHECKING:
+    from simpy.events import Process
+    from simpy.resources.resource import Request
+
+SessionState = Literal["queued", "charging", "done", "left"]
+
+
+class ChargingSession:
+    """One robot's visit to a station, from arrival until it is full or leaves."""
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        robot: Hashable,
+        level: float,
+        capacity: float,
+        charge_model: ChargeModel,
+    ) -> None:
+        self.robot = robot
+        """The robot's id."""
+        self.capacity = capacity
+        """The robot's full level."""
+        self.initial_level = level
+        """The level on arrival."""
+        self.arrived: SimTime = env.now
+        """When the robot arrived."""
+        self.started: SimTime | None = None
+        """When it first got a charger."""
+        self.finished: SimTime | None = None
+        """When it was full (``"done"``) or left (``"left"``)."""
+        self.preemptions = 0
+        """How many times it was displaced from a charger."""
+        self.process: Process | None = None
+        """The SimPy process driving the visit; ``yield session.process`` waits for its end."""
+        self.request: Request | None = None
+        """The current charger request (None before the process has made one)."""
+        self._env = env
+        self._model = charge_model
+        self._state: SessionState = "queued"
+        self._since: SimTime = env.now
+        self._level = level
+        self._waited: SimTime = 0
+        self._charged: SimTime = 0
+
+    @property
+    def state(self) -> SessionState:
+        """``"queued"``, ``"charging"``, ``"done"`` or ``"left"``."""
+        return self._state
+
+    @property
+    def open(self) -> bool:
+        """Whether the robot is still queued or charging."""
+        return self._state in ("queued", "charging")
+
+    @property
+    def level(self) -> float:
+        """The battery level now: it rises with every tick on a charger, else stays."""
+        if self._state != "charging":
+            return self._level
+        return self._model.charge(self._level, self._env.now - self._since, self.capacity)
+
+    @property
+    def percent(self) -> float:
+        """The level as % of the capacity."""
+        return 100.0 * self.level / self.capacity
+
+    @property
+    def full(self) -> bool:
+        """Whether the battery is at capacity."""
+        return self.level >= self.capacity
+
+    @property
+    def energy(self) -> float:
+        """Charge added since arrival."""
+        return self.level - self.initial_level
+
+    @property
+    def wait(self) -> SimTime:
+        """Time spent queued so far, over every queueing spell."""
+        if self._state == "queued":
+            return self._waited + self._env.now - self._since
+        return self._waited
+
+    @property
+    def charge_time(self) -> SimTime:
+        """Time spent on a charger so far."""
+        if self._state == "charging":
+            return self._charged + self._env.now - self._since
+        return self._charged
+
+    @property
+    def queue_position(self) -> int | None:
+        """Robots ahead of this one in the queue (0: next served); None unless queued.
+
+        Also None for the instant between ``arrive`` and the process's first run, before the
+        robot has made its request.
+        """
+        if self._state != "queued" or self.request is None:
+            return None
+        queue = self.request.resource.queue
+        return queue.index(self.request) if self.request in queue else None
+
+    def _enter(self, state: SessionState) -> None:
+        """Move to ``state`` now, closing the current spell (the station calls this)."""
+        now = self._env.now
+        self._level = self.level
+        if self._state == "queued":
+            self._waited += now - self._since
+        elif self._state == "charging":
+            self._charged += now - self._since
+        if state == "charging" and self.started is None:
+            self.started = now
+        if state in ("done", "left"):
+            self.finished = now
+        self._state = state
+        self._since = now
+
+    def record(self) -> SessionRecord:
+        """A snapshot of the visit so far."""
+        return SessionRecord(
+            robot=self.robot,
+            arrived=self.arrived,
+            started=self.started,
+            finished=self.finished,
+            state=self._state,
+            wait=self.wait,
+            charge_time=self.charge_time,
+            energy=self.energy,
+            preemptions=self.preemptions,
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"ChargingSession(robot={self.robot!r}, state={self._state!r}, "
+            f"level={self.level:g}, wait={self.wait}, charge_time={self.charge_time})"
+        )

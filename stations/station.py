@@ -1,0 +1,219 @@
+"""A charging station: a cell, a SimPy resource of chargers, a charge model and a discipline.
+
+Each arriving robot gets a :class:`~stations.session.ChargingSession` driven by a small SimPy
+process: request a charger (per the discipline), then charge tick by tick
+(``yield env.timeout(1)``) until full, then release the charger at once (state ``"done"``; the
+robot stays at the station until it calls :meth:`ChargingStation.leave`).
+
+Timing, for a fleet env that calls ``env.run(until=env.now + 1)`` once per step:
+
+- ``arrive`` and ``leave`` act at ``env.now``, and the counts (``queue_length``,
+  ``chargers_in_use``) follow at once. ``leave`` closes the session and interrupts its process,
+  which cancels the request or releases the charger when SimPy next runs, at the same instant
+  (an interrupt is urgent: it comes before the timeouts and grants due then).
+- Between ``arrive`` and the next run the robot is ``"queued"`` but has not yet requested a
+  charger (``queue_position`` is None); it requests at the same instant when SimPy runs.
+- The instant charge takes 0 ticks: a robot that gets a free charger is full and ``"done"`` at
+  that same time, so after the step it arrived in it shows ``"done"`` with a full battery.
+- A charge of ``n`` ticks from time ``g`` ends with the release at ``g + n``. ``env.run(until=t)``
+  stops before the events due at ``t``, so right after ``env.run(until=g + n)`` the session still
+  shows ``"charging"`` (with a full ``level``); the release, and the next robot's start, happen
+  at ``g + n`` in the next run. A robot leaving then is recorded as ``"done"``. ``level``,
+  ``wait`` and ``charge_time`` read the clock, so they never lag.
+- A robot that arrives full is ``"done"`` at once and takes no charger.
+- Preemption (``"preemptive"`` only): the displaced robot keeps its partial charge and queues
+  again (see :mod:`stations.disciplines` for its priority); ``wait`` and ``charge_time`` add up
+  over its spells.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator, Hashable, Mapping
+from types import MappingProxyType
+from typing import Any
+
+import simpy
+from simpy.events import Event
+from simpy.resources.resource import Preempted, Request
+
+from stations.charge_models import ChargeModel, InstantCharge
+from stations.disciplines import Discipline, DisciplineName, make_discipline
+from stations.session import ChargingSession, SessionState
+from stations.stats import StationStats, StationSummary
+
+
+class _Leave:
+    """Cause of the interrupt that ``leave`` sends to a session's process."""
+
+    def __repr__(self) -> str:
+        return "leave"
+
+
+_LEAVE = _Leave()
+
+
+class ChargingStation:
+    """A battery charging station with ``chargers`` chargers shared under a queue discipline."""
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        position: tuple[int, int],
+        chargers: int = 1,
+        charge_model: ChargeModel | None = None,
+        discipline: DisciplineName | Discipline = "fifo",
+        critical: float = 10.0,
+    ) -> None:
+        """``charge_model`` None is the paper's :class:`InstantCharge`; ``critical`` (%) is the
+        level under which a robot preempts, used by the ``"preemptive"`` discipline."""
+        if isinstance(chargers, bool) or not isinstance(chargers, int) or chargers < 1:
+            raise ValueError(f'"chargers" must be an int >= 1, got {chargers!r}.')
+        self.env = env
+        """The SimPy environment."""
+        self.position = position
+        """The station's cell ``(x, y)``, carried as data."""
+        self.charge_model: ChargeModel = charge_model or InstantCharge()
+        """How fast a battery fills on a charger."""
+        if isinstance(discipline, str):
+            discipline = make_discipline(discipline, critical)
+        self.discipline: Discipline = discipline
+        """Who gets the next free charger."""
+        self.chargers: simpy.Resource = discipline.make_resource(env, chargers)
+        """The SimPy resource whose ``capacity`` is the number of chargers."""
+        self.stats = StationStats(chargers, start=env.now)
+        """Visits, event log and occupancy series."""
+        self._present: dict[Hashable, ChargingSession] = {}
+
+    # -- the robots' side ------------------------------------------------------------------
+
+    def arrive(self, robot: Hashable, level: float, capacity: float = 100.0) -> ChargingSession:
+        """Robot ``robot`` arrives with ``level`` (of ``capacity``) and queues for a charger.
+
+        Starts the SimPy process of the visit and returns its handle.
+        """
+        if robot in self._present:
+            raise ValueError(f"robot {robot!r} is already at the station.")
+        if not capacity > 0:
+            raise ValueError(f'"capacity" must be > 0, got {capacity}.')
+        if not 0 <= level <= capacity:
+            raise ValueError(f'"level" must be in [0, {capacity}], got {level}.')
+        session = ChargingSession(self.env, robot, level, capacity, self.charge_model)
+        self._present[robot] = session
+        self.stats.sessions.append(session)
+        self.stats.log(self.env.now, robot, "arrived")
+        self._sample()
+        if session.full:  # nothing to charge: done at once, no charger taken
+            self._enter(session, "done")
+        session.process = self.env.process(self._visit(session))
+        return session
+
+    def leave(self, robot: Hashable) -> ChargingSession:
+        """Robot ``robot`` leaves: its request is cancelled or its charger released.
+
+        A robot already full (``"done"``, or full on a tick not yet processed) stays
+        ``"done"``; one leaving before full becomes ``"left"`` and keeps the charge it got.
+        """
+        try:
+            session = self._present.pop(robot)
+        except KeyError:
+            raise KeyError(f"robot {robot!r} is not at the station.") from None
+        if session.open:
+            self._enter(session, "done" if session.full else "left")
+            if session.process is not None and session.process.is_alive:
+                session.process.interrupt(_LEAVE)
+        return session
+
+    # -- what anyone can read --------------------------------------------------------------
+
+    @property
+    def capacity(self) -> int:
+        """Number of chargers."""
+        return self.chargers.capacity
+
+    @property
+    def sessions(self) -> Mapping[Hashable, ChargingSession]:
+        """The robots at the station (queued, charging, or done and not yet left)."""
+        return MappingProxyType(self._present)
+
+    @property
+    def queue_length(self) -> int:
+        """Robots waiting for a charger."""
+        return self._count("queued")
+
+    @property
+    def chargers_in_use(self) -> int:
+        """Robots on a charger."""
+        return self._count("charging")
+
+    @property
+    def free_chargers(self) -> int:
+        """Chargers nobody is using."""
+        return self.capacity - self.chargers_in_use
+
+    def summary(self, until: float | None = None) -> StationSummary:
+        """Statistics from the station's creation until ``until`` (default: now)."""
+        return self.stats.summary(self.env.now if until is None else until)
+
+    def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
+        """Ticks on a charger from ``level`` to full, with this station's charge model."""
+        return self.charge_model.ticks_to_full(level, capacity)
+
+    def __contains__(self, robot: object) -> bool:
+        return robot in self._present
+
+    def __repr__(self) -> str:
+        return (
+            f"ChargingStation(position={self.position}, chargers={self.capacity}, "
+            f"discipline={self.discipline.name!r}, in_use={self.chargers_in_use}, "
+            f"queued={self.queue_length})"
+        )
+
+    # -- the SimPy side --------------------------------------------------------------------
+
+    def _visit(self, session: ChargingSession) -> Generator[Event, Any, None]:
+        """Queue and charge until full, queueing again after each preemption; stop on leave."""
+        try:
+            while session.open and not (yield from self._queue_and_charge(session)):
+                pass
+        except simpy.Interrupt as interrupt:
+            if interrupt.cause is not _LEAVE:
+                raise
+            return
+        if session.open:
+            self._enter(session, "done")
+
+    def _queue_and_charge(self, session: ChargingSession) -> Generator[Event, Any, bool]:
+        """One spell: request a charger, charge until full; False if preempted on the way."""
+        with self._request(session) as req:
+            session.request = req
+            try:
+                yield req
+                self._enter(session, "charging")
+                while not session.full:
+                    yield self.env.timeout(1)
+            except simpy.Interrupt as interrupt:
+                if not isinstance(interrupt.cause, Preempted):
+                    raise
+                if not session.open or session.full:  # gone, or full at this very instant
+                    return True
+                session.preemptions += 1
+                self._enter(session, "queued")
+                return False
+        return True
+
+    def _request(self, session: ChargingSession) -> Request:
+        """The session's charger request, per the discipline (call it inside its process)."""
+        return self.discipline.request(self.chargers, session.percent, session.preemptions > 0)
+
+    def _enter(self, session: ChargingSession, state: SessionState) -> None:
+        """Move a session to ``state`` now, and log and sample the change."""
+        what = "preempted" if state == "queued" else state
+        session._enter(state)
+        self.stats.log(self.env.now, session.robot, what)
+        self._sample()
+
+    def _sample(self) -> None:
+        self.stats.series.record(self.env.now, self.queue_length, self.chargers_in_use)
+
+    def _count(self, state: SessionState) -> int:
+        return sum(session.state == state for session in self._present.values())
