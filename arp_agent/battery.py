@@ -20,6 +20,9 @@ class Battery(Protocol):
     def recharge(self) -> None:
         """Fill up (the paper's instant recharge at the station)."""
 
+    def charge_to(self, level: float) -> None:
+        """Set the charge a charger brought it to (a charging station's own model)."""
+
     def reset(self) -> None:
         """Back to a full battery, as at the start of an episode."""
 
@@ -29,10 +32,11 @@ class Battery(Protocol):
 
 
 class LinearBattery:
-    """BL(t) = capacity - drain_per_step * t, t the moves made since the last full charge.
+    """BL(t) = charged - drain_per_step * t, t the moves made since the last charge.
 
-    The level is recomputed from the move count rather than decremented, so it carries no
-    accumulated floating-point error: after 14 moves it is exactly ``100 - 14 * 1.8245``.
+    ``charged`` is the level the last charge left (the capacity for a full one). The level is
+    recomputed from the move count rather than decremented, so it carries no accumulated
+    floating-point error: after 14 moves from full it is exactly ``100 - 14 * 1.8245``.
     """
 
     def __init__(self, capacity: float = 100.0, drain_per_step: float = 1.8245) -> None:
@@ -43,16 +47,24 @@ class LinearBattery:
         self.capacity = capacity
         self.drain_per_step = drain_per_step
         self.moves = 0
-        """Moves since the last full charge."""
+        """Moves since the last charge."""
+        self.charged = capacity
+        """Level the last charge left."""
         self.level = capacity
 
     def drain(self) -> None:
         self.moves += 1
-        self.level = max(self.capacity - self.drain_per_step * self.moves, 0.0)
+        self.level = max(self.charged - self.drain_per_step * self.moves, 0.0)
 
     def recharge(self) -> None:
+        self.charge_to(self.capacity)
+
+    def charge_to(self, level: float) -> None:
+        if not 0.0 <= level <= self.capacity:
+            raise ValueError(f'"level" must be in [0, {self.capacity}], got {level}.')
         self.moves = 0
-        self.level = self.capacity
+        self.charged = level
+        self.level = level
 
     def reset(self) -> None:
         self.recharge()

@@ -22,7 +22,7 @@ from arp_agent.world import Cell, World
 A1, A2 = 0, 1
 """The two actions: a1 = go to D, a2 = go to the charging station."""
 
-StepKind = Literal["move", "standby", "stuck"]
+StepKind = Literal["move", "standby", "stuck", "blocked"]
 
 
 def distance_ratio(current: float, initial: float) -> float:
@@ -58,15 +58,30 @@ class Percept(NamedTuple):
     """Filled only when asked for (``percept(routes=True)``): planning them costs time."""
 
 
+class Intent(NamedTuple):
+    """Where a decision would take the robot, before anything moves (see ``Navigator.intend``)."""
+
+    kind: StepKind
+    """``move`` (to ``cell``), ``standby`` (a2 at the station) or ``stuck`` (no known route)."""
+    target: Cell
+    """D for a1, the station for a2."""
+    cell: Cell | None
+    """The next cell, for a move."""
+    bumps: int
+    """Obstacles discovered while finding ``cell`` (they cost no step)."""
+
+
 class StepResult(NamedTuple):
     """What one decision did."""
 
     kind: StepKind
-    """``move``; ``standby`` (a2 while at the station); ``stuck`` (no known route: stays)."""
+    """``move``; ``standby`` (a2 while at the station); ``stuck`` (no known route: stays);
+    ``blocked`` (another robot held the next cell: stays)."""
     bumps: int
     """Obstacles discovered during this step."""
     charged: bool
-    """Whether the robot arrived at the station and recharged."""
+    """Whether the robot arrived at the station and recharged there (with the navigator's own
+    instant recharge; a fleet's station charges instead, see ``charge_on_arrival``)."""
     reached: bool
     """Whether the robot is now at D with charge left: a success."""
     depleted: bool
@@ -81,10 +96,18 @@ class StepResult(NamedTuple):
 class Navigator:
     """One robot in a :class:`World`: Algorithm 1 with the decision taken from outside."""
 
-    def __init__(self, world: World, config: AgentConfig, planner: Planner | None = None) -> None:
+    def __init__(
+        self,
+        world: World,
+        config: AgentConfig,
+        planner: Planner | None = None,
+        charge_on_arrival: bool = True,
+    ) -> None:
         self.world = world
         self.config = config
         self.planner = planner or Planner(world.size, config.apf, config.planner)
+        self.charge_on_arrival = charge_on_arrival
+        """Fill up on reaching the station (the paper); a fleet leaves it to its stations."""
         self.battery = make_battery(config.battery)
         self.initial_to_destination = math.dist(world.start, world.destination)
         """IDD of eq 10."""
@@ -153,25 +176,46 @@ class Navigator:
 
     def step(self, action: int) -> StepResult:
         """Carry out one decision: 0 = a1 (go to D), 1 = a2 (go to the station)."""
+        return self.commit(self.intend(action))
+
+    def intend(self, action: int) -> Intent:
+        """Find the next cell of a decision, learning the obstacles in the way (Algorithm 1).
+
+        Nothing moves yet: a fleet settles who may enter which cell first, then calls
+        :meth:`commit` or :meth:`hold`.
+        """
         if action not in (A1, A2):
             raise ValueError(f'"action" must be 0 (a1) or 1 (a2), got {action!r}.')
         target = self.world.destination if action == A1 else self.world.station
         if self.position == target:
             # a2 at the station: the Discussion's standby. No move, no drain. (a1 at D cannot
             # happen: reaching D ends the episode, and a start on D is refused by World.)
-            return StepResult("standby", 0, charged=False, reached=False, depleted=False)
+            return Intent("standby", target, None, 0)
         bumps = 0
         while True:
             route = self.route(target)
             if not route:
-                return StepResult("stuck", bumps, charged=False, reached=False, depleted=False)
+                return Intent("stuck", target, None, bumps)
             nxt = route[0]
             if nxt in self.world.obstacles and nxt not in self.known:
                 self._discover(nxt)
                 bumps += 1
                 continue
-            self._move_along(target, route)
-            return self._arrive(bumps)
+            return Intent("move", target, nxt, bumps)
+
+    def commit(self, intent: Intent) -> StepResult:
+        """Carry out an intent from :meth:`intend` of this step: move, drain, arrive."""
+        if intent.kind != "move":
+            return StepResult(intent.kind, intent.bumps, False, False, False)
+        route = self.route(intent.target)
+        if not route or route[0] != intent.cell:
+            raise RuntimeError(f"stale intent {intent}: the robot is at {self.position}.")
+        self._move_along(intent.target, route)
+        return self._arrive(intent.bumps)
+
+    def hold(self, intent: Intent) -> StepResult:
+        """The robot may not enter its next cell this step (another robot): it stays put."""
+        return StepResult("blocked", intent.bumps, False, False, False)
 
     def _discover(self, cell: Cell) -> None:
         """Algorithm 1: record the obstacle and update both routes."""
@@ -187,7 +231,7 @@ class Navigator:
     def _arrive(self, bumps: int) -> StepResult:
         if self.battery.depleted:
             return StepResult("move", bumps, charged=False, reached=False, depleted=True)
-        charged = self.position == self.world.station
+        charged = self.charge_on_arrival and self.position == self.world.station
         if charged:
             self.battery.recharge()
         reached = self.position == self.world.destination

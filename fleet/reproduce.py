@@ -1,8 +1,8 @@
 """Reproduce the paper's section 6: every scenario x method x seed, then results.csv and figures.
 
 :func:`reproduce` loads a scenario file and hands it to :func:`reproduce_scenarios`, which runs
-:func:`arp_agent.runner.run_method` for each combination, times the whole batch, writes
-``results.csv`` (one row per run, the reported episode's numbers) and the figures into the
+:func:`run_robot` (the fleet's runner, one robot) for each combination, times the whole batch,
+writes ``results.csv`` (one row per run, the reported episode's numbers) and the figures into the
 output folder, and returns a :class:`ReproductionReport` that :mod:`fleet.tables` prints beside
 the paper's Tables 2-5.
 """
@@ -20,7 +20,7 @@ from typing import Protocol
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import RunResult
-from arp_agent.runner import METHODS, run_method
+from arp_agent.runner import METHODS
 from arp_agent.world import World
 
 CSV_COLUMNS: tuple[str, ...] = (
@@ -205,15 +205,20 @@ def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
     return chosen
 
 
+def run_robot(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
+    """One robot's training run: through the fleet env and the PettingZoo API (the fleet's
+    runner, which with one robot and an instant charger gives exactly the single-robot run)."""
+    from fleet.runner import train  # the env stack, only when runs are made
+
+    return train(scenario, method, seed).robots["robot_0"]  # type: ignore[arg-type]
+
+
 def _run_scenario(
     scenario: ScenarioLike, number: int | None, methods: Sequence[str], seeds: int
 ) -> ScenarioRuns:
     world = scenario.to_world()
     runs = {
-        method: [
-            run_method(world, method, seed, scenario.agent, scenario.training)
-            for seed in range(seeds)
-        ]
+        method: [run_robot(scenario, method, seed) for seed in range(seeds)]
         for method in methods
     }
     return ScenarioRuns(scenario.name, number, world, scenario.agent, scenario.training, runs)

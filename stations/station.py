@@ -28,6 +28,7 @@ Timing, for a fleet env that calls ``env.run(until=env.now + 1)`` once per step:
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Generator, Hashable, Mapping
 from types import MappingProxyType
 from typing import Any
@@ -83,6 +84,8 @@ class ChargingStation:
         self.stats = StationStats(chargers, start=env.now)
         """Visits, event log and occupancy series."""
         self._present: dict[Hashable, ChargingSession] = {}
+        self._counts: Counter[SessionState] = Counter()
+        """How many present sessions are in each state: read every tick by every robot."""
 
     # -- the robots' side ------------------------------------------------------------------
 
@@ -99,6 +102,7 @@ class ChargingStation:
             raise ValueError(f'"level" must be in [0, {capacity}], got {level}.')
         session = ChargingSession(self.env, robot, level, capacity, self.charge_model)
         self._present[robot] = session
+        self._counts[session.state] += 1
         self.stats.sessions.append(session)
         self.stats.log(self.env.now, robot, "arrived")
         self._sample()
@@ -117,6 +121,7 @@ class ChargingStation:
             session = self._present.pop(robot)
         except KeyError:
             raise KeyError(f"robot {robot!r} is not at the station.") from None
+        self._counts[session.state] -= 1
         if session.open:
             self._enter(session, "done" if session.full else "left")
             if session.process is not None and session.process.is_alive:
@@ -208,6 +213,9 @@ class ChargingStation:
     def _enter(self, session: ChargingSession, state: SessionState) -> None:
         """Move a session to ``state`` now, and log and sample the change."""
         what = "preempted" if state == "queued" else state
+        if self._present.get(session.robot) is session:
+            self._counts[session.state] -= 1
+            self._counts[state] += 1
         session._enter(state)
         self.stats.log(self.env.now, session.robot, what)
         self._sample()
@@ -216,4 +224,4 @@ class ChargingStation:
         self.stats.series.record(self.env.now, self.queue_length, self.chargers_in_use)
 
     def _count(self, state: SessionState) -> int:
-        return sum(session.state == state for session in self._present.values())
+        return self._counts[state]

@@ -1,6 +1,6 @@
 """`fleet reproduce`: the paper's values, our tables beside them, results.csv, figures, the CLI.
 
-Runs are hand-made RunResults (or a fake ``run_method`` returning them), so nothing here
+Runs are hand-made RunResults (or a fake ``run_robot`` returning them), so nothing here
 depends on the learners.
 """
 
@@ -319,20 +319,18 @@ class FakeScenario:
 
 @pytest.fixture
 def fake_runs(monkeypatch: pytest.MonkeyPatch) -> list[tuple]:
-    """Replace run_method with one that records its arguments and returns hand-made runs."""
+    """Replace run_robot with one that records its arguments and returns hand-made runs."""
     calls: list[tuple] = []
 
-    def fake(
-        world: World, method: str, seed: int, agent: AgentConfig, training: TrainingConfig
-    ) -> RunResult:
-        calls.append((world, method, seed, agent, training))
+    def fake(scenario: rep.ScenarioLike, method: str, seed: int) -> RunResult:
+        calls.append((scenario.to_world(), method, seed, scenario.agent, scenario.training))
         return run(method, seed, epochs=5 + seed, steps=6)
 
-    monkeypatch.setattr(rep, "run_method", fake)
+    monkeypatch.setattr(rep, "run_robot", fake)
     return calls
 
 
-def test_reproduce_calls_run_method_and_writes_results_csv(
+def test_reproduce_calls_run_robot_and_writes_results_csv(
     fake_runs: list[tuple], tmp_path: Path
 ) -> None:
     scenarios = [FakeScenario("a"), FakeScenario("b", agent=AgentConfig(sensing="full"))]

@@ -117,7 +117,8 @@ CASES = {
     ),
     "unknown nested field": (
         edited(("    chargers: 1\n", "    chargers: 1\n    charger: 2\n")),
-        "FILE:11: stations[0].charger: unknown field (allowed: position, chargers)",
+        "FILE:11: stations[0].charger: unknown field "
+        "(allowed: position, chargers, charge_model, discipline, critical)",
     ),
     "wrong type": (
         edited(("size: 5", "size: five")),

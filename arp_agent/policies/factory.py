@@ -1,26 +1,52 @@
-"""Build any method's policy by name."""
+"""Build any method's policy by name, for one robot or for a fleet that may share a table.
+
+The learners (FQL, QL) keep their table apart from each robot's own state, so several robots'
+policies can learn into one table (parameter sharing); the other methods have no table.
+"""
 
 from __future__ import annotations
+
+from typing import TypeVar
 
 import numpy as np
 
 from arp_agent.config import AgentConfig
 from arp_agent.policies.base import Policy
 from arp_agent.policies.fis import FixedFuzzy
-from arp_agent.policies.fql import FuzzyQLearning
-from arp_agent.policies.ql import TabularQLearning
+from arp_agent.policies.fql import FqlTable, FuzzyQLearning
+from arp_agent.policies.ql import QTable, TabularQLearning
 from arp_agent.policies.rules import Oracle, RandomChoice, Reserve, Threshold
 
 METHODS: tuple[str, ...] = ("fql", "ql", "fis", "threshold", "reserve", "oracle", "random")
 """Every decision method, the paper's three first."""
 
+_T = TypeVar("_T", FqlTable, QTable)
 
-def make_policy(method: str, agent: AgentConfig, rng: np.random.Generator) -> Policy:
-    """The policy ``method`` names, set up from ``agent`` and drawing from ``rng``."""
+Table = FqlTable | QTable
+"""A learned table that robots can share: FQL's or QL's."""
+
+_TABLES: dict[str, type[FqlTable] | type[QTable]] = {"fql": FqlTable, "ql": QTable}
+"""The table type of each method that has one."""
+
+
+def make_policy(
+    method: str, agent: AgentConfig, rng: np.random.Generator, shared: Table | None = None
+) -> Policy:
+    """The policy ``method`` names, set up from ``agent`` and drawing from ``rng``.
+
+    ``shared`` is a table to learn into together with other robots (``None``: a table of its
+    own). Only FQL (an :class:`FqlTable`) and QL (a :class:`QTable`) take one.
+
+    Raises:
+        ValueError: for an unknown method, or a ``shared`` table the method cannot use.
+    """
+    # An unknown method is left to the error at the end, which lists the known ones.
+    if shared is not None and method in METHODS and method not in _TABLES:
+        raise ValueError(f"method {method!r} has no table, got a shared {type(shared).__name__}.")
     if method == "fql":
-        return FuzzyQLearning(agent.fuzzy, agent.learning, rng)
+        return FuzzyQLearning(agent.fuzzy, agent.learning, rng, _as(FqlTable, method, shared))
     if method == "ql":
-        return TabularQLearning(agent.learning, rng)
+        return TabularQLearning(agent.learning, rng, _as(QTable, method, shared))
     if method == "fis":
         return FixedFuzzy(agent.fuzzy)
     if method == "threshold":
@@ -34,6 +60,33 @@ def make_policy(method: str, agent: AgentConfig, rng: np.random.Generator) -> Po
     if method == "random":
         return RandomChoice(rng)
     raise ValueError(f'unknown method {method!r}; choose one of {", ".join(METHODS)}.')
+
+
+def make_policies(
+    method: str, agent: AgentConfig, rngs: list[np.random.Generator], share: bool
+) -> list[Policy]:
+    """One ``method`` policy per robot, robot k drawing from ``rngs[k]``.
+
+    With ``share``, the learners all use one new table (parameter sharing); otherwise each has
+    its own. Methods without a table ignore ``share``: one independent object per robot.
+    """
+    table = new_table(method) if share else None
+    return [make_policy(method, agent, rng, table) for rng in rngs]
+
+
+def new_table(method: str) -> Table | None:
+    """An empty table for ``method`` (``None`` if it has no table)."""
+    kind = _TABLES.get(method)
+    return kind() if kind is not None else None
+
+
+def _as(kind: type[_T], method: str, shared: Table | None) -> _T | None:
+    """``shared`` if it is a ``kind`` table (or ``None``); a ValueError naming it otherwise."""
+    if shared is None or isinstance(shared, kind):
+        return shared
+    raise ValueError(
+        f"method {method!r} takes a shared {kind.__name__}, got a {type(shared).__name__}."
+    )
 
 
 def agent_for(method: str, agent: AgentConfig) -> AgentConfig:

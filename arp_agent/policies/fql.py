@@ -16,12 +16,49 @@ from arp_agent.fuzzy import N_RULES, FuzzyRuleBase
 from arp_agent.navigation import Percept
 
 
+class FqlTable:
+    """The learned part of FQL: q(i, j) of the 27 rules and T, shareable by several robots.
+
+    The table is small (27 x 2) and at most 8 rules fire at a time, so it is kept as a plain
+    Python list indexed ``2 i + j``: for arrays this small, numpy's per-call overhead costs more
+    than the arithmetic.
+
+    ``steps`` (T) counts the decisions taken on this table since training began, by every robot
+    that uses it, so a shared table's eps = c / (c + T) decays with the fleet's experience: a
+    table that has seen a thousand decisions explores as little as it would after a thousand
+    decisions of one robot, whichever robots took them.
+    """
+
+    __slots__ = ("q", "steps")
+
+    def __init__(self) -> None:
+        self.q: list[float] = [0.0] * (2 * N_RULES)
+        """q(2 i + j), all zero at the start of training."""
+        self.steps = 0
+        """T: decisions since training began, summed over the robots using the table."""
+
+    def as_array(self) -> np.ndarray:
+        """q(i, j) as a 27 x 2 read-only copy."""
+        table = np.array(self.q).reshape(N_RULES, 2)
+        table.flags.writeable = False
+        return table
+
+    def load(self, table: np.ndarray) -> None:
+        """Replace q(i, j) by ``table`` (27 x 2), in place: every robot sharing it sees it."""
+        table = np.asarray(table, dtype=float)
+        if table.shape != (N_RULES, 2):
+            raise ValueError(f"a q table is {N_RULES} x 2, got shape {table.shape}.")
+        self.q[:] = table.reshape(-1).tolist()
+
+
 class FuzzyQLearning:
     """The paper's FQL learner behind the :class:`~arp_agent.policies.base.Policy` interface.
 
-    The table is small (27 x 2) and at most 8 rules fire at a time, so the learner keeps it in
-    plain Python lists, indexed ``2 i + j``: for arrays this small, numpy's per-call overhead
-    costs more than the arithmetic. ``q`` and ``traces`` give numpy views of the state.
+    One learner is one robot: its eligibility traces, the fuzzy Q of its last choice and its
+    random generator are its own. The q table and T live in an :class:`FqlTable`, which is the
+    learner's own unless one is passed in to share with other robots (parameter sharing: every
+    robot's updates go into the one table, through that robot's own traces).
+    ``q`` and ``traces`` give numpy copies of the state.
     """
 
     name = "fql"
@@ -30,31 +67,38 @@ class FuzzyQLearning:
     needs_routes = False
 
     def __init__(
-        self, fuzzy: FuzzyConfig, learning: LearningConfig, rng: np.random.Generator
+        self,
+        fuzzy: FuzzyConfig,
+        learning: LearningConfig,
+        rng: np.random.Generator,
+        table: FqlTable | None = None,
     ) -> None:
         self.rules = FuzzyRuleBase(fuzzy)
         self.learning = learning
         self.rng = rng
-        self._q = [0.0] * (2 * N_RULES)
+        self.table = table if table is not None else FqlTable()
+        """q and T; possibly shared with other robots' learners."""
         self._traces: dict[int, float] = {}
         """Non-zero e(2 i + j) of eq 7; the others are zero."""
-        self.steps = 0
-        """T: steps since training began (drives eps)."""
         self._last_q = 0.0
+
+    @property
+    def steps(self) -> int:
+        """T of the table: decisions since training began, by every robot sharing it."""
+        return self.table.steps
+
+    @steps.setter
+    def steps(self, value: int) -> None:
+        self.table.steps = value
 
     @property
     def q(self) -> np.ndarray:
         """q(i, j): the learned table, 27 rules x 2 actions (a read-only copy)."""
-        table = np.array(self._q).reshape(N_RULES, 2)
-        table.flags.writeable = False
-        return table
+        return self.table.as_array()
 
     @q.setter
     def q(self, table: np.ndarray) -> None:
-        table = np.asarray(table, dtype=float)
-        if table.shape != (N_RULES, 2):
-            raise ValueError(f"a q table is {N_RULES} x 2, got shape {table.shape}.")
-        self._q = table.reshape(-1).tolist()
+        self.table.load(table)
 
     @property
     def traces(self) -> np.ndarray:
@@ -66,13 +110,16 @@ class FuzzyQLearning:
 
     @property
     def epsilon(self) -> float:
-        """Exploration probability eps = c / (c + T) for the next step."""
+        """Exploration probability eps = c / (c + T) for the next step (T of the table)."""
         c = self.learning.epsilon_scale
-        return c / (c + self.steps)
+        return c / (c + self.table.steps)
 
     @property
     def table_bytes(self) -> int:
-        """The table as the float64 array it is: 27 x 2 x 8 bytes."""
+        """The table as the float64 array it is: 27 x 2 x 8 bytes.
+
+        Robots sharing a table each report it: count a shared table once.
+        """
         return 2 * N_RULES * 8
 
     def begin_episode(self) -> None:
@@ -84,7 +131,7 @@ class FuzzyQLearning:
         # Two uniforms per firing rule: explore?, and which action if so.
         draws = self.rng.random(2 * n).tolist()
         epsilon = self.epsilon
-        q = self._q
+        q = self.table.q
         chosen: list[int] = []
         fuzzy_q = vote_a1 = vote_a2 = 0.0
         for k, (rule, weight) in enumerate(zip(firing.rules, firing.weights, strict=True)):
@@ -108,18 +155,18 @@ class FuzzyQLearning:
             traces[key] *= decay
         for key, weight in zip(chosen, firing.weights, strict=True):
             traces[key] = traces.get(key, 0.0) + weight
-        self.steps += 1
+        self.table.steps += 1
         return 1 if vote_a2 > vote_a1 else 0  # eq 5 as a strength vote, ties to a1
 
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         value = 0.0
         if not terminal:  # eq 4 over the rules firing at x'; 0 at a terminal state
             firing = self.rules.firing(next_percept.bl, next_percept.drd, next_percept.drc)
-            q = self._q
+            q = self.table.q
             for rule, weight in zip(firing.rules, firing.weights, strict=True):
                 value += weight * max(q[2 * rule], q[2 * rule + 1])
         td_error = reward + self.learning.gamma * value - self._last_q  # eq 9
         step = self.learning.alpha * td_error
-        q = self._q
+        q = self.table.q
         for key, trace in self._traces.items():  # eq 8
             q[key] += step * trace

@@ -25,31 +25,69 @@ def discretise(percept: Percept) -> State:
     return to_level(percept.bl), to_level(percept.drd), to_level(percept.drc)
 
 
+class QTable:
+    """The learned part of QL: Q(s, a) over the 101^3 states and T, shareable by several robots.
+
+    ``steps`` (T) counts the decisions taken on this table since training began, by every robot
+    that uses it, so a shared table's eps = c / (c + T) decays with the fleet's experience, as
+    :class:`~arp_agent.policies.fql.FqlTable` does.
+    """
+
+    __slots__ = ("q", "steps")
+
+    def __init__(self) -> None:
+        # np.zeros maps the pages lazily: only the states visited cost memory in practice.
+        self.q = np.zeros((LEVELS, LEVELS, LEVELS, 2))
+        """Q(BL, DRD, DRC, a), all zero at the start of training."""
+        self.steps = 0
+        """T: decisions since training began, summed over the robots using the table."""
+
+
 class TabularQLearning:
-    """One-step Q-learning, same alpha, gamma, eps schedule and reward as FQL."""
+    """One-step Q-learning, same alpha, gamma, eps schedule and reward as FQL.
+
+    One learner is one robot: its last (state, action) and its random generator are its own.
+    Q and T live in a :class:`QTable`, the learner's own unless one is passed in to share.
+    """
 
     name = "ql"
     learns = True
     stochastic = True
     needs_routes = False
 
-    def __init__(self, learning: LearningConfig, rng: np.random.Generator) -> None:
+    def __init__(
+        self, learning: LearningConfig, rng: np.random.Generator, table: QTable | None = None
+    ) -> None:
         self.learning = learning
         self.rng = rng
-        # np.zeros maps the pages lazily: only the states visited cost memory in practice.
-        self.q = np.zeros((LEVELS, LEVELS, LEVELS, 2))
-        self.steps = 0
+        self.table = table if table is not None else QTable()
+        """Q and T; possibly shared with other robots' learners."""
         self._last: tuple[State, int] | None = None
 
     @property
+    def q(self) -> np.ndarray:
+        """Q(BL, DRD, DRC, a): the table itself (writes go to every robot sharing it)."""
+        return self.table.q
+
+    @property
+    def steps(self) -> int:
+        """T of the table: decisions since training began, by every robot sharing it."""
+        return self.table.steps
+
+    @steps.setter
+    def steps(self, value: int) -> None:
+        self.table.steps = value
+
+    @property
     def epsilon(self) -> float:
-        """eps = c / (c + T), T the steps since training began."""
+        """eps = c / (c + T), T the decisions taken on the table since training began."""
         c = self.learning.epsilon_scale
-        return c / (c + self.steps)
+        return c / (c + self.table.steps)
 
     @property
     def table_bytes(self) -> int:
-        return self.q.nbytes
+        """Size of the table; robots sharing a table each report it: count it once."""
+        return self.table.q.nbytes
 
     def begin_episode(self) -> None:
         self._last = None
@@ -61,17 +99,18 @@ class TabularQLearning:
         if explore < self.epsilon:
             action = int(pick < 0.5)
         else:
-            q1, q2 = self.q[state].tolist()
+            q1, q2 = self.table.q[state].tolist()
             action = int(q2 > q1)  # argmax, ties to a1
         self._last = (state, action)
-        self.steps += 1
+        self.table.steps += 1
         return action
 
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         if self._last is None:
             raise RuntimeError("learn() called before act().")
         state, action = self._last
-        future = 0.0 if terminal else max(self.q[discretise(next_percept)].tolist())
+        q = self.table.q
+        future = 0.0 if terminal else max(q[discretise(next_percept)].tolist())
         target = reward + self.learning.gamma * future
         index = (*state, action)
-        self.q[index] += self.learning.alpha * (target - self.q[index])
+        q[index] += self.learning.alpha * (target - q[index])

@@ -1,0 +1,406 @@
+"""The fleet: robots on one grid, sharing charging stations, as a PettingZoo ``ParallelEnv``.
+
+Each robot embeds the single robot's :class:`~arp_agent.navigation.Navigator` unchanged: its own
+APF routes, battery and discovered obstacles. A station's chargers are a SimPy resource, and one
+``step`` is one tick for every robot and for SimPy alike.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, Literal
+
+import gymnasium
+import networkx as nx
+import numpy as np
+import simpy
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec
+
+from arp_agent.fuzzy import FuzzyRuleBase
+from arp_agent.navigation import A1, Navigator, Percept, StepResult
+from arp_agent.planner import Planner
+from arp_agent.reward import step_reward
+from arp_agent.world import Cell, World
+from fleet.conflicts import grant_moves
+from fleet.render import render_ansi, render_rgb
+from fleet.scenario import Scenario
+from stations import ChargingSession, ChargingStation
+
+Status = Literal["moving", "queued", "charging", "charged", "done", "depleted"]
+STATUSES: tuple[Status, ...] = ("moving", "queued", "charging", "charged", "done", "depleted")
+"""Every robot is in exactly one: on its way (or waiting for a cell), in a station's queue, on a
+charger, at the station and full, at D (finished), out of charge (finished)."""
+
+ACTION_MASK = np.ones(2, dtype=np.int8)
+ACTION_MASK.flags.writeable = False  # both actions are always legal; one shared, read-only array
+
+OBSERVATION_SIZE = 5
+"""BL, DRD, DRC (the paper's inputs, 0-100), then queue length and free chargers (0-1)."""
+
+
+@dataclass
+class Robot:
+    """One robot of the fleet and what the env tracks about it."""
+
+    name: str
+    navigator: Navigator
+    station: int
+    """Index of the station it charges at (the nearest to its start, by route)."""
+    rules: FuzzyRuleBase
+    status: Status = "moving"
+    session: ChargingSession | None = None
+    waited: float = 0.0
+    """Ticks spent in station queues in earlier visits this episode."""
+    arrivals: int = 0
+    """Times it entered its station's cell this episode."""
+
+    @property
+    def wait(self) -> float:
+        """Ticks queued so far this episode."""
+        return self.waited + (self.session.wait if self.session else 0.0)
+
+
+def load_scenario(scenario: Scenario | str | Path | dict[str, Any] | None) -> Scenario:
+    """A scenario from an object, a mapping, a YAML file with one scenario, or the demo."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if scenario is None:
+        from fleet.defaults import DEMO
+
+        return Scenario.model_validate(DEMO)
+    if isinstance(scenario, dict):
+        return Scenario.model_validate(scenario)
+    from fleet.loader import load_scenarios
+
+    scenarios = load_scenarios(scenario)
+    if len(scenarios) != 1:
+        raise ValueError(f"{scenario}: holds {len(scenarios)} scenarios; pick one and pass it.")
+    return scenarios[0]
+
+
+def nearest_station(graph: nx.Graph, start: Cell, stations: list[Cell]) -> int:
+    """The station with the shortest route from ``start`` (the first of equals)."""
+    lengths = nx.single_source_shortest_path_length(graph, start)
+    return min(range(len(stations)), key=lambda k: lengths.get(stations[k], math.inf))
+
+
+class FleetEnv(ParallelEnv):
+    """Robots that must reach their destinations and share charging stations.
+
+    ## Description
+    The paper's single robot, once per robot, on one grid. Each robot plans with its own APF
+    routes, learns obstacles by bumping into them and drains its battery per move. Robots are
+    obstacles to each other: no two share a cell other than a station or destination cell, none
+    swap, and a robot whose next cell is taken waits (conflicts are settled in an order drawn
+    from the env's generator every tick). A robot that enters its station's cell joins the
+    station's queue; the station (a SimPy resource of ``chargers`` capacity) charges it by its
+    charge model. With one robot and an instant charger this is exactly the single-robot run.
+
+    ## Action Space
+    ``Discrete(2)`` per robot: 0 = a1, go to D; 1 = a2, go to the station. At the station, a2
+    stays (queued, charging or standing by when full) and a1 leaves the queue or the charger.
+
+    ## Observation Space
+    ``Box(5,)`` float32: BL, DRD, DRC (eq 10-11), each in [0, 100], then the robot's station's
+    queue length over the fleet size and its free chargers over its chargers, each in [0, 1].
+
+    ## Reward
+    Eq 12 on the state after the step, plus ``agent.reward.depleted`` when the battery runs out.
+
+    ## Episode End
+    A robot terminates when it reaches D or runs out of charge, and leaves ``agents`` in that
+    step (and the grid). All robots still live are truncated after ``max_cycles`` steps.
+
+    ## Arguments
+    ``scenario``: a :class:`~fleet.scenario.Scenario`, a mapping, or a YAML file holding one
+    (default: a four-robot demo). ``max_cycles``: steps before truncation (default: the
+    scenario's ``training.max_steps``). ``render_mode``: ``"ansi"``, ``"rgb_array"`` or
+    ``"human"`` (the ansi text on stdout). ``route_info``: add route lengths to the infos, for
+    policies that need them (``reserve``, ``oracle``).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "arp_fleet_v0",
+        "render_modes": ["ansi", "rgb_array", "human"],
+        "render_fps": 4,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        scenario: Scenario | str | Path | dict[str, Any] | None = None,
+        max_cycles: int | None = None,
+        render_mode: str | None = None,
+        route_info: bool = False,
+    ) -> None:
+        self.scenario = load_scenario(scenario)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            modes = self.metadata["render_modes"]
+            raise ValueError(f'"render_mode" must be one of {modes}, got {render_mode!r}.')
+        self.render_mode = render_mode
+        self.max_cycles = max_cycles or self.scenario.training.max_steps
+        self.route_info = route_info
+        self.possible_agents = [f"robot_{i}" for i in range(len(self.scenario.robots))]
+        self.agents: list[str] = []
+        self.size = self.scenario.grid.size
+        self.obstacles = self.scenario.obstacle_cells()
+        self.station_cells = [s.position for s in self.scenario.stations]
+        self.shared_cells = frozenset(self.station_cells) | {
+            r.destination for r in self.scenario.robots
+        }
+        self.robots = self._build_robots()
+        self._rng = np.random.default_rng()
+        self.cycles = 0
+        self.sim = simpy.Environment()
+        self.stations: list[ChargingStation] = []
+
+    def _build_robots(self) -> dict[str, Robot]:
+        agent = self.scenario.agent
+        graph = self.scenario.grid.free_graph()
+        planner = Planner(self.size, agent.apf, agent.planner)  # plans are pure: share them
+        rules = FuzzyRuleBase(agent.fuzzy)
+        robots = {}
+        for name, spec in zip(self.possible_agents, self.scenario.robots, strict=True):
+            k = nearest_station(graph, spec.start, self.station_cells)
+            world = World.build(
+                self.size, self.obstacles, spec.start, spec.destination, self.station_cells[k]
+            )
+            navigator = Navigator(world, agent, planner, charge_on_arrival=False)
+            robots[name] = Robot(name, navigator, k, rules)
+        return robots
+
+    # --- spaces ----------------------------------------------------------------------------
+
+    # The same space object every call, as PettingZoo's API test requires; the cache holds
+    # self, which lives as long as the env anyway.
+    @functools.cache  # noqa: B019
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        high = np.array([100.0, 100.0, 100.0, 1.0, 1.0], dtype=np.float32)
+        return gymnasium.spaces.Box(np.zeros(OBSERVATION_SIZE, np.float32), high, dtype=np.float32)
+
+    @functools.cache  # noqa: B019
+    def action_space(self, agent: str) -> gymnasium.spaces.Discrete:
+        return gymnasium.spaces.Discrete(2)
+
+    @functools.cached_property
+    def state_space(self) -> gymnasium.spaces.Box:
+        """Per robot x, y, BL, status index, alive; per station queue length, chargers in use."""
+        n, k = len(self.possible_agents), len(self.station_cells)
+        per_robot = [self.size - 1, self.size - 1, 100.0, len(STATUSES) - 1, 1.0]
+        per_station = [float(n), float(max(s.chargers for s in self.scenario.stations))]
+        high = np.array(per_robot * n + per_station * k, dtype=np.float32)
+        return gymnasium.spaces.Box(np.zeros_like(high), high, dtype=np.float32)
+
+    # --- the episode -----------------------------------------------------------------------
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self.sim = simpy.Environment()
+        self.stations = [
+            ChargingStation(
+                self.sim,
+                spec.position,
+                chargers=spec.chargers,
+                charge_model=spec.charge_model.build(),
+                discipline=spec.discipline,
+                critical=spec.critical,
+            )
+            for spec in self.scenario.stations
+        ]
+        for robot in self.robots.values():
+            robot.navigator.reset()
+            robot.status, robot.session, robot.waited, robot.arrivals = "moving", None, 0.0, 0
+        self.agents = list(self.possible_agents)
+        self.cycles = 0
+        self._snapshot_stations()
+        observations = {a: self._observe(self.robots[a]) for a in self.agents}
+        infos = {a: self._info(self.robots[a], None) for a in self.agents}
+        return observations, infos
+
+    def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
+        live = [self.robots[a] for a in self.agents]
+        results = self._act(live, actions)
+        self.sim.run(until=self.sim.now + 1)  # exactly one tick of SimPy per step
+        self.cycles += 1
+        observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
+        truncate = self.cycles >= self.max_cycles
+        self._snapshot_stations()
+        for robot in live:
+            result = results[robot.name]
+            self._settle(robot, result)
+            percept = robot.navigator.percept()
+            observations[robot.name] = self._observe(robot)
+            rewards[robot.name] = step_reward(
+                robot.rules, robot.navigator.config.reward, percept, result
+            )
+            terminations[robot.name] = result.terminated
+            truncations[robot.name] = truncate and not result.terminated
+            infos[robot.name] = self._info(robot, result)
+        self.agents = [r.name for r in live if not (terminations[r.name] or truncations[r.name])]
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def _act(self, live: list[Robot], actions: dict[str, int]) -> dict[str, StepResult]:
+        """Every robot's decision, the conflicts between their moves settled."""
+        intents = {}
+        for robot in live:
+            action = int(actions[robot.name])
+            if robot.session is not None:
+                if action != A1:
+                    continue  # stays in the queue, on the charger, or standing by when full
+                self._leave_station(robot)
+            intents[robot.name] = robot.navigator.intend(action)
+        wanted = {name: i.cell for name, i in intents.items() if i.kind == "move"}
+        if len(live) == 1:
+            granted = set(wanted)  # nobody to run into
+        else:
+            # The order is drawn every step with two or more robots, whatever they do.
+            order = [live[i].name for i in self._rng.permutation(len(live))]
+            positions = {r.name: r.navigator.position for r in live}
+            granted = grant_moves(order, positions, wanted, self.shared_cells)
+        results = {}
+        for robot in live:
+            intent = intents.get(robot.name)
+            if intent is None:
+                results[robot.name] = StepResult("standby", 0, False, False, False)
+            elif intent.kind == "move" and robot.name not in granted:
+                results[robot.name] = robot.navigator.hold(intent)
+            else:
+                results[robot.name] = robot.navigator.commit(intent)
+                self._maybe_arrive(robot, results[robot.name])
+        return results
+
+    def _maybe_arrive(self, robot: Robot, result: StepResult) -> None:
+        nav = robot.navigator
+        if result.kind == "move" and not result.depleted and nav.position == nav.world.station:
+            robot.session = self.stations[robot.station].arrive(
+                robot.name, nav.battery.level, nav.battery.capacity
+            )
+            robot.status = "queued"
+            robot.arrivals += 1
+
+    def _leave_station(self, robot: Robot) -> None:
+        if robot.session is not None:
+            robot.waited += robot.session.wait
+            if robot.session.state in ("queued", "charging", "done"):
+                self.stations[robot.station].leave(robot.name)
+            robot.session = None
+        robot.status = "moving"
+
+    def _settle(self, robot: Robot, result: StepResult) -> None:
+        """After the tick: the charge a station gave, and the robot's status."""
+        if robot.session is not None:
+            level = robot.session.level
+            if level > robot.navigator.battery.level:
+                robot.navigator.battery.charge_to(level)
+            robot.status = {"queued": "queued", "charging": "charging"}.get(
+                robot.session.state, "charged"
+            )
+        elif robot.status != "moving":
+            robot.status = "moving"
+        if result.reached:
+            robot.status = "done"
+        elif result.depleted:
+            robot.status = "depleted"
+        if result.terminated and robot.session is not None:
+            self._leave_station(robot)
+            robot.status = "done" if result.reached else "depleted"
+
+    # --- what robots see -------------------------------------------------------------------
+
+    def _snapshot_stations(self) -> None:
+        """Each station's (queue, free chargers) part of the observation, once per step: the
+        robots at one station all see the same, so the cost stays per station, not per robot."""
+        n = len(self.possible_agents)
+        self._station_view = [
+            (min(s.queue_length / n, 1.0), s.free_chargers / s.capacity) for s in self.stations
+        ]
+
+    def _observe(self, robot: Robot) -> np.ndarray:
+        bl, drd, drc = robot.navigator.inputs()
+        queue, free = self._station_view[robot.station]
+        return np.array([bl, drd, drc, queue, free], dtype=np.float32)
+
+    def _info(self, robot: Robot, result: StepResult | None) -> dict[str, Any]:
+        nav = robot.navigator
+        info: dict[str, Any] = {
+            "position": nav.position,
+            "status": robot.status,
+            "battery": nav.battery.level,
+            "inputs": nav.inputs(),
+            "wait": robot.wait,
+            "arrivals": robot.arrivals,
+            "at_station": nav.position == nav.world.station,
+            "action_mask": ACTION_MASK,
+            "step": "reset" if result is None else result.kind,
+            "bumps": 0 if result is None else result.bumps,
+        }
+        if self.route_info:
+            info["routes"] = nav.route_lengths()
+        return info
+
+    def percept(self, info: dict[str, Any]) -> Percept:
+        """The single robot's percept from a robot's info: how our policies read a step.
+
+        It takes BL, DRD and DRC from ``info["inputs"]``, in full precision: the observation
+        holds the same values as float32, and a learner fed those would not reproduce the
+        single-robot runs bit for bit.
+        """
+        bl, drd, drc = info["inputs"]
+        return Percept(
+            bl=bl,
+            drd=drd,
+            drc=drc,
+            at_station=bool(info["at_station"]),
+            drain_per_step=self.scenario.agent.battery.drain_per_step,
+            routes=info.get("routes"),
+        )
+
+    def state(self) -> np.ndarray:
+        values: list[float] = []
+        for name in self.possible_agents:
+            robot = self.robots[name]
+            x, y = robot.navigator.position
+            alive = float(name in self.agents)
+            status = float(STATUSES.index(robot.status))
+            values += [x, y, robot.navigator.battery.level, status, alive]
+        for station in self.stations:
+            values += [station.queue_length, station.chargers_in_use]
+        return np.array(values, dtype=np.float32)
+
+    def render(self) -> str | np.ndarray | None:
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                "Set render_mode at initialization, e.g. parallel_env(render_mode='ansi')."
+            )
+            return None
+        if self.render_mode == "rgb_array":
+            return render_rgb(self)
+        text = render_ansi(self)
+        if self.render_mode == "human":
+            sys.stdout.write(text + "\n")
+            return None
+        return text
+
+    def close(self) -> None:
+        pass
+
+
+def parallel_env(**kwargs: Any) -> FleetEnv:
+    """The fleet as a PettingZoo ``ParallelEnv``; arguments as :class:`FleetEnv`."""
+    return FleetEnv(**kwargs)
+
+
+def env(**kwargs: Any):
+    """The fleet in PettingZoo's AEC form (through ``parallel_to_aec``)."""
+    return parallel_to_aec(parallel_env(**kwargs))
