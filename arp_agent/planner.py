@@ -80,6 +80,10 @@ class Planner:
     rediscovers the same obstacles episode after episode and asks the same questions again.
     """
 
+    CACHE_LIMIT = 4096
+    """Entries each cache keeps: the robots of a fleet on a large map would otherwise fill
+    memory with fields for obstacle sets they will never meet again."""
+
     def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
         if method not in ("apf", "shortest"):
             raise ValueError(f'"method" must be "apf" or "shortest", got {method!r}.')
@@ -95,6 +99,7 @@ class Planner:
         """The route from ``start`` to ``goal`` avoiding ``obstacles``, or ``None``."""
         key = (obstacles, start, goal)
         if key not in self._routes:
+            _bounded(self._routes, self.CACHE_LIMIT)
             self._routes[key] = self._plan(start, goal, obstacles)
         route = self._routes[key]
         return None if route is None else list(route)
@@ -129,11 +134,19 @@ class Planner:
     def _field(self, obstacles: frozenset[Cell], goal: Cell) -> np.ndarray:
         key = (obstacles, goal)
         if key not in self._fields:
+            _bounded(self._fields, self.CACHE_LIMIT)
             self._fields[key] = apf_scores(self.size, goal, obstacles, self.config)
         return self._fields[key]
 
     def _graph(self, obstacles: frozenset[Cell]) -> nx.Graph:
         if obstacles not in self._graphs:
+            _bounded(self._graphs, self.CACHE_LIMIT)
             # A view hides the obstacles without copying the grid for every map version.
             self._graphs[obstacles] = nx.restricted_view(self._grid, obstacles, [])
         return self._graphs[obstacles]
+
+
+def _bounded(cache: dict, limit: int) -> None:
+    """Make room in a cache of pure results: start afresh when full (answers stay the same)."""
+    if len(cache) >= limit:
+        cache.clear()

@@ -83,10 +83,14 @@ def load_scenario(scenario: Scenario | str | Path | dict[str, Any] | None) -> Sc
     return scenarios[0]
 
 
-def nearest_station(graph: nx.Graph, start: Cell, stations: list[Cell]) -> int:
+def station_distances(graph: nx.Graph, stations: list[Cell]) -> list[dict[Cell, int]]:
+    """Route length from each station to every cell (one search per station, not per robot)."""
+    return [nx.single_source_shortest_path_length(graph, cell) for cell in stations]
+
+
+def nearest_station(distances: list[dict[Cell, int]], start: Cell) -> int:
     """The station with the shortest route from ``start`` (the first of equals)."""
-    lengths = nx.single_source_shortest_path_length(graph, start)
-    return min(range(len(stations)), key=lambda k: lengths.get(stations[k], math.inf))
+    return min(range(len(distances)), key=lambda k: distances[k].get(start, math.inf))
 
 
 class FleetEnv(ParallelEnv):
@@ -161,12 +165,12 @@ class FleetEnv(ParallelEnv):
 
     def _build_robots(self) -> dict[str, Robot]:
         agent = self.scenario.agent
-        graph = self.scenario.grid.free_graph()
+        distances = station_distances(self.scenario.grid.free_graph(), self.station_cells)
         planner = Planner(self.size, agent.apf, agent.planner)  # plans are pure: share them
         rules = FuzzyRuleBase(agent.fuzzy)
         robots = {}
         for name, spec in zip(self.possible_agents, self.scenario.robots, strict=True):
-            k = nearest_station(graph, spec.start, self.station_cells)
+            k = nearest_station(distances, spec.start)
             world = World.build(
                 self.size, self.obstacles, spec.start, spec.destination, self.station_cells[k]
             )

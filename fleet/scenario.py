@@ -360,19 +360,21 @@ class Scenario(_Extensible):
         per mistake.
         """
         graph = self.grid.free_graph()
+        # One pass over the components, not one search per robot.
+        area = {cell: k for k, part in enumerate(nx.connected_components(graph)) for cell in part}
         for i, robot in enumerate(self.robots):
             if ("robots", i, "start") in bad_locs:
                 continue
-            reachable = nx.node_connected_component(graph, robot.start)
+            home = area[robot.start]
             whose = f"start {robot.start}" + (f" of robots[{i}]" if len(self.robots) > 1 else "")
-            if ("robots", i, "destination") not in bad_locs and robot.destination not in reachable:
+            if ("robots", i, "destination") not in bad_locs and area.get(robot.destination) != home:
                 yield Problem(
                     ("robots", i, "destination"),
                     f"destination {robot.destination} is not reachable from {whose}",
                 )
             for k, station in enumerate(self.stations):
                 loc = ("stations", k, "position")
-                if loc not in bad_locs and station.position not in reachable:
+                if loc not in bad_locs and area.get(station.position) != home:
                     yield Problem(loc, f"station {station.position} is not reachable from {whose}")
 
     def obstacle_cells(self) -> frozenset[Cell]:

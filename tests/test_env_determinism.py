@@ -1,0 +1,140 @@
+"""Same seed, same actions, same episode: every observation, reward, flag and info, every step.
+
+PettingZoo's ``parallel_seed_test`` may stop after one step and never compares the reset; these
+tests compare whole episodes, reset included (STYLE.md's caution), and check that the seed
+matters where it should (the order conflicts are settled in) and nothing else leaks from one
+episode into the next.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+from fleet_scenarios import DISCIPLINES, fleet_scenario, paper_scenario
+
+from fleet.env import FleetEnv
+
+Record = tuple[Any, ...]
+"""One step of an episode: (actions, observations, rewards, terminations, truncations, infos);
+the reset has no actions, rewards or flags."""
+
+
+def assert_same(a: Any, b: Any, where: str = "") -> None:
+    """``a`` and ``b`` equal exactly, through dicts, tuples, lists, dataclasses and arrays."""
+    assert type(a) is type(b), f"{where}: {type(a).__name__} != {type(b).__name__}"
+    if isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape, f"{where}: {a!r} != {b!r}"
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), f"{where}: {a} != {b}"
+    elif isinstance(a, dict):
+        assert list(a) == list(b), f"{where}: keys {list(a)} != {list(b)}"
+        for key in a:
+            assert_same(a[key], b[key], f"{where}[{key!r}]")
+    elif isinstance(a, tuple | list):
+        assert len(a) == len(b), f"{where}: length {len(a)} != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{where}[{i}]")
+    elif dataclasses.is_dataclass(a):
+        assert_same(dataclasses.asdict(a), dataclasses.asdict(b), where)
+    elif isinstance(a, float) and math.isnan(a):
+        assert math.isnan(b), f"{where}: nan != {b!r}"
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+def test_assert_same_sees_differences() -> None:
+    info = {"position": (1, 2), "mask": np.array([1, 1], np.int8), "inputs": (1.0, 2.0)}
+    assert_same(info, {**info})
+    for changed in (
+        {**info, "position": (1, 3)},
+        {**info, "mask": np.array([1, 0], np.int8)},
+        {**info, "mask": np.array([1, 1], np.int64)},
+        {**info, "inputs": (1.0, 2.0000001)},
+        {**info, "inputs": [1.0, 2.0]},
+    ):
+        with pytest.raises(AssertionError):
+            assert_same(info, changed)
+
+
+def rollout(env: FleetEnv, seed: int | None, action_seed: int) -> list[Record]:
+    """A whole episode with actions drawn from ``action_seed`` (a2 with probability 0.4)."""
+    rng = np.random.default_rng(action_seed)
+    observations, infos = env.reset(seed=seed)
+    records: list[Record] = [(None, observations, None, None, None, infos)]
+    while env.agents:
+        actions = {a: int(rng.random() < 0.4) for a in env.agents}
+        records.append((actions, *env.step(actions)))
+    assert len(records) - 1 <= env.max_cycles
+    return records
+
+
+def fingerprint(records: list[Record]) -> list[Any]:
+    """Where every robot was and what it did, step by step: enough to tell rollouts apart."""
+    return [
+        {a: (info["position"], info["status"], info["step"]) for a, info in r[5].items()}
+        for r in records
+    ]
+
+
+def scenario(n: int, discipline: str = "fifo") -> dict:
+    # One charger, a charge of several ticks: robots queue, so the discipline matters.
+    return fleet_scenario(n, chargers=1, discipline=discipline, charge_model="linear", seed=n)
+
+
+@pytest.mark.parametrize("discipline", DISCIPLINES)
+@pytest.mark.parametrize("n", [1, 4, 8])
+def test_same_seed_same_episode(n: int, discipline: str) -> None:
+    first, second = FleetEnv(scenario(n, discipline)), FleetEnv(scenario(n, discipline))
+    for seed in (0, 1, 2):
+        a, b = rollout(first, seed, 100 + seed), rollout(second, seed, 100 + seed)
+        assert_same(a, b, f"seed {seed}")
+        assert len(a) > 2  # more than a step: the comparison covered an episode
+
+
+def test_same_seed_same_episode_with_route_info() -> None:
+    first, second = (FleetEnv(scenario(4), route_info=True) for _ in range(2))
+    a, b = rollout(first, 5, 5), rollout(second, 5, 5)
+    assert "routes" in a[0][5]["robot_0"]
+    assert_same(a, b)
+
+
+@pytest.mark.parametrize("discipline", DISCIPLINES)
+@pytest.mark.parametrize("n", [4, 8])
+def test_the_seed_changes_the_conflict_order(n: int, discipline: str) -> None:
+    # A crowded 5x5 grid, so robots do get in each other's way.
+    env = FleetEnv(fleet_scenario(n, discipline=discipline, size=5, seed=1))
+    episodes = [fingerprint(rollout(env, seed, action_seed=7)) for seed in range(20)]
+    steps = [what for episode in episodes for robots in episode for *_, what in robots.values()]
+    assert "blocked" in steps
+    assert len({repr(episode) for episode in episodes}) > 1
+
+
+def test_one_robot_has_nothing_to_draw() -> None:
+    # No conflicts to settle: the single-robot run, whatever the seed.
+    env = FleetEnv(paper_scenario("paper-01"))
+    reference = rollout(env, 0, action_seed=3)
+    for seed in (1, 2, None):
+        assert_same(rollout(env, seed, action_seed=3), reference, f"seed {seed}")
+
+
+@pytest.mark.parametrize("n", [1, 4, 8])
+def test_reset_with_a_seed_forgets_the_episodes_before(n: int) -> None:
+    env = FleetEnv(scenario(n, "preemptive"))
+    first = rollout(env, 11, action_seed=1)
+    assert_same(rollout(env, 11, action_seed=1), first, "again at once")
+    rollout(env, 12, action_seed=2)  # another episode in between, other seed, other actions
+    rollout(env, None, action_seed=3)  # and one on the generator as it was left
+    assert_same(rollout(env, 11, action_seed=1), first, "after other episodes")
+    assert_same(rollout(FleetEnv(scenario(n, "preemptive")), 11, action_seed=1), first, "new env")
+
+
+def test_reset_without_a_seed_goes_on_with_the_generator() -> None:
+    # The generator is made in reset(seed) and only advanced by reset(): two envs seeded alike
+    # then reset without a seed agree with each other.
+    first, second = FleetEnv(scenario(8)), FleetEnv(scenario(8))
+    rollout(first, 3, action_seed=0)
+    rollout(second, 3, action_seed=0)
+    assert_same(rollout(first, None, action_seed=4), rollout(second, None, action_seed=4))

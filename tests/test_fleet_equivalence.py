@@ -1,0 +1,122 @@
+"""n = 1 reproduces the single robot exactly (DESIGN.md section 2).
+
+A fleet of one robot with the paper's instant charger, trained through the PettingZoo API by
+:func:`fleet.runner.train`, gives what :func:`arp_agent.runner.run_method` gives on the same
+world: the same episodes, record for record and field by field (no tolerance), the same
+convergence, the same learned table, and the same numbers drawn from the robot's generator.
+
+Neither runner hands back its policies, so the tests spy on the factory function each runner
+calls (``make_policies`` in the fleet's, ``make_policy`` in the single robot's) and keep what
+it built: the policies themselves, trained by the real loops.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import arp_agent.runner
+import fleet.runner
+from arp_agent.policies.base import Policy
+from arp_agent.records import RunResult
+from fleet.loader import load_scenarios
+from fleet.scenario import Scenario
+
+pytestmark = pytest.mark.slow  # the whole file trains every method ~100 times over
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+PAPER_NAMES = [f"paper-{i:02d}" for i in range(1, 16)]
+LONG_TRIP_NAMES = ["long-20x20", "long-16x16"]
+SEEDS = (0, 1, 2)
+
+
+@pytest.fixture(scope="module")
+def paper() -> dict[str, Scenario]:
+    return {s.name: s for s in load_scenarios(SCENARIOS / "paper.yaml")}
+
+
+@pytest.fixture(scope="module")
+def long_trips() -> dict[str, Scenario]:
+    return {s.name: s for s in load_scenarios(SCENARIOS / "long_trip.yaml")}
+
+
+@pytest.fixture
+def built(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[Any]]:
+    """What each runner's policy factory returned, in call order: ``fleet`` holds the lists of
+    :func:`~arp_agent.policies.factory.make_policies`, ``single`` the policies of
+    :func:`~arp_agent.policies.factory.make_policy`."""
+    made: dict[str, list[Any]] = {"fleet": [], "single": []}
+
+    def spy(kind: str, real: Any) -> Any:
+        def keep(*args: Any, **kwargs: Any) -> Any:
+            result = real(*args, **kwargs)
+            made[kind].append(result)
+            return result
+
+        return keep
+
+    monkeypatch.setattr(fleet.runner, "make_policies", spy("fleet", fleet.runner.make_policies))
+    monkeypatch.setattr(
+        arp_agent.runner, "make_policy", spy("single", arp_agent.runner.make_policy)
+    )
+    return made
+
+
+def run_both(
+    scenario: Scenario, method: str, seed: int, built: dict[str, list[Any]]
+) -> tuple[tuple[RunResult, Policy], tuple[RunResult, Policy]]:
+    """(result, trained policy) of the fleet's robot_0 and of the single robot."""
+    built["fleet"].clear()
+    built["single"].clear()
+    fleet_run = fleet.runner.train(scenario, method, seed).robots["robot_0"]
+    single_run = arp_agent.runner.run_method(
+        scenario.to_world(), method, seed, scenario.agent, scenario.training
+    )
+    [[fleet_policy]] = built["fleet"]  # one call, one robot
+    [single_policy] = built["single"]
+    return (fleet_run, fleet_policy), (single_run, single_policy)
+
+
+def assert_same_run(scenario: Scenario, method: str, seed: int, built: dict) -> None:
+    (fleet_run, fleet_policy), (single_run, single_policy) = run_both(scenario, method, seed, built)
+    where = f"{scenario.name} {method} seed {seed}"
+    assert fleet_run.epochs == single_run.epochs, where
+    for ours, theirs in zip(fleet_run.episodes, single_run.episodes, strict=True):
+        # epochs, steps, final BL, a1/a2, total reward, bumps, charges, trajectory, battery,
+        # actions: every field exactly equal.
+        assert asdict(ours) == asdict(theirs), f"{where}, episode {theirs.episode}"
+    summary = ("method", "seed", "learns", "converged", "table_bytes", "successes_wanted")
+    assert {k: getattr(fleet_run, k) for k in summary} == {
+        k: getattr(single_run, k) for k in summary
+    }, where
+    if single_policy.learns:  # FQL, QL: the same table, after the same number of decisions
+        np.testing.assert_array_equal(fleet_policy.q, single_policy.q, err_msg=where)
+        assert fleet_policy.steps == single_policy.steps, where
+    if hasattr(single_policy, "rng"):  # the same numbers drawn, no more, no fewer
+        assert fleet_policy.rng.bit_generator.state == single_policy.rng.bit_generator.state, where
+
+
+def test_the_paper_file_holds_the_15_scenarios(paper: dict[str, Scenario]) -> None:
+    assert list(paper) == PAPER_NAMES
+
+
+@pytest.mark.parametrize("method", arp_agent.runner.METHODS)
+@pytest.mark.parametrize("name", PAPER_NAMES)
+def test_one_robot_fleet_is_the_single_robot_on_the_paper_maps(
+    paper: dict[str, Scenario], name: str, method: str, built: dict
+) -> None:
+    for seed in SEEDS:
+        assert_same_run(paper[name], method, seed, built)
+
+
+@pytest.mark.parametrize("method", ["fql", "fis"])
+@pytest.mark.parametrize("name", LONG_TRIP_NAMES)
+def test_one_robot_fleet_is_the_single_robot_on_long_trips(
+    long_trips: dict[str, Scenario], name: str, method: str, built: dict
+) -> None:
+    assert list(long_trips) == LONG_TRIP_NAMES
+    assert_same_run(long_trips[name], method, 0, built)
