@@ -146,11 +146,22 @@ class FleetEnv(ParallelEnv):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             modes = self.metadata["render_modes"]
             raise ValueError(f'"render_mode" must be one of {modes}, got {render_mode!r}.')
+        if max_cycles is not None and max_cycles < 1:
+            raise ValueError(f'"max_cycles" must be >= 1, got {max_cycles}.')
         self.render_mode = render_mode
-        self.max_cycles = max_cycles or self.scenario.training.max_steps
+        self.max_cycles = max_cycles if max_cycles is not None else self.scenario.training.max_steps
         self.route_info = route_info
         self.possible_agents = [f"robot_{i}" for i in range(len(self.scenario.robots))]
         self.agents: list[str] = []
+        # Built once: the spaces must be the same object every call (PettingZoo's API test).
+        # Not functools.cache on the methods: that cache lives on the class and keeps every
+        # env that ever answered alive.
+        high = np.array([100.0, 100.0, 100.0, 1.0, 1.0], dtype=np.float32)
+        low = np.zeros(OBSERVATION_SIZE, np.float32)
+        self._observation_spaces = {
+            a: gymnasium.spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents
+        }
+        self._action_spaces = {a: gymnasium.spaces.Discrete(2) for a in self.possible_agents}
         self.size = self.scenario.grid.size
         self.obstacles = self.scenario.obstacle_cells()
         self.station_cells = [s.position for s in self.scenario.stations]
@@ -180,16 +191,11 @@ class FleetEnv(ParallelEnv):
 
     # --- spaces ----------------------------------------------------------------------------
 
-    # The same space object every call, as PettingZoo's API test requires; the cache holds
-    # self, which lives as long as the env anyway.
-    @functools.cache  # noqa: B019
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
-        high = np.array([100.0, 100.0, 100.0, 1.0, 1.0], dtype=np.float32)
-        return gymnasium.spaces.Box(np.zeros(OBSERVATION_SIZE, np.float32), high, dtype=np.float32)
+        return self._observation_spaces[agent]
 
-    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> gymnasium.spaces.Discrete:
-        return gymnasium.spaces.Discrete(2)
+        return self._action_spaces[agent]
 
     @functools.cached_property
     def state_space(self) -> gymnasium.spaces.Box:
@@ -236,10 +242,11 @@ class FleetEnv(ParallelEnv):
         self.cycles += 1
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
         truncate = self.cycles >= self.max_cycles
-        self._snapshot_stations()
+        for robot in live:
+            self._settle(robot, results[robot.name])
+        self._snapshot_stations()  # after every robot settled: some may have left a station
         for robot in live:
             result = results[robot.name]
-            self._settle(robot, result)
             percept = robot.navigator.percept()
             observations[robot.name] = self._observe(robot)
             rewards[robot.name] = step_reward(
@@ -257,7 +264,10 @@ class FleetEnv(ParallelEnv):
         """Every robot's decision, the conflicts between their moves settled."""
         intents = {}
         for robot in live:
-            action = int(actions[robot.name])
+            action = actions[robot.name]
+            if action not in (0, 1):
+                raise ValueError(f'"action" of {robot.name} must be 0 or 1, got {action!r}.')
+            action = int(action)
             if robot.session is not None:
                 if action != A1:
                     continue  # stays in the queue, on the charger, or standing by when full

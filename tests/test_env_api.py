@@ -246,7 +246,7 @@ def test_unknown_render_mode_is_refused() -> None:
         FleetEnv(fleet_scenario(2), render_mode="pixels")
 
 
-# --- known bugs in fleet/env.py (strict xfails: they pass once fixed, and then fail here) ----
+# --- bugs found in fleet/env.py and fixed: regression tests ------------------------------
 
 CORRIDOR = {
     "name": "corridor",
@@ -260,12 +260,6 @@ CORRIDOR = {
 }
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fleet/env.py step(): _snapshot_stations() runs before _settle(), which makes a robot "
-    "that ends on its station's cell (its destination) leave the station; the others' "
-    "observations then show the station as it was before it left.",
-)
 def test_observation_shows_the_station_after_the_step() -> None:
     env_ = FleetEnv(CORRIDOR)
     env_.reset(seed=0)
@@ -278,22 +272,12 @@ def test_observation_shows_the_station_after_the_step() -> None:
     np.testing.assert_array_equal(observations["robot_1"][3:], np.float32([queue, free]))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fleet/env.py:146 `max_cycles or ...`: max_cycles=0 silently becomes the scenario's "
-    "max_steps, and a negative one is kept (every robot truncated after one step).",
-)
 @pytest.mark.parametrize("max_cycles", [0, -1])
 def test_max_cycles_below_one_is_refused(max_cycles: int) -> None:
     with pytest.raises(ValueError, match="max_cycles"):
         FleetEnv(fleet_scenario(2), max_cycles=max_cycles)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fleet/env.py:256-259: a robot with a station session treats any action but 0 as "
-    "'stay', so an invalid action (7) passes silently there while it raises elsewhere.",
-)
 def test_invalid_action_is_refused_at_the_station_too() -> None:
     env_ = FleetEnv({**CORRIDOR, "robots": [{"start": [1, 0], "destination": [4, 0]}]})
     env_.reset(seed=0)
@@ -303,12 +287,6 @@ def test_invalid_action_is_refused_at_the_station_too() -> None:
         env_.step({"robot_0": 7})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fleet/env.py:181,186: functools.cache on observation_space/action_space keeps a "
-    "strong reference to every env that ever called them, in a cache on the class: such envs "
-    "are never freed (the comment there says the cache lives as long as the env).",
-)
 def test_an_env_is_freed_after_use() -> None:
     env_ = FleetEnv(fleet_scenario(2))
     env_.observation_space("robot_0")
