@@ -80,9 +80,11 @@ class Planner:
     rediscovers the same obstacles episode after episode and asks the same questions again.
     """
 
-    CACHE_LIMIT = 4096
-    """Entries each cache keeps: the robots of a fleet on a large map would otherwise fill
-    memory with fields for obstacle sets they will never meet again."""
+    FIELD_LIMIT = 1024
+    """Fields kept (one float per cell each: 32 KiB on 64x64): the robots of a fleet on a large
+    map would otherwise fill memory with fields for obstacle sets they never meet again."""
+    ROUTE_LIMIT = 1 << 16
+    """Routes and graph views kept: small, and each saves a plan."""
 
     def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
         if method not in ("apf", "shortest"):
@@ -99,7 +101,7 @@ class Planner:
         """The route from ``start`` to ``goal`` avoiding ``obstacles``, or ``None``."""
         key = (obstacles, start, goal)
         if key not in self._routes:
-            _bounded(self._routes, self.CACHE_LIMIT)
+            _bounded(self._routes, self.ROUTE_LIMIT)
             self._routes[key] = self._plan(start, goal, obstacles)
         route = self._routes[key]
         return None if route is None else list(route)
@@ -134,13 +136,13 @@ class Planner:
     def _field(self, obstacles: frozenset[Cell], goal: Cell) -> np.ndarray:
         key = (obstacles, goal)
         if key not in self._fields:
-            _bounded(self._fields, self.CACHE_LIMIT)
+            _bounded(self._fields, self.FIELD_LIMIT)
             self._fields[key] = apf_scores(self.size, goal, obstacles, self.config)
         return self._fields[key]
 
     def _graph(self, obstacles: frozenset[Cell]) -> nx.Graph:
         if obstacles not in self._graphs:
-            _bounded(self._graphs, self.CACHE_LIMIT)
+            _bounded(self._graphs, self.ROUTE_LIMIT)
             # A view hides the obstacles without copying the grid for every map version.
             self._graphs[obstacles] = nx.restricted_view(self._grid, obstacles, [])
         return self._graphs[obstacles]

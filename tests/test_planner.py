@@ -119,3 +119,15 @@ def test_every_plan_ends_with_a_valid_route_exactly_when_one_exists(obstacles, s
         assert not set(route) & obstacles
         assert_adjacent_steps(start, route)
         assert len(set(route)) == len(route) and start not in route  # a simple path
+
+
+def test_bounded_caches_give_the_same_routes():
+    small = Planner(8, CONFIG)
+    small.FIELD_LIMIT = small.ROUTE_LIMIT = 2  # clears all the time
+    big = Planner(8, CONFIG)
+    walls = [frozenset(), frozenset({(3, 3)}), frozenset({(3, 3), (4, 4)}), u_trap()]
+    for _ in range(3):
+        for obstacles in walls:
+            for goal in [(7, 7), (0, 7), (7, 0)]:
+                assert small.plan((0, 0), goal, obstacles) == big.plan((0, 0), goal, obstacles)
+    assert len(small._fields) <= 2 and len(small._routes) <= 2
