@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
+from arp_agent.config import LearningConfig
 from arp_agent.navigation import Percept
 
 
@@ -60,3 +61,26 @@ class NoLearning:
 
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         pass
+
+
+class TableLearner:
+    """What FQL and QL share: a table (``table.steps`` is T, possibly counted over several
+    robots) and the exploration schedule eps = c / (c + T) of ``learning.epsilon_scale``."""
+
+    table: Any
+    learning: LearningConfig
+
+    @property
+    def steps(self) -> int:
+        """T of the table: decisions since training began, by every robot sharing it."""
+        return self.table.steps
+
+    @steps.setter
+    def steps(self, value: int) -> None:
+        self.table.steps = value
+
+    @property
+    def epsilon(self) -> float:
+        """Exploration probability eps = c / (c + T) for the next decision."""
+        c = self.learning.epsilon_scale
+        return c / (c + self.table.steps)

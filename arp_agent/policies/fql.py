@@ -14,6 +14,7 @@ import numpy as np
 from arp_agent.config import FuzzyConfig, LearningConfig
 from arp_agent.fuzzy import N_RULES, FuzzyRuleBase
 from arp_agent.navigation import Percept
+from arp_agent.policies.base import TableLearner
 
 
 class FqlTable:
@@ -51,7 +52,7 @@ class FqlTable:
         self.q[:] = table.reshape(-1).tolist()
 
 
-class FuzzyQLearning:
+class FuzzyQLearning(TableLearner):
     """The paper's FQL learner behind the :class:`~arp_agent.policies.base.Policy` interface.
 
     One learner is one robot: its eligibility traces, the fuzzy Q of its last choice and its
@@ -83,15 +84,6 @@ class FuzzyQLearning:
         self._last_q = 0.0
 
     @property
-    def steps(self) -> int:
-        """T of the table: decisions since training began, by every robot sharing it."""
-        return self.table.steps
-
-    @steps.setter
-    def steps(self, value: int) -> None:
-        self.table.steps = value
-
-    @property
     def q(self) -> np.ndarray:
         """q(i, j): the learned table, 27 rules x 2 actions (a read-only copy)."""
         return self.table.as_array()
@@ -107,12 +99,6 @@ class FuzzyQLearning:
         for key, value in self._traces.items():
             flat[key] = value
         return flat.reshape(N_RULES, 2)
-
-    @property
-    def epsilon(self) -> float:
-        """Exploration probability eps = c / (c + T) for the next step (T of the table)."""
-        c = self.learning.epsilon_scale
-        return c / (c + self.table.steps)
 
     @property
     def table_bytes(self) -> int:

@@ -8,6 +8,7 @@ import numpy as np
 
 from arp_agent.config import LearningConfig
 from arp_agent.navigation import Percept
+from arp_agent.policies.base import TableLearner
 
 LEVELS = 101
 """Integer values 0..100 of each input: 101^3 = 1,030,301 states, as the paper counts."""
@@ -43,7 +44,7 @@ class QTable:
         """T: decisions since training began, summed over the robots using the table."""
 
 
-class TabularQLearning:
+class TabularQLearning(TableLearner):
     """One-step Q-learning, same alpha, gamma, eps schedule and reward as FQL.
 
     One learner is one robot: its last (state, action) and its random generator are its own.
@@ -68,21 +69,6 @@ class TabularQLearning:
     def q(self) -> np.ndarray:
         """Q(BL, DRD, DRC, a): the table itself (writes go to every robot sharing it)."""
         return self.table.q
-
-    @property
-    def steps(self) -> int:
-        """T of the table: decisions since training began, by every robot sharing it."""
-        return self.table.steps
-
-    @steps.setter
-    def steps(self, value: int) -> None:
-        self.table.steps = value
-
-    @property
-    def epsilon(self) -> float:
-        """eps = c / (c + T), T the decisions taken on the table since training began."""
-        c = self.learning.epsilon_scale
-        return c / (c + self.table.steps)
 
     @property
     def table_bytes(self) -> int:
