@@ -103,26 +103,57 @@ class Navigator:
         planner: Planner | None = None,
         charge_on_arrival: bool = True,
     ) -> None:
-        self.world = world
+        self.home = world
+        """The world of every episode's start; ``world`` changes with tasks (``assign``)."""
         self.config = config
         self.planner = planner or Planner(world.size, config.apf, config.planner)
         self.charge_on_arrival = charge_on_arrival
         """Fill up on reaching the station (the paper); a fleet leaves it to its stations."""
         self.battery = make_battery(config.battery)
-        self.initial_to_destination = math.dist(world.start, world.destination)
-        """IDD of eq 10."""
-        self.initial_to_station = math.dist(world.start, world.station)
-        """IDC of eq 11."""
+        self.world = world
         self._ratios: dict[Cell, tuple[float, float]] = {}
+        self._set_world(world)
         self.reset()
 
     def reset(self) -> None:
         """Back to the start, full, knowing no obstacle (or all of them, with full sensing)."""
+        if self.world is not self.home:
+            self._set_world(self.home)
         self.position: Cell = self.world.start
         self.battery.reset()
         full = self.config.sensing == "full"
         self.known: frozenset[Cell] = self.world.obstacles if full else frozenset()
         self._routes: dict[Cell, Route | None] = {}
+
+    def _set_world(self, world: World) -> None:
+        self.world = world
+        self.initial_to_destination = math.dist(world.start, world.destination)
+        """IDD of eq 10: from where the task began."""
+        self.initial_to_station = math.dist(world.start, world.station)
+        """IDC of eq 11."""
+        self._ratios = {}  # eq 10-11 per cell, for this world's D, station and start
+        self._routes = {}
+
+    def assign(self, destination: Cell) -> None:
+        """A new task from where the robot stands (a fleet's lifelong mode): D changes, eq 10-11
+        measure from here, the obstacles found so far stay known."""
+        world = self.world
+        self._set_world(
+            World(world.size, world.obstacles, self.position, destination, world.station)
+        )
+
+    def use_station(self, station: Cell) -> None:
+        """Charge at ``station`` from now on (a fleet choosing among several): eq 11 measures
+        from the start of the task."""
+        world = self.world
+        if station != world.station:
+            routes = self._routes
+            self._set_world(
+                World(world.size, world.obstacles, world.start, world.destination, station)
+            )
+            # The route to D is still good; only the station's is new.
+            if world.destination in routes:
+                self._routes[world.destination] = routes[world.destination]
 
     # --- what the robot senses -------------------------------------------------------------
 

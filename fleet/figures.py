@@ -112,9 +112,13 @@ def fig5_actions(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -
     a2 = [r.reported.a2 if r else 0 for r in shown]
     ax.bar(range(len(scenarios)), a1, label="a1 (go to D)")
     ax.bar(range(len(scenarios)), a2, bottom=a1, label="a2 (go to BCS)")
+    for xi, r in enumerate(shown):
+        if r is not None and not r.converged:  # no 5th success: its last episode is shown
+            top = r.reported.a1 + r.reported.a2
+            ax.annotate("n.c.", (xi, top), ha="center", va="bottom", rotation=90, fontsize=7)
     _scenario_axis(ax, scenarios)
     ax.set_ylabel("times chosen")
-    ax.set_title("Fig. 5: actions in the 5th successful FQL episode")
+    ax.set_title("Fig. 5: actions in the 5th successful FQL episode (n.c.: the last episode)")
     ax.legend()
     return _save(fig, path)
 

@@ -107,3 +107,30 @@ def test_reset_forgets_obstacles_and_refills():
     assert nav.position == (0, 0)
     assert nav.known == frozenset()
     assert nav.battery.level == 100.0
+
+
+def test_a_new_task_measures_from_where_the_robot_stands():
+    nav = Navigator(world(destination=(4, 0)), AgentConfig(sensing="full", planner="shortest"))
+    for _ in range(4):
+        nav.step(A1)
+    assert nav.position == (4, 0)
+    nav.assign((4, 4))
+    assert nav.world.start == (4, 0) and nav.world.destination == (4, 4)
+    assert nav.inputs()[1] == 100.0  # DRD: the whole new trip ahead
+    assert nav.battery.level == pytest.approx(100 - 4 * 1.8245)  # the battery carries on
+    nav.step(A1)
+    assert nav.position == (4, 1)
+    assert nav.inputs()[1] == pytest.approx(75.0)
+    nav.reset()
+    assert nav.position == (0, 0) and nav.world.destination == (4, 0)  # episodes start at home
+
+
+def test_switching_station_keeps_the_route_to_d():
+    nav = Navigator(world(), AgentConfig(sensing="full", planner="shortest"))
+    to_d = nav.route((4, 0))
+    nav.use_station((2, 4))
+    assert nav.world.station == (2, 4)
+    assert nav.route((4, 0)) is to_d
+    assert nav.inputs()[2] == pytest.approx(100.0)  # at the start: the whole way to the station
+    with pytest.raises(ValueError, match="start"):
+        nav.assign(nav.position)  # a task to where it stands: nothing to do
