@@ -92,7 +92,41 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("files", nargs="+", type=Path, metavar="FILE")
     _add_set(val)
     val.set_defaults(handler=_cmd_validate)
+    _add_sweep(commands)
     return parser
+
+
+def _add_sweep(commands: argparse._SubParsersAction) -> None:
+    """``fleet sweep FILE``: every combination of a sweep file's grid, one CSV row per run."""
+    swp = commands.add_parser(
+        "sweep", help="run every combination of a sweep file's grid, one CSV row per run"
+    )
+    swp.add_argument("file", type=Path, metavar="FILE", help="sweep file (YAML)")
+    swp.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for results.csv, manifest.json and the figures (default: out/sweeps/NAME)",
+    )
+    swp.add_argument(
+        "--workers",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="runs at once (default: the CPUs this process may use)",
+    )
+    swp.add_argument(
+        "--executor", choices=("local", "ray"), default="local", help="(default: local)"
+    )
+    swp.add_argument(
+        "--address", default=None, metavar="A", help="a Ray cluster to join (--executor ray)"
+    )
+    swp.add_argument(
+        "--resume", action="store_true", help="go on with DIR's results: skip the runs there"
+    )
+    swp.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    swp.set_defaults(handler=_cmd_sweep)
 
 
 def _add_set(parser: argparse.ArgumentParser) -> None:
@@ -180,6 +214,64 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         return _problems(err.problems)
     print(format_report(report))
     return 0
+
+
+_GO_ON = "go on with --resume"
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import os
+
+    from fleet.executors import ExecutorError, import_ray
+    from fleet.loader import ScenarioError
+    from fleet.sweep import RESULTS, load_sweep, plot_contention, run_sweep
+
+    if args.address and args.executor != "ray":
+        return _problems(["fleet sweep: --address is for --executor ray"])
+    try:
+        sweep = load_sweep(args.file)
+        if args.executor == "ray":
+            import_ray()
+    except ScenarioError as err:
+        return _problems(err.problems)
+    except ExecutorError as err:
+        return _problems([f"fleet sweep: {err}"])
+    out = args.out if args.out is not None else Path("out") / "sweeps" / sweep.name
+    workers = args.workers or len(os.sched_getaffinity(0))
+    print(
+        f"fleet sweep {args.file}: {len(sweep.runs)} runs, {workers} {args.executor} "
+        f"worker(s), results in {out / RESULTS}",
+        file=sys.stderr,
+    )
+    try:
+        report = run_sweep(
+            sweep,
+            out,
+            executor=args.executor,
+            workers=workers,
+            address=args.address,
+            resume=args.resume,
+            progress=lambda line: print(line, file=sys.stderr, flush=True),
+        )
+    except ScenarioError as err:
+        return _problems(err.problems)
+    except ExecutorError as err:
+        print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"fleet sweep: interrupted; the rows written stand: {_GO_ON}", file=sys.stderr)
+        return 130
+    print(
+        f"fleet sweep: {report.done} runs made, {report.skipped} already there, "
+        f"{len(report.failed)} failed: {out / RESULTS}",
+        file=sys.stderr,
+    )
+    for run, error in report.failed:
+        print(f"failed: {run.run_id} {run.cell}: {error}", file=sys.stderr)
+    if not args.no_figures:
+        figure = plot_contention(out / RESULTS, out)
+        print(f"figure: {figure}" if figure else "no figure: the grid has no robots.count axis")
+    return 1 if report.failed else 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

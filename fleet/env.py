@@ -21,6 +21,7 @@ import simpy
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
+from arp_agent.config import AgentConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import A1, Navigator, Percept, StepResult
 from arp_agent.planner import Planner
@@ -29,6 +30,7 @@ from arp_agent.world import Cell, World
 from fleet.conflicts import grant_moves
 from fleet.render import render_ansi, render_rgb
 from fleet.scenario import Scenario
+from fleet.schema_draw import next_task
 from stations import ChargingSession, ChargingStation
 
 Status = Literal["moving", "queued", "charging", "charged", "done", "depleted"]
@@ -58,6 +60,12 @@ class Robot:
     """Ticks spent in station queues in earlier visits this episode."""
     arrivals: int = 0
     """Times it entered its station's cell this episode."""
+    tasks: tuple[Cell, ...] = ()
+    """Lifelong mode: the destinations after the first, in order."""
+    done_tasks: int = 0
+    """Destinations reached this episode."""
+    heading: bool = False
+    """Whether it has picked a station for its current trip there (``least_queued``)."""
 
     @property
     def wait(self) -> float:
@@ -141,15 +149,22 @@ class FleetEnv(ParallelEnv):
         max_cycles: int | None = None,
         render_mode: str | None = None,
         route_info: bool = False,
+        agents: list[AgentConfig] | None = None,
     ) -> None:
         self.scenario = load_scenario(scenario)
+        n = len(self.scenario.robots)
+        self.robot_agents = agents or [self.scenario.agent_for(i) for i in range(n)]
+        """Each robot's agent config (the scenario's, merged with the robot's own)."""
+        if len(self.robot_agents) != n:
+            raise ValueError(f'"agents" must give {n} configs, one per robot, got {len(agents)}.')
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             modes = self.metadata["render_modes"]
             raise ValueError(f'"render_mode" must be one of {modes}, got {render_mode!r}.')
         if max_cycles is not None and max_cycles < 1:
             raise ValueError(f'"max_cycles" must be >= 1, got {max_cycles}.')
         self.render_mode = render_mode
-        self.max_cycles = max_cycles if max_cycles is not None else self.scenario.training.max_steps
+        self.max_cycles = max_cycles if max_cycles is not None else self.scenario.episode_length()
+        self.lifelong = self.scenario.episode.mode == "lifelong"
         self.route_info = route_info
         self.possible_agents = [f"robot_{i}" for i in range(len(self.scenario.robots))]
         self.agents: list[str] = []
@@ -164,10 +179,13 @@ class FleetEnv(ParallelEnv):
         self._action_spaces = {a: gymnasium.spaces.Discrete(2) for a in self.possible_agents}
         self.size = self.scenario.grid.size
         self.obstacles = self.scenario.obstacle_cells()
+        self.least_queued = self.scenario.station_choice == "least_queued"
         self.station_cells = [s.position for s in self.scenario.stations]
         self.shared_cells = frozenset(self.station_cells) | {
             r.destination for r in self.scenario.robots
         }
+        self._distances = station_distances(self.scenario.free_graph(), self.station_cells)
+        self._task_cells = self.scenario.task_cells() if self.lifelong else ()
         self.robots = self._build_robots()
         self._rng = np.random.default_rng()
         self.cycles = 0
@@ -175,18 +193,25 @@ class FleetEnv(ParallelEnv):
         self.stations: list[ChargingStation] = []
 
     def _build_robots(self) -> dict[str, Robot]:
-        agent = self.scenario.agent
-        distances = station_distances(self.scenario.grid.free_graph(), self.station_cells)
-        planner = Planner(self.size, agent.apf, agent.planner)  # plans are pure: share them
-        rules = FuzzyRuleBase(agent.fuzzy)
+        # Plans and fuzzy answers are pure: robots with the same settings share them.
+        planners: dict[tuple[str, str], Planner] = {}
+        rule_bases: dict[str, FuzzyRuleBase] = {}
         robots = {}
-        for name, spec in zip(self.possible_agents, self.scenario.robots, strict=True):
-            k = nearest_station(distances, spec.start)
+        specs = zip(self.possible_agents, self.scenario.robots, self.robot_agents, strict=True)
+        for name, spec, agent in specs:
+            key = (agent.apf.model_dump_json(), agent.planner)
+            if key not in planners:
+                planners[key] = Planner(self.size, agent.apf, agent.planner)
+            fuzzy = agent.fuzzy.model_dump_json()
+            if fuzzy not in rule_bases:
+                rule_bases[fuzzy] = FuzzyRuleBase(agent.fuzzy)
+            planner, rules = planners[key], rule_bases[fuzzy]
+            k = nearest_station(self._distances, spec.start)
             world = World.build(
                 self.size, self.obstacles, spec.start, spec.destination, self.station_cells[k]
             )
             navigator = Navigator(world, agent, planner, charge_on_arrival=False)
-            robots[name] = Robot(name, navigator, k, rules)
+            robots[name] = Robot(name, navigator, k, rules, tasks=spec.tasks)
         return robots
 
     # --- spaces ----------------------------------------------------------------------------
@@ -228,6 +253,10 @@ class FleetEnv(ParallelEnv):
         for robot in self.robots.values():
             robot.navigator.reset()
             robot.status, robot.session, robot.waited, robot.arrivals = "moving", None, 0.0, 0
+            robot.done_tasks, robot.heading = 0, False
+            robot.station = nearest_station(self._distances, robot.navigator.world.start)
+        # Lifelong destinations past the task lists: the same draws every episode.
+        self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
         self.agents = list(self.possible_agents)
         self.cycles = 0
         self._snapshot_stations()
@@ -248,12 +277,14 @@ class FleetEnv(ParallelEnv):
         for robot in live:
             result = results[robot.name]
             percept = robot.navigator.percept()
-            observations[robot.name] = self._observe(robot)
             rewards[robot.name] = step_reward(
                 robot.rules, robot.navigator.config.reward, percept, result
             )
-            terminations[robot.name] = result.terminated
-            truncations[robot.name] = truncate and not result.terminated
+            if result.reached and self.lifelong:
+                self._next_task(robot)  # after the reward: +1 is for the destination reached
+            observations[robot.name] = self._observe(robot)
+            terminations[robot.name] = self._ends(result)
+            truncations[robot.name] = truncate and not terminations[robot.name]
             infos[robot.name] = self._info(robot, result)
         self.agents = [r.name for r in live if not (terminations[r.name] or truncations[r.name])]
         if self.render_mode == "human":
@@ -272,6 +303,10 @@ class FleetEnv(ParallelEnv):
                 if action != A1:
                     continue  # stays in the queue, on the charger, or standing by when full
                 self._leave_station(robot)
+            if action == A1:
+                robot.heading = False
+            elif not robot.heading:
+                self._choose_station(robot)
             intents[robot.name] = robot.navigator.intend(action)
         wanted = {name: i.cell for name, i in intents.items() if i.kind == "move"}
         if len(live) == 1:
@@ -292,6 +327,25 @@ class FleetEnv(ParallelEnv):
                 results[robot.name] = robot.navigator.commit(intent)
                 self._maybe_arrive(robot, results[robot.name])
         return results
+
+    def _choose_station(self, robot: Robot) -> None:
+        """The station for this trip: the nearest by route from here, or with
+        ``least_queued`` the one with the fewest robots charging or waiting (ties: nearest)."""
+        here = robot.navigator.position
+
+        def distance(k: int) -> float:
+            return self._distances[k].get(here, math.inf)
+
+        if self.least_queued:
+            def load(k: int) -> tuple[float, float]:
+                station = self.stations[k]
+                return (station.queue_length + station.chargers_in_use, distance(k))
+
+            k = min(range(len(self.stations)), key=load)
+        else:
+            k = min(range(len(self.stations)), key=distance)
+        robot.station, robot.heading = k, True
+        robot.navigator.use_station(self.station_cells[k])
 
     def _maybe_arrive(self, robot: Robot, result: StepResult) -> None:
         nav = robot.navigator
@@ -322,12 +376,29 @@ class FleetEnv(ParallelEnv):
         elif robot.status != "moving":
             robot.status = "moving"
         if result.reached:
+            robot.done_tasks += 1
             robot.status = "done"
         elif result.depleted:
             robot.status = "depleted"
-        if result.terminated and robot.session is not None:
+        if self._ends(result) and robot.session is not None:
             self._leave_station(robot)
             robot.status = "done" if result.reached else "depleted"
+
+    def _ends(self, result: StepResult) -> bool:
+        """Whether a step ends the robot's episode: out of charge, or at D (but in lifelong
+        mode, where D is only the end of one task)."""
+        return result.depleted or (result.reached and not self.lifelong)
+
+    def _next_task(self, robot: Robot) -> None:
+        """Lifelong mode: the robot's next destination, from its list, then from the seeded
+        generator over the task cells; it carries on from where it stands."""
+        here = robot.navigator.position
+        if robot.done_tasks <= len(robot.tasks):
+            destination = robot.tasks[robot.done_tasks - 1]
+        else:
+            destination = next_task(self._task_cells, here, self._task_rng)
+        robot.navigator.assign(destination)
+        robot.status = "charged" if robot.session is not None else "moving"
 
     # --- what robots see -------------------------------------------------------------------
 
@@ -353,6 +424,8 @@ class FleetEnv(ParallelEnv):
             "inputs": nav.inputs(),
             "wait": robot.wait,
             "arrivals": robot.arrivals,
+            "tasks_done": robot.done_tasks,
+            "station": robot.station,
             "at_station": nav.position == nav.world.station,
             "action_mask": ACTION_MASK,
             "step": "reset" if result is None else result.kind,

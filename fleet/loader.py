@@ -27,6 +27,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from fleet.scenario import (
     PROBLEMS_ERROR_TYPE,
     Loc,
+    MappingForm,
     Problem,
     Scenario,
     ScenarioSuite,
@@ -275,9 +276,13 @@ def _problems(exc: ValidationError, model: type[BaseModel]) -> Iterator[tuple[Lo
         if error["type"] == PROBLEMS_ERROR_TYPE:
             problems: tuple[Problem, ...] = error.get("ctx", {}).get("problems", ())
             for problem in problems:
-                yield loc + problem.loc, problem.message
+                where = loc + problem.loc
+                if problem.error is None:
+                    yield where, problem.message
+                else:  # a pydantic error relayed from below (a merged per-robot agent)
+                    yield where, _message(problem.error, model, where)
         else:
-            yield loc, _message(error, model)
+            yield loc, _message(error, model, loc)
 
 
 def _echo_of_item_errors(error: ErrorDetails) -> bool:
@@ -293,13 +298,14 @@ def _echo_of_item_errors(error: ErrorDetails) -> bool:
     return isinstance(written, list | tuple) and len(written) >= minimum
 
 
-def _message(error: ErrorDetails, model: type[BaseModel]) -> str:
-    """Pydantic's message, said for a file: unknown fields name the allowed ones."""
+def _message(error: ErrorDetails, model: type[BaseModel], loc: Loc) -> str:
+    """Pydantic's message about the field at ``loc``, said for a file: unknown fields name the
+    allowed ones."""
     kind, msg, value = error["type"], error["msg"], error.get("input")
     if kind == "missing":
         return "required field is missing"
     if kind == "extra_forbidden":
-        allowed = _fields_at(model, tuple(error["loc"])[:-1])
+        allowed = _fields_at(model, loc[:-1])
         return f"unknown field (allowed: {', '.join(allowed)})" if allowed else "unknown field"
     if kind == "too_short":
         least = error.get("ctx", {}).get("min_length", 1)
@@ -316,28 +322,43 @@ def _message(error: ErrorDetails, model: type[BaseModel]) -> str:
     return msg
 
 
+_Place = tuple[Any, type[BaseModel] | None]
+"""Where a field path has got to: the annotation there, and the model of its mapping form
+(:class:`~fleet.scenario.MappingForm`), if the field has one."""
+
+
 def _fields_at(model: type[BaseModel], loc: Loc) -> list[str]:
     """The field names of the model found by following ``loc`` from ``model`` (or ``[]``)."""
-    current: Any = model
+    current: _Place | None = (model, None)
     for step in loc:
         current = _inner_model(current, step)
         if current is None:
             return []
-    if isinstance(current, type) and issubclass(current, BaseModel):
-        return list(current.model_fields)
-    return []
+    annotation, form = current
+    if not _is_model(annotation) and form is not None:
+        annotation = form  # an unknown key of a field written as its mapping form
+    return list(annotation.model_fields) if _is_model(annotation) else []
 
 
-def _inner_model(annotation: Any, step: str | int) -> Any:
-    """The model (or annotation) one step of a field path below ``annotation``."""
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+def _inner_model(place: _Place, step: str | int) -> _Place | None:
+    """The annotation (and mapping form) one step of a field path below ``place``."""
+    annotation, form = place
+    if isinstance(step, str) and not _is_model(annotation) and form is not None:
+        annotation = form  # a key below a field written as its mapping form
+    if _is_model(annotation):
         if isinstance(step, int) or step not in annotation.model_fields:
             return None
-        return _strip_optional(annotation.model_fields[step].annotation)
+        info = annotation.model_fields[step]
+        forms = [m.model for m in info.metadata if isinstance(m, MappingForm)]
+        return _strip_optional(info.annotation), (forms[0] if forms else None)
     if isinstance(step, int):  # an item of tuple[X, ...] or list[X]
         args = [a for a in typing.get_args(annotation) if a is not Ellipsis]
-        return _strip_optional(args[0]) if len(args) == 1 else None
+        return (_strip_optional(args[0]), None) if len(args) == 1 else None
     return None
+
+
+def _is_model(annotation: Any) -> bool:
+    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
 
 
 def _strip_optional(annotation: Any) -> Any:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from arp_agent.policies.base import Policy
-from arp_agent.policies.factory import agent_for, make_policies
+from arp_agent.policies.factory import agent_for, make_policy, new_table
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
 from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv
@@ -27,6 +27,8 @@ class FleetRun:
     seed: int
     robots: dict[str, RunResult]
     """Each robot's episodes, in the single robot's terms."""
+    policies: dict[str, Policy]
+    """Each robot's policy as training left it (tables, counters, generators)."""
 
     @property
     def episodes(self) -> int:
@@ -61,10 +63,12 @@ class _Trace:
         if terminated:
             self.outcome = "success" if info["status"] == "done" else "depleted"
 
-    def record(self, index: int) -> EpisodeRecord:
+    def record(self, index: int, lifelong: bool) -> EpisodeRecord:
+        # A lifelong episode has no end at D: lasting to the horizon is its success.
+        survived = lifelong and self.outcome == "truncated"
         return EpisodeRecord(
             episode=index,
-            outcome=self.outcome,
+            outcome="success" if survived else self.outcome,
             steps=len(self.actions),
             final_bl=self.info["battery"],
             a1=self.actions.count(0),
@@ -93,52 +97,70 @@ def run_episode(env: FleetEnv, policies: dict[str, Policy], index: int, seed: in
             percepts[agent] = env.percept(infos[agent])
             policies[agent].learn(rewards[agent], percepts[agent], terminations[agent])
             traces[agent].add(action, rewards[agent], infos[agent], terminations[agent])
-    return {agent: trace.record(index) for agent, trace in traces.items()}
+    return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
+
+
+def make_fleet_policies(
+    scenario: Scenario, methods: list[str], seed: int, share: bool
+) -> tuple[list[Policy], list]:
+    """One policy per robot, with its own generator (the i-th child of the seed); learners of
+    one method share a table when ``share``. Also each robot's agent config for its method."""
+    agents = [agent_for(m, scenario.agent_for(i)) for i, m in enumerate(methods)]
+    tables = {m: new_table(m) for m in set(methods)} if share else {}
+    rngs = robot_generators(seed, len(methods))
+    policies = [
+        make_policy(m, agents[i], rngs[i], shared=tables.get(m)) for i, m in enumerate(methods)
+    ]
+    return policies, agents
 
 
 def train(
     scenario: Scenario,
-    method: str,
+    method: str | None,
     seed: int,
     *,
     share: bool = False,
     max_cycles: int | None = None,
 ) -> FleetRun:
-    """Run ``method`` on every robot of ``scenario``: learners (and ``random``) until every
-    robot has ``training.successes`` successes or ``training.max_episodes`` episodes ran,
-    deterministic baselines for one episode. ``share`` gives the learners one table.
+    """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``).
+
+    Learners (and ``random``) run episodes until every one of them has ``training.successes``
+    successes or ``training.max_episodes`` episodes ran; a fleet of deterministic baselines
+    runs one episode. ``share`` gives the learners of one method one table. In lifelong mode a
+    robot's episode succeeds when it lasts to the horizon.
     """
-    agent = agent_for(method, scenario.agent)
-    scenario = scenario.model_copy(update={"agent": agent})
     n = len(scenario.robots)
-    policies_list = make_policies(method, agent, robot_generators(seed, n), share)
+    methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
+    policies_list, agents = make_fleet_policies(scenario, methods, seed, share)
     env = FleetEnv(
         scenario,
-        max_cycles=max_cycles or scenario.training.max_steps,
+        max_cycles=max_cycles,
         route_info=any(p.needs_routes for p in policies_list),
+        agents=agents,
     )
     policies = dict(zip(env.possible_agents, policies_list, strict=True))
-    stochastic = policies_list[0].stochastic
-    wanted = scenario.training.successes if stochastic else 1
-    budget = scenario.training.max_episodes if stochastic else 1
+    learners = [a for a, p in policies.items() if p.stochastic]
+    wanted = {a: scenario.training.successes if a in learners else 1 for a in policies}
+    budget = scenario.training.max_episodes if learners else 1
     history: dict[str, list[EpisodeRecord]] = {a: [] for a in env.possible_agents}
     wins = dict.fromkeys(env.possible_agents, 0)
-    while min(wins.values()) < wanted and len(history[env.possible_agents[0]]) < budget:
-        index = len(history[env.possible_agents[0]]) + 1
-        records = run_episode(env, policies, index, seed if index == 1 else None)
+    episodes = 0
+    while episodes < budget and (episodes == 0 or any(wins[a] < wanted[a] for a in learners)):
+        episodes += 1
+        records = run_episode(env, policies, episodes, seed if episodes == 1 else None)
         for agent, record in records.items():
             history[agent].append(record)
             wins[agent] += record.success
     robots = {
         agent: RunResult(
-            method=method,
+            method=methods[i],
             seed=seed,
             episodes=history[agent],
             learns=policies[agent].learns,
-            converged=wins[agent] >= wanted,
+            converged=wins[agent] >= wanted[agent],
             table_bytes=policies[agent].table_bytes,
-            successes_wanted=wanted,
+            successes_wanted=wanted[agent],
         )
-        for agent in env.possible_agents
+        for i, agent in enumerate(env.possible_agents)
     }
-    return FleetRun(method, seed, robots)
+    return FleetRun(method or "mixed", seed, robots, policies)

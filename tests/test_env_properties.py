@@ -95,10 +95,6 @@ class Episode:
         cells = {(x, y) for x in range(self.env.size) for y in range(self.env.size)}
         return cells - set(self.env.shared_cells)
 
-    def home(self, agent: str) -> tuple[int, int]:
-        """The cell of the robot's station."""
-        return self.env.station_cells[self.env.robots[agent].station]
-
 
 def play(case: Case) -> Episode:
     scenario = fleet_scenario(
@@ -163,7 +159,7 @@ def test_stations_never_charge_more_robots_than_chargers(case: Case) -> None:
     episode = play(case)
     for step in episode.steps:
         for k, (chargers, in_use, queued) in enumerate(step.stations):
-            here = [a for a in step.infos if episode.env.robots[a].station == k]
+            here = [a for a in step.infos if step.infos[a]["station"] == k]  # its station then
             statuses = Counter(step.infos[a]["status"] for a in here)
             assert in_use <= chargers, f"t={step.t}, station {k}"
             assert statuses["charging"] <= chargers, f"t={step.t}, station {k}: {statuses}"
@@ -243,7 +239,7 @@ def test_energy_is_spent_by_moves_and_given_by_stations(case: Case) -> None:
                 spent = max(b0 - drain, 0.0)
                 if now["status"] in AT_STATION:
                     # It moved onto its station and got a charger within the same tick.
-                    assert now["position"] == episode.home(a), where
+                    assert now["position"] == episode.env.station_cells[now["station"]], where
                     assert b1 >= spent - EPS, where
                 else:
                     assert math.isclose(b1, spent, abs_tol=EPS), where
@@ -251,7 +247,7 @@ def test_energy_is_spent_by_moves_and_given_by_stations(case: Case) -> None:
                 assert b1 >= b0 - EPS, where
                 if b1 > b0 + EPS:
                     assert now["status"] in AT_STATION, where
-                    assert now["position"] == episode.home(a), where
+                    assert now["position"] == episode.env.station_cells[now["station"]], where
 
 
 @EXAMPLES

@@ -5,9 +5,9 @@ A fleet of one robot with the paper's instant charger, trained through the Petti
 world: the same episodes, record for record and field by field (no tolerance), the same
 convergence, the same learned table, and the same numbers drawn from the robot's generator.
 
-Neither runner hands back its policies, so the tests spy on the factory function each runner
-calls (``make_policies`` in the fleet's, ``make_policy`` in the single robot's) and keep what
-it built: the policies themselves, trained by the real loops.
+The fleet's runner hands back its trained policies; the single robot's does not, so the tests
+spy on the factory function it calls (``make_policy``) and keep what it built: the policy
+itself, trained by the real loop.
 """
 
 from __future__ import annotations
@@ -46,10 +46,9 @@ def long_trips() -> dict[str, Scenario]:
 
 @pytest.fixture
 def built(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[Any]]:
-    """What each runner's policy factory returned, in call order: ``fleet`` holds the lists of
-    :func:`~arp_agent.policies.factory.make_policies`, ``single`` the policies of
-    :func:`~arp_agent.policies.factory.make_policy`."""
-    made: dict[str, list[Any]] = {"fleet": [], "single": []}
+    """What the single robot's policy factory returned, in call order (``single``): the fleet's
+    runner hands its trained policies back itself."""
+    made: dict[str, list[Any]] = {"single": []}
 
     def spy(kind: str, real: Any) -> Any:
         def keep(*args: Any, **kwargs: Any) -> Any:
@@ -59,7 +58,6 @@ def built(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[Any]]:
 
         return keep
 
-    monkeypatch.setattr(fleet.runner, "make_policies", spy("fleet", fleet.runner.make_policies))
     monkeypatch.setattr(
         arp_agent.runner, "make_policy", spy("single", arp_agent.runner.make_policy)
     )
@@ -70,13 +68,12 @@ def run_both(
     scenario: Scenario, method: str, seed: int, built: dict[str, list[Any]]
 ) -> tuple[tuple[RunResult, Policy], tuple[RunResult, Policy]]:
     """(result, trained policy) of the fleet's robot_0 and of the single robot."""
-    built["fleet"].clear()
     built["single"].clear()
-    fleet_run = fleet.runner.train(scenario, method, seed).robots["robot_0"]
+    fleet_result = fleet.runner.train(scenario, method, seed)
+    fleet_run, fleet_policy = fleet_result.robots["robot_0"], fleet_result.policies["robot_0"]
     single_run = arp_agent.runner.run_method(
         scenario.to_world(), method, seed, scenario.agent, scenario.training
     )
-    [[fleet_policy]] = built["fleet"]  # one call, one robot
     [single_policy] = built["single"]
     return (fleet_run, fleet_policy), (single_run, single_policy)
 

@@ -109,7 +109,10 @@ def test_long_trip_needs_the_station() -> None:
 
 # --- one rule, one problem -------------------------------------------------------------------
 
-ALLOWED = "allowed: name, description, grid, robots, stations, agent, training"
+ALLOWED = (
+    "allowed: name, description, grid, robots, stations, agent, training, policy, "
+    "station_choice, episode, seeds, outputs"
+)
 CASES = {
     "unknown field": (
         edited(("name: t\n", "name: t\ncolour: red\n")),
@@ -190,7 +193,8 @@ CASES = {
     ),
     "neither ascii nor obstacles": (
         edited(("  obstacles: [[2, 0], [2, 1]]\n", "")),
-        "FILE:2: grid: give the obstacles, as 'obstacles: [[x, y], ...]' or as 'ascii:'",
+        "FILE:2: grid: give the obstacles, as 'obstacles: [[x, y], ...]', as 'ascii:' "
+        "or as 'random: {count: N, seed: S}'",
     ),
     "ascii too few rows": (
         edited(("  obstacles: [[2, 0], [2, 1]]", "  ascii: |\n    ..#..\n    .....")),

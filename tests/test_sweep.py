@@ -1,0 +1,372 @@
+"""Sweeps: the grid's product, seeds from the values, rows that no executor or stop can
+change, duplicate or lose (beyond the runs in flight), and one-line problems for bad files."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+from test_metrics import corridor
+
+from fleet import sweep as sweep_module
+from fleet.cli import main
+from fleet.executors import ExecutorError, run_local
+from fleet.loader import ScenarioError
+from fleet.sweep import (
+    MANIFEST,
+    RESULTS,
+    Sweep,
+    SweepError,
+    assign,
+    canonical_key,
+    columns,
+    load_sweep,
+    plot_contention,
+    run_seed,
+    run_sweep,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+SMOKE = REPO / "scenarios" / "sweeps" / "smoke.yaml"
+
+
+def write_sweep(folder: Path, grid: dict[str, Any], **top: Any) -> Path:
+    """A sweep file over the corridor of :mod:`test_metrics` (runs of a few milliseconds)."""
+    spec = {"scenario": corridor(), "grid": grid, **top}
+    path = folder / "sweep.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
+    return path
+
+
+GRID = {
+    "robots.count": [1, 2, 3],
+    "stations[0].chargers": [1, 2],
+    "policy": ["threshold", "fis"],
+    "seed": [0, 1],
+}
+
+
+def rows(results: Path) -> list[dict[str, str]]:
+    """The CSV's rows without the wall time, the one column allowed to differ."""
+    with results.open(encoding="utf-8", newline="") as file:
+        return [{k: v for k, v in row.items() if k != "wall_time"} for row in csv.DictReader(file)]
+
+
+def run_ids(results: Path) -> list[str]:
+    return [row["run_id"] for row in rows(results)]
+
+
+# --- the grid and the seeds ----------------------------------------------------------------
+
+
+def test_product_columns_and_scenarios(tmp_path: Path) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    assert len(sweep.runs) == 3 * 2 * 2 * 2
+    assert columns(sweep)[:6] == [
+        "run_id",
+        "robots.count",
+        "stations[0].chargers",
+        "policy",
+        "seed",
+        "run_seed",
+    ]
+    assert columns(sweep)[-1] == "wall_time"
+    first, last = sweep.runs[0], sweep.runs[-1]
+    assert first.cell == {"robots.count": 1, "stations[0].chargers": 1, "policy": "threshold",
+                          "seed": 0}  # fmt: skip
+    assert len(first.scenario.robots) == 1 and first.scenario.stations[0].chargers == 1
+    assert len(last.scenario.robots) == 3 and last.scenario.stations[0].chargers == 2
+    assert len({run.run_id for run in sweep.runs}) == len(sweep.runs)
+    assert len({run.seed for run in sweep.runs}) == len(sweep.runs)
+
+
+def test_seed_comes_from_the_values_not_the_order(tmp_path: Path) -> None:
+    forward = load_sweep(write_sweep(tmp_path, GRID))
+    backward = {key: list(reversed(values)) for key, values in reversed(GRID.items())}
+    (tmp_path / "b").mkdir()
+    reordered = load_sweep(write_sweep(tmp_path / "b", backward))
+    seeds = {run.run_id: run.seed for run in forward.runs}
+    assert {run.run_id: run.seed for run in reordered.runs} == seeds
+    assert [run.run_id for run in reordered.runs] != list(seeds)  # another order indeed
+    # A value added to an axis leaves the other runs' seeds alone.
+    (tmp_path / "c").mkdir()
+    wider = load_sweep(write_sweep(tmp_path / "c", {**GRID, "seed": [0, 1, 2]}))
+    assert seeds.items() <= {run.run_id: run.seed for run in wider.runs}.items()
+
+
+def test_sweep_seed_changes_every_run_seed() -> None:
+    cell = {"policy": "fis", "seed": 0}
+    assert run_seed(0, cell) != run_seed(1, cell)
+    assert run_seed(0, cell) == run_seed(0, dict(reversed(cell.items())))
+    assert 0 <= run_seed(0, cell) < 2**63
+
+
+def test_key_spellings() -> None:
+    assert canonical_key("stations.0.chargers") == "stations[0].chargers"
+    assert canonical_key("stations[0].chargers") == "stations[0].chargers"
+    assert canonical_key("stations[*].charge_model.rate") == "stations[*].charge_model.rate"
+    assert canonical_key("agent.apf.rho0") == "agent.apf.rho0"
+    for bad in ("", "a..b", "stations[x]", "a.", "[0]b"):
+        assert canonical_key(bad) is None, bad
+
+
+def test_assign_walks_lists() -> None:
+    data: dict[str, Any] = {"robots": [{"start": 1}, {"start": 2}, {"start": 3}], "stations": [{}]}
+    assert assign(data, ("robots", "count"), 2) is None
+    assert data["robots"] == [{"start": 1}, {"start": 2}]
+    assert assign(data, ("robots", "*", "destination"), [5, 0]) is None
+    assert [r["destination"] for r in data["robots"]] == [[5, 0], [5, 0]]
+    assert assign(data, ("agent", "apf", "rho0"), 1.5) is None  # missing mappings are made
+    assert data["agent"] == {"apf": {"rho0": 1.5}}
+    assert "has 1 items, no [3]" in str(assign(data, ("stations", 3, "chargers"), 2))
+    assert "1 to 2" in str(assign(data, ("robots", "count"), 5))
+    assert "is a list" in str(assign(data, ("robots", "start"), 5))
+
+
+# --- executors and workers -----------------------------------------------------------------
+
+
+def test_rows_are_the_same_for_one_and_two_workers(tmp_path: Path) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    run_sweep(sweep, tmp_path / "one", workers=1)
+    run_sweep(sweep, tmp_path / "two", workers=2)
+    one, two = rows(tmp_path / "one" / RESULTS), rows(tmp_path / "two" / RESULTS)
+    assert one == two
+    assert [row["run_id"] for row in one] == [run.run_id for run in sweep.runs]  # run order
+
+
+def test_ray_gives_the_same_rows(tmp_path: Path) -> None:
+    pytest.importorskip("ray", reason="Ray is not installed (the [ray] extra)")
+    sweep = load_sweep(write_sweep(tmp_path, {"robots.count": [1, 3], "policy": ["fis"]}))
+    run_sweep(sweep, tmp_path / "local", workers=1)
+    run_sweep(sweep, tmp_path / "ray", executor="ray", workers=2)
+    assert rows(tmp_path / "ray" / RESULTS) == rows(tmp_path / "local" / RESULTS)
+
+
+def test_local_executor_reports_a_dead_worker() -> None:
+    with pytest.raises(ExecutorError, match="worker process died"):
+        list(run_local(os._exit, [1, 1, 1], workers=2))
+
+
+# --- stops and resumes ---------------------------------------------------------------------
+
+
+def test_interrupted_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    out = tmp_path / "out"
+    seen: list[str] = []
+
+    def ctrl_c_after_five(line: str) -> None:
+        seen.append(line)
+        if len(seen) == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(sweep, out, workers=1, progress=ctrl_c_after_five)
+    assert len(run_ids(out / RESULTS)) == 5
+    assert '"status": "interrupted"' in (out / MANIFEST).read_text()
+    report = run_sweep(sweep, out, workers=2, resume=True)
+    assert (report.skipped, report.done) == (5, len(sweep.runs) - 5)
+    assert run_ids(out / RESULTS) == [run.run_id for run in sweep.runs]
+
+
+def test_killed_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
+    """The whole process group killed (parent and workers) while rows are being written."""
+    path = write_sweep(tmp_path, {"policy": ["threshold"], "seed": list(range(600))})
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "fleet", "sweep", str(path), "--out", str(out)]
+    process = subprocess.Popen(
+        [*command, "--workers", "2", "--no-figures"],
+        cwd=REPO,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and process.poll() is None:
+            if (out / RESULTS).is_file() and (out / RESULTS).read_bytes().count(b"\n") > 20:
+                break
+            time.sleep(0.01)
+        assert process.poll() is None, "the sweep ended before it could be killed"
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    written = run_ids(out / RESULTS)
+    assert 20 <= len(written) < 600 and len(set(written)) == len(written)
+    sweep = load_sweep(path)
+    report = run_sweep(sweep, out, workers=1, resume=True)
+    assert report.skipped == len(written)
+    assert run_ids(out / RESULTS) == [run.run_id for run in sweep.runs]
+
+
+def test_torn_last_line_is_dropped_on_resume(tmp_path: Path) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    out = tmp_path / "out"
+    run_sweep(sweep, out, workers=1)
+    complete = rows(out / RESULTS)
+    lines = (out / RESULTS).read_text().splitlines(keepends=True)
+    torn = lines[-3][: len(lines[-3]) // 2]  # the third last row, cut in the middle
+    (out / RESULTS).write_text("".join(lines[:-3]) + torn)
+    report = run_sweep(sweep, out, workers=1, resume=True)
+    assert (report.skipped, report.done) == (len(sweep.runs) - 3, 3)
+    assert rows(out / RESULTS) == complete
+
+
+def test_a_failing_run_is_reported_and_not_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, GRID))
+    real = sweep_module.fleet_episode
+
+    def broken(scenario: Any, method: str, seed: int, **kwargs: Any) -> Any:
+        if len(scenario.robots) == 3 and method == "fis":
+            raise RuntimeError("boom")
+        return real(scenario, method, seed, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "fleet_episode", broken)
+    report = run_sweep(sweep, tmp_path / "out", workers=1)
+    assert report.status == "incomplete" and len(report.failed) == 4
+    assert all(error.startswith("RuntimeError: boom (at test_sweep.py:") for _, error in
+               report.failed)  # fmt: skip
+    monkeypatch.setattr(sweep_module, "fleet_episode", real)
+    report = run_sweep(sweep, tmp_path / "out", workers=1, resume=True)
+    assert (report.done, report.status) == (4, "complete")
+    assert run_ids(tmp_path / "out" / RESULTS) == [run.run_id for run in sweep.runs]
+
+
+def test_existing_results_need_resume_and_the_same_sweep(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, {"policy": ["fis"]})
+    run_sweep(load_sweep(path), tmp_path / "out")
+    with pytest.raises(SweepError, match="exists: pass --resume"):
+        run_sweep(load_sweep(path), tmp_path / "out")
+    changed = write_sweep(tmp_path, {"policy": ["fis"]}, set={"training.max_steps": 7})
+    with pytest.raises(SweepError, match="made from another scenario"):
+        run_sweep(load_sweep(changed), tmp_path / "out", resume=True)
+
+
+def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
+    fcntl = pytest.importorskip("fcntl", reason="the folder lock needs POSIX fcntl")
+    path = write_sweep(tmp_path, {"policy": ["fis"]})
+    (tmp_path / "out").mkdir()
+    with (tmp_path / "out" / ".lock").open("a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        with pytest.raises(SweepError, match="another fleet sweep is writing here"):
+            run_sweep(load_sweep(path), tmp_path / "out")
+    assert run_sweep(load_sweep(path), tmp_path / "out").status == "complete"
+
+
+# --- bad files -----------------------------------------------------------------------------
+
+BASE = """\
+scenario:
+  name: c
+  grid: {size: 3, ascii: "...\\n###\\n###"}
+  robots: [{start: [0, 0], destination: [2, 0]}]
+  stations: [{position: [1, 0]}]
+"""
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        (BASE + "grid:\n  policy: [fiss]\n", ["s.yaml:7: grid.policy[0]: unknown method 'fiss'"]),
+        (BASE + "grid:\n  robots.count: [1]\n", ["s.yaml:6: grid: needs a 'policy' axis"]),
+        (BASE + "grid:\n  policy: fis\n", ["s.yaml:7: grid.policy: Input should be a valid list"]),
+        (
+            BASE + "grid:\n  policy: [fis]\n  stations[0].chargers:\n    - 1\n    - 0\n",
+            [
+                "s.yaml:10: grid.stations[0].chargers=0: stations[0].chargers: "
+                "Input should be greater than or equal to 1, got 0"
+            ],
+        ),
+        (
+            BASE + "grid:\n  policy: [fis]\n  robots.count: [1, 2]\n",
+            ["s.yaml:8: grid.robots.count=2: count keeps the first N of the 1 items of robots"],
+        ),
+        (
+            BASE + "grid:\n  policy: [fis, fis]\n  seed: [-1]\n",
+            ["s.yaml:7: grid.policy[1]: 'fis' is also grid.policy[0]", "s.yaml:8: grid.seed[0]"],
+        ),
+        (
+            BASE + "set:\n  training.max_steps: 0\ngrid:\n  policy: [fis]\n",
+            ["s.yaml:7: set.training.max_steps=0: training.max_steps: Input should be greater"],
+        ),
+        (
+            BASE + "gird:\n  policy: [fis]\n",
+            ["s.yaml:6: gird: unknown field (allowed: name, description, base, scenario"],
+        ),
+        ("base: nowhere.yaml\ngrid: {policy: [fis]}\n", ["s.yaml:1: base: ", "no such file"]),
+        (BASE.replace("[0, 0]", "[9, 9]") + "grid: {policy: [fis]}\n", ["s.yaml:4: scenario.rob"]),
+        ("grid: [1\n", ["s.yaml:2: YAML syntax error"]),
+        ("- 1\n", ["s.yaml:1: the top level must be a mapping"]),
+    ],
+)
+def test_bad_sweep_files_give_one_line_problems(
+    tmp_path: Path, text: str, expected: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "s.yaml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ScenarioError) as caught:
+        load_sweep(path)
+    problems = [line.removeprefix(f"{tmp_path}/") for line in caught.value.problems]
+    assert all("\n" not in line for line in problems)
+    for part in expected:
+        assert any(part in line for line in problems), (part, problems)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.count("\n") == len(problems)
+
+
+def test_problems_of_a_base_file_name_its_lines(tmp_path: Path) -> None:
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(corridor()).replace("corridor", "''"))
+    path = tmp_path / "s.yaml"
+    path.write_text("base: base.yaml\ngrid: {policy: [fis]}\n")
+    with pytest.raises(ScenarioError, match=r"base\.yaml:\d+: name: String should have"):
+        load_sweep(path)
+
+
+def test_base_file_relative_to_the_sweep(tmp_path: Path) -> None:
+    (tmp_path / "scen").mkdir()
+    (tmp_path / "scen" / "c.yaml").write_text(yaml.safe_dump(corridor()))
+    (tmp_path / "sweeps").mkdir()
+    path = tmp_path / "sweeps" / "s.yaml"
+    path.write_text("base: ../scen/c.yaml\ngrid: {policy: [fis], robots.count: [1, 3]}\n")
+    sweep = load_sweep(path)
+    assert [len(run.scenario.robots) for run in sweep.runs] == [1, 3]
+
+
+# --- the command line and the smoke sweep --------------------------------------------------
+
+
+def test_smoke_sweep_on_the_command_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "smoke"
+    assert main(["sweep", str(SMOKE), "--out", str(out), "--workers", "1"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    sweep: Sweep = load_sweep(SMOKE)
+    assert len(sweep.runs) == 18
+    assert sum(line.startswith("[") for line in err) == 18  # a progress line per run
+    assert len(rows(out / RESULTS)) == 18
+    assert (out / "contention.png").stat().st_size > 0
+    assert main(["sweep", str(SMOKE), "--out", str(out), "--resume", "--no-figures"]) == 0
+    assert len(rows(out / RESULTS)) == 18
+
+
+def test_no_figure_without_a_fleet_size_axis(tmp_path: Path) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, {"policy": ["fis"]}))
+    run_sweep(sweep, tmp_path / "out")
+    assert plot_contention(tmp_path / "out" / RESULTS, tmp_path / "out") is None
+
+
+def test_address_needs_the_ray_executor(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["sweep", str(SMOKE), "--address", "auto"]) == 2
+    assert "--address is for --executor ray" in capsys.readouterr().err
