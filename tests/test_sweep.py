@@ -80,8 +80,7 @@ def test_product_columns_and_scenarios(tmp_path: Path) -> None:
     ]
     assert columns(sweep)[-1] == "wall_time"
     first, last = sweep.runs[0], sweep.runs[-1]
-    assert first.cell == {"robots.count": 1, "stations[0].chargers": 1, "policy": "threshold",
-                          "seed": 0}  # fmt: skip
+    assert first.cell == dict(zip(GRID, [1, 1, "threshold", 0], strict=True))
     assert len(first.scenario.robots) == 1 and first.scenario.stations[0].chargers == 1
     assert len(last.scenario.robots) == 3 and last.scenario.stations[0].chargers == 2
     assert len({run.run_id for run in sweep.runs}) == len(sweep.runs)
@@ -235,8 +234,8 @@ def test_a_failing_run_is_reported_and_not_written(
     monkeypatch.setattr(sweep_module, "fleet_episode", broken)
     report = run_sweep(sweep, tmp_path / "out", workers=1)
     assert report.status == "incomplete" and len(report.failed) == 4
-    assert all(error.startswith("RuntimeError: boom (at test_sweep.py:") for _, error in
-               report.failed)  # fmt: skip
+    for _, error in report.failed:
+        assert error.startswith("RuntimeError: boom (at test_sweep.py:")
     monkeypatch.setattr(sweep_module, "fleet_episode", real)
     report = run_sweep(sweep, tmp_path / "out", workers=1, resume=True)
     assert (report.done, report.status) == (4, "complete")
