@@ -1,4 +1,4 @@
-"""The ``fleet`` command line: ``fleet reproduce`` and ``fleet validate``.
+"""The ``fleet`` command line: ``fleet reproduce``, ``validate``, ``sweep`` and ``run``.
 
 Commands import what they need when they run, so ``fleet validate`` never loads the agent's
 runners or matplotlib. A scenario file (or a ``--set``) with problems prints one line per
@@ -93,7 +93,58 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(val)
     val.set_defaults(handler=_cmd_validate)
     _add_sweep(commands)
+    _add_run(commands)
     return parser
+
+
+def _method(text: str) -> str:
+    from arp_agent.runner import METHODS
+
+    method = text.strip().lower()
+    if method not in METHODS:
+        raise argparse.ArgumentTypeError(
+            f"unknown method {text!r}; choose from {','.join(METHODS)}"
+        )
+    return method
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _add_run(commands: argparse._SubParsersAction) -> None:
+    """``fleet run FILE``: train one scenario, report its last episode, tables and figures."""
+    run = commands.add_parser(
+        "run", help="run one scenario and write its episodes, metrics and figures"
+    )
+    run.add_argument("file", type=Path, metavar="FILE", help="a file holding one scenario")
+    run.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for the results (default: the scenario's outputs.dir)",
+    )
+    run.add_argument(
+        "--seed", type=_seed, default=None, metavar="N", help="(default: the first of seeds)"
+    )
+    run.add_argument(
+        "--method",
+        type=_method,
+        default=None,
+        metavar="M",
+        help="every robot's method (default: each robot's own policy)",
+    )
+    run.add_argument(
+        "--animate", action="store_true", help="also write animation.gif (needs pillow)"
+    )
+    run.set_defaults(handler=_cmd_run)
 
 
 def _add_sweep(commands: argparse._SubParsersAction) -> None:
@@ -272,6 +323,47 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         figure = plot_contention(out / RESULTS, out)
         print(f"figure: {figure}" if figure else "no figure: the grid has no robots.count axis")
     return 1 if report.failed else 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from fleet.loader import ScenarioError, load_scenarios
+    from fleet.run import format_summary, pillow_available, run_scenario, write_outputs
+
+    if missing := _missing(args.file):
+        return _problems(missing)
+    if args.animate and not pillow_available():
+        return _problems(["fleet run: --animate needs pillow (pip install pillow)"])
+    try:
+        scenarios = load_scenarios(args.file)
+    except ScenarioError as err:
+        return _problems(err.problems)
+    if len(scenarios) != 1:
+        return _problems(
+            [f"{args.file}: holds {len(scenarios)} scenarios; fleet run takes a file with one"]
+        )
+    scenario = scenarios[0]
+    animate = args.animate or scenario.outputs.animate
+    if animate and not pillow_available():
+        print(
+            f"fleet run: {args.file} asks for an animation, which needs pillow: skipped",
+            file=sys.stderr,
+        )
+        animate = False
+    seed = args.seed if args.seed is not None else scenario.seeds[0]
+    out = args.out if args.out is not None else Path(scenario.outputs.dir)
+    print(
+        f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}",
+        file=sys.stderr,
+    )
+    report = run_scenario(
+        scenario,
+        args.method,
+        seed,
+        progress=lambda line: print(line, file=sys.stderr, flush=True),
+    )
+    write_outputs(report, out, animate=animate)
+    print(format_summary(report, out))
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

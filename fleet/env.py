@@ -421,6 +421,7 @@ class FleetEnv(ParallelEnv):
             "position": nav.position,
             "status": robot.status,
             "battery": nav.battery.level,
+            "drain_per_step": nav.config.battery.drain_per_step,
             "inputs": nav.inputs(),
             "wait": robot.wait,
             "arrivals": robot.arrivals,
@@ -448,7 +449,7 @@ class FleetEnv(ParallelEnv):
             drd=drd,
             drc=drc,
             at_station=bool(info["at_station"]),
-            drain_per_step=self.scenario.agent.battery.drain_per_step,
+            drain_per_step=info["drain_per_step"],  # the robot's own: robots may differ
             routes=info.get("routes"),
         )
 

@@ -101,3 +101,11 @@ def test_robots_can_have_settings_of_their_own():
     _, _, _, _, infos = env.step({"robot_0": 0, "robot_1": 0})
     assert infos["robot_0"]["battery"] == 90.0
     assert np.isclose(infos["robot_1"]["battery"], 100 - 1.8245)
+
+
+def test_a_robot_reads_its_own_drain():
+    # The reserve rule predicts with the drain per move: it must be this robot's.
+    [scenario] = load_scenarios(EXAMPLES / "heterogeneous.yaml")
+    env = FleetEnv(scenario, route_info=True)
+    _, infos = env.reset(seed=0)
+    assert [env.percept(infos[a]).drain_per_step for a in env.agents] == [3.0, 3.0, 6.0]
