@@ -11,11 +11,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from arp_agent.policies.factory import agent_for, make_policies
 from arp_agent.records import EpisodeRecord
-from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv
-from fleet.runner import run_episode
+from fleet.runner import train
 from fleet.scenario import Scenario
 from stations.stats import StationSummary, nearest_rank
 
@@ -86,28 +84,9 @@ def fleet_episode(
     The episodes, seeds and generators are exactly :func:`~fleet.runner.train`'s, so the records
     are the ones it returns; this keeps the env too, which the station statistics live in.
     """
-    agent = agent_for(method, scenario.agent)
-    scenario = scenario.model_copy(update={"agent": agent})
-    n = len(scenario.robots)
-    policies_list = make_policies(method, agent, robot_generators(seed, n), share)
-    env = FleetEnv(
-        scenario,
-        max_cycles=max_cycles or scenario.training.max_steps,
-        route_info=any(p.needs_routes for p in policies_list),
-    )
-    policies = dict(zip(env.possible_agents, policies_list, strict=True))
-    stochastic = policies_list[0].stochastic
-    wanted = scenario.training.successes if stochastic else 1
-    budget = scenario.training.max_episodes if stochastic else 1
-    wins = dict.fromkeys(env.possible_agents, 0)
-    index = 0
-    while True:
-        index += 1
-        records = run_episode(env, policies, index, seed if index == 1 else None)
-        for name, record in records.items():
-            wins[name] += record.success
-        if min(wins.values()) >= wanted or index >= budget:
-            return episode_result(env, records, episodes=index)
+    run = train(scenario, method, seed, share=share, max_cycles=max_cycles)
+    assert run.env is not None
+    return episode_result(run.env, run.last, episodes=run.episodes)
 
 
 def summarise(result: EpisodeResult) -> dict[str, float]:

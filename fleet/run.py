@@ -20,9 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from arp_agent.records import EpisodeRecord
-from fleet.env import FleetEnv
 from fleet.metrics import EpisodeResult, episode_result, summarise
-from fleet.runner import make_fleet_policies, run_episode
+from fleet.runner import train
 from fleet.scenario import Scenario
 from stations.stats import Sample, SessionRecord
 
@@ -112,42 +111,24 @@ def run_scenario(
     short line per episode (every :data:`PROGRESS_EVERY` for long trainings)."""
     started = time.perf_counter()
     n = len(scenario.robots)
-    methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
-    policies_list, agents = make_fleet_policies(scenario, methods, seed, share)
-    env = FleetEnv(
-        scenario,
-        route_info=any(p.needs_routes for p in policies_list),
-        agents=agents,
-    )
-    policies = dict(zip(env.possible_agents, policies_list, strict=True))
-    learners = [a for a, p in policies.items() if p.stochastic]
-    wanted = {a: scenario.training.successes if a in learners else 1 for a in policies}
-    budget = scenario.training.max_episodes if learners else 1
-    history: dict[str, list[EpisodeRecord]] = {a: [] for a in env.possible_agents}
-    wins = dict.fromkeys(env.possible_agents, 0)
-    episodes = 0
-    records: dict[str, EpisodeRecord] = {}
-    while episodes < budget and (episodes == 0 or any(wins[a] < wanted[a] for a in learners)):
-        episodes += 1
-        records = run_episode(env, policies, episodes, seed if episodes == 1 else None)
-        for agent, record in records.items():
-            history[agent].append(record)
-            wins[agent] += record.success
-        if progress is not None and _should_report(episodes, budget):
+
+    def report(index: int, budget: int, records: dict[str, EpisodeRecord]) -> None:
+        if progress is not None and _should_report(index, budget):
             done = sum(r.success for r in records.values())
-            progress(
-                f"episode {episodes}/{budget}: {done}/{n} robots reached D, "
-                f"max steps {max(r.steps for r in records.values())}"
-            )
-    result = episode_result(env, records, episodes=episodes)
+            steps = max(r.steps for r in records.values())
+            progress(f"episode {index}/{budget}: {done}/{n} robots reached D, max steps {steps}")
+
+    run = train(scenario, method, seed, share=share, on_episode=report)
+    env = run.env
+    assert env is not None
     return RunReport(
         scenario=scenario,
         method=method,
-        methods=dict(zip(env.possible_agents, methods, strict=True)),
+        methods=run.methods,
         seed=seed,
-        history=history,
-        result=result,
-        converged={a: wins[a] >= wanted[a] for a in env.possible_agents},
+        history={a: r.episodes for a, r in run.robots.items()},
+        result=episode_result(env, run.last, episodes=run.episodes),
+        converged={a: r.converged for a, r in run.robots.items()},
         occupancy=[list(s.stats.series.samples) for s in env.stations],
         sessions=[s.stats.records() for s in env.stations],
         wall_time=time.perf_counter() - started,

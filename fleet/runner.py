@@ -9,7 +9,8 @@ transition. With one robot and an instant charger this is exactly
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import agent_for, make_policy, new_table
@@ -29,6 +30,12 @@ class FleetRun:
     """Each robot's episodes, in the single robot's terms."""
     policies: dict[str, Policy]
     """Each robot's policy as training left it (tables, counters, generators)."""
+    env: FleetEnv | None = field(default=None, repr=False)
+    """The env as the last episode left it: its stations hold that episode's statistics."""
+    last: dict[str, EpisodeRecord] = field(default_factory=dict)
+    """Each robot's record of the last episode."""
+    methods: dict[str, str] = field(default_factory=dict)
+    """Each robot's method."""
 
     @property
     def episodes(self) -> int:
@@ -121,13 +128,15 @@ def train(
     *,
     share: bool = False,
     max_cycles: int | None = None,
+    on_episode: Callable[[int, int, dict[str, EpisodeRecord]], None] | None = None,
 ) -> FleetRun:
     """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``).
 
     Learners (and ``random``) run episodes until every one of them has ``training.successes``
     successes or ``training.max_episodes`` episodes ran; a fleet of deterministic baselines
     runs one episode. ``share`` gives the learners of one method one table. In lifelong mode a
-    robot's episode succeeds when it lasts to the horizon.
+    robot's episode succeeds when it lasts to the horizon. ``on_episode(index, budget,
+    records)`` is called after every episode (progress lines, say).
     """
     n = len(scenario.robots)
     methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
@@ -145,12 +154,15 @@ def train(
     history: dict[str, list[EpisodeRecord]] = {a: [] for a in env.possible_agents}
     wins = dict.fromkeys(env.possible_agents, 0)
     episodes = 0
+    records: dict[str, EpisodeRecord] = {}
     while episodes < budget and (episodes == 0 or any(wins[a] < wanted[a] for a in learners)):
         episodes += 1
         records = run_episode(env, policies, episodes, seed if episodes == 1 else None)
         for agent, record in records.items():
             history[agent].append(record)
             wins[agent] += record.success
+        if on_episode is not None:
+            on_episode(episodes, budget, records)
     robots = {
         agent: RunResult(
             method=methods[i],
@@ -163,4 +175,5 @@ def train(
         )
         for i, agent in enumerate(env.possible_agents)
     }
-    return FleetRun(method or "mixed", seed, robots, policies)
+    by_robot = dict(zip(env.possible_agents, methods, strict=True))
+    return FleetRun(method or "mixed", seed, robots, policies, env, records, by_robot)
