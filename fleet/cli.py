@@ -50,7 +50,7 @@ def _methods(text: str) -> tuple[str, ...]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with its two subcommands."""
+    """The argument parser with its subcommands."""
     parser = argparse.ArgumentParser(
         prog="fleet", description="Autonomous recharging problem: scenarios and experiments."
     )
@@ -181,7 +181,7 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
 
 
 def _add_set(parser: argparse.ArgumentParser) -> None:
-    """The repeatable ``--set KEY=VALUE`` option of both subcommands."""
+    """The repeatable ``--set KEY=VALUE`` option of ``reproduce`` and ``validate``."""
     parser.add_argument(
         "--set",
         dest="overrides",
