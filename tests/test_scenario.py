@@ -8,6 +8,7 @@ from pathlib import Path
 import networkx as nx
 import pytest
 from pydantic import ValidationError
+from scenario_text import BASE  # line numbers matter: see the module
 
 from arp_agent.world import World
 from fleet.loader import ScenarioError, load_scenarios
@@ -15,19 +16,6 @@ from fleet.scenario import Scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
-# Line numbers matter: the expected problems below name them.
-BASE = """\
-name: t
-grid:
-  size: 5
-  obstacles: [[2, 0], [2, 1]]
-robots:
-  - start: [0, 0]
-    destination: [4, 4]
-stations:
-  - position: [4, 0]
-    chargers: 1
-"""
 
 
 def write(tmp_path: Path, text: str, name: str = "bad.yaml") -> Path:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scenario_text import BASE  # line numbers matter: see the module
 
 from arp_agent.config import AgentConfig, LearningConfig
 from arp_agent.policies.factory import METHODS
@@ -24,19 +25,6 @@ from fleet.schema_draw import next_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 
-# Line numbers matter: the expected problems below name them.
-BASE = """\
-name: t
-grid:
-  size: 5
-  obstacles: [[2, 0], [2, 1]]
-robots:
-  - start: [0, 0]
-    destination: [4, 4]
-stations:
-  - position: [4, 0]
-    chargers: 1
-"""
 
 GEN = """\
 name: g

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
+from scenario_text import BASE  # line numbers matter: see the module
 
 from fleet.loader import ScenarioError, load_scenarios
 from fleet.scenario import (
@@ -23,19 +24,6 @@ from stations import CcCvCharge, InstantCharge, LinearCharge
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
-# Line numbers matter: the station's extra keys start at line 11.
-BASE = """\
-name: t
-grid:
-  size: 5
-  obstacles: [[2, 0], [2, 1]]
-robots:
-  - start: [0, 0]
-    destination: [4, 4]
-stations:
-  - position: [4, 0]
-    chargers: 1
-"""
 
 
 def station_of(tmp_path: Path, extra: str) -> StationSpec:
