@@ -51,6 +51,8 @@ class EpisodeResult:
     """Length of the episode in ticks: SimPy's clock when it ended."""
     episodes: int = 1
     """Episodes run to get here: the training episodes and this one (1 for the baselines)."""
+    tasks: dict[str, int] | None = None
+    """Destinations each robot reached (lifelong mode reaches several); None: one per success."""
 
 
 def episode_result(
@@ -66,6 +68,7 @@ def episode_result(
         chargers=tuple(station.capacity for station in env.stations),
         ticks=ticks,
         episodes=episodes,
+        tasks={name: env.robots[name].done_tasks for name in records} if env.lifelong else None,
     )
 
 
@@ -98,9 +101,11 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
     - ``utilisation``: charger-busy time over chargers x ticks, all stations together (so each
       station weighs by its chargers).
     - ``final_bl_mean``: the battery level each robot ended with, averaged.
-    - ``steps_per_task``: mean steps of the robots that reached D (NaN if none did).
+    - ``steps_per_task``: mean steps of the robots that reached D (NaN if none did); in
+      lifelong mode, all robots' steps over all destinations reached.
     - ``makespan``: ticks until the last robot finished, or the episode's cap if one did not.
-    - ``throughput``: tasks done per 100 ticks, completions x 100 / makespan.
+    - ``throughput``: tasks done per 100 ticks, tasks x 100 / makespan; a task is a robot at D
+      (episodic) or a destination reached (lifelong).
     """
     records = list(result.records.values())
     waits = list(result.waits.values())
@@ -122,6 +127,11 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
         "makespan": makespan,
         "throughput": len(done) * 100 / makespan if makespan > 0 else math.nan,
     }
+    if result.tasks is not None:
+        tasks = sum(result.tasks.values())
+        steps = sum(r.steps for r in records)
+        values["steps_per_task"] = steps / tasks if tasks else math.nan
+        values["throughput"] = tasks * 100 / makespan if makespan > 0 else math.nan
     return {key: float(values[key]) for key in METRICS}
 
 

@@ -109,3 +109,18 @@ def test_a_robot_reads_its_own_drain():
     env = FleetEnv(scenario, route_info=True)
     _, infos = env.reset(seed=0)
     assert [env.percept(infos[a]).drain_per_step for a in env.agents] == [3.0, 3.0, 6.0]
+
+
+def test_lifelong_throughput_counts_destinations_reached():
+    from fleet.metrics import fleet_episode, summarise
+
+    scenario = lifelong().model_copy(update={"episode": lifelong().episode.model_copy(
+        update={"horizon": 60})})
+    result = fleet_episode(scenario, "fis", 0)
+    tasks = sum(result.tasks.values())
+    assert tasks >= 2
+    metrics = summarise(result)
+    assert metrics["makespan"] == 60
+    assert metrics["throughput"] == tasks * 100 / 60
+    steps = sum(r.steps for r in result.records.values())
+    assert metrics["steps_per_task"] == steps / tasks
