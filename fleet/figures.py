@@ -33,14 +33,16 @@ FIGURE_NAMES: dict[str, str] = {
 _DPI = 120
 
 
-def _figure(width: float, height: float) -> Figure:
+def new_figure(width: float, height: float) -> Figure:
+    """A matplotlib Figure with no pyplot (so no backend is chosen), laid out automatically."""
     from matplotlib.figure import Figure
 
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=_DPI)
+def save_figure(fig: Figure, path: Path, dpi: int = _DPI) -> Path:
+    """Write ``fig`` as a PNG at ``path``; return the path."""
+    fig.savefig(path, dpi=dpi)
     return path
 
 
@@ -58,7 +60,7 @@ def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
 
     Runs that did not converge count with the episodes they ran and are marked "n.c.".
     """
-    fig = _figure(8, 3.5)
+    fig = new_figure(8, 3.5)
     ax = fig.add_subplot()
     x = range(len(scenarios))
     shown = [m for m in ("fql", "ql") if any(m in s.runs for s in scenarios)]
@@ -77,7 +79,7 @@ def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
     ax.set_title("Fig. 3: epochs until the 5th successful episode")
     if shown:
         ax.legend()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _scenario_axis(ax: Axes, scenarios: Sequence[ScenarioRuns]) -> None:
@@ -87,7 +89,7 @@ def _scenario_axis(ax: Axes, scenarios: Sequence[ScenarioRuns]) -> None:
 
 def fig4_battery(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
     """Fig. 4: battery level against step in the reported FQL episode, one line per scenario."""
-    fig = _figure(7, 4)
+    fig = new_figure(7, 4)
     ax = fig.add_subplot()
     for s in scenarios:
         run = _run(s, "fql", seed)
@@ -100,12 +102,12 @@ def fig4_battery(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -
     ax.set_title("Fig. 4: battery in the 5th successful FQL episode")
     if ax.lines:
         ax.legend(title="scenario", fontsize=7, ncols=3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig5_actions(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
     """Fig. 5: a1/a2 counts per scenario in the reported FQL episode, stacked bars."""
-    fig = _figure(8, 3.5)
+    fig = new_figure(8, 3.5)
     ax = fig.add_subplot()
     shown = [_run(s, "fql", seed) for s in scenarios]
     a1 = [r.reported.a1 if r else 0 for r in shown]
@@ -120,12 +122,12 @@ def fig5_actions(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -
     ax.set_ylabel("times chosen")
     ax.set_title("Fig. 5: actions in the 5th successful FQL episode (n.c.: the last episode)")
     ax.legend()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig6_reward(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
     """Fig. 6: reward accumulated over the whole FQL training run, per scenario."""
-    fig = _figure(8, 3.5)
+    fig = new_figure(8, 3.5)
     ax = fig.add_subplot()
     runs = [_run(s, "fql", seed) for s in scenarios]
     totals = [sum(e.total_reward for e in r.episodes) if r else 0.0 for r in runs]
@@ -133,7 +135,7 @@ def fig6_reward(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) ->
     _scenario_axis(ax, scenarios)
     ax.set_ylabel("accumulated reward")
     ax.set_title("Fig. 6: reward accumulated over FQL training")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def draw_route(ax: Axes, s: ScenarioRuns, episode: EpisodeRecord | None, title: str) -> None:
@@ -182,7 +184,7 @@ def fig7_routes(
     """Fig. 7: the grid and the reported FQL route of each scenario given, ``columns`` per row
     (another method's route where FQL was not run)."""
     rows = max(math.ceil(len(scenarios) / columns), 1)
-    fig = _figure(3.2 * columns, 3.4 * rows)
+    fig = new_figure(3.2 * columns, 3.4 * rows)
     for i, s in enumerate(scenarios):
         ax = fig.add_subplot(rows, columns, i + 1)
         method = _route_method(s)
@@ -192,7 +194,7 @@ def fig7_routes(
     if scenarios:
         handles, names = fig.axes[0].get_legend_handles_labels()
         fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def write_figures(

@@ -10,9 +10,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fleet.figures import new_figure, save_figure
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-    from matplotlib.figure import Figure
 
     from fleet.run import RunReport
 
@@ -26,17 +27,6 @@ FIGURES: dict[str, str] = {
 
 _DPI = 110
 _GIF_DPI = 70
-
-
-def _figure(width: float, height: float) -> Figure:
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(width, height), layout="constrained")
-
-
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=_DPI)
-    return path
 
 
 def _colour(i: int) -> str:
@@ -70,7 +60,7 @@ def _grid(ax: Axes, report: RunReport) -> None:
 
 def trajectories(report: RunReport, path: Path) -> Path:
     """Every robot's route in the reported episode on the grid (o start, * destination)."""
-    fig = _figure(6, 6.4)
+    fig = new_figure(6, 6.4)
     ax = fig.add_subplot()
     _grid(ax, report)
     n = max(len(report.reported), 1)
@@ -89,7 +79,7 @@ def trajectories(report: RunReport, path: Path) -> Path:
             )
     ax.set_title(f"{report.scenario.name}: routes ({_reported(report)})", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.06), ncols=2)
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=_DPI)
 
 
 def _reported(report: RunReport) -> str:
@@ -98,7 +88,7 @@ def _reported(report: RunReport) -> str:
 
 def battery(report: RunReport, path: Path) -> Path:
     """Battery level against step, one line per robot."""
-    fig = _figure(7, 4)
+    fig = new_figure(7, 4)
     ax = fig.add_subplot()
     for i, (robot, record) in enumerate(report.reported.items()):
         ax.plot(range(len(record.battery)), record.battery, color=_colour(i), label=robot)
@@ -107,13 +97,13 @@ def battery(report: RunReport, path: Path) -> Path:
     ax.set_ylim(0, 105)
     ax.set_title(f"{report.scenario.name}: battery ({_reported(report)})", fontsize=9)
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=_DPI)
 
 
 def stations(report: RunReport, path: Path) -> Path:
     """Queue length and chargers in use over time, one panel per station (step functions)."""
     count = max(len(report.occupancy), 1)
-    fig = _figure(7, 2.2 * count + 0.6)
+    fig = new_figure(7, 2.2 * count + 0.6)
     end = report.result.ticks
     for k, samples in enumerate(report.occupancy):
         ax = fig.add_subplot(count, 1, k + 1)
@@ -131,12 +121,12 @@ def stations(report: RunReport, path: Path) -> Path:
         if k == 0:
             ax.legend(fontsize=7, loc="upper right")
     fig.axes[-1].set_xlabel("tick")
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=_DPI)
 
 
 def gantt(report: RunReport, path: Path) -> Path:
     """Who charged when: per robot, queued spans (light) and charging spans (dark), by station."""
-    fig = _figure(7, 0.5 * max(len(report.reported), 1) + 1.4)
+    fig = new_figure(7, 0.5 * max(len(report.reported), 1) + 1.4)
     ax = fig.add_subplot()
     robots = list(report.reported)
     end = report.result.ticks
@@ -165,7 +155,7 @@ def gantt(report: RunReport, path: Path) -> Path:
     ax.set_xlabel("tick")
     ax.set_title(f"{report.scenario.name}: charging sessions ({_reported(report)})", fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=_DPI)
 
 
 def write_run_figures(report: RunReport, out: Path) -> list[Path]:
