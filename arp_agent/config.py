@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Trapezoid = tuple[float, float, float, float]
 """Breakpoints ``(a, b, c, d)``: 0 below a, rising to 1 at b, 1 up to c, falling to 0 at d."""
@@ -107,10 +107,23 @@ class PolicyConfig(_Frozen):
 
     threshold: float = Field(30.0, ge=0.0, le=100.0)
     """Threshold policy: go to the station when BL < threshold."""
+    charge_to: float = Field(100.0, ge=0.0, le=100.0)
+    """Threshold policy: once at the station, stay until BL >= this (Open-RMF's
+    ``recharge_soc``). With the paper's instant charger it makes no difference; with a slow one
+    it keeps the robot from leaving at ``threshold`` and coming straight back."""
     reserve_threshold: float = Field(10.0, ge=0.0, le=100.0)
     """Reserve policy: the battery that must be left after D and then the nearest charger..."""
     reserve_safety: float = Field(1.2, ge=1.0)
     """...times this safety factor (Open-RMF's fleet adapter uses 1.2)."""
+
+    @model_validator(mode="after")
+    def _charge_past_threshold(self) -> PolicyConfig:
+        if self.charge_to < self.threshold:
+            raise ValueError(
+                f"charge_to ({self.charge_to}) is below threshold ({self.threshold}): "
+                "a robot would leave the charger still wanting to charge"
+            )
+        return self
 
 
 class AgentConfig(_Frozen):

@@ -50,7 +50,7 @@ def make_policy(
     if method == "fis":
         return FixedFuzzy(agent.fuzzy)
     if method == "threshold":
-        return Threshold(agent.policy.threshold)
+        return Threshold(agent.policy.threshold, agent.policy.charge_to)
     if method == "reserve":
         return Reserve(
             agent.policy.reserve_threshold, agent.policy.reserve_safety, agent.battery.capacity

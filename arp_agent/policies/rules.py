@@ -17,16 +17,21 @@ def _routes(percept: Percept) -> RouteLengths:
 class Threshold(NoLearning):
     """The introduction's "straightforward approach": charge when BL < threshold.
 
-    Once charged at the station (BL back above the threshold) it heads for D again.
+    At the station it stays until BL >= ``charge_to`` (hysteresis, as Open-RMF's
+    ``recharge_soc``), then heads for D again. ``charge_to = threshold`` leaves as soon as BL
+    is back above the threshold.
     """
 
     name = "threshold"
     stochastic = False
 
-    def __init__(self, threshold: float) -> None:
+    def __init__(self, threshold: float, charge_to: float = 100.0) -> None:
         self.threshold = threshold
+        self.charge_to = charge_to
 
     def act(self, percept: Percept) -> int:
+        if percept.at_station and percept.bl < self.charge_to:
+            return A2
         return A2 if percept.bl < self.threshold else A1
 
 

@@ -1,0 +1,45 @@
+"""The rule-based baselines' decisions, on hand-made percepts."""
+
+import pytest
+from pydantic import ValidationError
+
+from arp_agent.config import AgentConfig
+from arp_agent.navigation import A1, A2, Percept
+from arp_agent.policies.factory import make_policy
+from arp_agent.policies.rules import Threshold
+
+
+def _percept(bl: float, at_station: bool) -> Percept:
+    return Percept(bl=bl, drd=50.0, drc=50.0, at_station=at_station, drain_per_step=2.0)
+
+
+@pytest.mark.parametrize(
+    ("bl", "at_station", "action"),
+    [
+        (29.9, False, A2),  # below the threshold: go charge
+        (30.0, False, A1),  # at it: go on
+        (31.0, True, A2),  # charging, above the threshold, short of charge_to: stay
+        (79.9, True, A2),
+        (80.0, True, A1),  # charged to charge_to: leave
+        (95.0, False, A1),
+    ],
+)
+def test_threshold_charges_from_threshold_to_charge_to(bl, at_station, action):
+    assert Threshold(30.0, charge_to=80.0).act(_percept(bl, at_station)) == action
+
+
+def test_threshold_without_hysteresis_leaves_at_the_threshold():
+    policy = Threshold(30.0, charge_to=30.0)
+    assert policy.act(_percept(30.5, True)) == A1
+    assert policy.act(_percept(29.5, True)) == A2
+
+
+def test_the_factory_passes_charge_to():
+    agent = AgentConfig.model_validate({"policy": {"threshold": 20.0, "charge_to": 60.0}})
+    policy = make_policy("threshold", agent, None)
+    assert (policy.threshold, policy.charge_to) == (20.0, 60.0)
+
+
+def test_charge_to_below_the_threshold_is_refused():
+    with pytest.raises(ValidationError, match=r"charge_to .* is below threshold"):
+        AgentConfig.model_validate({"policy": {"threshold": 40.0, "charge_to": 30.0}})
