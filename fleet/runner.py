@@ -121,6 +121,94 @@ def make_fleet_policies(
     return policies, agents
 
 
+class Training:
+    """``method`` on every robot of ``scenario``, one episode at a time: :func:`train`'s loop
+    as an object, so a caller can stop between episodes, save it and carry on
+    (:mod:`fleet.checkpoint`).
+
+    Everything that carries from one episode to the next is here: the policies (tables, step
+    counters, generators), the env's generator, the episodes run and each robot's successes.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        method: str | None,
+        seed: int,
+        *,
+        share: bool = False,
+        max_cycles: int | None = None,
+    ) -> None:
+        n = len(scenario.robots)
+        self.scenario = scenario
+        self.method = method
+        self.seed = seed
+        self.share = share
+        self.methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
+        """Each robot's method."""
+        policies, agents = make_fleet_policies(scenario, self.methods, seed, share)
+        self.env = FleetEnv(
+            scenario,
+            max_cycles=max_cycles,
+            route_info=any(p.needs_routes for p in policies),
+            agents=agents,
+        )
+        self.policies: dict[str, Policy] = dict(
+            zip(self.env.possible_agents, policies, strict=True)
+        )
+        self.learners = [a for a, p in self.policies.items() if p.stochastic]
+        """Robots whose episodes can differ: they run until their successes."""
+        self.wanted = {
+            a: scenario.training.successes if a in self.learners else 1 for a in self.policies
+        }
+        self.budget = scenario.training.max_episodes if self.learners else 1
+        """Episodes :func:`train` runs at most."""
+        self.history: dict[str, list[EpisodeRecord]] = {a: [] for a in self.env.possible_agents}
+        self.wins = dict.fromkeys(self.env.possible_agents, 0)
+        """Successful episodes of each robot so far."""
+        self.episodes = 0
+        """Episodes run so far."""
+        self.last: dict[str, EpisodeRecord] = {}
+
+    @property
+    def finished(self) -> bool:
+        """Whether :func:`train` would stop here: the budget spent, or every learner (every
+        robot, for a fleet of baselines) with its successes."""
+        if self.episodes >= self.budget:
+            return True
+        return self.episodes > 0 and all(self.wins[a] >= self.wanted[a] for a in self.learners)
+
+    def run_episode(self) -> dict[str, EpisodeRecord]:
+        """One more episode; each robot's record. The env is seeded at the first episode only,
+        so later ones continue its generator."""
+        self.episodes += 1
+        seed = self.seed if self.episodes == 1 else None
+        self.last = run_episode(self.env, self.policies, self.episodes, seed)
+        for agent, record in self.last.items():
+            self.history[agent].append(record)
+            self.wins[agent] += record.success
+        return self.last
+
+    def result(self) -> FleetRun:
+        """The run so far as a :class:`FleetRun`."""
+        robots = {
+            agent: RunResult(
+                method=self.methods[i],
+                seed=self.seed,
+                episodes=self.history[agent],
+                learns=self.policies[agent].learns,
+                converged=self.wins[agent] >= self.wanted[agent],
+                table_bytes=self.policies[agent].table_bytes,
+                successes_wanted=self.wanted[agent],
+            )
+            for i, agent in enumerate(self.env.possible_agents)
+        }
+        by_robot = dict(zip(self.env.possible_agents, self.methods, strict=True))
+        return FleetRun(
+            self.method or "mixed", self.seed, robots, self.policies, self.env, self.last, by_robot
+        )
+
+
 def train(
     scenario: Scenario,
     method: str | None,
@@ -138,42 +226,9 @@ def train(
     robot's episode succeeds when it lasts to the horizon. ``on_episode(index, budget,
     records)`` is called after every episode (progress lines, say).
     """
-    n = len(scenario.robots)
-    methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
-    policies_list, agents = make_fleet_policies(scenario, methods, seed, share)
-    env = FleetEnv(
-        scenario,
-        max_cycles=max_cycles,
-        route_info=any(p.needs_routes for p in policies_list),
-        agents=agents,
-    )
-    policies = dict(zip(env.possible_agents, policies_list, strict=True))
-    learners = [a for a, p in policies.items() if p.stochastic]
-    wanted = {a: scenario.training.successes if a in learners else 1 for a in policies}
-    budget = scenario.training.max_episodes if learners else 1
-    history: dict[str, list[EpisodeRecord]] = {a: [] for a in env.possible_agents}
-    wins = dict.fromkeys(env.possible_agents, 0)
-    episodes = 0
-    records: dict[str, EpisodeRecord] = {}
-    while episodes < budget and (episodes == 0 or any(wins[a] < wanted[a] for a in learners)):
-        episodes += 1
-        records = run_episode(env, policies, episodes, seed if episodes == 1 else None)
-        for agent, record in records.items():
-            history[agent].append(record)
-            wins[agent] += record.success
+    training = Training(scenario, method, seed, share=share, max_cycles=max_cycles)
+    while not training.finished:
+        records = training.run_episode()
         if on_episode is not None:
-            on_episode(episodes, budget, records)
-    robots = {
-        agent: RunResult(
-            method=methods[i],
-            seed=seed,
-            episodes=history[agent],
-            learns=policies[agent].learns,
-            converged=wins[agent] >= wanted[agent],
-            table_bytes=policies[agent].table_bytes,
-            successes_wanted=wanted[agent],
-        )
-        for i, agent in enumerate(env.possible_agents)
-    }
-    by_robot = dict(zip(env.possible_agents, methods, strict=True))
-    return FleetRun(method or "mixed", seed, robots, policies, env, records, by_robot)
+            on_episode(training.episodes, training.budget, records)
+    return training.result()
