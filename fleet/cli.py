@@ -1,4 +1,4 @@
-"""The ``fleet`` command line: ``fleet reproduce``, ``validate``, ``sweep`` and ``run``.
+"""The ``fleet`` command line: ``reproduce``, ``validate``, ``sweep``, ``run``, ``train``, ``eval``.
 
 Commands import what they need when they run, so ``fleet validate`` never loads the agent's
 runners or matplotlib. A scenario file (or a ``--set``) with problems prints one line per
@@ -94,6 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
     val.set_defaults(handler=_cmd_validate)
     _add_sweep(commands)
     _add_run(commands)
+    from fleet.cli_train import add_train_commands  # here: it uses this module's helpers
+
+    add_train_commands(commands)
     return parser
 
 

@@ -233,6 +233,12 @@ class FleetEnv(ParallelEnv):
 
     # --- the episode -----------------------------------------------------------------------
 
+    @property
+    def rng(self) -> np.random.Generator:
+        """The env's own generator (the order moves are granted in): seeded by ``reset(seed)``
+        and carried on by later resets without one. A checkpoint saves its state."""
+        return self._rng
+
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:

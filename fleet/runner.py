@@ -12,6 +12,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import agent_for, make_policy, new_table
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
@@ -48,7 +50,7 @@ class FleetRun:
         return all(run.converged for run in self.robots.values())
 
 
-class _Trace:
+class EpisodeTrace:
     """One robot's episode as it happens, becoming an :class:`EpisodeRecord`."""
 
     def __init__(self, info: dict) -> None:
@@ -94,7 +96,7 @@ def run_episode(env: FleetEnv, policies: dict[str, Policy], index: int, seed: in
     _, infos = env.reset(seed=seed)
     for policy in policies.values():
         policy.begin_episode()
-    traces = {agent: _Trace(infos[agent]) for agent in env.agents}
+    traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
     percepts = {agent: env.percept(infos[agent]) for agent in env.agents}
     while env.agents:
         actions = {a: policies[a].act(percepts[a]) for a in env.agents}
@@ -104,6 +106,26 @@ def run_episode(env: FleetEnv, policies: dict[str, Policy], index: int, seed: in
             percepts[agent] = env.percept(infos[agent])
             policies[agent].learn(rewards[agent], percepts[agent], terminations[agent])
             traces[agent].add(action, rewards[agent], infos[agent], terminations[agent])
+    return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
+
+
+Actor = Callable[[dict[str, np.ndarray], dict[str, dict]], dict[str, int]]
+"""Any controller of the whole fleet: this step's observations and infos of the live robots
+in, an action for each of them out (a trained network, a script, a human)."""
+
+
+def play_episode(env: FleetEnv, actor: Actor, index: int, seed: int | None) -> dict:
+    """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord`.
+
+    The same records :func:`run_episode` makes, for controllers that are not our policies.
+    """
+    observations, infos = env.reset(seed=seed)
+    traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
+    while env.agents:
+        actions = actor(observations, infos)
+        observations, rewards, terminations, _, infos = env.step(actions)
+        for agent, action in actions.items():
+            traces[agent].add(int(action), rewards[agent], infos[agent], terminations[agent])
     return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
 
 
@@ -144,6 +166,8 @@ class Training:
         self.method = method
         self.seed = seed
         self.share = share
+        self.max_cycles = max_cycles
+        """The ``max_cycles`` asked for (None: the scenario's)."""
         self.methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
         """Each robot's method."""
         policies, agents = make_fleet_policies(scenario, self.methods, seed, share)

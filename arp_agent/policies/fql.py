@@ -144,6 +144,19 @@ class FuzzyQLearning(TableLearner):
         self.table.steps += 1
         return 1 if vote_a2 > vote_a1 else 0  # eq 5 as a strength vote, ties to a1
 
+    def greedy_action(self, percept: Percept) -> int:
+        """Eq 5 with every rule on its best action (no exploration, no trace, T unchanged):
+        what the learned table does, for evaluation."""
+        firing = self.rules.firing(percept.bl, percept.drd, percept.drc)
+        q = self.table.q
+        vote_a1 = vote_a2 = 0.0
+        for rule, weight in zip(firing.rules, firing.weights, strict=True):
+            if q[2 * rule + 1] > q[2 * rule]:  # argmax, ties to a1
+                vote_a2 += weight
+            else:
+                vote_a1 += weight
+        return 1 if vote_a2 > vote_a1 else 0
+
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         value = 0.0
         if not terminal:  # eq 4 over the rules firing at x'; 0 at a terminal state

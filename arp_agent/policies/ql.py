@@ -91,6 +91,11 @@ class TabularQLearning(TableLearner):
         self.table.steps += 1
         return action
 
+    def greedy_action(self, percept: Percept) -> int:
+        """argmax Q at the percept's state, ties to a1 (no exploration, T unchanged)."""
+        q1, q2 = self.table.q[discretise(percept)].tolist()
+        return int(q2 > q1)
+
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         if self._last is None:
             raise RuntimeError("learn() called before act().")

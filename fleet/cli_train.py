@@ -1,0 +1,200 @@
+"""``fleet train`` and ``fleet eval``: train our learners with checkpoints, evaluate greedily.
+
+Both take a scenario file (``--scenario NAME`` picks one from a file holding several). A bad
+file or checkpoint prints one line per problem and exits with 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from fleet.cli import _method, _methods, _missing, _positive, _problems, _seed
+
+if TYPE_CHECKING:
+    from fleet.scenario import Scenario
+
+
+def add_train_commands(commands: argparse._SubParsersAction) -> None:
+    """Add ``train`` and ``eval`` to the ``fleet`` subcommands."""
+    trn = commands.add_parser(
+        "train", help="train FQL or QL on a scenario: learning curve and checkpoints"
+    )
+    _scenario_arguments(trn)
+    trn.add_argument(
+        "--episodes",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="episodes in all, counting a resumed checkpoint's (default: until "
+        "training.successes per robot, at most training.max_episodes)",
+    )
+    trn.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for curve.csv, curve.png and checkpoint.npz (default: out/train/NAME)",
+    )
+    trn.add_argument(
+        "--resume", type=Path, default=None, metavar="CHECKPOINT", help="go on from a checkpoint"
+    )
+    trn.add_argument(
+        "--method",
+        type=_method,
+        default=None,
+        metavar="M",
+        help="every robot's learner, fql or ql (default: each robot's own policy)",
+    )
+    trn.add_argument(
+        "--seed", type=_seed, default=None, metavar="N", help="(default: the first of seeds)"
+    )
+    trn.add_argument("--share", action="store_true", help="one table for all robots of a learner")
+    trn.add_argument(
+        "--checkpoint-every",
+        type=_positive,
+        default=10,
+        metavar="K",
+        help="write the checkpoint every K episodes, and at the end (default: 10)",
+    )
+    trn.set_defaults(handler=_cmd_train)
+
+    evl = commands.add_parser(
+        "eval", help="evaluate a checkpoint greedily against the baselines, on paired episodes"
+    )
+    _scenario_arguments(evl)
+    evl.add_argument("--checkpoint", type=Path, default=None, metavar="C", help="a trained fleet")
+    evl.add_argument("--episodes", type=_positive, default=20, metavar="N", help="(default: 20)")
+    evl.add_argument(
+        "--seed", type=_seed, default=0, metavar="N", help="seed of the episodes (default: 0)"
+    )
+    evl.add_argument(
+        "--baselines",
+        type=_baselines,
+        default=None,
+        metavar="M1,M2",
+        help="methods to compare with, or 'none' (default: fis,threshold,reserve,oracle,random)",
+    )
+    evl.add_argument("--out", type=Path, default=None, metavar="DIR", help="also write eval.csv")
+    evl.set_defaults(handler=_cmd_eval)
+
+
+def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, metavar="FILE", help="scenario file (YAML)")
+    parser.add_argument(
+        "--scenario", default=None, metavar="NAME", help="the scenario to use, if FILE has several"
+    )
+
+
+def _baselines(text: str) -> tuple[str, ...]:
+    return () if text.strip().lower() == "none" else _methods(text)
+
+
+def _load_one(file: Path, name: str | None, command: str) -> tuple[Scenario | None, list[str]]:
+    """The scenario of ``file`` (named ``name`` if it holds several), or a list of problems."""
+    from fleet.loader import ScenarioError, load_scenarios
+
+    if missing := _missing(file):
+        return None, missing
+    try:
+        scenarios = load_scenarios(file)
+    except ScenarioError as err:
+        return None, err.problems
+    if name is not None:
+        chosen = [s for s in scenarios if s.name == name]
+        if not chosen:
+            names = ", ".join(s.name for s in scenarios)
+            return None, [f"{file}: no scenario named {name!r} (it has {names})"]
+        return chosen[0], []
+    if len(scenarios) != 1:
+        names = ", ".join(s.name for s in scenarios)
+        return None, [
+            f"{file}: holds {len(scenarios)} scenarios ({names}); "
+            f"fleet {command} takes one: pick it with --scenario NAME"
+        ]
+    return scenarios[0], []
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from fleet.checkpoint import CheckpointError
+    from fleet.training import format_report, start_training, train_scenario
+
+    scenario, problems = _load_one(args.file, args.scenario, "train")
+    if problems:
+        return _problems(problems)
+    seed = args.seed
+    if seed is None and args.resume is None:
+        seed = scenario.seeds[0]
+    out = args.out if args.out is not None else Path("out") / "train" / scenario.name
+    try:
+        training, curve = start_training(
+            scenario, args.method, seed, share=args.share, resume=args.resume
+        )
+    except CheckpointError as err:
+        return _problems(err.problems)
+    print(
+        f"fleet train {args.file}: {scenario.name}, {training.method or 'own policies'}, "
+        f"seed {training.seed}"
+        + (f", from episode {training.episodes} of {args.resume}" if args.resume else ""),
+        file=sys.stderr,
+    )
+    try:
+        report = train_scenario(
+            training,
+            curve,
+            out,
+            episodes=args.episodes,
+            checkpoint_every=args.checkpoint_every,
+            progress=lambda line: print(line, file=sys.stderr, flush=True),
+        )
+    except KeyboardInterrupt:
+        print(
+            f"fleet train: interrupted; go on with --resume {out / 'checkpoint.npz'}",
+            file=sys.stderr,
+        )
+        return 130
+    print(format_report(report))
+    return 0
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from fleet.checkpoint import CheckpointError, load_checkpoint, training_from
+    from fleet.evaluation import BASELINES, COLUMNS, compare, evaluate_training, format_table
+
+    scenario, problems = _load_one(args.file, args.scenario, "eval")
+    if problems:
+        return _problems(problems)
+    first = []
+    if args.checkpoint is not None:
+        try:
+            checkpoint = load_checkpoint(args.checkpoint)
+            training = training_from(checkpoint, scenario, same_scenario=False)
+        except CheckpointError as err:
+            return _problems(err.problems)
+        first.append(evaluate_training(training, episodes=args.episodes, seed=args.seed))
+    baselines = args.baselines if args.baselines is not None else BASELINES
+    if not first and not baselines:
+        return _problems(["fleet eval: nothing to evaluate: give --checkpoint or baselines"])
+    rows = compare(
+        scenario,
+        first,
+        baselines,
+        episodes=args.episodes,
+        seed=args.seed,
+        progress=lambda line: print(line, file=sys.stderr, flush=True),
+    )
+    print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
+    print(format_table(rows))
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        path = args.out / "eval.csv"
+        with path.open("w", newline="") as file:
+            writer = csv.writer(file)
+            writer.writerow(["method", *COLUMNS])
+            for row in rows:
+                writer.writerow([row.label, *(repr(row.mean[key]) for key in COLUMNS)])
+        print(f"wrote {path}")
+    return 0
