@@ -119,7 +119,10 @@ def save_checkpoint(training: Training, path: Path, curve: list[dict[str, float]
 
 
 def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict[str, np.ndarray]:
-    """The arrays a checkpoint of ``training`` holds (see the module docstring)."""
+    """The arrays a checkpoint of ``training`` holds (see the module docstring); ``curve``
+    has one row per episode run."""
+    if len(curve) != training.episodes:
+        raise ValueError(f"a curve of {len(curve)} rows for {training.episodes} episodes.")
     agents = training.env.possible_agents
     policies = [training.policies[a] for a in agents]
     tables, index = _tables(training)

@@ -122,7 +122,9 @@ def play_episode(env: FleetEnv, actor: Actor, index: int, seed: int | None) -> d
     observations, infos = env.reset(seed=seed)
     traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
     while env.agents:
-        actions = actor(observations, infos)
+        # The step's dicts also hold the robots that finished on it: the actor sees the live.
+        live = env.agents
+        actions = actor({a: observations[a] for a in live}, {a: infos[a] for a in live})
         observations, rewards, terminations, _, infos = env.step(actions)
         for agent, action in actions.items():
             traces[agent].add(int(action), rewards[agent], infos[agent], terminations[agent])
