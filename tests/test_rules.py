@@ -4,9 +4,9 @@ import pytest
 from pydantic import ValidationError
 
 from arp_agent.config import AgentConfig
-from arp_agent.navigation import A1, A2, Percept
+from arp_agent.navigation import A1, A2, Percept, RouteLengths
 from arp_agent.policies.factory import make_policy
-from arp_agent.policies.rules import Threshold
+from arp_agent.policies.rules import Oracle, Threshold
 
 
 def _percept(bl: float, at_station: bool) -> Percept:
@@ -43,3 +43,21 @@ def test_the_factory_passes_charge_to():
 def test_charge_to_below_the_threshold_is_refused():
     with pytest.raises(ValidationError, match=r"charge_to .* is below threshold"):
         AgentConfig.model_validate({"policy": {"threshold": 40.0, "charge_to": 30.0}})
+
+
+def _at(bl: float, at_station: bool, to_destination: int) -> Percept:
+    routes = RouteLengths(to_destination=to_destination, to_station=0, destination_to_station=5)
+    return _percept(bl, at_station)._replace(routes=routes)
+
+
+@pytest.mark.parametrize(
+    ("bl", "at_station", "action"),
+    [
+        (41.0, False, A1),  # 20 moves x 2 % = 40 < 41: D is in reach
+        (40.0, False, A2),  # it would arrive empty: charge first
+        (40.0, True, A2),  # on a slow charger: stay until D is in reach
+        (100.0, True, A1),  # full and still short (a long route): go anyway
+    ],
+)
+def test_the_oracle_charges_just_enough(bl, at_station, action):
+    assert Oracle(capacity=100.0).act(_at(bl, at_station, 20)) == action

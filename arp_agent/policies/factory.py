@@ -56,7 +56,7 @@ def make_policy(
             agent.policy.reserve_threshold, agent.policy.reserve_safety, agent.battery.capacity
         )
     if method == "oracle":
-        return Oracle()
+        return Oracle(agent.battery.capacity)
     if method == "random":
         return RandomChoice(rng)
     raise ValueError(f'unknown method {method!r}; choose one of {", ".join(METHODS)}.')

@@ -63,7 +63,7 @@ class Reserve(NoLearning):
 
 
 class Oracle(NoLearning):
-    """Goes straight to D when the charge allows, else charges first.
+    """Goes straight to D when the charge allows, else charges first, just enough to reach D.
 
     Run with the full map and shortest-path routes (the runner sees to it), this takes the
     shortest feasible route with charging: a lower bound on the steps of any method.
@@ -73,11 +73,18 @@ class Oracle(NoLearning):
     stochastic = False
     needs_routes = True
 
+    def __init__(self, capacity: float = 100.0) -> None:
+        self.capacity = capacity
+
     def act(self, percept: Percept) -> int:
         moves = _routes(percept).to_destination
         if moves is not None and percept.bl - percept.drain_per_step * moves > 0:
             return A1
-        return A1 if percept.at_station else A2
+        if percept.at_station:
+            # Charging (on a charger that takes ticks) until D is in reach; full and still
+            # short, nothing is gained by staying: go.
+            return A1 if percept.bl >= self.capacity else A2
+        return A2
 
 
 class RandomChoice(NoLearning):
