@@ -47,6 +47,9 @@ class TrainReport:
     resumed_from: int
     """Episodes the checkpoint it resumed from had run (0: a fresh start)."""
     wall_time: float
+    """Seconds the command took: the episodes, the checkpoints and the plot."""
+    episode_time: float = 0.0
+    """Seconds in the episodes alone (this run's, not the resumed checkpoint's)."""
 
     @property
     def checkpoint(self) -> Path:
@@ -120,6 +123,7 @@ def train_scenario(
     """
     out.mkdir(parents=True, exist_ok=True)
     started, resumed_from = time.perf_counter(), training.episodes
+    in_episodes = 0.0
     total = episodes if episodes is not None else training.budget
     with (out / CURVE).open("w", newline="") as file:
         writer = csv.DictWriter(file, fieldnames=CURVE_COLUMNS)
@@ -127,7 +131,10 @@ def train_scenario(
         writer.writerows(_as_text(row) for row in curve)
         file.flush()
         while training.episodes < total and (episodes is not None or not training.finished):
-            row = curve_row(training, training.run_episode())
+            tick = time.perf_counter()
+            records = training.run_episode()
+            in_episodes += time.perf_counter() - tick
+            row = curve_row(training, records)
             curve.append(row)
             writer.writerow(_as_text(row))
             file.flush()
@@ -139,7 +146,7 @@ def train_scenario(
     if curve:
         plot_curve(curve, out / CURVE_PLOT, title=training.scenario.name)
     wall = time.perf_counter() - started
-    return TrainReport(training, curve, out, resumed_from, wall)
+    return TrainReport(training, curve, out, resumed_from, wall, in_episodes)
 
 
 def plot_curve(curve: list[dict[str, float]], path: Path, title: str = "") -> Path:
@@ -181,7 +188,7 @@ def format_report(report: TrainReport) -> str:
         f"{training.scenario.name}: {training.method or 'own policies'}, seed {training.seed}, "
         f"{training.episodes} episodes"
         + (f" (resumed at {report.resumed_from})" if report.resumed_from else "")
-        + f" in {report.wall_time:.1f} s",
+        + f": {report.episode_time:.1f} s of episodes, {report.wall_time:.1f} s in all",
         "converged: "
         + ", ".join(f"{a} {training.wins[a]}/{training.wanted[a]}" for a in training.learners),
     ]
