@@ -96,10 +96,14 @@ class BatteryConfig(_Frozen):
 
 
 class RewardConfig(_Frozen):
-    """Eq 12, plus what the paper leaves out: a signal when the battery runs out."""
+    """Eq 12, plus what the paper leaves out: signals when the battery runs out and at D."""
 
     depleted: float = Field(0.0, le=0.0)
     """Added to eq 12's reward on the step the battery runs out; 0 (none) in the paper."""
+    reached: float = Field(0.0, ge=0.0)
+    """Added to eq 12's reward on the step the robot reaches D; 0 (none) in the paper, where
+    eq 12's +1 a step near D is all there is, and standing by at the station (+0.1 a step)
+    can be worth more to a learner than finishing."""
 
 
 class PolicyConfig(_Frozen):

@@ -26,6 +26,9 @@ def paper_reward(rules: FuzzyRuleBase, bl: float, drd: float, drc: float) -> flo
 def step_reward(
     rules: FuzzyRuleBase, config: RewardConfig, after: Percept, result: StepResult
 ) -> float:
-    """The reward of one step: eq 12 on the state after it, plus the depletion penalty."""
+    """The reward of one step: eq 12 on the state after it, plus the depletion penalty or
+    the bonus for reaching D."""
     reward = paper_reward(rules, after.bl, after.drd, after.drc)
-    return reward + config.depleted if result.depleted else reward
+    if result.depleted:
+        return reward + config.depleted
+    return reward + config.reached if result.reached else reward

@@ -85,3 +85,12 @@ def test_depletion_penalty_is_added_only_when_the_battery_runs_out():
     assert step_reward(RULES, RewardConfig(), after, died) == -1.0  # the paper: eq 12 alone
     assert step_reward(RULES, RewardConfig(depleted=-10.0), after, died) == -11.0
     assert step_reward(RULES, RewardConfig(depleted=-10.0), after, moved) == -1.0
+
+
+def test_reaching_bonus_is_added_only_on_the_step_at_d():
+    at_d = Percept(60.0, 0.0, 40.0, at_station=False, drain_per_step=1.8245)
+    reached = StepResult("move", 0, charged=False, reached=True, depleted=False)
+    near = reached._replace(reached=False)
+    assert step_reward(RULES, RewardConfig(), at_d, reached) == 1.0  # eq 12's near-D reward
+    assert step_reward(RULES, RewardConfig(reached=10.0), at_d, reached) == 11.0
+    assert step_reward(RULES, RewardConfig(reached=10.0), at_d, near) == 1.0
