@@ -179,7 +179,7 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
     swp.add_argument(
         "--resume", action="store_true", help="go on with DIR's results: skip the runs there"
     )
-    swp.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
+    swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     swp.set_defaults(handler=_cmd_sweep)
 
 
@@ -278,7 +278,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from fleet.executors import ExecutorError, import_ray
     from fleet.loader import ScenarioError
-    from fleet.sweep import RESULTS, load_sweep, plot_contention, run_sweep
+    from fleet.sweep import run_sweep
+    from fleet.sweep_plots import plot_contention
+    from fleet.sweep_results import RESULTS
+    from fleet.sweep_spec import load_sweep
 
     if args.address and args.executor != "ray":
         return _problems(["fleet sweep: --address is for --executor ray"])
@@ -323,8 +326,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for run, error in report.failed:
         print(f"failed: {run.run_id} {run.cell}: {error}", file=sys.stderr)
     if not args.no_figures:
-        figure = plot_contention(out / RESULTS, out)
-        print(f"figure: {figure}" if figure else "no figure: the grid has no robots.count axis")
+        figures = plot_contention(out / RESULTS, out)
+        names = ", ".join(path.name for path in figures)
+        print(f"figures in {out}: {names}" if figures else "no figures: no robots.count axis")
     return 1 if report.failed else 0
 
 

@@ -3,19 +3,36 @@
 An executor takes a top-level (picklable) function and its tasks and yields the function's
 results as they complete, in whatever order that is; the caller does all the writing. Each
 function call must be independent of where and when it runs: the results are then the same
-for any executor and any number of workers. Stopping the iteration (or Ctrl-C) cancels the
-tasks not yet started; the results of those in flight are lost.
+for any executor, start method and number of workers. Tasks travel in chunks sized from their
+cost (:mod:`fleet.task_chunks`). Stopping the iteration (or Ctrl-C) cancels the chunks not yet
+started; the results of those in flight are lost.
+
+Local workers are forked where that is safe, else spawned. A spawned worker is a fresh
+interpreter that imports numpy, pydantic, networkx, SimPy and PettingZoo again, about a second
+per worker before its first task, longer than a whole sweep of short runs takes on one core. A
+forked worker is a copy of this process, modules loaded, ready in milliseconds. Forking is safe
+only when no other thread of this process can be holding a lock at that moment (the child keeps
+only the forking thread, and a lock held by another stays held for ever): so on Linux, and only
+while this process runs no Python thread but the main one and has not loaded Ray (whose gRPC
+threads outlive ``ray.shutdown``). numpy's OpenBLAS threads are always there and are fork-safe:
+OpenBLAS stops them around a fork (``pthread_atfork``). macOS system libraries are not fork-safe
+(Python spawns there by default), and Windows cannot fork. A forked worker also holds a copy of
+this process's open files: the standard streams are flushed before the fork, and a worker ends
+with ``os._exit``, which never flushes another file's buffer.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import signal
-from collections.abc import Callable, Generator, Iterable
+import sys
+import threading
+from collections.abc import Callable, Generator, Iterable, Sized
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from itertools import islice
 from typing import Any, Literal, TypeVar
+
+from fleet.task_chunks import ChunkSizer, run_chunk
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -23,13 +40,20 @@ R = TypeVar("R")
 ExecutorName = Literal["local", "ray"]
 EXECUTORS: tuple[ExecutorName, ...] = ("local", "ray")
 
-START_METHOD = "spawn"
-"""How local workers start: a fresh interpreter each, the same on every platform (``fork``
-would copy whatever threads and state the parent holds)."""
+StartMethod = Literal["fork", "spawn"]
+"""How local worker processes start (see the module docstring)."""
 
-IN_FLIGHT_PER_WORKER = 4
-"""Tasks handed out ahead per worker: enough to keep every worker busy between results,
-few enough that cancelling on a stop is quick and the queue does not hold a whole sweep."""
+
+def start_method() -> StartMethod:
+    """``fork`` where it is safe (Linux, no other Python thread, no Ray loaded), else ``spawn``."""
+    if (
+        sys.platform.startswith("linux")
+        and "fork" in multiprocessing.get_all_start_methods()
+        and threading.active_count() == 1
+        and "ray" not in sys.modules
+    ):
+        return "fork"
+    return "spawn"
 
 
 class ExecutorError(Exception):
@@ -37,26 +61,41 @@ class ExecutorError(Exception):
     down on the way (a worker killed): the results yielded so far stand, the rest are lost."""
 
 
-def run_local(fn: Callable[[T], R], tasks: Iterable[T], workers: int) -> Generator[R, None, None]:
-    """``fn(task)`` for each task on ``workers`` processes, yielded as each completes.
+def run_local(
+    fn: Callable[[T], R],
+    tasks: Iterable[T],
+    workers: int,
+    start: StartMethod | None = None,
+) -> Generator[R, None, None]:
+    """``fn(task)`` for each task on ``workers`` processes, yielded as each chunk completes.
 
-    One worker runs the tasks in this process, in order (no pool, no pickling).
+    One worker runs the tasks in this process, in order (no pool, no pickling). ``start``
+    forces a start method; by default :func:`start_method` picks one.
     """
     if workers < 1:
         raise ValueError(f'"workers" must be >= 1, got {workers}.')
     if workers == 1:
         yield from map(fn, tasks)
         return
-    context = multiprocessing.get_context(START_METHOD)
+    method = start or start_method()
+    if method == "fork":
+        sys.stdout.flush()  # a forked worker flushes its copy of the streams when it ends
+        sys.stderr.flush()
+    context = multiprocessing.get_context(method)
     pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_ignore_interrupts)
+    sizer = ChunkSizer(iter(tasks), workers, _length(tasks))
     try:
-        queue, limit = iter(tasks), workers * IN_FLIGHT_PER_WORKER
-        pending = {pool.submit(fn, task) for task in islice(queue, limit)}
+        pending = {pool.submit(run_chunk, fn, chunk) for chunk in sizer.chunks(sizer.in_flight)}
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            pending |= {pool.submit(fn, task) for task in islice(queue, limit - len(pending))}
-            for future in done:
-                yield future.result()
+            finished = [future.result() for future in done]
+            for results, seconds in finished:
+                sizer.record(len(results), seconds)
+            # Refilled before the caller gets the results, so no worker idles while it writes.
+            more = sizer.chunks(sizer.in_flight - len(pending))
+            pending |= {pool.submit(run_chunk, fn, chunk) for chunk in more}
+            for results, _ in finished:
+                yield from results
     except BrokenProcessPool as exc:
         raise ExecutorError(f"a worker process died ({exc})") from exc
     finally:
@@ -66,12 +105,12 @@ def run_local(fn: Callable[[T], R], tasks: Iterable[T], workers: int) -> Generat
 def run_ray(
     fn: Callable[[T], R], tasks: Iterable[T], workers: int, address: str | None = None
 ) -> Generator[R, None, None]:
-    """``fn(task)`` for each task as a Ray task, yielded as each completes.
+    """``fn(task)`` for each task, a Ray task per chunk, yielded as each chunk completes.
 
     With ``address`` it joins that cluster (whose workers must have this package installed);
     without, it starts a local Ray with ``num_cpus=workers``. Either way at most ``workers``
-    x :data:`IN_FLIGHT_PER_WORKER` tasks are submitted at once. A Ray it started is shut down
-    at the end.
+    x :data:`~fleet.task_chunks.IN_FLIGHT_PER_WORKER` chunks are submitted at once. A Ray it
+    started is shut down at the end.
     """
     ray = import_ray()
     started = not ray.is_initialized()
@@ -88,16 +127,20 @@ def run_ray(
         except Exception as exc:  # Ray raises many kinds; all mean "cannot run here"
             message = " ".join(f"cannot start Ray at {address or 'this machine'}: {exc}".split())
             raise ExecutorError(message) from exc
-    remote = ray.remote(fn)
+    remote = ray.remote(run_chunk)
+    sizer = ChunkSizer(iter(tasks), workers, _length(tasks))
     pending: list[Any] = []
     try:
-        queue, limit = iter(tasks), workers * IN_FLIGHT_PER_WORKER
-        pending = [remote.remote(task) for task in islice(queue, limit)]
+        pending = [remote.remote(fn, chunk) for chunk in sizer.chunks(sizer.in_flight)]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
-            pending += [remote.remote(task) for task in islice(queue, limit - len(pending))]
-            for ref in done:
-                yield ray.get(ref)
+            finished = [ray.get(ref) for ref in done]
+            for results, seconds in finished:
+                sizer.record(len(results), seconds)
+            more = sizer.chunks(sizer.in_flight - len(pending))
+            pending += [remote.remote(fn, chunk) for chunk in more]
+            for results, _ in finished:
+                yield from results
     except ray.exceptions.RayError as exc:
         raise ExecutorError(" ".join(f"a Ray task failed: {exc}".split())) from exc
     finally:
@@ -135,6 +178,11 @@ def run_tasks(
         import_ray()  # fail now, not at the first result
         return run_ray(fn, tasks, workers, address)
     raise ValueError(f'"executor" must be one of {EXECUTORS}, got {executor!r}.')
+
+
+def _length(tasks: Iterable[Any]) -> int | None:
+    """How many tasks there are, if ``tasks`` can tell without being consumed."""
+    return len(tasks) if isinstance(tasks, Sized) else None
 
 
 def _ignore_interrupts() -> None:

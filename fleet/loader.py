@@ -115,10 +115,10 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
         checked = model.model_validate(data)
         scenarios = list(checked.scenarios) if isinstance(checked, ScenarioSuite) else [checked]
     except ValidationError as exc:
-        for loc, msg in _problems(exc, model):
+        for loc, msg in validation_problems(exc, model):
             source = _override_of(loc, model is ScenarioSuite, written)
             if source is None:
-                found.append((_line_of(root, loc), loc, msg))
+                found.append((line_of(root, loc), loc, msg))
             else:
                 found.append((None, loc, f"{msg} (from --set {source})"))
     except RecursionError:
@@ -155,7 +155,7 @@ def _parse(text: str, name: str) -> dict[Any, Any]:
     try:
         data = yaml.safe_load(text)
     except yaml.MarkedYAMLError as exc:
-        raise ScenarioError([_yaml_problem(exc, name)]) from None
+        raise ScenarioError([yaml_problem(exc, name)]) from None
     except yaml.YAMLError as exc:
         raise ScenarioError([_line(name, None, (), f"YAML error: {exc}")]) from None
     if data is None:
@@ -170,7 +170,7 @@ def _parse(text: str, name: str) -> dict[Any, Any]:
     return data
 
 
-def _yaml_problem(exc: yaml.MarkedYAMLError, name: str) -> str:
+def yaml_problem(exc: yaml.MarkedYAMLError, name: str) -> str:
     """A YAML error as one line, at the line where the parser gave up."""
     mark = exc.problem_mark or exc.context_mark
     syntax = isinstance(exc, yaml.scanner.ScannerError | yaml.parser.ParserError)
@@ -267,7 +267,9 @@ def _override_of(loc: Loc, suite: bool, written: list[_Written]) -> str | None:
 # --- pydantic errors to problems -------------------------------------------------------------
 
 
-def _problems(exc: ValidationError, model: type[BaseModel]) -> Iterator[tuple[Loc, str]]:
+def validation_problems(
+    exc: ValidationError, model: type[BaseModel]
+) -> Iterator[tuple[Loc, str]]:
     """Each error of ``exc`` as ``(full field path, message)``, cross-field lists unpacked."""
     for error in exc.errors():
         loc = tuple(error["loc"])
@@ -372,7 +374,7 @@ def _strip_optional(annotation: Any) -> Any:
 # --- YAML lines ------------------------------------------------------------------------------
 
 
-def _line_of(root: Node | None, loc: Loc) -> int | None:
+def line_of(root: Node | None, loc: Loc) -> int | None:
     """The 1-based line of the deepest node of ``loc`` found in the composed document.
 
     A mapping key points at the key's line (that is where a reader looks for the field);
@@ -442,3 +444,25 @@ def _duplicate_keys(
                 yield from _duplicate_keys(value, (*loc, key.value), seen)
             else:
                 yield from _duplicate_keys(value, loc, seen)
+
+
+def load_one_scenario(
+    path: str | Path, name: str | None = None, overrides: Sequence[str] = ()
+) -> Scenario:
+    """The scenario of ``path`` named ``name`` (with ``overrides``), or its only scenario if
+    ``name`` is None; a :class:`ScenarioError` if there is no such file or scenario, if the
+    file has problems, or if it holds several scenarios and no name picks one."""
+    if not Path(path).is_file():
+        raise ScenarioError([f"{path}: no such file"])
+    scenarios = load_scenarios(path, overrides)
+    names = ", ".join(s.name for s in scenarios)
+    if name is not None:
+        for scenario in scenarios:
+            if scenario.name == name:
+                return scenario
+        raise ScenarioError([f"{path}: no scenario named {name!r} (it has {names})"])
+    if len(scenarios) != 1:
+        raise ScenarioError(
+            [f"{path}: holds {len(scenarios)} scenarios ({names}); pick one with --scenario NAME"]
+        )
+    return scenarios[0]

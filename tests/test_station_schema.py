@@ -110,8 +110,8 @@ def test_specs_from_python() -> None:
 
 
 def test_the_shipped_scenarios_still_load_with_the_defaults() -> None:
-    files = sorted(SCENARIOS.glob("*.yaml"))
-    assert files
+    # The reproduction's maps; the contention study's files choose their stations on purpose.
+    files = [SCENARIOS / "paper.yaml", SCENARIOS / "long_trip.yaml"]
     for path in files:
         for scenario in load_scenarios(path):
             for station in scenario.stations:

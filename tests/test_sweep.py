@@ -20,19 +20,11 @@ from fleet import sweep as sweep_module
 from fleet.cli import main
 from fleet.executors import ExecutorError, run_local
 from fleet.loader import ScenarioError
-from fleet.sweep import (
-    MANIFEST,
-    RESULTS,
-    Sweep,
-    SweepError,
-    assign,
-    canonical_key,
-    columns,
-    load_sweep,
-    plot_contention,
-    run_seed,
-    run_sweep,
-)
+from fleet.sweep import MANIFEST, run_sweep
+from fleet.sweep_keys import assign, canonical_key
+from fleet.sweep_plots import plot_contention
+from fleet.sweep_results import RESULTS, columns
+from fleet.sweep_spec import Sweep, SweepError, load_sweep, run_seed
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "scenarios" / "sweeps" / "smoke.yaml"
@@ -84,7 +76,24 @@ def test_product_columns_and_scenarios(tmp_path: Path) -> None:
     assert len(first.scenario.robots) == 1 and first.scenario.stations[0].chargers == 1
     assert len(last.scenario.robots) == 3 and last.scenario.stations[0].chargers == 2
     assert len({run.run_id for run in sweep.runs}) == len(sweep.runs)
-    assert len({run.seed for run in sweep.runs}) == len(sweep.runs)
+    # Paired: the two policies of a cell share its seed; every other cell has its own.
+    assert len({run.seed for run in sweep.runs}) == len(sweep.runs) // 2
+
+
+def test_policies_of_a_cell_are_paired_and_replicates_differ(tmp_path: Path) -> None:
+    sweep = load_sweep(write_sweep(tmp_path, {**GRID, "share": [False, True]}))
+    seeds: dict[str, set[int]] = {}
+    for run in sweep.runs:
+        environment = {k: v for k, v in run.cell.items() if k not in ("policy", "share")}
+        seeds.setdefault(str(sorted(environment.items())), set()).add(run.seed)
+    assert len(seeds) == 3 * 2 * 2  # sizes x chargers x replicates
+    assert all(len(found) == 1 for found in seeds.values())  # 2 policies x 2 shares: one seed
+    assert len(set().union(*seeds.values())) == len(seeds)  # each replicate and size its own
+    cell = {"robots.count": 2, "stations[0].chargers": 1, "seed": 0}
+    fis = run_seed(0, {**cell, "policy": "fis"})
+    assert fis == run_seed(0, {**cell, "policy": "fql", "share": True})
+    assert fis != run_seed(0, {**cell, "policy": "fis", "seed": 1})
+    assert fis != run_seed(0, {**cell, "policy": "fis", "robots.count": 3})
 
 
 def test_seed_comes_from_the_values_not_the_order(tmp_path: Path) -> None:
@@ -158,7 +167,8 @@ def test_local_executor_reports_a_dead_worker() -> None:
 # --- stops and resumes ---------------------------------------------------------------------
 
 
-def test_interrupted_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
+@pytest.mark.parametrize("workers", [1, 2])
+def test_interrupted_sweep_resumes_with_every_run_once(tmp_path: Path, workers: int) -> None:
     sweep = load_sweep(write_sweep(tmp_path, GRID))
     out = tmp_path / "out"
     seen: list[str] = []
@@ -169,7 +179,7 @@ def test_interrupted_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(sweep, out, workers=1, progress=ctrl_c_after_five)
+        run_sweep(sweep, out, workers=workers, progress=ctrl_c_after_five)
     assert len(run_ids(out / RESULTS)) == 5
     assert '"status": "interrupted"' in (out / MANIFEST).read_text()
     report = run_sweep(sweep, out, workers=2, resume=True)
@@ -356,6 +366,7 @@ def test_smoke_sweep_on_the_command_line(
     assert sum(line.startswith("[") for line in err) == 18  # a progress line per run
     assert len(rows(out / RESULTS)) == 18
     assert (out / "contention.png").stat().st_size > 0
+    assert (out / "contention_depletion_rate.png").stat().st_size > 0
     assert main(["sweep", str(SMOKE), "--out", str(out), "--resume", "--no-figures"]) == 0
     assert len(rows(out / RESULTS)) == 18
 
@@ -363,7 +374,8 @@ def test_smoke_sweep_on_the_command_line(
 def test_no_figure_without_a_fleet_size_axis(tmp_path: Path) -> None:
     sweep = load_sweep(write_sweep(tmp_path, {"policy": ["fis"]}))
     run_sweep(sweep, tmp_path / "out")
-    assert plot_contention(tmp_path / "out" / RESULTS, tmp_path / "out") is None
+    assert plot_contention(tmp_path / "out" / RESULTS, tmp_path / "out") == []
+    assert not list((tmp_path / "out").glob("*.png"))
 
 
 def test_address_needs_the_ray_executor(capsys: pytest.CaptureFixture[str]) -> None:

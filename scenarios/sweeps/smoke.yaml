@@ -4,9 +4,10 @@
 #
 # Four robots start together in one corner, their destinations in the other; one charge at
 # the station in the middle is needed on the way (18 moves x 6 % > 100 %). A charger adds
-# 10 % per tick, so robots that arrive together queue. Note: fis and threshold leave a slow
-# charger as soon as their rule says "go", and come back (they were made for the paper's
-# instant recharge); reserve stays until it has enough, and shows the queueing best.
+# 10 % per tick, so robots that arrive together queue. Note: fis leaves a slow charger as
+# soon as its rules say "go", and comes back (its rules were made for the paper's instant
+# recharge); threshold stays until full (agent.policy.charge_to) and reserve until it has
+# enough (docs/contention.md).
 name: smoke
 description: Queueing at one station as the fleet grows, with one or two chargers.
 seed: 0

@@ -1,0 +1,56 @@
+"""The contention study's sweep file loads, every cell is a valid scenario, and the fleet is
+what docs/contention.md says: every trip passes the station and needs one charge there."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import networkx as nx
+
+from fleet.cli import main
+from fleet.loader import load_scenarios
+from fleet.sweep_spec import load_sweep
+from stations.disciplines import DISCIPLINES
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+STUDY = SCENARIOS / "contention.yaml"
+FLEET = SCENARIOS / "contention_fleet.yaml"
+
+
+def test_every_cell_of_the_study_is_a_valid_scenario() -> None:
+    sweep = load_sweep(STUDY)  # builds and checks the scenario of every run
+    assert sweep.axes["robots.count"] == (1, 2, 4, 8, 16)
+    assert sweep.axes["stations[0].chargers"] == (1, 2, 4)
+    assert set(sweep.axes["stations[0].discipline"]) == set(DISCIPLINES)
+    assert set(sweep.axes["policy"]) == {"fql", "fis", "threshold", "reserve"}
+    assert len(sweep.axes["seed"]) >= 3
+    assert len(sweep.runs) == 5 * 3 * 3 * 4 * len(sweep.axes["seed"])
+    for run in sweep.runs:
+        station = run.scenario.stations[0]
+        assert len(run.scenario.robots) == run.cell["robots.count"]
+        assert station.chargers == run.cell["stations[0].chargers"]
+        assert station.discipline == run.cell["stations[0].discipline"]
+    assert len({run.seed for run in sweep.runs}) == len(sweep.runs) // 4  # policies paired
+
+
+def test_the_fleet_file_validates_on_the_command_line() -> None:
+    assert main(["validate", str(FLEET)]) == 0
+
+
+def test_every_trip_passes_the_station_and_needs_one_charge() -> None:
+    (scenario,) = load_scenarios(FLEET)
+    station = scenario.stations[0].position
+    graph = scenario.free_graph()
+    without_station = graph.copy()
+    without_station.remove_node(station)
+    levels = set()
+    for i, robot in enumerate(scenario.robots):
+        drain = scenario.agent_for(i).battery.drain_per_step
+        to_station = nx.shortest_path_length(graph, robot.start, station)
+        onwards = nx.shortest_path_length(graph, station, robot.destination)
+        assert not nx.has_path(without_station, robot.start, robot.destination)
+        assert (to_station + onwards) * drain > 100  # one battery is not enough...
+        assert to_station * drain < 100 and onwards * drain < 100  # ...one charge is
+        levels.add(100 - to_station * drain)
+    assert len(levels) == 4  # four battery grades arrive with four levels
+    assert len({robot.start for robot in scenario.robots}) == 16

@@ -1,0 +1,79 @@
+"""Local executors: chunks sized from the tasks' cost, fork only where safe, and the same results
+whatever the start method or the number of workers."""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+import pytest
+
+from fleet import task_chunks
+from fleet.executors import run_local, start_method
+from fleet.task_chunks import ChunkSizer, run_chunk
+
+
+def square(x: int) -> int:
+    return x * x
+
+
+def test_chunks_hand_out_every_task_once_in_order() -> None:
+    sizer = ChunkSizer(iter(range(1000)), workers=2, total=1000)
+    handed: list[int] = []
+    sizes: list[int] = []
+    while chunk := sizer.take():
+        handed += chunk
+        sizes.append(len(chunk))
+        sizer.record(len(chunk), 0.001 * len(chunk))  # 1 ms a task
+    assert handed == list(range(1000))
+    assert sizes[0] == 1  # nothing timed yet
+    assert max(sizes) > 50  # cheap tasks travel in big chunks...
+    assert sizes[-1] == 1  # ...which shrink at the end, so the workers finish together
+
+
+def test_slow_tasks_go_one_by_one() -> None:
+    sizer = ChunkSizer(iter(range(100)), workers=2, total=100)
+    sizer.record(1, 2 * task_chunks.TARGET_SECONDS)
+    assert [len(sizer.take()) for _ in range(5)] == [1] * 5
+
+
+def test_chunk_of_unknown_length_is_sized_by_time_alone() -> None:
+    sizer = ChunkSizer(iter(range(10_000)), workers=2, total=None)
+    sizer.record(10, 0.01)
+    assert len(sizer.take()) == int(task_chunks.TARGET_SECONDS / 0.001)
+
+
+def test_run_chunk_keeps_the_order_and_times_it() -> None:
+    results, seconds = run_chunk(square, [3, 1, 2])
+    assert results == [9, 1, 4] and seconds >= 0
+
+
+@pytest.mark.parametrize("start", ["fork", "spawn"])
+def test_same_results_for_every_start_method(start: str) -> None:
+    if start == "fork" and sys.platform != "linux":
+        pytest.skip("fork is used on Linux only")
+    tasks = list(range(300))
+    found = list(run_local(square, tasks, workers=2, start=start))  # type: ignore[arg-type]
+    assert sorted(found) == [square(x) for x in tasks]
+    assert list(run_local(square, tasks, workers=1)) == [square(x) for x in tasks]
+
+
+def test_no_fork_while_another_thread_runs() -> None:
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    try:
+        assert start_method() == "spawn"
+    finally:
+        stop.set()
+        thread.join()
+
+
+def test_fork_on_linux_in_a_plain_process() -> None:
+    if sys.platform != "linux" or "ray" in sys.modules:
+        pytest.skip("fork is chosen on Linux, in a process that has not loaded Ray")
+    deadline = time.monotonic() + 5  # threads of earlier tests may take a moment to end
+    while threading.active_count() > 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert start_method() == "fork"
