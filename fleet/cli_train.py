@@ -12,7 +12,16 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fleet.cli import _method, _methods, _missing, _positive, _problems, _seed
+from fleet.cli import (
+    _add_set,
+    _bad_overrides,
+    _method,
+    _methods,
+    _overrides,
+    _positive,
+    _problems,
+    _seed,
+)
 
 if TYPE_CHECKING:
     from fleet.scenario import Scenario
@@ -87,42 +96,32 @@ def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario", default=None, metavar="NAME", help="the scenario to use, if FILE has several"
     )
+    _add_set(parser)
 
 
 def _baselines(text: str) -> tuple[str, ...]:
     return () if text.strip().lower() == "none" else _methods(text)
 
 
-def _load_one(file: Path, name: str | None, command: str) -> tuple[Scenario | None, list[str]]:
-    """The scenario of ``file`` (named ``name`` if it holds several), or a list of problems."""
-    from fleet.loader import ScenarioError, load_scenarios
+def _load_one(
+    file: Path, name: str | None, overrides: tuple[str, ...]
+) -> tuple[Scenario | None, list[str]]:
+    """The scenario :func:`fleet.loader.load_one_scenario` picks, or a list of problems."""
+    from fleet.loader import ScenarioError, load_one_scenario
 
-    if missing := _missing(file):
-        return None, missing
+    if problems := _bad_overrides(overrides):
+        return None, problems
     try:
-        scenarios = load_scenarios(file)
+        return load_one_scenario(file, name, overrides), []
     except ScenarioError as err:
         return None, err.problems
-    if name is not None:
-        chosen = [s for s in scenarios if s.name == name]
-        if not chosen:
-            names = ", ".join(s.name for s in scenarios)
-            return None, [f"{file}: no scenario named {name!r} (it has {names})"]
-        return chosen[0], []
-    if len(scenarios) != 1:
-        names = ", ".join(s.name for s in scenarios)
-        return None, [
-            f"{file}: holds {len(scenarios)} scenarios ({names}); "
-            f"fleet {command} takes one: pick it with --scenario NAME"
-        ]
-    return scenarios[0], []
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from fleet.checkpoint import CheckpointError
     from fleet.training import format_report, start_training, train_scenario
 
-    scenario, problems = _load_one(args.file, args.scenario, "train")
+    scenario, problems = _load_one(args.file, args.scenario, _overrides(args))
     if problems:
         return _problems(problems)
     seed = args.seed
@@ -164,7 +163,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.checkpoint import CheckpointError, load_checkpoint, training_from
     from fleet.evaluation import BASELINES, COLUMNS, compare, evaluate_training, format_table
 
-    scenario, problems = _load_one(args.file, args.scenario, "eval")
+    scenario, problems = _load_one(args.file, args.scenario, _overrides(args))
     if problems:
         return _problems(problems)
     first = []
