@@ -4,7 +4,8 @@ The field's score of a free cell q is ``-xi * rho(q, g) - sum_j eta * (1/d_j - 1
 the known obstacles j with ``d_j < rho0`` (eq 1 plus Khatib's repulsion, our reading of the
 garbled eq 2). Algorithm 2 steps to the 4-neighbour with the highest score. A greedy field has
 local minima and cycles on a grid, so the moment it would revisit a cell or has no free
-neighbour, the rest of the route is a shortest path on the known map (networkx), and the cycles
+neighbour, the rest of the route is a shortest path on the known map (networkx's search, as
+:mod:`arp_agent.grid_paths` runs it), and the cycles
 the walk made are cut out. Either way a plan ends, with a simple route or with ``None`` for
 "unreachable", in at most ``size**2`` greedy steps.
 """
@@ -17,6 +18,7 @@ import networkx as nx
 import numpy as np
 
 from arp_agent.config import ApfConfig
+from arp_agent.grid_paths import GridPaths
 from arp_agent.world import Cell, neighbours
 
 Route = list[Cell]
@@ -62,16 +64,6 @@ def known_graph(size: int, obstacles: Iterable[Cell]) -> nx.Graph:
     return graph
 
 
-def shortest_route(graph: nx.Graph, start: Cell, goal: Cell) -> Route | None:
-    """A shortest route on ``graph`` from ``start`` to ``goal``, or ``None`` if there is none."""
-    if start not in graph or goal not in graph:
-        return None
-    try:
-        return nx.shortest_path(graph, start, goal)[1:]
-    except nx.NetworkXNoPath:
-        return None
-
-
 class Planner:
     """Plans routes for one known map; remembers what it planned, since plans are pure.
 
@@ -84,7 +76,7 @@ class Planner:
     """Fields kept (one float per cell each: 32 KiB on 64x64): the robots of a fleet on a large
     map would otherwise fill memory with fields for obstacle sets they never meet again."""
     ROUTE_LIMIT = 1 << 16
-    """Routes and graph views kept: small, and each saves a plan."""
+    """Routes kept: small, and each saves a plan."""
 
     def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
         if method not in ("apf", "shortest"):
@@ -92,8 +84,7 @@ class Planner:
         self.size = size
         self.config = config
         self.method = method
-        self._grid = nx.grid_2d_graph(size, size)
-        self._graphs: dict[frozenset[Cell], nx.Graph] = {}
+        self._paths = GridPaths(size)
         self._fields: dict[tuple[frozenset[Cell], Cell], np.ndarray] = {}
         self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
 
@@ -112,7 +103,7 @@ class Planner:
         if start == goal:
             return []
         if self.method == "shortest":
-            return shortest_route(self._graph(obstacles), start, goal)
+            return self._paths.route(start, goal, obstacles)
         return self._apf_route(start, goal, obstacles)
 
     def _apf_route(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
@@ -126,7 +117,7 @@ class Planner:
             best = max(free, key=lambda c: round(float(scores[c]), 9), default=None)
             if best is None or best in visited:
                 # Dead end or a cycle of the greedy field: finish with a shortest path.
-                rest = shortest_route(self._graph(obstacles), here, goal)
+                rest = self._paths.route(here, goal, obstacles)
                 return None if rest is None else loop_erased(start, route + rest)
             route.append(best)
             visited.add(best)
@@ -139,13 +130,6 @@ class Planner:
             _bounded(self._fields, self.FIELD_LIMIT)
             self._fields[key] = apf_scores(self.size, goal, obstacles, self.config)
         return self._fields[key]
-
-    def _graph(self, obstacles: frozenset[Cell]) -> nx.Graph:
-        if obstacles not in self._graphs:
-            _bounded(self._graphs, self.ROUTE_LIMIT)
-            # A view hides the obstacles without copying the grid for every map version.
-            self._graphs[obstacles] = nx.restricted_view(self._grid, obstacles, [])
-        return self._graphs[obstacles]
 
 
 def _bounded(cache: dict, limit: int) -> None:
