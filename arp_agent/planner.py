@@ -12,6 +12,8 @@ the walk made are cut out. Either way a plan ends, with a simple route or with `
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Iterable
 
 import networkx as nx
@@ -29,12 +31,32 @@ def apf_scores(size: int, goal: Cell, obstacles: Iterable[Cell], config: ApfConf
     """The field's score of every cell, indexed ``[x, y]`` (obstacle cells included)."""
     xs, ys = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     scores = -config.xi * np.hypot(xs - goal[0], ys - goal[1])
-    # Sorted: the sum's float rounding must not depend on the order obstacles were found in.
-    for ox, oy in sorted(obstacles):
-        d = np.hypot(xs - ox, ys - oy)
-        near = (d > 0) & (d < config.rho0)
-        scores[near] -= config.eta * (1.0 / d[near] - 1.0 / config.rho0)
+    ox, oy = np.array(sorted(obstacles), dtype=np.int64).reshape(-1, 2).T
+    dx, dy, push = _repulsion(config.eta, config.rho0)
+    # Every (obstacle, offset) pair, obstacle by obstacle in sorted order: subtract.at applies
+    # them one at a time in that order, so each cell sums its terms in the order the obstacles
+    # sort in, and the float rounding does not depend on the order they were found in.
+    x = (ox[:, None] + dx[None, :]).ravel()
+    y = (oy[:, None] + dy[None, :]).ravel()
+    terms = np.broadcast_to(push, (len(ox), len(push))).ravel()
+    inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
+    np.subtract.at(scores, (x[inside], y[inside]), terms[inside])
     return scores
+
+
+@functools.cache
+def _repulsion(eta: float, rho0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cells an obstacle repels, as offsets from it, and what it takes off each: eta
+    (1/d - 1/rho0) for 0 < d < rho0 (only those: farther cells feel nothing)."""
+    reach = math.ceil(rho0)
+    offsets = np.arange(-reach, reach + 1)
+    dx, dy = (a.ravel() for a in np.meshgrid(offsets, offsets, indexing="ij"))
+    d = np.hypot(dx, dy)
+    near = (d > 0) & (d < rho0)
+    push = eta * (1.0 / d[near] - 1.0 / rho0)
+    for array in (dx, dy, push):
+        array.flags.writeable = False
+    return dx[near], dy[near], push
 
 
 def loop_erased(start: Cell, walk: Route) -> Route:
