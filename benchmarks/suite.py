@@ -1,0 +1,237 @@
+"""Every speed and scale figure of the fleet in one run, each against its target and the floor.
+
+``python -m benchmarks.suite`` measures, on one core with random actions and the full rules:
+the fleet env's robot-steps/s through the PettingZoo dict API (10x10 at n = 1 and 16; 64x64
+at n = 16, 256 and 1,024), FQL decisions/s for 16 robots (own tables and one shared table),
+the compute time of ``fleet reproduce``, the sweep-scaling figures when their module is there,
+the peak memory of a 1,024-robot run and the QL table's size; and, in the same run, the
+references: the bare-API floor env (:mod:`benchmarks.floor_env`) at the same sizes and one
+numpy step over all agents (:mod:`benchmarks.numpy_floor`). It prints one table (figure, ours,
+unit, target, met, x floor), the details of the dict-API cases, the peers' figures quoted in
+the issue beside ours, the command and the machine; ``--json`` writes it all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from benchmarks import decisions, memory, numpy_floor, reproduce_time
+from benchmarks.fleet_step import Case, machine
+from benchmarks.report import PEERS, Row, details, peers, table
+from benchmarks.suite_rows import ours_by_n, rows_of
+from benchmarks.sweep_hook import POINTER, sweep_rows
+from benchmarks.throughput import Limits, Rate, measure_fleet, measure_floor
+
+BIG = round(0.2 * 64 * 64)
+"""Obstacles of the 64x64 grid: 20 %."""
+
+CASES: tuple[Case, ...] = (
+    Case(10, 1, obstacles=20),
+    Case(10, 16, obstacles=20),
+    *(Case(64, n, obstacles=BIG, stations=4, chargers=4) for n in (16, 256, 1024)),
+)
+"""The dict-API cases, each run on the fleet env and on the floor."""
+
+NUMPY_CASES: tuple[tuple[int, int], ...] = ((1, 10), (16, 10), (1024, 64))
+"""(robots, grid side) of the numpy floor."""
+
+SECTIONS = ("fleet", "floor", "numpy", "decisions", "reproduce", "sweep", "memory")
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How long each figure may run."""
+
+    fleet: Limits
+    floor: Limits
+    numpy: tuple[int, float]
+    """Robot-steps and seconds, at most."""
+    record_steps: int
+    """Env steps recorded for the decision percepts."""
+    decisions: tuple[int, float]
+    """Decisions and seconds, at most, per case."""
+    reproduce: int | None
+    """Scenarios of paper.yaml reproduced (``None``: all 15)."""
+    memory_steps: int
+    """Env steps of the 1,024-robot memory run."""
+
+
+FULL = Budget(
+    fleet=Limits(warmup=5_000, measured=60_000, seconds=10.0),
+    floor=Limits(warmup=1_000, measured=200_000, seconds=2.5),
+    numpy=(10_000_000, 2.0),
+    record_steps=1_000,
+    decisions=(200_000, 4.0),
+    reproduce=None,
+    memory_steps=10,
+)
+QUICK = Budget(
+    fleet=Limits(warmup=200, measured=3_000, seconds=0.8),
+    floor=Limits(warmup=100, measured=20_000, seconds=0.3),
+    numpy=(1_000_000, 0.3),
+    record_steps=100,
+    decisions=(10_000, 0.4),
+    reproduce=1,
+    memory_steps=1,
+)
+
+
+@dataclass
+class Results:
+    """What the sections measured so far."""
+
+    seed: int
+    budget: Budget
+    fleet: list[Rate] = field(default_factory=list)
+    floor: list[Rate] = field(default_factory=list)
+    numpy: list[dict[str, Any]] = field(default_factory=list)
+    decisions: list[decisions.Decisions] = field(default_factory=list)
+    reproduce: reproduce_time.ReproduceTime | None = None
+    memory: dict[str, Any] = field(default_factory=dict)
+    sweep: list[Row] = field(default_factory=list)
+    sweep_line: str = ""
+
+
+def run_fleet(results: Results) -> None:
+    results.fleet = [measure_fleet(c, results.budget.fleet, results.seed) for c in CASES]
+
+
+def run_floor(results: Results) -> None:
+    results.floor = [measure_floor(c, results.budget.floor, results.seed) for c in CASES]
+
+
+def run_numpy(results: Results) -> None:
+    most, seconds = results.budget.numpy
+    for robots, size in NUMPY_CASES:
+        m = numpy_floor.measure(robots, size, most, seconds, results.seed)
+        results.numpy.append({"grid": f"{size}x{size}", "n": robots, **asdict(m)})
+
+
+def run_decisions(results: Results) -> None:
+    budget, seed = results.budget, results.seed
+    streams = decisions.record(Case(10, 16, obstacles=20), budget.record_steps, seed)
+    steps = decisions.steps_of(streams, max(len(s) for s in streams))
+    rng = np.random.default_rng(seed)
+    cold = decisions.steps_of(decisions.uniform(16, len(steps), rng), len(steps))
+    results.decisions = [
+        decisions.measure("own tables", steps, False, budget.decisions, seed),
+        decisions.measure("one shared table", steps, True, budget.decisions, seed),
+        decisions.measure("own tables, uniform inputs", cold, False, budget.decisions, seed),
+    ]
+
+
+def run_reproduce(results: Results) -> None:
+    results.reproduce = reproduce_time.measure(results.budget.reproduce)
+
+
+def run_sweep(results: Results) -> None:
+    if results.budget is QUICK:
+        results.sweep_line = f"{POINTER} (not run by --quick)"
+        return
+    results.sweep, results.sweep_line = sweep_rows(quick=False)
+
+
+def run_memory(results: Results) -> None:
+    fleet = memory.measure("fleet", 1024, results.budget.memory_steps, results.seed)
+    results.memory = {**fleet, **memory.measure("ql", results.seed)}
+
+
+RUNNERS: dict[str, Callable[[Results], None]] = {
+    "fleet": run_fleet,
+    "floor": run_floor,
+    "numpy": run_numpy,
+    "decisions": run_decisions,
+    "reproduce": run_reproduce,
+    "sweep": run_sweep,
+    "memory": run_memory,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Measure the chosen sections, print the table and the rest, write the JSON; 0."""
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.suite", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("--quick", action="store_true", help="a smoke run of a few seconds")
+    parser.add_argument("--json", metavar="PATH", help="also write everything as JSON")
+    parser.add_argument(
+        "--only", action="append", choices=SECTIONS, help="run this section only (repeatable)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="scenarios, actions, envs (0)")
+    args = parser.parse_args(argv)
+    given = sys.argv[1:] if argv is None else argv
+    command = shlex.join(["python", "-m", "benchmarks.suite", *given])
+    results = Results(args.seed, QUICK if args.quick else FULL)
+    load_before = load_average()
+    timings: dict[str, float] = {}
+    begin = time.perf_counter()
+    for name in args.only or SECTIONS:
+        start = time.perf_counter()
+        RUNNERS[name](results)
+        timings[name] = time.perf_counter() - start
+        print(f"  {name}: {timings[name]:.1f} s", file=sys.stderr)
+    total = time.perf_counter() - begin
+    loads = [load_before, load_average()]
+    rows = rows_of(results)
+    info = machine()
+    print(table(rows))
+    if results.fleet or results.floor:
+        print("\ndict-API cases (the fleet env and the floor, same driver):")
+        print(details(results.fleet + results.floor))
+    print()
+    print(peers(ours_by_n(results)))
+    if results.sweep_line:
+        print(f"\n{results.sweep_line}")
+    print(f"\ncommand: {command}")
+    print("machine: " + ", ".join(f"{k} {v}" for k, v in info.items()))
+    print(f"load average (1 min) before / after: {loads[0]:.2f} / {loads[1]:.2f}")
+    print(f"suite: {total:.1f} s (" + ", ".join(f"{k} {v:.1f}" for k, v in timings.items()) + ")")
+    if args.json:
+        payload = {
+            "command": command,
+            "machine": info,
+            "load_average": loads,
+            "seed": args.seed,
+            "quick": args.quick,
+            "budget": asdict(results.budget),
+            "seconds": total,
+            "sections_seconds": timings,
+            "rows": [asdict(r) for r in rows],
+            "rates": [rate_json(r) for r in results.fleet + results.floor],
+            "numpy": results.numpy,
+            "decisions": [{**asdict(d), "per_second": d.per_second} for d in results.decisions],
+            "reproduce": asdict(results.reproduce) if results.reproduce else None,
+            "memory": results.memory,
+            "sweep_line": results.sweep_line,
+            "peers_quoted": {k: {str(n): v for n, v in f.items()} for k, f in PEERS.items()},
+        }
+        with open(args.json, "w", encoding="utf-8") as out:
+            json.dump(payload, out, indent=2)
+            out.write("\n")
+        print(f"json: {args.json}")
+    return 0
+
+
+def rate_json(rate: Rate) -> dict[str, Any]:
+    """A dict-API case as JSON, with its derived rates."""
+    derived = {"per_second": rate.per_second, "us_per_robot_step": rate.us_per_robot_step}
+    return {**asdict(rate), **derived}
+
+
+def load_average() -> float:
+    """The 1-minute load average (NaN where the OS has none): a busy machine slows figures."""
+    return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

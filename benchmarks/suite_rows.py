@@ -1,0 +1,212 @@
+"""The suite's figures as rows: each measurement against its target and the floor.
+
+Targets are the issue's. A target is met or missed only where this run measured what it
+names; a quick run that measures less (fewer scenarios reproduced) says missed only when even
+the part it measured is over the target, and otherwise nothing.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from benchmarks.report import Row
+from benchmarks.throughput import Rate
+
+if TYPE_CHECKING:
+    from benchmarks.suite import Results
+
+MIB = 1024 * 1024
+
+FLEET_TARGET = 200_000
+"""Robot-steps/s of the fleet env at n = 16 on 10x10."""
+FLOOR_TARGET = 5.0
+"""At most this many times the floor's cost per robot-step, at n = 16 on 10x10."""
+FLAT_TARGET = 1.5
+"""Per-robot cost at n = 1,024 over n = 16, on 64x64."""
+DECISION_TARGET = 100_000
+"""FQL decisions/s for 16 robots."""
+REPRODUCE_TARGET = 1.0
+"""Seconds of ``fleet reproduce``'s runs."""
+
+
+def rows_of(results: Results) -> list[Row]:
+    """Every row the results allow, in the printed order: ours first, then the references."""
+    return [
+        *fleet_rows(results.fleet, results.floor),
+        *decision_rows(results),
+        *reproduce_rows(results),
+        *results.sweep,
+        *memory_rows(results.memory),
+        *floor_rows(results.floor, results.numpy),
+    ]
+
+
+def by_case(rates: list[Rate]) -> dict[tuple[str, int], Rate]:
+    return {(r.grid, r.n): r for r in rates}
+
+
+def fleet_rows(fleet: list[Rate], floor: list[Rate]) -> list[Row]:
+    """Robot-steps/s of each case, and the two targets they set: the floor and flatness."""
+    floors = by_case(floor)
+    rows = []
+    for r in fleet:
+        base = floors.get((r.grid, r.n))
+        ratio = r.us_per_robot_step / base.us_per_robot_step if base else None
+        main = (r.grid, r.n) == ("10x10", 16)
+        rows.append(
+            Row(
+                f"fleet_{r.grid}_n{r.n}",
+                f"FleetEnv.step {r.grid} n={r.n}",
+                r.per_second,
+                "robot-steps/s",
+                f">= {FLEET_TARGET:,}" if main else "",
+                r.per_second >= FLEET_TARGET if main else None,
+                ratio,
+            )
+        )
+        if main and ratio is not None:
+            rows.append(
+                Row(
+                    "fleet_10x10_n16_vs_floor",
+                    "FleetEnv.step 10x10 n=16 / floor",
+                    ratio,
+                    "x floor cost",
+                    f"<= {FLOOR_TARGET:g}",
+                    ratio <= FLOOR_TARGET,
+                )
+            )
+    cases = by_case(fleet)
+    reference = cases.get(("64x64", 16))
+    for n in (256, 1024):
+        other = cases.get(("64x64", n))
+        if reference and other:
+            ratio = other.us_per_robot_step / reference.us_per_robot_step
+            target = n == 1024
+            rows.append(
+                Row(
+                    f"flat_64x64_n{n}_vs_n16",
+                    f"per-robot cost 64x64 n={n} / n=16",
+                    ratio,
+                    "x n=16",
+                    f"<= {FLAT_TARGET:g}" if target else "",
+                    ratio <= FLAT_TARGET if target else None,
+                    note=f"resets in the timed window: n=16 {reference.resets}, n={n} "
+                    f"{other.resets}",
+                )
+            )
+    return rows
+
+
+def decision_rows(results: Results) -> list[Row]:
+    """FQL decisions/s; the target holds for the recorded percepts (the cold case has none)."""
+    rows = []
+    for d in results.decisions:
+        recorded = "uniform" not in d.label
+        rows.append(
+            Row(
+                "decisions_fql_n16_" + d.label.replace(",", "").replace(" ", "_"),
+                f"FQL act+learn n={d.robots}, {d.label}",
+                d.per_second,
+                "decisions/s",
+                f">= {DECISION_TARGET:,}" if recorded else "",
+                d.per_second >= DECISION_TARGET if recorded else None,
+                note="policies only: percepts precomputed from a recorded run, no env"
+                if d is results.decisions[0]
+                else "",
+            )
+        )
+    return rows
+
+
+def reproduce_rows(results: Results) -> list[Row]:
+    r = results.reproduce
+    if r is None:
+        return []
+    met = r.seconds < REPRODUCE_TARGET if r.complete else (False if r.seconds >= 1 else None)
+    return [
+        Row(
+            "reproduce_seconds",
+            f"fleet reproduce compute ({r.scenarios}/{r.of} scenarios)",
+            r.seconds,
+            "s",
+            f"< {REPRODUCE_TARGET:g}",
+            met,
+            note=f"{r.runs} runs: {len(r.methods)} methods x seed 0, no figures; "
+            f"loading the YAML {r.load_seconds:.2f} s not included",
+        )
+    ]
+
+
+def memory_rows(memory: dict) -> list[Row]:
+    """The 1,024-robot run's peak, and the QL table reserved and resident."""
+    if not memory:
+        return []
+    kib = 1024
+    added = memory["peak_kib_after_run"] - memory["peak_kib_after_imports"]
+    trained = memory["ql_resident_kib_trained"]
+    return [
+        Row(
+            "memory_peak_64x64_n1024",
+            "peak memory, 64x64 n=1024 run",
+            memory["peak_kib_after_run"] / kib,
+            "MiB peak RSS",
+            note=f"VmHWM of a fresh process; {memory['robot_steps']:,} robot-steps; after imports "
+            f"{memory['peak_kib_after_imports'] / kib:.0f} MiB, after building the env "
+            f"{memory['peak_kib_after_build'] / kib:.0f} MiB",
+        ),
+        Row("memory_added_64x64_n1024", "  of which env + run", added / kib, "MiB peak RSS"),
+        Row("ql_table_nbytes", "QL table, QTable().q.nbytes", memory["ql_nbytes"] / MIB, "MiB"),
+        Row(
+            "ql_table_resident_trained",
+            "QL table resident after training",
+            None if trained is None else trained / kib,
+            "MiB pagemap",
+            note=f"trained on {memory['ql_trained_on']}: {memory['ql_states_visited']} states "
+            f"written; new table {memory['ql_resident_kib_new']} KiB",
+        ),
+    ]
+
+
+def floor_rows(floor: list[Rate], numpy: list[dict]) -> list[Row]:
+    """The references: the dict floor (x floor 1 by definition) and the numpy step."""
+    rows = [
+        Row(
+            f"floor_{r.grid}_n{r.n}",
+            f"ref: dict floor {r.grid} n={r.n}",
+            r.per_second,
+            "robot-steps/s",
+            floor=1.0,
+        )
+        for r in floor
+    ]
+    floors = by_case(floor)
+    for m in numpy:
+        us = 1e6 * m["seconds"] / m["robot_steps"]
+        base = floors.get((m["grid"], m["n"]))
+        rows.append(
+            Row(
+                f"numpy_{m['grid']}_n{m['n']}",
+                f"ref: numpy step {m['grid']} n={m['n']}",
+                m["robot_steps"] / m["seconds"],
+                "robot-steps/s",
+                floor=us / base.us_per_robot_step if base else None,
+            )
+        )
+    return rows
+
+
+def ours_by_n(results: Results) -> dict[str, dict[int, float]]:
+    """Our robot-steps/s by fleet size, for the peers block: 10x10 at n = 1 and 16, 64x64 at
+    n = 1,024 (the issue's sizes)."""
+
+    def pick(rates: list[Rate]) -> dict[int, float]:
+        cases = by_case(rates)
+        wanted = (("10x10", 1), ("10x10", 16), ("64x64", 1024))
+        return {n: cases[(g, n)].per_second for g, n in wanted if (g, n) in cases}
+
+    numpy = {m["n"]: m["robot_steps"] / m["seconds"] for m in results.numpy}
+    return {
+        "fleet env (ours)": pick(results.fleet),
+        "bare-API floor (ours)": pick(results.floor),
+        "numpy step (ours)": numpy,
+    }

@@ -1,0 +1,97 @@
+"""Robot-steps per second through the PettingZoo dict API, bounded in time as well as steps.
+
+The fleet env and the dict floor are driven by the same loop, :func:`benchmarks.fleet_step.run`
+(random actions from one seeded generator, the actions dict built, moves counted from the
+infos), so their ratio holds the rules only: the driver's own cost is in both. Each case stops
+at its robot-step budget or its time limit, whichever comes first, so that a slow env bounds
+the suite's run time instead of stretching it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from benchmarks.fleet_step import Case, make_scenario, run
+from benchmarks.floor_env import FloorEnv
+from fleet.env import FleetEnv
+
+
+@dataclass(frozen=True)
+class Limits:
+    """How long one case runs."""
+
+    warmup: int
+    """Robot-steps run and thrown away first (imports, first plans, caches)."""
+    measured: int
+    """Robot-steps timed at most."""
+    seconds: float
+    """Wall time timed at most (checked between chunks of at least one env step)."""
+
+
+@dataclass(frozen=True)
+class Rate:
+    """What one case measured."""
+
+    env: str
+    """``fleet`` or ``floor``."""
+    grid: str
+    n: int
+    robot_steps: int
+    env_steps: int
+    resets: int
+    moves: int
+    seconds: float
+    build_seconds: float
+    """Building the env and the first reset (not in ``seconds``)."""
+
+    @property
+    def per_second(self) -> float:
+        return self.robot_steps / self.seconds
+
+    @property
+    def us_per_robot_step(self) -> float:
+        return 1e6 * self.seconds / self.robot_steps
+
+
+def drive(env: ParallelEnv, rng: np.random.Generator, limits: Limits) -> tuple[int, ...]:
+    """Warm ``env`` up, then step it in chunks until either limit; the totals of
+    :func:`~benchmarks.fleet_step.run` and the seconds timed."""
+    run(env, rng, limits.warmup)
+    # Chunks of about a thousand robot-steps: the clock is read rarely at small n, and at
+    # least once per env step at large n.
+    chunk = max(len(env.possible_agents), 1_000)
+    totals = [0, 0, 0, 0]
+    start = time.perf_counter()
+    end = start + limits.seconds
+    while totals[0] < limits.measured and time.perf_counter() < end:
+        part = run(env, rng, min(chunk, limits.measured - totals[0]))
+        totals = [t + p for t, p in zip(totals, part, strict=True)]
+    return (*totals, time.perf_counter() - start)
+
+
+def measure_fleet(case: Case, limits: Limits, seed: int) -> Rate:
+    """The fleet env on ``case``'s generated scenario, as :func:`benchmarks.fleet_step.measure`
+    builds it (same scenario and generator for the same seed), within ``limits``."""
+    rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    env = FleetEnv(make_scenario(case, rng))
+    env.reset(seed=seed)
+    built = time.perf_counter() - start
+    steps, env_steps, resets, moves, seconds = drive(env, rng, limits)
+    return Rate("fleet", case.grid, case.robots, steps, env_steps, resets, moves, seconds, built)
+
+
+def measure_floor(case: Case, limits: Limits, seed: int, max_cycles: int = 100) -> Rate:
+    """The dict floor with ``case``'s fleet size and grid side (it ignores the rest), truncated
+    after ``max_cycles`` as the fleet env's default episode is, within ``limits``."""
+    rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    env = FloorEnv(case.robots, case.size, max_cycles)
+    env.reset(seed=seed)
+    built = time.perf_counter() - start
+    steps, env_steps, resets, moves, seconds = drive(env, rng, limits)
+    return Rate("floor", case.grid, case.robots, steps, env_steps, resets, moves, seconds, built)

@@ -1,0 +1,110 @@
+"""The bare-API floor of the benchmarks is a correct PettingZoo env, in both of its step modes."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+from fleet.env import FleetEnv
+
+
+def load_floor() -> ModuleType:
+    """``benchmarks/floor_env.py``, loaded from its file: ``benchmarks`` is no installed
+    package, and a bare ``pytest`` puts only ``tests/`` on the path, not the checkout."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "floor_env.py"
+    spec = importlib.util.spec_from_file_location("floor_env", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+floor_env = load_floor()
+FloorEnv = floor_env.FloorEnv
+parallel_env = floor_env.parallel_env
+
+MODES = [False, True]
+"""Agent by agent, and on whole arrays."""
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("vectorise", MODES, ids=["agents", "arrays"])
+@pytest.mark.parametrize("robots", [1, 4, 40])
+def test_parallel_api(robots: int, vectorise: bool) -> None:
+    parallel_api_test(parallel_env(robots=robots, size=10, vectorise=vectorise), 40)
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("vectorise", MODES, ids=["agents", "arrays"])
+def test_parallel_seed(vectorise: bool) -> None:
+    parallel_seed_test(lambda: parallel_env(robots=4, vectorise=vectorise), num_cycles=40)
+
+
+def test_same_names_and_spaces_as_the_fleet_env() -> None:
+    fleet = FleetEnv()  # the four-robot demo
+    floor = FloorEnv(robots=len(fleet.possible_agents))
+    assert floor.possible_agents == fleet.possible_agents
+    for agent in fleet.possible_agents:
+        assert floor.observation_space(agent) == fleet.observation_space(agent)
+        assert floor.action_space(agent) == fleet.action_space(agent)
+
+
+def rollout(env: FloorEnv, seed: int) -> list[dict[str, np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    seen = [env.reset(seed=seed)[0]]
+    while env.agents:
+        actions = {a: int(rng.integers(2)) for a in env.agents}
+        seen.append(env.step(actions)[0])
+    return seen
+
+
+def test_both_modes_and_same_seeds_give_the_same_observations() -> None:
+    runs = [rollout(FloorEnv(8, 10, 30, vectorise=v), seed=3) for v in (False, True, False)]
+    assert len(runs[0]) == 31  # the reset, then 30 steps to truncation
+    for other in runs[1:]:
+        for mine, theirs in zip(runs[0], other, strict=True):
+            assert mine.keys() == theirs.keys()
+            for agent in mine:
+                np.testing.assert_array_equal(mine[agent], theirs[agent])
+
+
+@pytest.mark.parametrize("vectorise", MODES, ids=["agents", "arrays"])
+def test_moves_one_cell_by_the_action_and_truncates_at_max_cycles(vectorise: bool) -> None:
+    env = FloorEnv(robots=2, size=5, max_cycles=3, vectorise=vectorise)
+    start = env.reset(seed=0)[0]
+    scale = 100.0 / 4
+    observations, rewards, terminations, truncations, infos = env.step(
+        {"robot_0": 0, "robot_1": 1}
+    )
+    x0, y0 = start["robot_0"][:2] / scale
+    x1, y1 = start["robot_1"][:2] / scale
+    assert observations["robot_0"][:2] * (1 / scale) == pytest.approx([(x0 + 1) % 5, y0])
+    assert observations["robot_1"][:2] * (1 / scale) == pytest.approx([x1, (y1 + 1) % 5])
+    assert rewards == {"robot_0": 0.0, "robot_1": 0.0}
+    assert not any(terminations.values()) and not any(truncations.values())
+    assert infos["robot_0"] == {"step": "move"}
+    env.step({"robot_0": 0, "robot_1": 0})
+    truncations = env.step({"robot_0": 0, "robot_1": 0})[3]
+    assert all(truncations.values()) and env.agents == []
+
+
+@pytest.mark.parametrize("vectorise", MODES, ids=["agents", "arrays"])
+def test_rejects_an_action_other_than_0_or_1(vectorise: bool) -> None:
+    env = FloorEnv(robots=2, vectorise=vectorise)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="0 or 1"):
+        env.step({"robot_0": 0, "robot_1": 2})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [({"robots": 0}, "robots"), ({"robots": 5, "size": 2}, "size"), ({"max_cycles": 0}, "max")],
+)
+def test_rejects_bad_arguments(kwargs: dict, name: str) -> None:
+    with pytest.raises(ValueError, match=name):
+        FloorEnv(**kwargs)
