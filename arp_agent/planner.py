@@ -4,19 +4,23 @@ The field's score of a free cell q is ``-xi * rho(q, g) - sum_j eta * (1/d_j - 1
 the known obstacles j with ``d_j < rho0`` (eq 1 plus Khatib's repulsion, our reading of the
 garbled eq 2). Algorithm 2 steps to the 4-neighbour with the highest score. A greedy field has
 local minima and cycles on a grid, so the moment it would revisit a cell or has no free
-neighbour, the rest of the route is a shortest path on the known map (networkx), and the cycles
+neighbour, the rest of the route is a shortest path on the known map (networkx's search, as
+:mod:`arp_agent.grid_paths` runs it), and the cycles
 the walk made are cut out. Either way a plan ends, with a simple route or with ``None`` for
 "unreachable", in at most ``size**2`` greedy steps.
 """
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Iterable
 
 import networkx as nx
 import numpy as np
 
 from arp_agent.config import ApfConfig
+from arp_agent.grid_paths import GridPaths
 from arp_agent.world import Cell, neighbours
 
 Route = list[Cell]
@@ -27,12 +31,32 @@ def apf_scores(size: int, goal: Cell, obstacles: Iterable[Cell], config: ApfConf
     """The field's score of every cell, indexed ``[x, y]`` (obstacle cells included)."""
     xs, ys = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     scores = -config.xi * np.hypot(xs - goal[0], ys - goal[1])
-    # Sorted: the sum's float rounding must not depend on the order obstacles were found in.
-    for ox, oy in sorted(obstacles):
-        d = np.hypot(xs - ox, ys - oy)
-        near = (d > 0) & (d < config.rho0)
-        scores[near] -= config.eta * (1.0 / d[near] - 1.0 / config.rho0)
+    ox, oy = np.array(sorted(obstacles), dtype=np.int64).reshape(-1, 2).T
+    dx, dy, push = _repulsion(config.eta, config.rho0)
+    # Every (obstacle, offset) pair, obstacle by obstacle in sorted order: subtract.at applies
+    # them one at a time in that order, so each cell sums its terms in the order the obstacles
+    # sort in, and the float rounding does not depend on the order they were found in.
+    x = (ox[:, None] + dx[None, :]).ravel()
+    y = (oy[:, None] + dy[None, :]).ravel()
+    terms = np.broadcast_to(push, (len(ox), len(push))).ravel()
+    inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
+    np.subtract.at(scores, (x[inside], y[inside]), terms[inside])
     return scores
+
+
+@functools.cache
+def _repulsion(eta: float, rho0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cells an obstacle repels, as offsets from it, and what it takes off each: eta
+    (1/d - 1/rho0) for 0 < d < rho0 (only those: farther cells feel nothing)."""
+    reach = math.ceil(rho0)
+    offsets = np.arange(-reach, reach + 1)
+    dx, dy = (a.ravel() for a in np.meshgrid(offsets, offsets, indexing="ij"))
+    d = np.hypot(dx, dy)
+    near = (d > 0) & (d < rho0)
+    push = eta * (1.0 / d[near] - 1.0 / rho0)
+    for array in (dx, dy, push):
+        array.flags.writeable = False
+    return dx[near], dy[near], push
 
 
 def loop_erased(start: Cell, walk: Route) -> Route:
@@ -62,16 +86,6 @@ def known_graph(size: int, obstacles: Iterable[Cell]) -> nx.Graph:
     return graph
 
 
-def shortest_route(graph: nx.Graph, start: Cell, goal: Cell) -> Route | None:
-    """A shortest route on ``graph`` from ``start`` to ``goal``, or ``None`` if there is none."""
-    if start not in graph or goal not in graph:
-        return None
-    try:
-        return nx.shortest_path(graph, start, goal)[1:]
-    except nx.NetworkXNoPath:
-        return None
-
-
 class Planner:
     """Plans routes for one known map; remembers what it planned, since plans are pure.
 
@@ -84,7 +98,7 @@ class Planner:
     """Fields kept (one float per cell each: 32 KiB on 64x64): the robots of a fleet on a large
     map would otherwise fill memory with fields for obstacle sets they never meet again."""
     ROUTE_LIMIT = 1 << 16
-    """Routes and graph views kept: small, and each saves a plan."""
+    """Routes kept: small, and each saves a plan."""
 
     def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
         if method not in ("apf", "shortest"):
@@ -92,8 +106,7 @@ class Planner:
         self.size = size
         self.config = config
         self.method = method
-        self._grid = nx.grid_2d_graph(size, size)
-        self._graphs: dict[frozenset[Cell], nx.Graph] = {}
+        self._paths = GridPaths(size)
         self._fields: dict[tuple[frozenset[Cell], Cell], np.ndarray] = {}
         self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
 
@@ -112,7 +125,7 @@ class Planner:
         if start == goal:
             return []
         if self.method == "shortest":
-            return shortest_route(self._graph(obstacles), start, goal)
+            return self._paths.route(start, goal, obstacles)
         return self._apf_route(start, goal, obstacles)
 
     def _apf_route(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
@@ -126,7 +139,7 @@ class Planner:
             best = max(free, key=lambda c: round(float(scores[c]), 9), default=None)
             if best is None or best in visited:
                 # Dead end or a cycle of the greedy field: finish with a shortest path.
-                rest = shortest_route(self._graph(obstacles), here, goal)
+                rest = self._paths.route(here, goal, obstacles)
                 return None if rest is None else loop_erased(start, route + rest)
             route.append(best)
             visited.add(best)
@@ -139,13 +152,6 @@ class Planner:
             _bounded(self._fields, self.FIELD_LIMIT)
             self._fields[key] = apf_scores(self.size, goal, obstacles, self.config)
         return self._fields[key]
-
-    def _graph(self, obstacles: frozenset[Cell]) -> nx.Graph:
-        if obstacles not in self._graphs:
-            _bounded(self._graphs, self.ROUTE_LIMIT)
-            # A view hides the obstacles without copying the grid for every map version.
-            self._graphs[obstacles] = nx.restricted_view(self._grid, obstacles, [])
-        return self._graphs[obstacles]
 
 
 def _bounded(cache: dict, limit: int) -> None:
