@@ -1,16 +1,23 @@
-"""``python -m benchmarks``: the fleet-step benchmark (``--quick`` for a smoke run).
+"""``python -m benchmarks``: every speed figure, its target and its ratio to the bare-API floor
+(:mod:`benchmarks.suite`; ``--quick`` for a smoke run, ``--json PATH`` to keep them).
 
-``python -m benchmarks sweep``: sweep runs per second on 1 and 2 local workers
-(:mod:`benchmarks.sweep_scaling`; ``--quick`` there too).
+``python -m benchmarks fleet-step``: robot-steps per second of the fleet env alone
+(:mod:`benchmarks.fleet_step`). ``python -m benchmarks sweep``: sweep runs per second on 1 and
+2 local workers (:mod:`benchmarks.sweep_scaling`).
 """
 
 import sys
 
 if __name__ == "__main__":  # worker processes may import this module: run nothing then
-    if sys.argv[1:2] == ["sweep"]:
+    command = sys.argv[1:2]
+    if command == ["sweep"]:
         from benchmarks.sweep_scaling import main
 
         sys.exit(main(sys.argv[2:]))
-    from benchmarks.fleet_step import main
+    if command == ["fleet-step"]:
+        from benchmarks.fleet_step import main
 
-    sys.exit(main())
+        sys.exit(main(sys.argv[2:]))
+    from benchmarks.suite import main
+
+    sys.exit(main(sys.argv[1:]))

@@ -1,14 +1,15 @@
 """Every speed and scale figure of the fleet in one run, each against its target and the floor.
 
-``python -m benchmarks.suite`` measures, on one core with random actions and the full rules:
-the fleet env's robot-steps/s through the PettingZoo dict API (10x10 at n = 1 and 16; 64x64
-at n = 16, 256 and 1,024), FQL decisions/s for 16 robots (own tables and one shared table),
-the compute time of ``fleet reproduce``, the sweep-scaling figures when their module is there,
-the peak memory of a 1,024-robot run and the QL table's size; and, in the same run, the
-references: the bare-API floor env (:mod:`benchmarks.floor_env`) at the same sizes and one
-numpy step over all agents (:mod:`benchmarks.numpy_floor`). It prints one table (figure, ours,
-unit, target, met, x floor), the details of the dict-API cases, the peers' figures quoted in
-the issue beside ours, the command and the machine; ``--json`` writes it all.
+``python -m benchmarks`` (or ``python -m benchmarks.suite``) measures, on one core with random
+actions and the full rules: the fleet env's robot-steps/s through the PettingZoo dict API
+(10x10 at n = 1 and 16; 64x64 at n = 16, 256 and 1,024), FQL decisions/s for 16 robots (own
+tables and one shared table), the compute time of ``fleet reproduce``, the sweep-scaling
+figures (not with ``--quick``), the peak memory of a 1,024-robot run and the QL table's size;
+and, in the same run, the references: the bare-API floor env (:mod:`benchmarks.floor_env`) at
+the same sizes and one numpy step over all agents (:mod:`benchmarks.numpy_floor`). It prints
+one table (figure, ours, unit, target, met, x floor), the details of the dict-API cases, the
+peers' figures quoted in the issue beside ours, the command and the machine; ``--json``
+writes it all.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from benchmarks import decisions, memory, numpy_floor, reproduce_time
 from benchmarks.fleet_step import Case, machine
 from benchmarks.report import PEERS, Row, details, peers, table
 from benchmarks.suite_rows import ours_by_n, rows_of
-from benchmarks.sweep_hook import POINTER, sweep_rows
+from benchmarks.sweep_hook import sweep_rows
 from benchmarks.throughput import Limits, Rate, measure_fleet, measure_floor
 
 BIG = round(0.2 * 64 * 64)
@@ -136,7 +137,7 @@ def run_reproduce(results: Results) -> None:
 
 def run_sweep(results: Results) -> None:
     if results.budget is QUICK:
-        results.sweep_line = f"{POINTER} (not run by --quick)"
+        results.sweep_line = "sweep scaling: not run by --quick (python -m benchmarks sweep)"
         return
     results.sweep, results.sweep_line = sweep_rows(quick=False)
 
@@ -160,7 +161,7 @@ RUNNERS: dict[str, Callable[[Results], None]] = {
 def main(argv: list[str] | None = None) -> int:
     """Measure the chosen sections, print the table and the rest, write the JSON; 0."""
     parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.suite", description=__doc__.split("\n\n")[0]
+        prog="python -m benchmarks", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--quick", action="store_true", help="a smoke run of a few seconds")
     parser.add_argument("--json", metavar="PATH", help="also write everything as JSON")
@@ -170,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="scenarios, actions, envs (0)")
     args = parser.parse_args(argv)
     given = sys.argv[1:] if argv is None else argv
-    command = shlex.join(["python", "-m", "benchmarks.suite", *given])
+    command = shlex.join(["python", "-m", "benchmarks", *given])
     results = Results(args.seed, QUICK if args.quick else FULL)
     load_before = load_average()
     timings: dict[str, float] = {}
