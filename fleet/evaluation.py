@@ -18,6 +18,7 @@ import numpy as np
 
 from arp_agent.policies.base import Policy
 from arp_agent.policies.greedy import Greedy
+from arp_agent.records import EpisodeRecord
 from fleet.env import FleetEnv
 from fleet.metrics import METRICS, episode_result, summarise
 from fleet.runner import Actor, Training, make_fleet_policies, play_episode, run_episode
@@ -71,11 +72,7 @@ def evaluate_actor(
     for ``episodes`` paired episodes. ``env`` is the env to play in, if the actor needs its own
     (built from ``scenario`` and ``max_cycles`` otherwise)."""
     env = env if env is not None else FleetEnv(scenario, max_cycles=max_cycles)
-    rows = []
-    for index, episode_seed in enumerate(episode_seeds(seed, episodes), start=1):
-        records = play_episode(env, actor, index, episode_seed)
-        rows.append(summarise(episode_result(env, records)))
-    return Evaluation(label, rows)
+    return _evaluate(env, lambda i, s: play_episode(env, actor, i, s), episodes, seed, label)
 
 
 def evaluate_policies(
@@ -97,11 +94,7 @@ def evaluate_policies(
         agents=list(agents),
     )
     by_agent = dict(zip(env.possible_agents, policies, strict=True))
-    rows = []
-    for index, episode_seed in enumerate(episode_seeds(seed, episodes), start=1):
-        records = run_episode(env, by_agent, index, episode_seed)
-        rows.append(summarise(episode_result(env, records)))
-    return Evaluation(label, rows)
+    return _evaluate(env, lambda i, s: run_episode(env, by_agent, i, s), episodes, seed, label)
 
 
 def evaluate_method(
@@ -174,6 +167,20 @@ def format_table(evaluations: Sequence[Evaluation], columns: Sequence[str] = COL
         cells = [evaluation.label, *(_cell(mean[key]) for key in columns)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _evaluate(
+    env: FleetEnv,
+    play: Callable[[int, int], dict[str, EpisodeRecord]],
+    episodes: int,
+    seed: int,
+    label: str,
+) -> Evaluation:
+    """``play(index, env_seed)`` for each paired episode, and each one's metrics."""
+    rows = []
+    for index, episode_seed in enumerate(episode_seeds(seed, episodes), start=1):
+        rows.append(summarise(episode_result(env, play(index, episode_seed))))
+    return Evaluation(label, rows)
 
 
 def _greedy(policy: Policy) -> Policy:
