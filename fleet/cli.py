@@ -12,41 +12,29 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from fleet.cli_args import (
+    add_set_option,
+    given_overrides,
+    method_list,
+    method_name,
+    missing_file,
+    override_problems,
+    positive_int,
+    report_problems,
+    seed_value,
+)
+from fleet.cli_train import add_train_commands
+
 DEFAULT_SCENARIOS = Path("scenarios") / "paper.yaml"
 """``fleet reproduce``'s file when none is given, looked up in the working directory first."""
 
 _REPO_SCENARIOS = Path(__file__).resolve().parents[1] / DEFAULT_SCENARIOS
 """The same file in the repository next to the package, for runs from anywhere else."""
 
-EXIT_PROBLEMS = 2
-"""Exit status for unusable input, the same as argparse's for bad arguments."""
-
 
 def default_scenarios() -> Path:
     """``scenarios/paper.yaml`` of the working directory, else the repository's."""
     return DEFAULT_SCENARIOS if DEFAULT_SCENARIOS.is_file() else _REPO_SCENARIOS
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def _methods(text: str) -> tuple[str, ...]:
-    from arp_agent.runner import METHODS
-
-    chosen = tuple(m.strip().lower() for m in text.split(",") if m.strip())
-    unknown = [m for m in chosen if m not in METHODS]
-    if not chosen or unknown:
-        raise argparse.ArgumentTypeError(
-            f"unknown method(s) {unknown or [text]}; choose from {','.join(METHODS)}"
-        )
-    return chosen
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,50 +63,27 @@ def build_parser() -> argparse.ArgumentParser:
         help="folder for results.csv and the figures (default: out)",
     )
     rep.add_argument(
-        "--seeds", type=_positive, default=1, metavar="N", help="run seeds 0..N-1 (default: 1)"
+        "--seeds", type=positive_int, default=1, metavar="N", help="run seeds 0..N-1 (default: 1)"
     )
     rep.add_argument(
         "--methods",
-        type=_methods,
+        type=method_list,
         default=None,
         metavar="M1,M2",
         help="comma-separated methods (default: all)",
     )
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    _add_set(rep)
+    add_set_option(rep)
     rep.set_defaults(handler=_cmd_reproduce)
 
     val = commands.add_parser("validate", help="check scenario files without running them")
     val.add_argument("files", nargs="+", type=Path, metavar="FILE")
-    _add_set(val)
+    add_set_option(val)
     val.set_defaults(handler=_cmd_validate)
     _add_sweep(commands)
     _add_run(commands)
-    from fleet.cli_train import add_train_commands  # here: it uses this module's helpers
-
     add_train_commands(commands)
     return parser
-
-
-def _method(text: str) -> str:
-    from arp_agent.runner import METHODS
-
-    method = text.strip().lower()
-    if method not in METHODS:
-        raise argparse.ArgumentTypeError(
-            f"unknown method {text!r}; choose from {','.join(METHODS)}"
-        )
-    return method
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
 
 
 def _add_run(commands: argparse._SubParsersAction) -> None:
@@ -135,11 +100,11 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
         help="folder for the results (default: the scenario's outputs.dir)",
     )
     run.add_argument(
-        "--seed", type=_seed, default=None, metavar="N", help="(default: the first of seeds)"
+        "--seed", type=seed_value, default=None, metavar="N", help="(default: the first of seeds)"
     )
     run.add_argument(
         "--method",
-        type=_method,
+        type=method_name,
         default=None,
         metavar="M",
         help="every robot's method (default: each robot's own policy)",
@@ -165,7 +130,7 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
     )
     swp.add_argument(
         "--workers",
-        type=_positive,
+        type=positive_int,
         default=None,
         metavar="N",
         help="runs at once (default: the CPUs this process may use)",
@@ -183,60 +148,33 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
     swp.set_defaults(handler=_cmd_sweep)
 
 
-def _add_set(parser: argparse.ArgumentParser) -> None:
-    """The repeatable ``--set KEY=VALUE`` option of ``reproduce`` and ``validate``."""
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=None,
-        metavar="KEY=VALUE",
-        help="set a field of every scenario, VALUE read as YAML; repeatable "
-        "(e.g. --set agent.apf.rho0=1.0 --set training.max_episodes=200)",
-    )
-
-
-def _problems(lines: Sequence[str]) -> int:
-    for line in lines:
-        print(line, file=sys.stderr)
-    return EXIT_PROBLEMS
-
-
-def _missing(path: Path) -> list[str]:
-    return [] if path.is_file() else [f"{path}: no such file"]
-
-
-def _overrides(args: argparse.Namespace) -> tuple[str, ...]:
-    """The ``--set`` options given, in order."""
-    return tuple(args.overrides or ())
-
-
-def _bad_overrides(overrides: Sequence[str]) -> list[str]:
-    """The problems of malformed ``--set`` options, checked once rather than per file."""
-    from fleet.loader import ScenarioError, parse_overrides
-
-    try:
-        parse_overrides(overrides)
-    except ScenarioError as err:
-        return err.problems
-    return []
-
-
 def _cmd_validate(args: argparse.Namespace) -> int:
     from fleet.loader import ScenarioError, load_scenarios
+    from fleet.sweep_spec import is_sweep_file, load_sweep
 
-    overrides = _overrides(args)
-    if bad := _bad_overrides(overrides):
-        return _problems(bad)
+    overrides = given_overrides(args)
+    if bad := override_problems(overrides):
+        return report_problems(bad)
     status = 0
     for path in args.files:
-        if missing := _missing(path):
-            status = _problems(missing)
+        if missing := missing_file(path):
+            status = report_problems(missing)
+            continue
+        if is_sweep_file(path):
+            if overrides:
+                status = report_problems([f"{path}: a sweep file: --set is for scenario files"])
+                continue
+            try:
+                sweep = load_sweep(path)
+            except ScenarioError as err:
+                status = report_problems(err.problems)
+                continue
+            print(f"{path}: a sweep of {len(sweep.runs)} runs OK")
             continue
         try:
             scenarios = load_scenarios(path, overrides)
         except ScenarioError as err:
-            status = _problems(err.problems)
+            status = report_problems(err.problems)
             continue
         print(f"{path}: {len(scenarios)} scenarios OK")
     return status
@@ -249,9 +187,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from fleet.tables import format_report
 
     path = args.file if args.file is not None else default_scenarios()
-    overrides = _overrides(args)
-    if problems := _missing(path) or _bad_overrides(overrides):
-        return _problems(problems)
+    overrides = given_overrides(args)
+    if problems := missing_file(path) or override_problems(overrides):
+        return report_problems(problems)
     methods = args.methods or METHODS
     print(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)", file=sys.stderr)
     try:
@@ -265,7 +203,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             overrides=overrides,
         )
     except ScenarioError as err:
-        return _problems(err.problems)
+        return report_problems(err.problems)
     print(format_report(report))
     return 0
 
@@ -284,15 +222,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from fleet.sweep_spec import load_sweep
 
     if args.address and args.executor != "ray":
-        return _problems(["fleet sweep: --address is for --executor ray"])
+        return report_problems(["fleet sweep: --address is for --executor ray"])
     try:
         sweep = load_sweep(args.file)
         if args.executor == "ray":
             import_ray()
     except ScenarioError as err:
-        return _problems(err.problems)
+        return report_problems(err.problems)
     except ExecutorError as err:
-        return _problems([f"fleet sweep: {err}"])
+        return report_problems([f"fleet sweep: {err}"])
     out = args.out if args.out is not None else Path("out") / "sweeps" / sweep.name
     workers = args.workers or len(os.sched_getaffinity(0))
     print(
@@ -311,7 +249,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             progress=lambda line: print(line, file=sys.stderr, flush=True),
         )
     except ScenarioError as err:
-        return _problems(err.problems)
+        return report_problems(err.problems)
     except ExecutorError as err:
         print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)
         return 1
@@ -336,16 +274,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from fleet.loader import ScenarioError, load_scenarios
     from fleet.run import format_summary, pillow_available, run_scenario, write_outputs
 
-    if missing := _missing(args.file):
-        return _problems(missing)
+    if missing := missing_file(args.file):
+        return report_problems(missing)
     if args.animate and not pillow_available():
-        return _problems(["fleet run: --animate needs pillow (pip install pillow)"])
+        return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
     try:
         scenarios = load_scenarios(args.file)
     except ScenarioError as err:
-        return _problems(err.problems)
+        return report_problems(err.problems)
     if len(scenarios) != 1:
-        return _problems(
+        return report_problems(
             [f"{args.file}: holds {len(scenarios)} scenarios; fleet run takes a file with one"]
         )
     scenario = scenarios[0]

@@ -12,15 +12,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fleet.cli import (
-    _add_set,
-    _bad_overrides,
-    _method,
-    _methods,
-    _overrides,
-    _positive,
-    _problems,
-    _seed,
+from fleet.cli_args import (
+    add_set_option,
+    given_overrides,
+    method_list,
+    method_name,
+    override_problems,
+    positive_int,
+    report_problems,
+    seed_value,
 )
 
 if TYPE_CHECKING:
@@ -35,7 +35,7 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     _scenario_arguments(trn)
     trn.add_argument(
         "--episodes",
-        type=_positive,
+        type=positive_int,
         default=None,
         metavar="N",
         help="episodes in all, counting a resumed checkpoint's (default: until "
@@ -53,18 +53,18 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     )
     trn.add_argument(
         "--method",
-        type=_method,
+        type=method_name,
         default=None,
         metavar="M",
         help="every robot's learner, fql or ql (default: each robot's own policy)",
     )
     trn.add_argument(
-        "--seed", type=_seed, default=None, metavar="N", help="(default: the first of seeds)"
+        "--seed", type=seed_value, default=None, metavar="N", help="(default: the first of seeds)"
     )
     trn.add_argument("--share", action="store_true", help="one table for all robots of a learner")
     trn.add_argument(
         "--checkpoint-every",
-        type=_positive,
+        type=positive_int,
         default=10,
         metavar="K",
         help="write the checkpoint every K episodes, and at the end (default: 10)",
@@ -76,9 +76,9 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     )
     _scenario_arguments(evl)
     evl.add_argument("--checkpoint", type=Path, default=None, metavar="C", help="a trained fleet")
-    evl.add_argument("--episodes", type=_positive, default=20, metavar="N", help="(default: 20)")
+    evl.add_argument("--episodes", type=positive_int, default=20, metavar="N", help="(default: 20)")
     evl.add_argument(
-        "--seed", type=_seed, default=0, metavar="N", help="seed of the episodes (default: 0)"
+        "--seed", type=seed_value, default=0, metavar="N", help="seed of the episodes (default: 0)"
     )
     evl.add_argument(
         "--baselines",
@@ -96,11 +96,11 @@ def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario", default=None, metavar="NAME", help="the scenario to use, if FILE has several"
     )
-    _add_set(parser)
+    add_set_option(parser)
 
 
 def _baselines(text: str) -> tuple[str, ...]:
-    return () if text.strip().lower() == "none" else _methods(text)
+    return () if text.strip().lower() == "none" else method_list(text)
 
 
 def _load_one(
@@ -109,7 +109,7 @@ def _load_one(
     """The scenario :func:`fleet.loader.load_one_scenario` picks, or a list of problems."""
     from fleet.loader import ScenarioError, load_one_scenario
 
-    if problems := _bad_overrides(overrides):
+    if problems := override_problems(overrides):
         return None, problems
     try:
         return load_one_scenario(file, name, overrides), []
@@ -121,9 +121,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from fleet.checkpoint import CheckpointError
     from fleet.training import format_report, start_training, train_scenario
 
-    scenario, problems = _load_one(args.file, args.scenario, _overrides(args))
+    scenario, problems = _load_one(args.file, args.scenario, given_overrides(args))
     if problems:
-        return _problems(problems)
+        return report_problems(problems)
     seed = args.seed
     if seed is None and args.resume is None:
         seed = scenario.seeds[0]
@@ -133,7 +133,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             scenario, args.method, seed, share=args.share, resume=args.resume
         )
     except CheckpointError as err:
-        return _problems(err.problems)
+        return report_problems(err.problems)
     print(
         f"fleet train {args.file}: {scenario.name}, {training.method or 'own policies'}, "
         f"seed {training.seed}"
@@ -163,20 +163,20 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.checkpoint import CheckpointError, load_checkpoint, training_from
     from fleet.evaluation import BASELINES, COLUMNS, compare, evaluate_training, format_table
 
-    scenario, problems = _load_one(args.file, args.scenario, _overrides(args))
+    scenario, problems = _load_one(args.file, args.scenario, given_overrides(args))
     if problems:
-        return _problems(problems)
+        return report_problems(problems)
     first = []
     if args.checkpoint is not None:
         try:
             checkpoint = load_checkpoint(args.checkpoint)
             training = training_from(checkpoint, scenario, same_scenario=False)
         except CheckpointError as err:
-            return _problems(err.problems)
+            return report_problems(err.problems)
         first.append(evaluate_training(training, episodes=args.episodes, seed=args.seed))
     baselines = args.baselines if args.baselines is not None else BASELINES
     if not first and not baselines:
-        return _problems(["fleet eval: nothing to evaluate: give --checkpoint or baselines"])
+        return report_problems(["fleet eval: nothing to evaluate: give --checkpoint or baselines"])
     rows = compare(
         scenario,
         first,

@@ -237,6 +237,21 @@ def run_id(cell: Mapping[str, Any]) -> str:
     return cell_digest(cell).hex()[:12]
 
 
+def is_sweep_file(path: str | Path) -> bool:
+    """Whether ``path`` reads as a sweep file (a top-level ``grid`` of lists beside ``base`` or
+    ``scenario``) rather than a scenario file; False for anything that does not parse."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return False
+    return (
+        isinstance(data, dict)
+        and ("base" in data or "scenario" in data)
+        and isinstance(data.get("grid"), dict)
+        and all(isinstance(v, list) for v in data["grid"].values())
+    )
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file, and build and check the scenario of every run.
 

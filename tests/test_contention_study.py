@@ -54,3 +54,22 @@ def test_every_trip_passes_the_station_and_needs_one_charge() -> None:
         levels.add(100 - to_station * drain)
     assert len(levels) == 4  # four battery grades arrive with four levels
     assert len({robot.start for robot in scenario.robots}) == 16
+
+
+def test_fleet_validate_checks_every_shipped_file_sweeps_included(capsys) -> None:
+    """The README's ``fleet validate scenarios/*.yaml``: sweep files are checked as sweeps."""
+    root = FLEET.parent
+    files = sorted(root.glob("*.yaml")) + sorted((root / "sweeps").glob("*.yaml"))
+    assert main(["validate", *map(str, files)]) == 0
+    out = capsys.readouterr().out
+    assert f"{root / 'contention.yaml'}: a sweep of 540 runs OK" in out
+
+
+def test_fleet_validate_reports_a_broken_sweep_in_one_line(tmp_path, capsys) -> None:
+    broken = tmp_path / "broken.yaml"
+    grid = "grid:\n  robots.count: [1, 2]\n  stations[0].charger: [1]\n  policy: [fis]\n"
+    broken.write_text(f"base: {FLEET}\n{grid}")
+    assert main(["validate", str(broken)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"{broken}:4: ")
+    assert "stations[0].charger: unknown field" in err[0]

@@ -1,0 +1,103 @@
+"""The ``fleet`` commands' shared argument types and problem reporting.
+
+Every command prints one line per problem on stderr and exits with :data:`EXIT_PROBLEMS`,
+like a bad argument does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+EXIT_PROBLEMS = 2
+"""Exit status for unusable input, the same as argparse's for bad arguments."""
+
+
+def positive_int(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def method_list(text: str) -> tuple[str, ...]:
+    """argparse type: comma-separated method names, each one of ``METHODS``."""
+    from arp_agent.runner import METHODS
+
+    chosen = tuple(m.strip().lower() for m in text.split(",") if m.strip())
+    unknown = [m for m in chosen if m not in METHODS]
+    if not chosen or unknown:
+        raise argparse.ArgumentTypeError(
+            f"unknown method(s) {unknown or [text]}; choose from {','.join(METHODS)}"
+        )
+    return chosen
+
+
+def method_name(text: str) -> str:
+    """argparse type: one method name of ``METHODS``."""
+    from arp_agent.runner import METHODS
+
+    method = text.strip().lower()
+    if method not in METHODS:
+        raise argparse.ArgumentTypeError(
+            f"unknown method {text!r}; choose from {','.join(METHODS)}"
+        )
+    return method
+
+
+def seed_value(text: str) -> int:
+    """argparse type: a whole number >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    """The repeatable ``--set KEY=VALUE`` option of ``reproduce`` and ``validate``."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=None,
+        metavar="KEY=VALUE",
+        help="set a field of every scenario, VALUE read as YAML; repeatable "
+        "(e.g. --set agent.apf.rho0=1.0 --set training.max_episodes=200)",
+    )
+
+
+def report_problems(lines: Sequence[str]) -> int:
+    """Print each problem on stderr; the exit status for them."""
+    for line in lines:
+        print(line, file=sys.stderr)
+    return EXIT_PROBLEMS
+
+
+def missing_file(path: Path) -> list[str]:
+    """The problem of a path that is no file, or none."""
+    return [] if path.is_file() else [f"{path}: no such file"]
+
+
+def given_overrides(args: argparse.Namespace) -> tuple[str, ...]:
+    """The ``--set`` options given, in order."""
+    return tuple(args.overrides or ())
+
+
+def override_problems(overrides: Sequence[str]) -> list[str]:
+    """The problems of malformed ``--set`` options, checked once rather than per file."""
+    from fleet.loader import ScenarioError, parse_overrides
+
+    try:
+        parse_overrides(overrides)
+    except ScenarioError as err:
+        return err.problems
+    return []
