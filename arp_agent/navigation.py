@@ -248,6 +248,18 @@ class Navigator:
         """The robot may not enter its next cell this step (another robot): it stays put."""
         return StepResult("blocked", intent.bumps, False, False, False)
 
+    def detour(self, target: Cell, avoid: Cell) -> bool:
+        """Replan the route to ``target`` around ``avoid`` (a cell another robot holds), as if
+        it were an obstacle this once; the robot does not learn it as one. False, and the
+        route unchanged, when no route avoids it."""
+        if avoid == target:
+            return False
+        route = self.planner.plan(self.position, target, self.known | {avoid})
+        if not route:
+            return False
+        self._routes[target] = route
+        return True
+
     def _discover(self, cell: Cell) -> None:
         """Algorithm 1: record the obstacle and update both routes."""
         self.known = self.known | {cell}

@@ -23,7 +23,7 @@ from pettingzoo.utils import parallel_to_aec
 
 from arp_agent.config import AgentConfig
 from arp_agent.fuzzy import FuzzyRuleBase
-from arp_agent.navigation import A1, Navigator, Percept, StepResult
+from arp_agent.navigation import A1, Intent, Navigator, Percept, StepResult
 from arp_agent.planner import Planner
 from arp_agent.reward import step_reward
 from arp_agent.world import Cell, World
@@ -40,6 +40,11 @@ charger, at the station and full, at D (finished), out of charge (finished)."""
 
 ACTION_MASK = np.ones(2, dtype=np.int8)
 ACTION_MASK.flags.writeable = False  # both actions are always legal; one shared, read-only array
+
+PATIENCE = 2
+"""Ticks in a row two robots face each other, each wanting the other's cell, before a robot
+plans around the other: swaps are refused, so robots meeting head-on in a corridor would
+otherwise wait for each other until the episode ends."""
 
 OBSERVATION_SIZE = 5
 """BL, DRD, DRC (the paper's inputs, 0-100), then queue length and free chargers (0-1)."""
@@ -66,6 +71,8 @@ class Robot:
     """Destinations reached this episode."""
     heading: bool = False
     """Whether it has picked a station for its current trip there (``least_queued``)."""
+    blocked: int = 0
+    """Ticks in a row it has faced a robot that wants its cell (a refused swap)."""
 
     @property
     def wait(self) -> float:
@@ -259,7 +266,7 @@ class FleetEnv(ParallelEnv):
         for robot in self.robots.values():
             robot.navigator.reset()
             robot.status, robot.session, robot.waited, robot.arrivals = "moving", None, 0.0, 0
-            robot.done_tasks, robot.heading = 0, False
+            robot.done_tasks, robot.heading, robot.blocked = 0, False, 0
             robot.station = nearest_station(self._distances, robot.navigator.world.start)
         # Lifelong destinations past the task lists: the same draws every episode.
         self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
@@ -315,6 +322,7 @@ class FleetEnv(ParallelEnv):
                 self._choose_station(robot)
             intents[robot.name] = robot.navigator.intend(action)
         wanted = {name: i.cell for name, i in intents.items() if i.kind == "move"}
+        positions: dict[str, Cell] = {}
         if len(live) == 1:
             granted = set(wanted)  # nobody to run into
         else:
@@ -329,10 +337,27 @@ class FleetEnv(ParallelEnv):
                 results[robot.name] = StepResult("standby", 0, False, False, False)
             elif intent.kind == "move" and robot.name not in granted:
                 results[robot.name] = robot.navigator.hold(intent)
+                self._wait_or_detour(robot, intent, wanted, positions)
             else:
+                robot.blocked = 0
                 results[robot.name] = robot.navigator.commit(intent)
                 self._maybe_arrive(robot, results[robot.name])
         return results
+
+    def _wait_or_detour(
+        self, robot: Robot, intent: Intent, wanted: dict[str, Cell], positions: dict[str, Cell]
+    ) -> None:
+        """A refused robot waits, unless it is in a head-on standoff (the robot in its next
+        cell wants its cell: a swap, which is never granted) for :data:`PATIENCE` ticks in a
+        row; then it plans around that robot. A robot behind a queue or losing a merge waits."""
+        here = robot.navigator.position
+        facing = any(
+            wanted.get(name) == here and cell == intent.cell for name, cell in positions.items()
+        )
+        robot.blocked = robot.blocked + 1 if facing else 0
+        if robot.blocked >= PATIENCE:
+            robot.navigator.detour(intent.target, intent.cell)
+            robot.blocked = 0
 
     def _choose_station(self, robot: Robot) -> None:
         """The station for this trip: the nearest by route from here, or with
