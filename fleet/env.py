@@ -330,6 +330,10 @@ class FleetEnv(ParallelEnv):
             order = [live[i].name for i in self._rng.permutation(len(live))]
             positions = {r.name: r.navigator.position for r in live}
             granted = grant_moves(order, positions, wanted, self.shared_cells)
+        holders: dict[Cell, list[str]] = {}  # who stands where, for the refused robots
+        if len(granted) < len(wanted):
+            for name, cell in positions.items():
+                holders.setdefault(cell, []).append(name)
         results = {}
         for robot in live:
             intent = intents.get(robot.name)
@@ -337,7 +341,7 @@ class FleetEnv(ParallelEnv):
                 results[robot.name] = StepResult("standby", 0, False, False, False)
             elif intent.kind == "move" and robot.name not in granted:
                 results[robot.name] = robot.navigator.hold(intent)
-                self._wait_or_detour(robot, intent, wanted, positions)
+                self._wait_or_detour(robot, intent, wanted, holders)
             else:
                 robot.blocked = 0
                 results[robot.name] = robot.navigator.commit(intent)
@@ -345,15 +349,13 @@ class FleetEnv(ParallelEnv):
         return results
 
     def _wait_or_detour(
-        self, robot: Robot, intent: Intent, wanted: dict[str, Cell], positions: dict[str, Cell]
+        self, robot: Robot, intent: Intent, wanted: dict[str, Cell], holders: dict[Cell, list]
     ) -> None:
         """A refused robot waits, unless it is in a head-on standoff (the robot in its next
         cell wants its cell: a swap, which is never granted) for :data:`PATIENCE` ticks in a
         row; then it plans around that robot. A robot behind a queue or losing a merge waits."""
         here = robot.navigator.position
-        facing = any(
-            wanted.get(name) == here and cell == intent.cell for name, cell in positions.items()
-        )
+        facing = any(wanted.get(name) == here for name in holders.get(intent.cell, ()))
         robot.blocked = robot.blocked + 1 if facing else 0
         if robot.blocked >= PATIENCE:
             robot.navigator.detour(intent.target, intent.cell)
