@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from benchmarks.fleet_step import Case, make_scenario, run
+from benchmarks.fleet_step import Case, Figure, make_scenario, run
 from benchmarks.floor_env import FloorEnv
 from fleet.env import FleetEnv
 
@@ -33,28 +33,14 @@ class Limits:
 
 
 @dataclass(frozen=True)
-class Rate:
-    """What one case measured."""
+class Rate(Figure):
+    """What one case measured: :class:`benchmarks.fleet_step.Figure`'s figures, and which
+    env and how long building it took."""
 
     env: str
     """``fleet`` or ``floor``."""
-    grid: str
-    n: int
-    robot_steps: int
-    env_steps: int
-    resets: int
-    moves: int
-    seconds: float
     build_seconds: float
     """Building the env and the first reset (not in ``seconds``)."""
-
-    @property
-    def per_second(self) -> float:
-        return self.robot_steps / self.seconds
-
-    @property
-    def us_per_robot_step(self) -> float:
-        return 1e6 * self.seconds / self.robot_steps
 
 
 def drive(env: ParallelEnv, rng: np.random.Generator, limits: Limits) -> tuple[int, ...]:
@@ -82,7 +68,7 @@ def measure_fleet(case: Case, limits: Limits, seed: int) -> Rate:
     env.reset(seed=seed)
     built = time.perf_counter() - start
     steps, env_steps, resets, moves, seconds = drive(env, rng, limits)
-    return Rate("fleet", case.grid, case.robots, steps, env_steps, resets, moves, seconds, built)
+    return Rate(case.grid, case.robots, steps, env_steps, resets, moves, seconds, "fleet", built)
 
 
 def measure_floor(case: Case, limits: Limits, seed: int, max_cycles: int = 100) -> Rate:
@@ -94,4 +80,4 @@ def measure_floor(case: Case, limits: Limits, seed: int, max_cycles: int = 100) 
     env.reset(seed=seed)
     built = time.perf_counter() - start
     steps, env_steps, resets, moves, seconds = drive(env, rng, limits)
-    return Rate("floor", case.grid, case.robots, steps, env_steps, resets, moves, seconds, built)
+    return Rate(case.grid, case.robots, steps, env_steps, resets, moves, seconds, "floor", built)
