@@ -139,7 +139,7 @@ def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict
         "wins": np.array([training.wins[a] for a in agents], dtype=np.int64),
         "table": np.array(index, dtype=np.int64),
         "traces": np.stack([_traces(p) for p in policies]),
-        "last_q": np.array([getattr(p, "_last_q", 0.0) for p in policies], dtype=float),
+        "last_q": np.array([_last_q(p) for p in policies], dtype=float),
         "rngs": np.array(json.dumps([_rng_state(p) for p in policies])),
         "env_rng": np.array(json.dumps(training.env.rng.bit_generator.state)),
     }
@@ -186,6 +186,10 @@ def _q_of(table: FqlTable | QTable) -> np.ndarray:
 
 def _traces(policy: object) -> np.ndarray:
     return policy.traces if isinstance(policy, FuzzyQLearning) else np.zeros((N_RULES, 2))
+
+
+def _last_q(policy: object) -> float:
+    return policy.last_q if isinstance(policy, FuzzyQLearning) else 0.0
 
 
 def _rng_state(policy: object) -> dict[str, Any] | None:
@@ -379,12 +383,8 @@ def restore(training: Training, checkpoint: Checkpoint) -> None:
             _load_table(table, arrays[f"{kind}_q"][index], int(arrays[f"{kind}_steps"][index]))
             restored.add(id(table))
         if isinstance(policy, FuzzyQLearning):
-            policy._traces = {
-                key: value
-                for key, value in enumerate(arrays["traces"][robot].reshape(-1).tolist())
-                if value
-            }
-            policy._last_q = float(arrays["last_q"][robot])
+            policy.traces = arrays["traces"][robot]
+            policy.last_q = float(arrays["last_q"][robot])
         rng = getattr(policy, "rng", None)
         if isinstance(rng, np.random.Generator):
             if states[robot] is None:

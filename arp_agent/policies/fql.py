@@ -100,6 +100,21 @@ class FuzzyQLearning(TableLearner):
             flat[key] = value
         return flat.reshape(N_RULES, 2)
 
+    @traces.setter
+    def traces(self, traces: np.ndarray) -> None:
+        """Replace e(i, j) by ``traces`` (27 x 2): a restored checkpoint's."""
+        flat = np.asarray(traces, dtype=float).reshape(2 * N_RULES).tolist()
+        self._traces = {key: value for key, value in enumerate(flat) if value}
+
+    @property
+    def last_q(self) -> float:
+        """The fuzzy Q of eq 6 for the last action chosen, which ``learn`` updates towards."""
+        return self._last_q
+
+    @last_q.setter
+    def last_q(self, value: float) -> None:
+        self._last_q = value
+
     @property
     def table_bytes(self) -> int:
         """The table as the float64 array it is: 27 x 2 x 8 bytes.
