@@ -94,7 +94,9 @@ def pillow_available() -> bool:
     return importlib.util.find_spec("PIL") is not None
 
 
-def _should_report(index: int, budget: int) -> bool:
+def should_report(index: int, budget: int) -> bool:
+    """Whether episode ``index`` of ``budget`` gets a progress line: every one of a short
+    training, else the first and every :data:`PROGRESS_EVERY`-th."""
     return budget <= PROGRESS_SHORT or index == 1 or index % PROGRESS_EVERY == 0
 
 
@@ -113,7 +115,7 @@ def run_scenario(
     n = len(scenario.robots)
 
     def report(index: int, budget: int, records: dict[str, EpisodeRecord]) -> None:
-        if progress is not None and _should_report(index, budget):
+        if progress is not None and should_report(index, budget):
             done = sum(r.success for r in records.values())
             steps = max(r.steps for r in records.values())
             progress(f"episode {index}/{budget}: {done}/{n} robots reached D, max steps {steps}")

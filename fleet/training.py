@@ -24,6 +24,7 @@ from fleet.checkpoint import (
     training_from,
 )
 from fleet.figures import new_figure, save_figure
+from fleet.run import should_report
 from fleet.runner import Training
 from fleet.scenario import Scenario
 
@@ -33,8 +34,6 @@ LEARNERS: tuple[str, ...] = ("fql", "ql")
 CURVE = "curve.csv"
 CURVE_PLOT = "curve.png"
 CHECKPOINT = "checkpoint.npz"
-
-PROGRESS_EVERY = 10
 
 
 @dataclass
@@ -140,7 +139,8 @@ def train_scenario(
             file.flush()
             if training.episodes % checkpoint_every == 0:
                 save_checkpoint(training, out / CHECKPOINT, curve)
-            if progress is not None and _should_report(training.episodes, total):
+            index = training.episodes
+            if progress is not None and (should_report(index, total) or index == total):
                 progress(_progress_line(training, row, total))
     save_checkpoint(training, out / CHECKPOINT, curve)
     if curve:
@@ -208,12 +208,6 @@ def _progress_line(training: Training, row: dict[str, float], total: int) -> str
     return (
         f"[{bar}] episode {training.episodes}/{total}: {row['success_rate']:.0%} at D, "
         f"{int(row['depleted'])} depleted, eps {row['epsilon']:.4f}"
-    )
-
-
-def _should_report(index: int, total: int) -> bool:
-    return (
-        total <= 2 * PROGRESS_EVERY or index == 1 or index % PROGRESS_EVERY == 0 or index == total
     )
 
 
