@@ -7,12 +7,12 @@ local minima and cycles on a grid, so the moment it would revisit a cell or has 
 neighbour, the rest of the route is a shortest path on the known map (networkx's search, as
 :mod:`arp_agent.grid_paths` runs it), and the cycles
 the walk made are cut out. Either way a plan ends, with a simple route or with ``None`` for
-"unreachable", in at most ``size**2`` greedy steps.
+"unreachable", in at most ``size**2`` greedy steps. Plans run on cell numbers and fields come
+from :mod:`arp_agent.fields`: routes are the same, cell for cell, only cheaper to find.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Iterable
 
@@ -20,8 +20,9 @@ import networkx as nx
 import numpy as np
 
 from arp_agent.config import ApfConfig
-from arp_agent.grid_paths import GridPaths
-from arp_agent.world import Cell, neighbours
+from arp_agent.fields import field_maker
+from arp_agent.grid_paths import FREE, GridPaths, Mask
+from arp_agent.world import Cell
 
 Route = list[Cell]
 """The cells to move through, the goal last, the current cell not included."""
@@ -29,34 +30,9 @@ Route = list[Cell]
 
 def apf_scores(size: int, goal: Cell, obstacles: Iterable[Cell], config: ApfConfig) -> np.ndarray:
     """The field's score of every cell, indexed ``[x, y]`` (obstacle cells included)."""
-    xs, ys = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
-    scores = -config.xi * np.hypot(xs - goal[0], ys - goal[1])
-    ox, oy = np.array(sorted(obstacles), dtype=np.int64).reshape(-1, 2).T
-    dx, dy, push = _repulsion(config.eta, config.rho0)
-    # Every (obstacle, offset) pair, obstacle by obstacle in sorted order: subtract.at applies
-    # them one at a time in that order, so each cell sums its terms in the order the obstacles
-    # sort in, and the float rounding does not depend on the order they were found in.
-    x = (ox[:, None] + dx[None, :]).ravel()
-    y = (oy[:, None] + dy[None, :]).ravel()
-    terms = np.broadcast_to(push, (len(ox), len(push))).ravel()
-    inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
-    np.subtract.at(scores, (x[inside], y[inside]), terms[inside])
-    return scores
-
-
-@functools.cache
-def _repulsion(eta: float, rho0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The cells an obstacle repels, as offsets from it, and what it takes off each: eta
-    (1/d - 1/rho0) for 0 < d < rho0 (only those: farther cells feel nothing)."""
-    reach = math.ceil(rho0)
-    offsets = np.arange(-reach, reach + 1)
-    dx, dy = (a.ravel() for a in np.meshgrid(offsets, offsets, indexing="ij"))
-    d = np.hypot(dx, dy)
-    near = (d > 0) & (d < rho0)
-    push = eta * (1.0 / d[near] - 1.0 / rho0)
-    for array in (dx, dy, push):
-        array.flags.writeable = False
-    return dx[near], dy[near], push
+    maker = field_maker(size, config.xi, config.eta, config.rho0)
+    numbers = np.array(sorted(x * size + y for x, y in obstacles), dtype=np.int64)
+    return maker.scores(goal, numbers)[:-1].reshape(size, size)
 
 
 def loop_erased(start: Cell, walk: Route) -> Route:
@@ -107,7 +83,9 @@ class Planner:
         self.config = config
         self.method = method
         self._paths = GridPaths(size)
-        self._fields: dict[tuple[frozenset[Cell], Cell], np.ndarray] = {}
+        self._maker = field_maker(size, config.xi, config.eta, config.rho0)
+        self._fields: dict[tuple[frozenset[Cell], Cell], memoryview] = {}
+        self._masks: dict[frozenset[Cell], Mask] = {}
         self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
 
     def plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
@@ -124,34 +102,78 @@ class Planner:
             return None
         if start == goal:
             return []
+        paths = self._paths
+        blocked = self._mask(obstacles)
         if self.method == "shortest":
-            return self._paths.route(start, goal, obstacles)
-        return self._apf_route(start, goal, obstacles)
+            found = paths.route_numbers(paths.number(start), paths.number(goal), blocked)
+        else:
+            found = self._apf_route(paths.number(start), paths.number(goal), obstacles, blocked)
+        return None if found is None else [paths.cells[i] for i in found]
 
-    def _apf_route(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
-        scores = self._field(obstacles, goal)
-        route: Route = []
+    def _apf_route(
+        self, start: int, goal: int, obstacles: frozenset[Cell], blocked: Mask
+    ) -> list[int] | None:
+        """Algorithm 2 on cell numbers: the greedy walk, finished by a shortest path."""
+        scores = self._field(obstacles, self._paths.cells[goal])
+        moves = self._paths.moves
+        route: list[int] = []
         visited = {start}
         here = start
         while here != goal:
-            free = [c for c in neighbours(here, self.size) if c not in obstacles]
-            # Rounded, so scores equal but for float noise tie, and the first in MOVES order wins.
-            best = max(free, key=lambda c: round(float(scores[c]), 9), default=None)
-            if best is None or best in visited:
+            # The free neighbour with the highest score rounded to 9 digits (scores equal but
+            # for float noise tie), the first in MOVES order among equals. Rounding is slow and
+            # monotone, so it can only change the pick when a later neighbour beat the best so
+            # far by less than TIE (rounded, the earlier one may win the tie).
+            best, top, near = -1, -math.inf, False
+            for cell in moves[here]:
+                if blocked[cell] == FREE:
+                    score = scores[cell]
+                    if score > top:
+                        near = score - top <= TIE
+                        best, top = cell, score
+            if near:
+                best = _rounded_best(moves[here], blocked, scores)
+            if best < 0 or best in visited:
                 # Dead end or a cycle of the greedy field: finish with a shortest path.
-                rest = self._paths.route(here, goal, obstacles)
+                rest = self._paths.route_numbers(here, goal, blocked)
                 return None if rest is None else loop_erased(start, route + rest)
             route.append(best)
             visited.add(best)
             here = best
         return route
 
-    def _field(self, obstacles: frozenset[Cell], goal: Cell) -> np.ndarray:
+    def _field(self, obstacles: frozenset[Cell], goal: Cell) -> memoryview:
+        """The field's scores by cell number; a memoryview, whose items read as Python floats
+        (faster, one at a time, than an array's)."""
         key = (obstacles, goal)
-        if key not in self._fields:
+        found = self._fields.get(key)
+        if found is None:
             _bounded(self._fields, self.FIELD_LIMIT)
-            self._fields[key] = apf_scores(self.size, goal, obstacles, self.config)
-        return self._fields[key]
+            numbers = np.array(sorted(self._paths.number(c) for c in obstacles), dtype=np.int64)
+            found = self._fields[key] = memoryview(self._maker.scores(goal, numbers))
+        return found
+
+    def _mask(self, obstacles: frozenset[Cell]) -> Mask:
+        found = self._masks.get(obstacles)
+        if found is None:
+            _bounded(self._masks, self.FIELD_LIMIT)
+            found = self._masks[obstacles] = self._paths.mask(obstacles)
+        return found
+
+
+TIE = 1e-8
+"""Scores this close may round to the same 9 digits: then the walk compares rounded scores."""
+
+
+def _rounded_best(cells: tuple[int, ...], blocked: Mask, scores: memoryview) -> int:
+    """The first free cell of ``cells`` with the highest score rounded to 9 digits."""
+    best, top = -1, -math.inf
+    for cell in cells:
+        if blocked[cell] == FREE:
+            score = round(scores[cell], 9)
+            if score > top:
+                best, top = cell, score
+    return best
 
 
 def _bounded(cache: dict, limit: int) -> None:
