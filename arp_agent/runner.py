@@ -7,13 +7,14 @@ import numpy as np
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import Navigator
+from arp_agent.planner import Planner
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import METHODS, agent_for, make_policy
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
 from arp_agent.reward import step_reward
 from arp_agent.world import World
 
-__all__ = ["METHODS", "robot_generators", "run_episode", "run_method"]
+__all__ = ["METHODS", "planner_for", "robot_generators", "run_episode", "run_method"]
 
 
 def robot_generators(seed: int, n: int) -> list[np.random.Generator]:
@@ -22,6 +23,12 @@ def robot_generators(seed: int, n: int) -> list[np.random.Generator]:
     The single robot takes the first of them, so a fleet of one draws exactly the same numbers.
     """
     return [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(n)]
+
+
+def planner_for(size: int, method: str, agent: AgentConfig) -> Planner:
+    """The planner a run of ``method`` with ``agent`` on a ``size`` grid uses."""
+    config = agent_for(method, agent)
+    return Planner(size, config.apf, config.planner)
 
 
 def run_episode(
@@ -74,17 +81,20 @@ def run_method(
     seed: int,
     agent: AgentConfig | None = None,
     training: TrainingConfig | None = None,
+    planner: Planner | None = None,
 ) -> RunResult:
     """Run ``method`` on ``world`` with one seed.
 
     Learners and the random policy run episodes until ``training.successes`` successes (or
     ``training.max_episodes``: "not converged"); deterministic baselines run one episode, since
-    every further one would be the same.
+    every further one would be the same. ``planner``: one to share with other runs on the same
+    grid (plans are pure, so sharing only saves time); it must be the one the method's agent
+    config would build (see :func:`planner_for`).
     """
     agent = agent or AgentConfig()
     training = training or TrainingConfig()
     policy = make_policy(method, agent, robot_generators(seed, 1)[0])
-    navigator = Navigator(world, agent_for(method, agent))
+    navigator = Navigator(world, agent_for(method, agent), planner)
     rules = FuzzyRuleBase(agent.fuzzy)
     episodes: list[EpisodeRecord] = []
     wins = 0

@@ -73,6 +73,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated methods (default: all)",
     )
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.add_argument(
+        "--via-fleet",
+        action="store_true",
+        help="run each robot through the fleet env and the PettingZoo API (the same results, "
+        "slower; by default a one-robot scenario runs on the single robot's own loop)",
+    )
     add_set_option(rep)
     rep.set_defaults(handler=_cmd_reproduce)
 
@@ -201,6 +207,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             figures=not args.no_figures,
             progress=True,
             overrides=overrides,
+            via_fleet=args.via_fleet,
         )
     except ScenarioError as err:
         return report_problems(err.problems)

@@ -1,7 +1,8 @@
 """Reproduce the paper's section 6: every scenario x method x seed, then results.csv and figures.
 
 :func:`reproduce` loads a scenario file and hands it to :func:`reproduce_scenarios`, which runs
-:func:`run_robot` (the fleet's runner, one robot) for each combination, times the whole batch,
+:func:`run_robot` (the single robot's loop, or the fleet's runner where they would differ) for
+each combination, times the whole batch,
 writes ``results.csv`` (one row per run, the reported episode's numbers) and the figures into the
 output folder, and returns a :class:`ReproductionReport` that :mod:`fleet.tables` prints beside
 the paper's Tables 2-5.
@@ -10,15 +11,18 @@ the paper's Tables 2-5.
 from __future__ import annotations
 
 import csv
+import functools
 import re
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from arp_agent.config import AgentConfig, TrainingConfig
+from arp_agent.config import AgentConfig, ApfConfig, TrainingConfig
+from arp_agent.planner import Planner
+from arp_agent.policies.factory import agent_for
 from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
@@ -67,6 +71,10 @@ class ScenarioLike(Protocol):
 
     def to_world(self) -> World:
         """The single-robot world of the scenario."""
+        ...
+
+    def runs_as_single_robot(self) -> bool:
+        """Whether the fleet env runs it exactly as the single robot does."""
         ...
 
 
@@ -206,19 +214,54 @@ def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
 
 
 def run_robot(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
-    """One robot's training run: through the fleet env and the PettingZoo API (the fleet's
+    """One robot's training run.
+
+    A scenario that the fleet env runs exactly as the single robot does
+    (:meth:`~fleet.scenario.Scenario.runs_as_single_robot`) runs on the single robot's own loop,
+    :func:`arp_agent.runner.run_method`: the same run record for record, the same table and the
+    same draws as through the fleet env (``tests/test_fleet_equivalence.py`` checks every paper
+    scenario, method and three seeds), at less than half the cost. Any other scenario runs
+    through the fleet env (:func:`run_robot_in_fleet`).
+    """
+    if not scenario.runs_as_single_robot():
+        return run_robot_in_fleet(scenario, method, seed)
+    from arp_agent.runner import run_method
+
+    world = scenario.to_world()
+    planner = _shared_planner(world.size, method, scenario.agent)
+    return run_method(world, method, seed, scenario.agent, scenario.training, planner)
+
+
+def run_robot_in_fleet(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
+    """One robot's training run through the fleet env and the PettingZoo API (the fleet's
     runner, which with one robot and an instant charger gives exactly the single-robot run)."""
     from fleet.runner import train  # the env stack, only when runs are made
 
     return train(scenario, method, seed).robots["robot_0"]  # type: ignore[arg-type]
 
 
+def _shared_planner(size: int, method: str, agent: AgentConfig) -> Planner:
+    """One planner per grid size and planning settings for every run of a reproduction: plans
+    are pure, and the methods of a scenario ask for many of the same routes."""
+    config = agent_for(method, agent)
+    return _planner(size, config.apf.model_dump_json(), config.planner)
+
+
+@functools.lru_cache(maxsize=4)
+def _planner(size: int, apf: str, method: str) -> Planner:
+    return Planner(size, ApfConfig.model_validate_json(apf), method)
+
+
 def _run_scenario(
-    scenario: ScenarioLike, number: int | None, methods: Sequence[str], seeds: int
+    scenario: ScenarioLike,
+    number: int | None,
+    methods: Sequence[str],
+    seeds: int,
+    run: Callable[[ScenarioLike, str, int], RunResult],
 ) -> ScenarioRuns:
     world = scenario.to_world()
     runs = {
-        method: [run_robot(scenario, method, seed) for seed in range(seeds)]
+        method: [run(scenario, method, seed) for seed in range(seeds)]
         for method in methods
     }
     return ScenarioRuns(scenario.name, number, world, scenario.agent, scenario.training, runs)
@@ -242,17 +285,21 @@ def reproduce_scenarios(
     source: str = "<memory>",
     figures: bool = True,
     progress: bool = False,
+    via_fleet: bool = False,
 ) -> ReproductionReport:
     """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
 
     ``progress`` prints one line per finished scenario to stderr (stdout stays the tables').
+    ``via_fleet`` runs every robot through the fleet env (:func:`run_robot_in_fleet`), even
+    where the single robot's loop gives the same run faster (:func:`run_robot`).
     """
     chosen = check_request(seeds, methods)
+    run = run_robot_in_fleet if via_fleet else run_robot
     numbers = paper_numbers([s.name for s in scenarios])
     done: list[ScenarioRuns] = []
     start = time.perf_counter()
     for k, scenario in enumerate(scenarios):
-        done.append(_run_scenario(scenario, numbers[k] if numbers else None, chosen, seeds))
+        done.append(_run_scenario(scenario, numbers[k] if numbers else None, chosen, seeds, run))
         if progress:
             print(f"  {scenario.name}: done ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
     seconds = time.perf_counter() - start
@@ -289,6 +336,7 @@ def reproduce(
     figures: bool = True,
     progress: bool = False,
     overrides: Sequence[str] = (),
+    via_fleet: bool = False,
 ) -> ReproductionReport:
     """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`).
 
@@ -305,5 +353,12 @@ def reproduce(
     # The heading names the overrides, so printed tables say which settings made them.
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     return reproduce_scenarios(
-        scenarios, out_dir, seeds, methods, source=source, figures=figures, progress=progress
+        scenarios,
+        out_dir,
+        seeds,
+        methods,
+        source=source,
+        figures=figures,
+        progress=progress,
+        via_fleet=via_fleet,
     )

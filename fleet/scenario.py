@@ -199,6 +199,20 @@ class Scenario(Extensible):
         station, no station; sorted (``fleet.schema_draw.next_task`` draws one)."""
         return task_cells(self.grid, self.stations)
 
+    def runs_as_single_robot(self) -> bool:
+        """Whether the fleet env runs this scenario exactly as the single robot's own loop
+        (:func:`arp_agent.runner.run_method` on :meth:`to_world`) does: one robot with the
+        scenario's agent, one station with the paper's instant charger, episodes of
+        ``training.max_steps``."""
+        return (
+            len(self.robots) == 1
+            and len(self.stations) == 1
+            and isinstance(self.stations[0].charge_model, InstantChargeSpec)
+            and self.episode.mode != "lifelong"
+            and self.episode_length() == self.training.max_steps
+            and self.agent_for(0) == self.agent
+        )
+
     def to_world(self) -> World:
         """The single-robot :class:`~arp_agent.world.World` of this scenario.
 

@@ -1,0 +1,82 @@
+"""``fleet reproduce`` runs one-robot scenarios on the single robot's own loop, and every other
+scenario through the fleet env; ``--via-fleet`` runs them all through the env, with the same
+results."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+import pytest
+
+import fleet.runner
+from arp_agent.runner import METHODS
+from fleet import reproduce as rep
+from fleet.loader import load_scenarios
+from fleet.scenario import Scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def paper() -> list[Scenario]:
+    return load_scenarios(SCENARIOS / "paper.yaml")
+
+
+def changed(scenario: Scenario, **update: object) -> Scenario:
+    """``scenario`` with fields replaced, validated again."""
+    return Scenario.model_validate({**scenario.model_dump(), **update})
+
+
+def test_the_paper_scenarios_run_as_the_single_robot(paper: list[Scenario]) -> None:
+    assert all(s.runs_as_single_robot() for s in paper)
+
+
+def test_what_the_single_robot_cannot_run_goes_through_the_fleet(paper: list[Scenario]) -> None:
+    base = paper[0]
+    station = base.model_dump()["stations"][0]
+    slow = {**station, "charge_model": {"model": "linear", "rate": 10.0}}
+    robot = base.model_dump()["robots"][0]
+    assert not changed(base, stations=[slow]).runs_as_single_robot()
+    assert not changed(base, episode={"max_cycles": 7}).runs_as_single_robot()
+    assert not changed(
+        base, robots=[{**robot, "agent": {"apf": {"rho0": 1.0}}}]
+    ).runs_as_single_robot()
+    two = [robot, {**robot, "start": robot["destination"], "destination": robot["start"]}]
+    assert not changed(base, robots=two).runs_as_single_robot()
+    for name in ("fleet_one_charger.yaml",):
+        assert not any(s.runs_as_single_robot() for s in load_scenarios(SCENARIOS / name))
+
+
+def test_a_slow_charger_is_run_by_the_fleet_env(
+    paper: list[Scenario], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    station = paper[0].model_dump()["stations"][0]
+    slow = changed(paper[0], stations=[{**station, "charge_model": {"model": "linear", "rate": 5}}])
+    calls: list[str] = []
+    real = fleet.runner.train
+
+    def spy(scenario: Scenario, method: str, seed: int, **kwargs: object):
+        calls.append(scenario.name)
+        return real(scenario, method, seed, **kwargs)
+
+    monkeypatch.setattr(fleet.runner, "train", spy)
+    assert asdict(rep.run_robot(slow, "fis", 0)) == asdict(rep.run_robot_in_fleet(slow, "fis", 0))
+    assert calls == [slow.name, slow.name]
+    rep.run_robot(paper[0], "fis", 0)
+    assert calls == [slow.name, slow.name]  # the instant charger: the single robot's loop
+
+
+def test_both_ways_give_the_same_results(paper: list[Scenario], tmp_path: Path) -> None:
+    chosen = [paper[0], paper[6], paper[13]]
+    report = rep.reproduce_scenarios(chosen, tmp_path / "a", seeds=2, figures=False)
+    other = rep.reproduce_scenarios(chosen, tmp_path / "b", seeds=2, figures=False, via_fleet=True)
+    assert (tmp_path / "a" / "results.csv").read_text() == (
+        tmp_path / "b" / "results.csv"
+    ).read_text()
+    assert [r.as_csv() for r in report.rows] == [r.as_csv() for r in other.rows]
+    for ours, theirs in zip(report.scenarios, other.scenarios, strict=True):
+        for method in METHODS:
+            assert [asdict(r) for r in ours.runs[method]] == [
+                asdict(r) for r in theirs.runs[method]
+            ]
