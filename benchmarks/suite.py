@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import decisions, memory, numpy_floor, reproduce_time
-from benchmarks.fleet_step import Case, machine
+from benchmarks import decisions, first_episode, memory, numpy_floor, reproduce_time
+from benchmarks.fleet_step import Case, Figure, machine
 from benchmarks.report import PEERS, Row, details, peers, table
 from benchmarks.suite_rows import ours_by_n, rows_of
 from benchmarks.sweep_hook import sweep_rows
@@ -43,10 +43,15 @@ CASES: tuple[Case, ...] = (
 )
 """The dict-API cases, each run on the fleet env and on the floor."""
 
+FIRST_EPISODE_CASES: tuple[Case, ...] = tuple(
+    Case(64, n, obstacles=BIG, stations=4, chargers=4) for n in (16, 1024)
+)
+"""The fleets whose first episodes are compared (:mod:`benchmarks.first_episode`)."""
+
 NUMPY_CASES: tuple[tuple[int, int], ...] = ((1, 10), (16, 10), (1024, 64))
 """(robots, grid side) of the numpy floor."""
 
-SECTIONS = ("fleet", "floor", "numpy", "decisions", "reproduce", "sweep", "memory")
+SECTIONS = ("fleet", "first", "floor", "numpy", "decisions", "reproduce", "sweep", "memory")
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,7 @@ class Budget:
     """How long each figure may run."""
 
     fleet: Limits
+    first: first_episode.FirstEpisodes
     floor: Limits
     numpy: tuple[int, float]
     """Robot-steps and seconds, at most."""
@@ -69,6 +75,7 @@ class Budget:
 
 FULL = Budget(
     fleet=Limits(warmup=5_000, measured=60_000, seconds=10.0),
+    first=first_episode.FULL,
     floor=Limits(warmup=1_000, measured=200_000, seconds=2.5),
     numpy=(10_000_000, 2.0),
     record_steps=1_000,
@@ -78,6 +85,7 @@ FULL = Budget(
 )
 QUICK = Budget(
     fleet=Limits(warmup=200, measured=3_000, seconds=0.8),
+    first=first_episode.QUICK,
     floor=Limits(warmup=100, measured=20_000, seconds=0.3),
     numpy=(1_000_000, 0.3),
     record_steps=100,
@@ -94,6 +102,7 @@ class Results:
     seed: int
     budget: Budget
     fleet: list[Rate] = field(default_factory=list)
+    first: list[Figure] = field(default_factory=list)
     floor: list[Rate] = field(default_factory=list)
     numpy: list[dict[str, Any]] = field(default_factory=list)
     decisions: list[decisions.Decisions] = field(default_factory=list)
@@ -105,6 +114,11 @@ class Results:
 
 def run_fleet(results: Results) -> None:
     results.fleet = [measure_fleet(c, results.budget.fleet, results.seed) for c in CASES]
+
+
+def run_first(results: Results) -> None:
+    budget, seed = results.budget.first, results.seed
+    results.first = [first_episode.measure(c, budget, seed) for c in FIRST_EPISODE_CASES]
 
 
 def run_floor(results: Results) -> None:
@@ -149,6 +163,7 @@ def run_memory(results: Results) -> None:
 
 RUNNERS: dict[str, Callable[[Results], None]] = {
     "fleet": run_fleet,
+    "first": run_first,
     "floor": run_floor,
     "numpy": run_numpy,
     "decisions": run_decisions,
@@ -209,6 +224,9 @@ def main(argv: list[str] | None = None) -> int:
             "sections_seconds": timings,
             "rows": [asdict(r) for r in rows],
             "rates": [rate_json(r) for r in results.fleet + results.floor],
+            "first_episodes": [
+                {**asdict(f), "us_per_robot_step": f.us_per_robot_step} for f in results.first
+            ],
             "numpy": results.numpy,
             "decisions": [{**asdict(d), "per_second": d.per_second} for d in results.decisions],
             "reproduce": asdict(results.reproduce) if results.reproduce else None,

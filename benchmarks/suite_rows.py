@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from benchmarks.fleet_step import Figure
 from benchmarks.report import Row
 from benchmarks.throughput import Rate
 
@@ -33,6 +34,7 @@ def rows_of(results: Results) -> list[Row]:
     """Every row the results allow, in the printed order: ours first, then the references."""
     return [
         *fleet_rows(results.fleet, results.floor),
+        *first_episode_rows(results.first),
         *decision_rows(results),
         *reproduce_rows(results),
         *results.sweep,
@@ -81,19 +83,50 @@ def fleet_rows(fleet: list[Rate], floor: list[Rate]) -> list[Row]:
         other = cases.get(("64x64", n))
         if reference and other:
             ratio = other.us_per_robot_step / reference.us_per_robot_step
-            target = n == 1024
             rows.append(
                 Row(
                     f"flat_64x64_n{n}_vs_n16",
-                    f"per-robot cost 64x64 n={n} / n=16",
+                    f"per-robot cost 64x64 n={n} / n=16, timed windows",
                     ratio,
                     "x n=16",
-                    f"<= {FLAT_TARGET:g}" if target else "",
-                    ratio <= FLAT_TARGET if target else None,
+                    "",
+                    None,
                     note=f"resets in the timed window: n=16 {reference.resets}, n={n} "
-                    f"{other.resets}",
+                    f"{other.resets}: warm caches against a first episode (see the next rows)",
                 )
             )
+    return rows
+
+
+def first_episode_rows(first: list[Figure]) -> list[Row]:
+    """Per-robot cost over fresh fleets' first episodes, n = 1,024 against n = 16: the
+    flatness target, with the phase of the run the same at both sizes."""
+    cases = {f.n: f for f in first}
+    rows = [
+        Row(
+            f"first_episode_64x64_n{f.n}",
+            f"first episodes 64x64 n={f.n}",
+            f.us_per_robot_step,
+            "us/robot-step",
+            "",
+            None,
+            note=f"{f.resets} fresh fleet(s), {f.robot_steps:,} robot-steps, "
+            f"{f.moves / f.robot_steps:.0%} moved",
+        )
+        for f in first
+    ]
+    if 16 in cases and 1024 in cases:
+        ratio = cases[1024].us_per_robot_step / cases[16].us_per_robot_step
+        rows.append(
+            Row(
+                "flat_64x64_n1024_vs_n16",
+                "per-robot cost 64x64 n=1024 / n=16, first episodes",
+                ratio,
+                "x n=16",
+                f"<= {FLAT_TARGET:g}",
+                ratio <= FLAT_TARGET,
+            )
+        )
     return rows
 
 
