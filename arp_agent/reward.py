@@ -28,7 +28,19 @@ def step_reward(
 ) -> float:
     """The reward of one step: eq 12 on the state after it, plus the depletion penalty or
     the bonus for reaching D."""
-    reward = paper_reward(rules, after.bl, after.drd, after.drc)
+    return reward_after(rules, config, after.bl, after.drd, after.drc, result)
+
+
+def reward_after(
+    rules: FuzzyRuleBase,
+    config: RewardConfig,
+    bl: float,
+    drd: float,
+    drc: float,
+    result: StepResult,
+) -> float:
+    """:func:`step_reward` from the inputs after the step (BL, DRD, DRC), without a percept."""
+    reward = paper_reward(rules, bl, drd, drc)
     if result.depleted:
         return reward + config.depleted
     return reward + config.reached if result.reached else reward

@@ -25,7 +25,7 @@ from arp_agent.config import AgentConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import A1, Intent, Navigator, Percept, StepResult
 from arp_agent.planner import Planner
-from arp_agent.reward import step_reward
+from arp_agent.reward import reward_after
 from arp_agent.world import Cell, World
 from fleet.conflicts import grant_moves
 from fleet.render import render_ansi, render_rgb
@@ -273,32 +273,34 @@ class FleetEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self.cycles = 0
         self._snapshot_stations()
-        observations = {a: self._observe(self.robots[a]) for a in self.agents}
-        infos = {a: self._info(self.robots[a], None) for a in self.agents}
-        return observations, infos
+        robots = [self.robots[a] for a in self.agents]
+        seen = [r.navigator.inputs() for r in robots]
+        infos = {r.name: self._info(r, None, i) for r, i in zip(robots, seen, strict=True)}
+        return self._observations(robots, seen), infos
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
         live = [self.robots[a] for a in self.agents]
         results = self._act(live, actions)
         self.sim.run(until=self.sim.now + 1)  # exactly one tick of SimPy per step
         self.cycles += 1
-        observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
         truncate = self.cycles >= self.max_cycles
         for robot in live:
             self._settle(robot, results[robot.name])
         self._snapshot_stations()  # after every robot settled: some may have left a station
+        rewards, terminations, truncations, infos = {}, {}, {}, {}
+        seen = []
         for robot in live:
-            result = results[robot.name]
-            percept = robot.navigator.percept()
-            rewards[robot.name] = step_reward(
-                robot.rules, robot.navigator.config.reward, percept, result
-            )
+            name, nav, result = robot.name, robot.navigator, results[robot.name]
+            inputs = nav.inputs()
+            rewards[name] = reward_after(robot.rules, nav.config.reward, *inputs, result)
             if result.reached and self.lifelong:
                 self._next_task(robot)  # after the reward: +1 is for the destination reached
-            observations[robot.name] = self._observe(robot)
-            terminations[robot.name] = self._ends(result)
-            truncations[robot.name] = truncate and not terminations[robot.name]
-            infos[robot.name] = self._info(robot, result)
+                inputs = nav.inputs()  # eq 10-11 now measure towards the new D
+            seen.append(inputs)
+            terminations[name] = ended = self._ends(result)
+            truncations[name] = truncate and not ended
+            infos[name] = self._info(robot, result, inputs)
+        observations = self._observations(live, seen)
         self.agents = [r.name for r in live if not (terminations[r.name] or truncations[r.name])]
         if self.render_mode == "human":
             self.render()
@@ -443,19 +445,27 @@ class FleetEnv(ParallelEnv):
             (min(s.queue_length / n, 1.0), s.free_chargers / s.capacity) for s in self.stations
         ]
 
-    def _observe(self, robot: Robot) -> np.ndarray:
-        bl, drd, drc = robot.navigator.inputs()
-        queue, free = self._station_view[robot.station]
-        return np.array([bl, drd, drc, queue, free], dtype=np.float32)
+    def _observations(
+        self, robots: list[Robot], inputs: list[tuple[float, float, float]]
+    ) -> dict[str, np.ndarray]:
+        """Each robot's observation, from its (BL, DRD, DRC) and its station's view: one array
+        made per step, a row for each robot (a fresh array every step, so an observation a
+        learner keeps is never written over)."""
+        view = self._station_view
+        rows = [(*i, *view[r.station]) for r, i in zip(robots, inputs, strict=True)]
+        block = np.array(rows, dtype=np.float32).reshape(len(robots), OBSERVATION_SIZE)
+        return {r.name: row for r, row in zip(robots, block, strict=True)}
 
-    def _info(self, robot: Robot, result: StepResult | None) -> dict[str, Any]:
+    def _info(
+        self, robot: Robot, result: StepResult | None, inputs: tuple[float, float, float]
+    ) -> dict[str, Any]:
         nav = robot.navigator
         info: dict[str, Any] = {
             "position": nav.position,
             "status": robot.status,
-            "battery": nav.battery.level,
+            "battery": inputs[0],
             "drain_per_step": nav.config.battery.drain_per_step,
-            "inputs": nav.inputs(),
+            "inputs": inputs,
             "wait": robot.wait,
             "arrivals": robot.arrivals,
             "tasks_done": robot.done_tasks,
