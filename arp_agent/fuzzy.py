@@ -50,6 +50,9 @@ class FiringRules:
     """``index`` as Python ints and ``weight`` as Python floats, for loops over the few
     firing rules."""
     weights: tuple[float, ...]
+    slots: tuple[tuple[int, float], ...]
+    """``(2 i, weight)`` for each firing rule i: where q(i, a1) sits in a flat table of two
+    actions per rule (q(i, a2) follows), so a learner's loop does no index arithmetic."""
 
 
 @dataclass(frozen=True)
@@ -116,7 +119,9 @@ class FuzzyRuleBase:
                 )
             weight = strengths[index] / strengths.sum()
             index.flags.writeable = weight.flags.writeable = False
-            found = FiringRules(index, weight, tuple(index.tolist()), tuple(weight.tolist()))
+            rules, weights = tuple(index.tolist()), tuple(weight.tolist())
+            slots = tuple((2 * rule, w) for rule, w in zip(rules, weights, strict=True))
+            found = FiringRules(index, weight, rules, weights, slots)
             _remember(self._firing, key, found, self.CACHE_SIZE)
         return found
 

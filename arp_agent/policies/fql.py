@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from arp_agent.config import FuzzyConfig, LearningConfig
-from arp_agent.fuzzy import N_RULES, FuzzyRuleBase
+from arp_agent.fuzzy import N_RULES, FiringRules, FuzzyRuleBase
 from arp_agent.navigation import Percept
 from arp_agent.policies.base import TableLearner
 
@@ -82,6 +82,34 @@ class FuzzyQLearning(TableLearner):
         self._traces: dict[int, float] = {}
         """Non-zero e(2 i + j) of eq 7; the others are zero."""
         self._last_q = 0.0
+        self._next: tuple[Percept | None, FiringRules | None] = (None, None)
+        """The percept ``learn`` last fuzzified and its firing rules: usually the next ``act``'s."""
+
+    @property
+    def learning(self) -> LearningConfig:
+        """alpha, gamma, lambda and the exploration scale c."""
+        return self._learning
+
+    @learning.setter
+    def learning(self, learning: LearningConfig) -> None:
+        self._learning = learning
+        # Plain floats for the hot path: a pydantic model's attributes are slower to read.
+        self._alpha, self._gamma = learning.alpha, learning.gamma
+        self._decay = learning.gamma * learning.lam
+        self._scale = learning.epsilon_scale
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """This robot's generator: two uniforms per firing rule and decision."""
+        return self._rng
+
+    @rng.setter
+    def rng(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._random = rng.random
+        self._draws: dict[int, np.ndarray] = {}
+        """A reusable output array per number of draws: ``random(out=...)`` skips allocating
+        one and gives the same doubles, and leaves the same state, as ``random(size)``."""
 
     @property
     def q(self) -> np.ndarray:
@@ -127,36 +155,41 @@ class FuzzyQLearning(TableLearner):
         self._traces.clear()
 
     def act(self, percept: Percept) -> int:
-        firing = self.rules.firing(percept.bl, percept.drd, percept.drc)
-        n = len(firing.weights)
+        # Usually learn has just fuzzified this very percept (immutable): skip a second lookup.
+        seen, firing = self._next
+        if firing is None or percept is not seen:
+            firing = self.rules.firing(percept.bl, percept.drd, percept.drc)
+        slots = firing.slots
+        n = len(slots)
         # Two uniforms per firing rule: explore?, and which action if so.
-        draws = self.rng.random(2 * n).tolist()
-        epsilon = self.epsilon
-        q = self.table.q
-        chosen: list[int] = []
+        out = self._draws.get(n)
+        if out is None:
+            out = self._draws[n] = np.empty(2 * n)
+        draws = self._random(out=out).tolist()
+        table = self.table
+        scale = self._scale
+        epsilon = scale / (scale + table.steps)
+        q = table.q
+        # Eq 7: every trace decays, then each firing rule's chosen action gains its strength.
+        traces = self._traces
+        decay = self._decay
+        for key in traces:
+            traces[key] *= decay
         fuzzy_q = vote_a1 = vote_a2 = 0.0
-        for k, (rule, weight) in enumerate(zip(firing.rules, firing.weights, strict=True)):
-            q1, q2 = q[2 * rule], q[2 * rule + 1]
-            if draws[k] < epsilon:
-                pick_a2 = draws[n + k] < 0.5
-            else:
-                pick_a2 = q2 > q1  # argmax, ties to a1
-            if pick_a2:
+        # The first n draws pair with the rules (zip stops there), the last n are the coins.
+        for (key, weight), explore, coin in zip(slots, draws, draws[n:], strict=False):
+            q1, q2 = q[key], q[key + 1]
+            # Explore with probability eps (the coin picks the action), else argmax (ties to a1).
+            if (coin < 0.5) if explore < epsilon else (q2 > q1):
                 fuzzy_q += weight * q2
                 vote_a2 += weight
+                key += 1
             else:
                 fuzzy_q += weight * q1
                 vote_a1 += weight
-            chosen.append(2 * rule + pick_a2)
-        self._last_q = fuzzy_q  # eq 6 (the weights are already alpha_i / sum alpha)
-        # Eq 7: every trace decays, then each firing rule's chosen action gains its strength.
-        traces = self._traces
-        decay = self.learning.gamma * self.learning.lam
-        for key in traces:
-            traces[key] *= decay
-        for key, weight in zip(chosen, firing.weights, strict=True):
             traces[key] = traces.get(key, 0.0) + weight
-        self.table.steps += 1
+        self._last_q = fuzzy_q  # eq 6 (the weights are already alpha_i / sum alpha)
+        table.steps += 1
         return 1 if vote_a2 > vote_a1 else 0  # eq 5 as a strength vote, ties to a1
 
     def greedy_action(self, percept: Percept) -> int:
@@ -165,22 +198,23 @@ class FuzzyQLearning(TableLearner):
         firing = self.rules.firing(percept.bl, percept.drd, percept.drc)
         q = self.table.q
         vote_a1 = vote_a2 = 0.0
-        for rule, weight in zip(firing.rules, firing.weights, strict=True):
-            if q[2 * rule + 1] > q[2 * rule]:  # argmax, ties to a1
+        for key, weight in firing.slots:
+            if q[key + 1] > q[key]:  # argmax, ties to a1
                 vote_a2 += weight
             else:
                 vote_a1 += weight
         return 1 if vote_a2 > vote_a1 else 0
 
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
+        q = self.table.q
         value = 0.0
         if not terminal:  # eq 4 over the rules firing at x'; 0 at a terminal state
             firing = self.rules.firing(next_percept.bl, next_percept.drd, next_percept.drc)
-            q = self.table.q
-            for rule, weight in zip(firing.rules, firing.weights, strict=True):
-                value += weight * max(q[2 * rule], q[2 * rule + 1])
-        td_error = reward + self.learning.gamma * value - self._last_q  # eq 9
-        step = self.learning.alpha * td_error
-        q = self.table.q
+            self._next = (next_percept, firing)
+            for key, weight in firing.slots:
+                q1, q2 = q[key], q[key + 1]
+                value += weight * (q2 if q2 > q1 else q1)  # max(q1, q2), ties to q1 as max()
+        td_error = reward + self._gamma * value - self._last_q  # eq 9
+        step = self._alpha * td_error
         for key, trace in self._traces.items():  # eq 8
             q[key] += step * trace
