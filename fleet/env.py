@@ -448,13 +448,12 @@ class FleetEnv(ParallelEnv):
     def _observations(
         self, robots: list[Robot], inputs: list[tuple[float, float, float]]
     ) -> dict[str, np.ndarray]:
-        """Each robot's observation, from its (BL, DRD, DRC) and its station's view: one array
-        made per step, a row for each robot (a fresh array every step, so an observation a
-        learner keeps is never written over)."""
+        """Each robot's observation, from its (BL, DRD, DRC) and its station's view."""
         view = self._station_view
-        rows = [(*i, *view[r.station]) for r, i in zip(robots, inputs, strict=True)]
-        block = np.array(rows, dtype=np.float32).reshape(len(robots), OBSERVATION_SIZE)
-        return {r.name: row for r, row in zip(robots, block, strict=True)}
+        return {
+            r.name: np.array((*i, *view[r.station]), dtype=np.float32)
+            for r, i in zip(robots, inputs, strict=True)
+        }
 
     def _info(
         self, robot: Robot, result: StepResult | None, inputs: tuple[float, float, float]
