@@ -86,6 +86,7 @@ class Planner:
         self._maker = field_maker(size, config.xi, config.eta, config.rho0)
         self._fields: dict[tuple[frozenset[Cell], Cell], memoryview] = {}
         self._masks: dict[frozenset[Cell], Mask] = {}
+        self._rests: dict[tuple[frozenset[Cell], int, int], list[int] | None] = {}
         self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
 
     def plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
@@ -135,12 +136,23 @@ class Planner:
                 best = _rounded_best(moves[here], blocked, scores)
             if best < 0 or best in visited:
                 # Dead end or a cycle of the greedy field: finish with a shortest path.
-                rest = self._paths.route_numbers(here, goal, blocked)
+                rest = self._rest(obstacles, here, goal, blocked)
                 return None if rest is None else loop_erased(start, route + rest)
             route.append(best)
             visited.add(best)
             here = best
         return route
+
+    def _rest(
+        self, obstacles: frozenset[Cell], here: int, goal: int, blocked: Mask
+    ) -> list[int] | None:
+        """The shortest path that finishes a walk stuck at ``here``: walks from other starts
+        get stuck in the same local minima of a field, so it is remembered."""
+        key = (obstacles, here, goal)
+        if key not in self._rests:
+            _bounded(self._rests, self.ROUTE_LIMIT)
+            self._rests[key] = self._paths.route_numbers(here, goal, blocked)
+        return self._rests[key]
 
     def _field(self, obstacles: frozenset[Cell], goal: Cell) -> memoryview:
         """The field's scores by cell number; a memoryview, whose items read as Python floats

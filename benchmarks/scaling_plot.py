@@ -1,7 +1,8 @@
 """Microseconds per robot-step against fleet size, from the suite's JSON, as a PNG.
 
 One line per env and grid of the suite's dict-API cases (the fleet env on 10x10 and 64x64, the
-floor) and one for the numpy step, on log-log axes: a flat line is a per-robot cost that does
+floor), one for fresh fleets' first episodes on 64x64 and one for the numpy step, on log-log
+axes: a flat line is a per-robot cost that does
 not grow with n. ``python -m benchmarks.scaling_plot suite.json scaling.png``.
 """
 
@@ -20,9 +21,15 @@ STYLES: dict[str, dict[str, Any]] = {
     "fleet": {"marker": "o", "color": "tab:blue"},
     "floor": {"marker": "s", "color": "tab:green"},
     "numpy": {"marker": "^", "color": "tab:purple"},
+    "first": {"marker": "D", "color": "tab:orange"},
 }
 """One colour and marker per env; the grid sets the line (10x10 solid, larger dashed)."""
-LABELS = {"fleet": "FleetEnv.step", "floor": "dict floor", "numpy": "numpy step"}
+LABELS = {
+    "fleet": "FleetEnv.step",
+    "floor": "dict floor",
+    "numpy": "numpy step",
+    "first": "FleetEnv.step, first episodes",
+}
 
 
 def series(payload: dict[str, Any]) -> dict[tuple[str, str], list[tuple[int, float]]]:
@@ -30,6 +37,8 @@ def series(payload: dict[str, Any]) -> dict[tuple[str, str], list[tuple[int, flo
     lines: dict[tuple[str, str], list[tuple[int, float]]] = defaultdict(list)
     for rate in payload.get("rates", []):
         lines[(rate["env"], rate["grid"])].append((rate["n"], rate["us_per_robot_step"]))
+    for f in payload.get("first_episodes", []):
+        lines[("first", f["grid"])].append((f["n"], f["us_per_robot_step"]))
     for m in payload.get("numpy", []):
         lines[("numpy", m["grid"])].append((m["n"], 1e6 * m["seconds"] / m["robot_steps"]))
     return {key: sorted(points) for key, points in sorted(lines.items())}
