@@ -75,6 +75,8 @@ class Planner:
     map would otherwise fill memory with fields for obstacle sets they never meet again."""
     ROUTE_LIMIT = 1 << 16
     """Routes kept: small, and each saves a plan."""
+    REST_LIMIT = 1 << 14
+    """Shortest paths out of local minima kept (see ``_rest``)."""
 
     def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
         if method not in ("apf", "shortest"):
@@ -150,7 +152,7 @@ class Planner:
         get stuck in the same local minima of a field, so it is remembered."""
         key = (obstacles, here, goal)
         if key not in self._rests:
-            _bounded(self._rests, self.ROUTE_LIMIT)
+            _bounded(self._rests, self.REST_LIMIT)
             self._rests[key] = self._paths.route_numbers(here, goal, blocked)
         return self._rests[key]
 
