@@ -94,29 +94,25 @@ class GridPaths:
         pred, succ = blocked.copy(), blocked.copy()  # seen: a cell number; else FREE / BLOCKED
         pred[source] = succ[target] = root
         forward, reverse = [source], [target]
+        # A cell is checked against the other side only when first seen: one seen before on
+        # this side cannot be on the other, or the search would have ended when it got there.
         while forward and reverse:
             if len(forward) <= len(reverse):
                 level, forward = forward, []
                 for v in level:
                     for w in adjacency[v]:
-                        seen = pred[w]
-                        if seen == BLOCKED:
-                            continue
-                        if seen == FREE:
-                            forward.append(w)
+                        if pred[w] == FREE:
                             pred[w] = v
-                        if succ[w] >= 0:
-                            return pred, succ, w
+                            if succ[w] >= 0:
+                                return pred, succ, w
+                            forward.append(w)
             else:
                 level, reverse = reverse, []
                 for v in level:
                     for w in adjacency[v]:
-                        seen = succ[w]
-                        if seen == BLOCKED:
-                            continue
-                        if seen == FREE:
+                        if succ[w] == FREE:
                             succ[w] = v
+                            if pred[w] >= 0:
+                                return pred, succ, w
                             reverse.append(w)
-                        if pred[w] >= 0:
-                            return pred, succ, w
         return None
