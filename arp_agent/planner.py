@@ -77,6 +77,9 @@ class Planner:
     """Routes kept: small, and each saves a plan."""
     REST_LIMIT = 1 << 14
     """Shortest paths out of local minima kept (see ``_rest``)."""
+    MASK_LIMIT = 64
+    """Known maps kept as masks: one is 8 bytes a cell (32 KiB on 64x64) and quick to build
+    again, so only the few in use now are kept."""
 
     def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
         if method not in ("apf", "shortest"):
@@ -170,7 +173,7 @@ class Planner:
     def _mask(self, obstacles: frozenset[Cell]) -> Mask:
         found = self._masks.get(obstacles)
         if found is None:
-            _bounded(self._masks, self.FIELD_LIMIT)
+            _bounded(self._masks, self.MASK_LIMIT)
             found = self._masks[obstacles] = self._paths.mask(obstacles)
         return found
 
