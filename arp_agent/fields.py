@@ -15,6 +15,10 @@ import numpy as np
 
 from arp_agent.world import Cell
 
+TABLE_LIMIT = 1 << 22
+"""Entries the table of repelled cells must stay under (32 MiB): past it (a large grid with a long
+rho0) each field works out its obstacles' rows itself."""
+
 
 class FieldMaker:
     """Fields of one ``size`` x ``size`` grid and one (xi, eta, rho0), by cell number
@@ -32,12 +36,12 @@ class FieldMaker:
         # window of this table at (size - 1 - gx, size - 1 - gy), the same float as computed
         # directly from x - gx and y - gy.
         self._distance = np.hypot(span[:, None], span[None, :])
-        dx, dy, self._push = _repulsion(eta, rho0)
-        xs, ys = np.divmod(np.arange(size * size), size)
-        x, y = xs[:, None] + dx[None, :], ys[:, None] + dy[None, :]
-        inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
-        self._repelled = np.where(inside, x * size + y, size * size)
-        """Row c: the cells obstacle c repels, in offset order (off the grid: the scratch)."""
+        self._dx, self._dy, self._push = _repulsion(eta, rho0)
+        self._repelled: np.ndarray | None = None
+        """Row c: the cells obstacle c repels, in offset order (off the grid: the scratch);
+        made for every cell only where that table is small (see :data:`TABLE_LIMIT`)."""
+        if size * size * len(self._push) < TABLE_LIMIT:
+            self._repelled = self._repelled_by(np.arange(size * size))
 
     def scores(self, goal: Cell, obstacles: np.ndarray) -> np.ndarray:
         """The field towards ``goal`` with the known obstacles ``obstacles`` (cell numbers,
@@ -49,11 +53,21 @@ class FieldMaker:
         window = self._distance[first_x : first_x + size, first_y : first_y + size]
         field = np.empty(size * size + 1)
         np.multiply(-self.xi, window, out=field[:-1].reshape(size, size))
+        field[-1] = 0.0
         # Every (obstacle, offset) pair, obstacle by obstacle: subtract.at applies them one at
         # a time, in that order.
-        cells = self._repelled[obstacles].ravel()
+        rows = self._repelled[obstacles] if self._repelled is not None else None
+        cells = (rows if rows is not None else self._repelled_by(obstacles)).ravel()
         np.subtract.at(field, cells, np.tile(self._push, len(obstacles)))
         return field
+
+    def _repelled_by(self, obstacles: np.ndarray) -> np.ndarray:
+        """The rows of ``_repelled`` for ``obstacles`` (cell numbers)."""
+        size = self.size
+        xs, ys = np.divmod(obstacles, size)
+        x, y = xs[:, None] + self._dx[None, :], ys[:, None] + self._dy[None, :]
+        inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
+        return np.where(inside, x * size + y, size * size)
 
 
 @functools.lru_cache(maxsize=16)
