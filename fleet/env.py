@@ -17,7 +17,6 @@ from typing import Any, ClassVar, Literal
 import gymnasium
 import networkx as nx
 import numpy as np
-import simpy
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
@@ -32,6 +31,7 @@ from fleet.render import render_ansi, render_rgb
 from fleet.scenario import Scenario
 from fleet.schema_draw import next_task
 from stations import ChargingSession, ChargingStation
+from stations.clock import TickClock
 
 Status = Literal["moving", "queued", "charging", "charged", "done", "depleted"]
 STATUSES: tuple[Status, ...] = ("moving", "queued", "charging", "charged", "done", "depleted")
@@ -196,7 +196,7 @@ class FleetEnv(ParallelEnv):
         self.robots = self._build_robots()
         self._rng = np.random.default_rng()
         self.cycles = 0
-        self.sim = simpy.Environment()
+        self.sim = TickClock()
         self.stations: list[ChargingStation] = []
 
     def _build_robots(self) -> dict[str, Robot]:
@@ -251,7 +251,7 @@ class FleetEnv(ParallelEnv):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
-        self.sim = simpy.Environment()
+        self.sim = TickClock()
         self.stations = [
             ChargingStation(
                 self.sim,
@@ -281,7 +281,7 @@ class FleetEnv(ParallelEnv):
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
         live = [self.robots[a] for a in self.agents]
         results = self._act(live, actions)
-        self.sim.run(until=self.sim.now + 1)  # exactly one tick of SimPy per step
+        self.sim.tick()  # exactly one tick of SimPy per step: run(until=now + 1)
         self.cycles += 1
         truncate = self.cycles >= self.max_cycles
         for robot in live:
