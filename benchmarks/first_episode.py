@@ -8,10 +8,15 @@ the phase of the run. Here every fleet is built fresh and run for one whole epis
 robot is left (at most ``max_cycles`` steps): one fleet of 1,024, and fleets of 16 on as many
 generated maps as the robot-step budget takes. The ratio of their costs holds the fleet size
 only.
+
+``python -m benchmarks.first_episode --robots 1024 --episodes 4`` runs one fleet for several
+episodes in a row and prints each one's cost: how much remembered plans save later episodes.
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
 import time
 from dataclasses import dataclass
 
@@ -56,3 +61,48 @@ def measure(case: Case, budget: FirstEpisodes, seed: int) -> Figure:
             moves += sum(info["step"] == "move" for info in infos.values())
         seconds += time.perf_counter() - start
     return Figure(case.grid, case.robots, robot_steps, env_steps, fleets, moves, seconds)
+
+
+def episodes(case: Case, count: int, seed: int) -> list[Figure]:
+    """One fleet of ``case`` run for ``count`` episodes in a row (reset between them, the
+    planner's caches kept), one figure per episode."""
+    rng = np.random.default_rng(seed)
+    env = FleetEnv(make_scenario(case, rng))
+    env.reset(seed=seed)
+    figures = []
+    for _ in range(count):
+        robot_steps = env_steps = moves = 0
+        start = time.perf_counter()
+        while env.agents:
+            agents = env.agents
+            actions = rng.integers(0, 2, size=len(agents)).tolist()
+            infos = env.step(dict(zip(agents, actions, strict=True)))[4]
+            robot_steps += len(agents)
+            env_steps += 1
+            moves += sum(info["step"] == "move" for info in infos.values())
+        seconds = time.perf_counter() - start
+        figures.append(Figure(case.grid, case.robots, robot_steps, env_steps, 1, moves, seconds))
+        env.reset()
+    return figures
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the cost of each of a fleet's episodes on 64x64; 0."""
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.first_episode", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("--robots", type=int, default=16)
+    parser.add_argument("--episodes", type=int, default=4)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    case = Case(64, args.robots, obstacles=round(0.2 * 64 * 64), stations=4, chargers=4)
+    for k, f in enumerate(episodes(case, args.episodes, args.seed), start=1):
+        print(
+            f"64x64 n={f.n} episode {k}: {f.us_per_robot_step:.1f} us a robot-step "
+            f"({f.robot_steps:,} robot-steps, {f.moves / f.robot_steps:.0%} moved)"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from benchmarks.first_episode import FirstEpisodes, measure
+from benchmarks.first_episode import FirstEpisodes, episodes, measure
 from benchmarks.fleet_step import Case, Figure
 from benchmarks.suite_rows import FLAT_TARGET, first_episode_rows
 
@@ -53,3 +53,11 @@ def test_the_target_is_judged_on_the_ratio_of_first_episodes(
 def test_without_both_sizes_there_is_no_ratio() -> None:
     rows = first_episode_rows([figure(16, 100.0)])
     assert [r.key for r in rows] == ["first_episode_64x64_n16"]
+
+
+def test_a_fleet_runs_episode_after_episode() -> None:
+    first, second = episodes(SMALL, 2, seed=0)
+    for figure in (first, second):
+        assert 0 < figure.env_steps <= 100  # the fleet env's default episode
+        assert SMALL.robots <= figure.robot_steps <= SMALL.robots * figure.env_steps
+    assert [f.n for f in (first, second)] == [SMALL.robots] * 2
