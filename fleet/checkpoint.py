@@ -5,7 +5,9 @@ A checkpoint holds everything that carries from one episode to the next in a
 eligibility traces and generator state, the env's generator, the episodes run and each robot's
 successes), the learning curve so far, the scenario it was trained on (as JSON) and a format
 version. Restoring it into a fresh ``Training`` of the same scenario and seed continues
-exactly as the unbroken run would have: same draws, same tables.
+exactly as the unbroken run would have: same draws, same tables. Since version 2 a QL table is
+kept as its written states only (:mod:`fleet.sparse_tables`); version 1 files, with the whole
+table, still load.
 
 Loading never trusts the file: a damaged zip, a foreign ``.npz``, another version, a table of
 the wrong shape (26 rules instead of 27) or a fleet of another size is a
@@ -29,9 +31,14 @@ from arp_agent.policies.ql import LEVELS, QTable, TabularQLearning
 from fleet.loader import ScenarioError
 from fleet.runner import Training
 from fleet.scenario import Scenario
+from fleet.sparse_tables import to_dense, to_sparse
 
 FORMAT = "arp-fleet-checkpoint"
-VERSION = 1
+VERSION = 2
+READS = (1, 2)
+"""The versions this arp-fleet loads: 1 kept QL tables whole, 2 keeps their written states."""
+SPARSE = "ql"
+"""The kind of table kept sparse (as ``ql_positions`` and ``ql_values``) since version 2."""
 
 TABLE_SHAPES: dict[str, tuple[int, ...]] = {"fql": (N_RULES, 2), "ql": (LEVELS,) * 3 + (2,)}
 """The shape of one table of each learner: 27 rules x 2 actions; 101^3 states x 2 actions."""
@@ -145,13 +152,26 @@ def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict
     }
     for kind, shape in TABLE_SHAPES.items():
         found = tables[kind]
-        arrays[f"{kind}_q"] = (
-            np.stack([_q_of(t) for t in found]) if found else np.zeros((0, *shape))
-        )
         arrays[f"{kind}_steps"] = np.array([t.steps for t in found], dtype=np.int64)
+        if kind == SPARSE:
+            arrays[f"{kind}_positions"], arrays[f"{kind}_values"] = _sparse(found, shape)
+        else:
+            arrays[f"{kind}_q"] = (
+                np.stack([_q_of(t) for t in found]) if found else np.zeros((0, *shape))
+            )
     for name in CURVE_COLUMNS:
         arrays[f"curve_{name}"] = np.array([row[name] for row in curve], dtype=float)
     return arrays
+
+
+def _sparse(tables: list[Any], shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The written states of ``tables``, table by table (no stack of 16 MB copies)."""
+    parts = [to_sparse(_q_of(t)[None]) for t in tables]
+    for i, (positions, _) in enumerate(parts):
+        positions[:, 0] = i
+    positions = [p for p, _ in parts] or [np.zeros((0, len(shape)), dtype=np.int64)]
+    values = [v for _, v in parts] or [np.zeros((0, shape[-1]))]
+    return np.concatenate(positions), np.concatenate(values)
 
 
 def _tables(training: Training) -> tuple[dict[str, list[Any]], list[int]]:
@@ -234,15 +254,34 @@ def load_checkpoint(path: Path) -> Checkpoint:
     if arrays["format"].dtype.kind != "U" or str(arrays["format"]) != FORMAT:
         raise _error(path, f"not an arp-fleet checkpoint (format {arrays['format']!s:.40})")
     _check_scalar(path, arrays, "version")
-    if int(arrays["version"]) != VERSION:
+    version = int(arrays["version"])
+    if version not in READS:
         raise _error(
             path,
-            f"checkpoint format version {int(arrays['version'])}; this arp-fleet reads {VERSION}",
+            f"checkpoint format version {version}; this arp-fleet reads "
+            + " and ".join(map(str, READS)),
         )
     for name in _SCALARS:
         _check_scalar(path, arrays, name)
+    if version >= 2:
+        arrays[f"{SPARSE}_q"] = _dense(path, arrays)
     _check_shapes(path, arrays)
     return Checkpoint(path, arrays)
+
+
+def _dense(path: Path, arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """The sparse kind's tables, whole again, from their written states."""
+    names = [f"{SPARSE}_{part}" for part in ("steps", "positions", "values")]
+    for name in names:
+        if name not in arrays:
+            raise _error(path, f"entry '{name}' is missing")
+    steps, positions, values = (arrays[name] for name in names)
+    if steps.ndim != 1 or steps.dtype.kind != "i":
+        raise _error(path, f"entry '{names[0]}' is {_describe(steps)}; expected integers (m,)")
+    try:
+        return to_dense(positions, values, len(steps), TABLE_SHAPES[SPARSE])
+    except ValueError as exc:
+        raise _error(path, f"entries '{names[1]}' and '{names[2]}' do not fit: {exc}") from None
 
 
 def _check_scalar(path: Path, arrays: dict[str, np.ndarray], name: str) -> None:

@@ -85,8 +85,8 @@ def test_pickled_objects_are_never_loaded(good: Path, tmp_path: Path):
 
 
 def test_another_format_version(good: Path, tmp_path: Path):
-    path = _edited(good, tmp_path, version=np.array(2))
-    assert "checkpoint format version 2; this arp-fleet reads 1" in _problem(path)
+    path = _edited(good, tmp_path, version=np.array(3))
+    assert "checkpoint format version 3; this arp-fleet reads 1 and 2" in _problem(path)
 
 
 def test_a_rule_base_of_26_rules(good: Path, tmp_path: Path):

@@ -1,0 +1,48 @@
+"""QL tables in a checkpoint as their written states only.
+
+A QL table holds Q(s, a) for all 101^3 states, 16 MB, and a training run writes a few
+thousand of them at most; compressing the zeros made every checkpoint cost about 0.15 s. A
+checkpoint keeps, for each state whose Q is not all zero, its table, its state index and its
+two values, and reading puts them back into zero tables: the same bits (a -0.0 is kept).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def to_sparse(tables: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``tables`` (m, *states, actions) as (positions, values): the (table, *state) of every
+    state with a value whose bits are not zero, in C order, and that state's values."""
+    written = tables.view(np.uint64).any(axis=-1)
+    positions = np.argwhere(written).astype(np.int64)
+    return positions, tables[written]
+
+
+def to_dense(
+    positions: np.ndarray, values: np.ndarray, count: int, shape: tuple[int, ...]
+) -> np.ndarray:
+    """The ``count`` tables of ``shape`` (*states, actions) that :func:`to_sparse` gave
+    ``positions`` and ``values`` for; ``ValueError`` saying what does not fit."""
+    *states, actions = shape
+    if positions.ndim != 2 or positions.shape[1] != 1 + len(states) or positions.dtype.kind != "i":
+        raise ValueError(
+            f"positions are {positions.dtype.name} of shape {positions.shape}, not integers of "
+            f"shape (k, {1 + len(states)})"
+        )
+    if values.shape != (len(positions), actions) or values.dtype.kind != "f":
+        raise ValueError(
+            f"values are {values.dtype.name} of shape {values.shape}, not floats of shape "
+            f"({len(positions)}, {actions})"
+        )
+    bounds = np.array([count, *states])
+    outside = (positions < 0) | (positions >= bounds)
+    if outside.any():
+        row = int(np.flatnonzero(outside.any(axis=1))[0])
+        raise ValueError(
+            f"position {positions[row].tolist()} is outside {count} table(s) of "
+            f"{'x'.join(map(str, states))} states"
+        )
+    tables = np.zeros((count, *shape))
+    tables[tuple(positions.T)] = values
+    return tables
