@@ -2,10 +2,9 @@
 
 :func:`reproduce` loads a scenario file and hands it to :func:`reproduce_scenarios`, which runs
 :func:`run_robot` (the single robot's loop, or the fleet's runner where they would differ) for
-each combination, times the whole batch,
-writes ``results.csv`` (one row per run, the reported episode's numbers) and the figures into the
-output folder, and returns a :class:`ReproductionReport` that :mod:`fleet.tables` prints beside
-the paper's Tables 2-5.
+each combination, times the whole batch, writes ``results.csv`` (one row per run, the reported
+episode's numbers) and the figures into the output folder, and returns a
+:class:`ReproductionReport` that :mod:`fleet.tables` prints beside the paper's Tables 2-5.
 """
 
 from __future__ import annotations
@@ -298,10 +297,15 @@ def reproduce_scenarios(
     numbers = paper_numbers([s.name for s in scenarios])
     done: list[ScenarioRuns] = []
     start = time.perf_counter()
-    for k, scenario in enumerate(scenarios):
-        done.append(_run_scenario(scenario, numbers[k] if numbers else None, chosen, seeds, run))
-        if progress:
-            print(f"  {scenario.name}: done ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
+    try:
+        for k, scenario in enumerate(scenarios):
+            number = numbers[k] if numbers else None
+            done.append(_run_scenario(scenario, number, chosen, seeds, run))
+            if progress:
+                elapsed = time.perf_counter() - start
+                print(f"  {scenario.name}: done ({elapsed:.1f} s)", file=sys.stderr)
+    finally:
+        _planner.cache_clear()  # the shared planners' caches live for one reproduction only
     seconds = time.perf_counter() - start
 
     out = Path(out_dir)
