@@ -70,9 +70,10 @@ class Planner:
     rediscovers the same obstacles episode after episode and asks the same questions again.
     """
 
-    FIELD_LIMIT = 1024
-    """Fields kept (one float per cell each: 32 KiB on 64x64): the robots of a fleet on a large
-    map would otherwise fill memory with fields for obstacle sets they never meet again."""
+    FIELD_BYTES = 32 << 20
+    """Memory for the fields kept (one float per cell each: 1,024 fields of 32 KiB on 64x64,
+    64 on 256x256): the robots of a fleet on a large map would otherwise fill memory with
+    fields for obstacle sets they never meet again."""
     ROUTE_LIMIT = 1 << 16
     """Routes kept: small, and each saves a plan."""
     REST_LIMIT = 1 << 14
@@ -89,6 +90,8 @@ class Planner:
         self.method = method
         self._paths = GridPaths(size)
         self._maker = field_maker(size, config.xi, config.eta, config.rho0)
+        self.FIELD_LIMIT = max(16, self.FIELD_BYTES // (8 * (size * size + 1)))
+        """Fields kept: what :attr:`FIELD_BYTES` holds on this grid (at least 16)."""
         self._fields: dict[tuple[frozenset[Cell], Cell], memoryview] = {}
         self._masks: dict[frozenset[Cell], Mask] = {}
         self._rests: dict[tuple[frozenset[Cell], int, int], list[int] | None] = {}
