@@ -214,7 +214,9 @@ class FleetEnv(ParallelEnv):
                 rule_bases[fuzzy] = FuzzyRuleBase(agent.fuzzy)
             planner, rules = planners[key], rule_bases[fuzzy]
             k = nearest_station(self._distances, spec.start)
-            world = World.build(
+            # One obstacle set for every robot (the schema's cells are plain int pairs already):
+            # World.build would copy it per robot, about 80 KB each on a 64x64 map.
+            world = World(
                 self.size, self.obstacles, spec.start, spec.destination, self.station_cells[k]
             )
             navigator = Navigator(world, agent, planner, charge_on_arrival=False)
