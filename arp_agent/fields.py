@@ -36,50 +36,79 @@ class FieldMaker:
         # window of this table at (size - 1 - gx, size - 1 - gy), the same float as computed
         # directly from x - gx and y - gy.
         self._distance = np.hypot(span[:, None], span[None, :])
-        self._dx, self._dy, self._push = _repulsion(eta, rho0)
+        self._dx, self._dy, self._push = _repulsion(eta, rho0, math.copysign(1.0, eta))
         self._repelled: np.ndarray | None = None
-        """Row c: the cells obstacle c repels, in offset order (off the grid: the scratch);
-        made for every cell only where that table is small (see :data:`TABLE_LIMIT`)."""
+        """Row c: the cells an obstacle at cell c repels, in offset order (off the grid: the
+        scratch); made for every cell only where that table is small (:data:`TABLE_LIMIT`)."""
         if size * size * len(self._push) < TABLE_LIMIT:
-            self._repelled = self._repelled_by(np.arange(size * size))
+            self._repelled = self._rows(*np.divmod(np.arange(size * size), size))
 
     def scores(self, goal: Cell, obstacles: np.ndarray) -> np.ndarray:
-        """The field towards ``goal`` with the known obstacles ``obstacles`` (cell numbers,
-        ascending): ``-xi * rho(q, goal)`` minus each obstacle's repulsion, the obstacles
-        subtracted in ascending order, so each cell's sum rounds the same however they were
-        found."""
+        """The field towards ``goal`` with the known obstacles ``obstacles`` (cell numbers on
+        the grid, ascending): ``-xi * rho(q, goal)`` minus each obstacle's repulsion, the
+        obstacles subtracted in ascending order, so each cell's sum rounds the same however
+        they were found."""
+        if self._repelled is not None:
+            rows = self._repelled[obstacles]
+        else:
+            rows = self._rows(*np.divmod(obstacles, self.size))
+        return self._repel(self._attraction(goal), rows)
+
+    def scores_at(self, goal: Cell, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """:meth:`scores` for obstacles given as coordinates, in ``(x, y)`` order, on the grid
+        or off it (an obstacle just off the grid still repels the cells near it)."""
+        return self._repel(self._attraction(goal), self._rows(xs, ys))
+
+    def _attraction(self, goal: Cell) -> np.ndarray:
+        """``-xi * rho(q, goal)`` for every cell, and the scratch entry at 0."""
         size = self.size
-        first_x, first_y = size - 1 - goal[0], size - 1 - goal[1]
-        window = self._distance[first_x : first_x + size, first_y : first_y + size]
         field = np.empty(size * size + 1)
-        np.multiply(-self.xi, window, out=field[:-1].reshape(size, size))
+        first_x, first_y = size - 1 - goal[0], size - 1 - goal[1]
+        if 0 <= first_x < size and 0 <= first_y < size:
+            distance = self._distance[first_x : first_x + size, first_y : first_y + size]
+        else:  # a goal off the grid: beyond the table, the same hypot of the same integers
+            xs, ys = np.divmod(np.arange(size * size), size)
+            distance = np.hypot(xs - goal[0], ys - goal[1]).reshape(size, size)
+        np.multiply(-self.xi, distance, out=field[:-1].reshape(size, size))
         field[-1] = 0.0
-        # Every (obstacle, offset) pair, obstacle by obstacle: subtract.at applies them one at
-        # a time, in that order.
-        rows = self._repelled[obstacles] if self._repelled is not None else None
-        cells = (rows if rows is not None else self._repelled_by(obstacles)).ravel()
-        np.subtract.at(field, cells, np.tile(self._push, len(obstacles)))
         return field
 
-    def _repelled_by(self, obstacles: np.ndarray) -> np.ndarray:
-        """The rows of ``_repelled`` for ``obstacles`` (cell numbers)."""
+    def _repel(self, field: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        # Every (obstacle, offset) pair, obstacle by obstacle: subtract.at applies them one at
+        # a time, in that order.
+        np.subtract.at(field, rows.ravel(), np.tile(self._push, len(rows)))
+        return field
+
+    def _rows(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """The cells each obstacle at ``(xs[i], ys[i])`` repels, in offset order; those off
+        the grid are the scratch entry."""
         size = self.size
-        xs, ys = np.divmod(obstacles, size)
         x, y = xs[:, None] + self._dx[None, :], ys[:, None] + self._dy[None, :]
         inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
         return np.where(inside, x * size + y, size * size)
 
 
-@functools.lru_cache(maxsize=16)
 def field_maker(size: int, xi: float, eta: float, rho0: float) -> FieldMaker:
-    """The :class:`FieldMaker` of a grid size and APF settings, made once."""
+    """The :class:`FieldMaker` of a grid size and APF settings, made once (0.0 and -0.0 apart:
+    equal as keys, they can give zeros of another sign)."""
+    signs = tuple(math.copysign(1.0, v) for v in (xi, eta, rho0))
+    return _field_maker(size, xi, eta, rho0, signs)
+
+
+@functools.lru_cache(maxsize=16)
+def _field_maker(
+    size: int, xi: float, eta: float, rho0: float, signs: tuple[float, ...]
+) -> FieldMaker:
     return FieldMaker(size, xi, eta, rho0)
 
 
 @functools.cache
-def _repulsion(eta: float, rho0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _repulsion(
+    eta: float, rho0: float, eta_sign: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The cells an obstacle repels, as offsets from it, and what it takes off each: eta
-    (1/d - 1/rho0) for 0 < d < rho0 (only those: farther cells feel nothing)."""
+    (1/d - 1/rho0) for 0 < d < rho0 (only those: farther cells feel nothing). ``eta_sign``
+    keeps eta = -0.0 apart from 0.0 in the cache."""
     reach = math.ceil(rho0)
     offsets = np.arange(-reach, reach + 1)
     dx, dy = (a.ravel() for a in np.meshgrid(offsets, offsets, indexing="ij"))

@@ -13,7 +13,6 @@ from :mod:`arp_agent.fields`: routes are the same, cell for cell, only cheaper t
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 
 import networkx as nx
@@ -31,8 +30,8 @@ Route = list[Cell]
 def apf_scores(size: int, goal: Cell, obstacles: Iterable[Cell], config: ApfConfig) -> np.ndarray:
     """The field's score of every cell, indexed ``[x, y]`` (obstacle cells included)."""
     maker = field_maker(size, config.xi, config.eta, config.rho0)
-    numbers = np.array(sorted(x * size + y for x, y in obstacles), dtype=np.int64)
-    return maker.scores(goal, numbers)[:-1].reshape(size, size)
+    xs, ys = np.array(sorted(obstacles), dtype=np.int64).reshape(-1, 2).T
+    return maker.scores_at(goal, xs, ys)[:-1].reshape(size, size)
 
 
 def loop_erased(start: Cell, walk: Route) -> Route:
@@ -107,8 +106,8 @@ class Planner:
         return None if route is None else list(route)
 
     def _plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
-        if goal in obstacles or start in obstacles:
-            return None
+        if goal in obstacles or start in obstacles or not (self._on(start) and self._on(goal)):
+            return None  # (a robot's cells are on its grid: a World checks that)
         if start == goal:
             return []
         paths = self._paths
@@ -133,11 +132,13 @@ class Planner:
             # for float noise tie), the first in MOVES order among equals. Rounding is slow and
             # monotone, so it can only change the pick when a later neighbour beat the best so
             # far by less than TIE (rounded, the earlier one may win the tie).
-            best, top, near = -1, -math.inf, False
+            best, top, near = -1, 0.0, False
             for cell in moves[here]:
                 if blocked[cell] == FREE:
                     score = scores[cell]
-                    if score > top:
+                    if best < 0:
+                        best, top = cell, score
+                    elif score > top:
                         near = score - top <= TIE
                         best, top = cell, score
             if near:
@@ -169,9 +170,18 @@ class Planner:
         found = self._fields.get(key)
         if found is None:
             _bounded(self._fields, self.FIELD_LIMIT)
-            numbers = np.array(sorted(self._paths.number(c) for c in obstacles), dtype=np.int64)
-            found = self._fields[key] = memoryview(self._maker.scores(goal, numbers))
+            size = self.size
+            numbers = [x * size + y for x, y in obstacles if self._on((x, y))]
+            if len(numbers) == len(obstacles):
+                field = self._maker.scores(goal, np.array(sorted(numbers), dtype=np.int64))
+            else:  # obstacles off the grid (not from a World) still repel the cells near them
+                xs, ys = np.array(sorted(obstacles), dtype=np.int64).reshape(-1, 2).T
+                field = self._maker.scores_at(goal, xs, ys)
+            found = self._fields[key] = memoryview(field)
         return found
+
+    def _on(self, cell: Cell) -> bool:
+        return 0 <= cell[0] < self.size and 0 <= cell[1] < self.size
 
     def _mask(self, obstacles: frozenset[Cell]) -> Mask:
         found = self._masks.get(obstacles)
@@ -187,11 +197,11 @@ TIE = 1e-8
 
 def _rounded_best(cells: tuple[int, ...], blocked: Mask, scores: memoryview) -> int:
     """The first free cell of ``cells`` with the highest score rounded to 9 digits."""
-    best, top = -1, -math.inf
+    best, top = -1, 0.0
     for cell in cells:
         if blocked[cell] == FREE:
             score = round(scores[cell], 9)
-            if score > top:
+            if best < 0 or score > top:
                 best, top = cell, score
     return best
 

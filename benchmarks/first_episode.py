@@ -11,6 +11,8 @@ only.
 
 ``python -m benchmarks.first_episode --robots 1024 --episodes 4`` runs one fleet for several
 episodes in a row and prints each one's cost: how much remembered plans save later episodes.
+``--split N`` instead runs N fresh fleets for one episode each and splits the cost of a step
+between its moves and its other robot-steps (waits, queues, charging) by least squares.
 """
 
 from __future__ import annotations
@@ -86,6 +88,28 @@ def episodes(case: Case, count: int, seed: int) -> list[Figure]:
     return figures
 
 
+def cost_split(case: Case, fleets: int, seed: int) -> tuple[float, float, float]:
+    """Seconds a move and seconds any other robot-step cost, fitted over every step of
+    ``fleets`` fresh fleets' first episodes (each step's time against its two counts, no
+    intercept), and the share of robot-steps that moved."""
+    rows = []
+    for k in range(fleets):
+        rng = np.random.default_rng(seed + k)
+        env = FleetEnv(make_scenario(case, rng))
+        env.reset(seed=seed + k)
+        while env.agents:
+            agents = env.agents
+            actions = dict(zip(agents, rng.integers(0, 2, size=len(agents)).tolist(), strict=True))
+            start = time.perf_counter()
+            infos = env.step(actions)[4]
+            seconds = time.perf_counter() - start
+            moves = sum(info["step"] == "move" for info in infos.values())
+            rows.append((seconds, moves, len(agents) - moves))
+    table = np.array(rows)
+    (move, other), *_ = np.linalg.lstsq(table[:, 1:], table[:, 0], rcond=None)
+    return float(move), float(other), float(table[:, 1].sum() / table[:, 1:].sum())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print the cost of each of a fleet's episodes on 64x64; 0."""
     parser = argparse.ArgumentParser(
@@ -93,9 +117,17 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--robots", type=int, default=16)
     parser.add_argument("--episodes", type=int, default=4)
+    parser.add_argument("--split", type=int, metavar="FLEETS", help="fit move and wait costs")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     case = Case(64, args.robots, obstacles=round(0.2 * 64 * 64), stations=4, chargers=4)
+    if args.split:
+        move, other, moved = cost_split(case, args.split, args.seed)
+        print(
+            f"64x64 n={args.robots}, {args.split} fresh fleet(s): {1e6 * move:.1f} us a move, "
+            f"{1e6 * other:.1f} us another robot-step, {moved:.0%} moved"
+        )
+        return 0
     for k, f in enumerate(episodes(case, args.episodes, args.seed), start=1):
         print(
             f"64x64 n={f.n} episode {k}: {f.us_per_robot_step:.1f} us a robot-step "

@@ -278,6 +278,10 @@ def _dense(path: Path, arrays: dict[str, np.ndarray]) -> np.ndarray:
     steps, positions, values = (arrays[name] for name in names)
     if steps.ndim != 1 or steps.dtype.kind != "i":
         raise _error(path, f"entry '{names[0]}' is {_describe(steps)}; expected integers (m,)")
+    methods = arrays.get("methods")
+    robots = len(methods) if methods is not None and methods.ndim == 1 else 0
+    if len(steps) > robots:  # before 16 MB a table is allocated for each
+        raise _error(path, f"entry '{names[0]}' holds {len(steps)} QL tables for {robots} robots")
     try:
         return to_dense(positions, values, len(steps), TABLE_SHAPES[SPARSE])
     except ValueError as exc:

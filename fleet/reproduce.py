@@ -243,12 +243,13 @@ def _shared_planner(size: int, method: str, agent: AgentConfig) -> Planner:
     """One planner per grid size and planning settings for every run of a reproduction: plans
     are pure, and the methods of a scenario ask for many of the same routes."""
     config = agent_for(method, agent)
-    return _planner(size, config.apf.model_dump_json(), config.planner)
+    return _planner(size, config.apf, config.planner)
 
 
 @functools.lru_cache(maxsize=4)
-def _planner(size: int, apf: str, method: str) -> Planner:
-    return Planner(size, ApfConfig.model_validate_json(apf), method)
+def _planner(size: int, apf: ApfConfig, method: str) -> Planner:
+    # Keyed on the frozen config itself (a JSON round trip would turn eta = inf into null).
+    return Planner(size, apf, method)
 
 
 def _run_scenario(

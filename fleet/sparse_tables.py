@@ -43,6 +43,8 @@ def to_dense(
             f"position {positions[row].tolist()} is outside {count} table(s) of "
             f"{'x'.join(map(str, states))} states"
         )
+    if len(np.unique(positions, axis=0)) != len(positions):
+        raise ValueError("a state is listed twice")
     tables = np.zeros((count, *shape))
     tables[tuple(positions.T)] = values
     return tables

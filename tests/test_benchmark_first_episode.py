@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from benchmarks.first_episode import FirstEpisodes, episodes, measure
+from benchmarks.first_episode import FirstEpisodes, cost_split, episodes, measure
 from benchmarks.fleet_step import Case, Figure
 from benchmarks.suite_rows import FLAT_TARGET, first_episode_rows
 
@@ -61,3 +63,9 @@ def test_a_fleet_runs_episode_after_episode() -> None:
         assert 0 < figure.env_steps <= 100  # the fleet env's default episode
         assert SMALL.robots <= figure.robot_steps <= SMALL.robots * figure.env_steps
     assert [f.n for f in (first, second)] == [SMALL.robots] * 2
+
+
+def test_the_cost_split_fits_moves_and_other_steps() -> None:
+    move, other, moved = cost_split(SMALL, 2, seed=0)
+    assert move > 0 and 0 < moved <= 1
+    assert math.isfinite(other)  # a number even where few robot-steps are waits

@@ -74,6 +74,8 @@ def test_a_version_1_checkpoint_with_whole_tables_still_resumes(trained, tmp_pat
         ("ql_positions", np.zeros((1, 3), dtype=np.int64), "not integers of shape (k, 4)"),
         ("ql_values", np.zeros((7, 3)), "not floats of shape"),
         ("ql_values", None, "entry 'ql_values' is missing"),
+        ("ql_positions", np.array([[0, 1, 2, 3], [0, 1, 2, 3]]), "a state is listed twice"),
+        ("ql_steps", np.zeros(100_000, dtype=np.int64), "100000 QL tables for 3 robots"),
     ],
 )
 def test_damaged_sparse_entries_give_one_line(trained, tmp_path, entry, value, words):
@@ -85,6 +87,9 @@ def test_damaged_sparse_entries_give_one_line(trained, tmp_path, entry, value, w
         entries[entry] = value
         if entry == "ql_positions" and value.shape[1] == 4:
             entries["ql_values"] = np.zeros((len(value), 2))
+        if entry == "ql_steps":  # positions in range of the tables it claims
+            entries["ql_positions"] = np.zeros((0, 4), dtype=np.int64)
+            entries["ql_values"] = np.zeros((0, 2))
     path = tmp_path / "bad.npz"
     np.savez(path, **entries)
     with pytest.raises(CheckpointError) as caught:

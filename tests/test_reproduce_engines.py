@@ -4,12 +4,14 @@ results."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict
 from pathlib import Path
 
 import pytest
 
 import fleet.runner
+from arp_agent.config import ApfConfig
 from arp_agent.runner import METHODS
 from fleet import reproduce as rep
 from fleet.loader import load_scenarios
@@ -67,10 +69,12 @@ def test_a_slow_charger_is_run_by_the_fleet_env(
     assert calls == [slow.name, slow.name]  # the instant charger: the single robot's loop
 
 
+@pytest.mark.slow  # the paper twice over, two seeds: about 20 s
 def test_both_ways_give_the_same_results(paper: list[Scenario], tmp_path: Path) -> None:
-    chosen = [paper[0], paper[6], paper[13]]
-    report = rep.reproduce_scenarios(chosen, tmp_path / "a", seeds=2, figures=False)
-    other = rep.reproduce_scenarios(chosen, tmp_path / "b", seeds=2, figures=False, via_fleet=True)
+    # All 15 maps and every method: the single robot's loop with its planner shared by the
+    # methods, against the fleet env with a planner per run.
+    report = rep.reproduce_scenarios(paper, tmp_path / "a", seeds=2, figures=False)
+    other = rep.reproduce_scenarios(paper, tmp_path / "b", seeds=2, figures=False, via_fleet=True)
     assert (tmp_path / "a" / "results.csv").read_text() == (
         tmp_path / "b" / "results.csv"
     ).read_text()
@@ -80,3 +84,14 @@ def test_both_ways_give_the_same_results(paper: list[Scenario], tmp_path: Path) 
             assert [asdict(r) for r in ours.runs[method]] == [
                 asdict(r) for r in theirs.runs[method]
             ]
+
+
+def test_infinite_apf_settings_reproduce_both_ways(paper: list[Scenario], tmp_path: Path) -> None:
+    agent = paper[0].agent.model_copy(update={"apf": ApfConfig(eta=math.inf)})
+    chosen = [paper[0].model_copy(update={"agent": agent})]
+    methods = ("fis", "threshold", "oracle")
+    report = rep.reproduce_scenarios(chosen, tmp_path / "a", methods=methods, figures=False)
+    other = rep.reproduce_scenarios(
+        chosen, tmp_path / "b", methods=methods, figures=False, via_fleet=True
+    )
+    assert [r.as_csv() for r in report.rows] == [r.as_csv() for r in other.rows]
