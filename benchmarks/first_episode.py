@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from benchmarks.fleet_step import Case, Figure, make_scenario
+from benchmarks.fleet_step import Case, Figure, make_scenario, random_step
 from fleet.env import FleetEnv
 
 
@@ -55,12 +55,10 @@ def measure(case: Case, budget: FirstEpisodes, seed: int) -> Figure:
         fleets += 1
         start = time.perf_counter()
         while env.agents:
-            agents = env.agents
-            actions = rng.integers(0, 2, size=len(agents)).tolist()
-            infos = env.step(dict(zip(agents, actions, strict=True)))[4]
-            robot_steps += len(agents)
+            live, moved = random_step(env, rng)
+            robot_steps += live
             env_steps += 1
-            moves += sum(info["step"] == "move" for info in infos.values())
+            moves += moved
         seconds += time.perf_counter() - start
     return Figure(case.grid, case.robots, robot_steps, env_steps, fleets, moves, seconds)
 
@@ -76,12 +74,10 @@ def episodes(case: Case, count: int, seed: int) -> list[Figure]:
         robot_steps = env_steps = moves = 0
         start = time.perf_counter()
         while env.agents:
-            agents = env.agents
-            actions = rng.integers(0, 2, size=len(agents)).tolist()
-            infos = env.step(dict(zip(agents, actions, strict=True)))[4]
-            robot_steps += len(agents)
+            live, moved = random_step(env, rng)
+            robot_steps += live
             env_steps += 1
-            moves += sum(info["step"] == "move" for info in infos.values())
+            moves += moved
         seconds = time.perf_counter() - start
         figures.append(Figure(case.grid, case.robots, robot_steps, env_steps, 1, moves, seconds))
         env.reset()
@@ -98,13 +94,9 @@ def cost_split(case: Case, fleets: int, seed: int) -> tuple[float, float, float]
         env = FleetEnv(make_scenario(case, rng))
         env.reset(seed=seed + k)
         while env.agents:
-            agents = env.agents
-            actions = dict(zip(agents, rng.integers(0, 2, size=len(agents)).tolist(), strict=True))
             start = time.perf_counter()
-            infos = env.step(actions)[4]
-            seconds = time.perf_counter() - start
-            moves = sum(info["step"] == "move" for info in infos.values())
-            rows.append((seconds, moves, len(agents) - moves))
+            live, moved = random_step(env, rng)  # the action draw too: a few us in a ms
+            rows.append((time.perf_counter() - start, moved, live - moved))
     table = np.array(rows)
     (move, other), *_ = np.linalg.lstsq(table[:, 1:], table[:, 0], rcond=None)
     return float(move), float(other), float(table[:, 1].sum() / table[:, 1:].sum())

@@ -22,6 +22,7 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
+from pettingzoo import ParallelEnv
 
 from fleet.env import FleetEnv
 
@@ -156,13 +157,20 @@ def run(env: FleetEnv, rng: np.random.Generator, robot_steps: int) -> tuple[int,
         if not env.agents:
             env.reset()
             resets += 1
-        agents = env.agents
-        actions = rng.integers(0, 2, size=len(agents)).tolist()
-        infos = env.step(dict(zip(agents, actions, strict=True)))[4]
-        done += len(agents)
+        live, moved = random_step(env, rng)
+        done += live
         steps += 1
-        moves += sum(info["step"] == "move" for info in infos.values())
+        moves += moved
     return done, steps, resets, moves
+
+
+def random_step(env: ParallelEnv, rng: np.random.Generator) -> tuple[int, int]:
+    """One ``env.step`` with a uniformly random action for each live robot (drawn with one
+    ``rng.integers``); (robots stepped, robots that moved, from the infos)."""
+    agents = env.agents
+    actions = rng.integers(0, 2, size=len(agents)).tolist()
+    infos = env.step(dict(zip(agents, actions, strict=True)))[4]
+    return len(agents), sum(info["step"] == "move" for info in infos.values())
 
 
 def table(figures: list[Figure]) -> str:
