@@ -7,26 +7,18 @@ from __future__ import annotations
 import math
 
 import networkx as nx
-import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+# Eq 1 plus each obstacle's repulsion over the whole grid, obstacles (on the grid or just off
+# it) in sorted order: the formula the field tests check the fast fields against.
+from test_grid_paths import _field_by_the_formula as field_by_the_formula
 
 import arp_agent.planner as planner
 from arp_agent.config import ApfConfig
 from arp_agent.planner import Planner, loop_erased
 from arp_agent.world import neighbours
-
-
-def field_by_the_formula(size, goal, obstacles, config):
-    """Eq 1 plus the repulsion of every obstacle (on the grid or just off it), in sorted order."""
-    xs, ys = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
-    scores = -config.xi * np.hypot(xs - goal[0], ys - goal[1])
-    for ox, oy in sorted(obstacles):
-        d = np.hypot(xs - ox, ys - oy)
-        near = (d > 0) & (d < config.rho0)
-        scores[near] -= config.eta * (1.0 / d[near] - 1.0 / config.rho0)
-    return scores
 
 
 def plain_apf_route(size, start, goal, obstacles, config):
