@@ -49,6 +49,10 @@ class GridPaths:
         """The number of an in-grid cell."""
         return cell[0] * self.size + cell[1]
 
+    def inside(self, cell: Cell) -> bool:
+        """Whether ``cell`` lies on the grid."""
+        return 0 <= cell[0] < self.size and 0 <= cell[1] < self.size
+
     def mask(self, blocked: Iterable[Cell]) -> Mask:
         """The mask of ``blocked`` (cells off the grid are ignored)."""
         mask = [FREE] * (self.size * self.size)
@@ -61,8 +65,7 @@ class GridPaths:
     def route(self, start: Cell, goal: Cell, blocked: Iterable[Cell]) -> list[Cell] | None:
         """A shortest route from ``start`` to ``goal`` (``start`` excluded, ``goal`` last) not
         entering ``blocked``; ``None`` if there is none. Both ends must be off ``blocked``."""
-        size = self.size
-        if not (0 <= min(*start, *goal) and max(*start, *goal) < size):
+        if not (self.inside(start) and self.inside(goal)):
             return None
         found = self.route_numbers(self.number(start), self.number(goal), self.mask(blocked))
         return None if found is None else [self.cells[i] for i in found]

@@ -106,11 +106,13 @@ class Planner:
         return None if route is None else list(route)
 
     def _plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
-        if goal in obstacles or start in obstacles or not (self._on(start) and self._on(goal)):
+        paths = self._paths
+        if goal in obstacles or start in obstacles:
+            return None
+        if not (paths.inside(start) and paths.inside(goal)):
             return None  # (a robot's cells are on its grid: a World checks that)
         if start == goal:
             return []
-        paths = self._paths
         blocked = self._mask(obstacles)
         if self.method == "shortest":
             found = paths.route_numbers(paths.number(start), paths.number(goal), blocked)
@@ -170,8 +172,8 @@ class Planner:
         found = self._fields.get(key)
         if found is None:
             _bounded(self._fields, self.FIELD_LIMIT)
-            size = self.size
-            numbers = [x * size + y for x, y in obstacles if self._on((x, y))]
+            paths = self._paths
+            numbers = [paths.number(c) for c in obstacles if paths.inside(c)]
             if len(numbers) == len(obstacles):
                 field = self._maker.scores(goal, np.array(sorted(numbers), dtype=np.int64))
             else:  # obstacles off the grid (not from a World) still repel the cells near them
@@ -179,9 +181,6 @@ class Planner:
                 field = self._maker.scores_at(goal, xs, ys)
             found = self._fields[key] = memoryview(field)
         return found
-
-    def _on(self, cell: Cell) -> bool:
-        return 0 <= cell[0] < self.size and 0 <= cell[1] < self.size
 
     def _mask(self, obstacles: frozenset[Cell]) -> Mask:
         found = self._masks.get(obstacles)
