@@ -17,12 +17,16 @@ EXIT_PROBLEMS = 2
 
 def positive_int(text: str) -> int:
     """argparse type: a whole number >= 1."""
+    return _whole_number(text, least=1)
+
+
+def _whole_number(text: str, least: int) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    if value < least:
+        raise argparse.ArgumentTypeError(f"must be >= {least}, got {value}")
     return value
 
 
@@ -53,13 +57,7 @@ def method_name(text: str) -> str:
 
 def seed_value(text: str) -> int:
     """argparse type: a whole number >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+    return _whole_number(text, least=0)
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
