@@ -54,7 +54,8 @@ class LinearBattery:
 
     def drain(self) -> None:
         self.moves += 1
-        self.level = max(self.charged - self.drain_per_step * self.moves, 0.0)
+        level = self.charged - self.drain_per_step * self.moves
+        self.level = 0.0 if level < 0.0 else level  # max(level, 0.0), without the call
 
     def recharge(self) -> None:
         self.charge_to(self.capacity)

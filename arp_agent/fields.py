@@ -19,6 +19,10 @@ TABLE_LIMIT = 1 << 22
 """Entries the table of repelled cells must stay under (32 MiB): past it (a large grid with a long
 rho0) each field works out its obstacles' rows itself."""
 
+ATTRACTION_BYTES = 8 << 20
+"""Memory for the attraction parts kept, one per goal (all 100 goals of a 10x10 grid, 255 of a
+64x64 one): a field starts as a copy of its goal's."""
+
 
 class FieldMaker:
     """Fields of one ``size`` x ``size`` grid and one (xi, eta, rho0), by cell number
@@ -37,6 +41,11 @@ class FieldMaker:
         # directly from x - gx and y - gy.
         self._distance = np.hypot(span[:, None], span[None, :])
         self._dx, self._dy, self._push = _repulsion(eta, rho0, math.copysign(1.0, eta))
+        self._pushes = self._push[:0]
+        """``_push`` repeated, as many times as the most obstacles a field has had: a field
+        takes its first ``len(push) * obstacles`` entries."""
+        self._attractions: dict[Cell, np.ndarray] = {}
+        self._attraction_limit = max(1, ATTRACTION_BYTES // (8 * (size * size + 1)))
         self._repelled: np.ndarray | None = None
         """Row c: the cells an obstacle at cell c repels, in offset order (off the grid: the
         scratch); made for every cell only where that table is small (:data:`TABLE_LIMIT`)."""
@@ -54,12 +63,21 @@ class FieldMaker:
             rows = self._rows(*np.divmod(obstacles, self.size))
         return self._repel(self._attraction(goal), rows)
 
+    def _attraction(self, goal: Cell) -> np.ndarray:
+        """A fresh copy of :meth:`_attraction_of` ``goal``, remembered per goal."""
+        found = self._attractions.get(goal)
+        if found is None:
+            if len(self._attractions) >= self._attraction_limit:
+                self._attractions.clear()
+            found = self._attractions[goal] = self._attraction_of(goal)
+        return found.copy()
+
     def scores_at(self, goal: Cell, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """:meth:`scores` for obstacles given as coordinates, in ``(x, y)`` order, on the grid
         or off it (an obstacle just off the grid still repels the cells near it)."""
         return self._repel(self._attraction(goal), self._rows(xs, ys))
 
-    def _attraction(self, goal: Cell) -> np.ndarray:
+    def _attraction_of(self, goal: Cell) -> np.ndarray:
         """``-xi * rho(q, goal)`` for every cell, and the scratch entry at 0."""
         size = self.size
         field = np.empty(size * size + 1)
@@ -76,7 +94,10 @@ class FieldMaker:
     def _repel(self, field: np.ndarray, rows: np.ndarray) -> np.ndarray:
         # Every (obstacle, offset) pair, obstacle by obstacle: subtract.at applies them one at
         # a time, in that order.
-        np.subtract.at(field, rows.ravel(), np.tile(self._push, len(rows)))
+        wanted = len(self._push) * len(rows)
+        if len(self._pushes) < wanted:
+            self._pushes = np.tile(self._push, 2 * len(rows))
+        np.subtract.at(field, rows.ravel(), self._pushes[:wanted])
         return field
 
     def _rows(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:

@@ -79,7 +79,8 @@ class FuzzyRuleBase:
         self.battery_sets = tuple(config.battery[name] for name in BATTERY_SETS)
         self.distance_sets = tuple(config.distance[name] for name in DISTANCE_SETS)
         self._strengths: dict[tuple[float, float, float], np.ndarray] = {}
-        self._strongest: dict[tuple[float, float, float], tuple[str, str, str]] = {}
+        self._battery_labels: dict[float, str] = {}
+        self._distance_labels: dict[float, str] = {}
         self._firing: dict[tuple[float, float, float], FiringRules] = {}
 
     def memberships(self, bl: float, drd: float, drc: float) -> Memberships:
@@ -126,17 +127,30 @@ class FuzzyRuleBase:
         return found
 
     def strongest(self, bl: float, drd: float, drc: float) -> tuple[str, str, str]:
-        """The strongest set of each input (ties to the earlier set), as used by eq 12."""
-        key = (bl, drd, drc)
-        found = self._strongest.get(key)
-        if found is None:
-            m = self.memberships(bl, drd, drc)
-            found = (
-                BATTERY_SETS[_strongest(m.battery)],
-                DISTANCE_SETS[_strongest(m.drd)],
-                DISTANCE_SETS[_strongest(m.drc)],
-            )
-            _remember(self._strongest, key, found, self.CACHE_SIZE)
+        """The strongest set of each input (ties to the earlier set), as used by eq 12.
+
+        Each input's set depends on that input alone, so each is remembered by its value:
+        a robot meets far fewer distinct values than distinct (BL, DRD, DRC) triples.
+        """
+        distances = self._distance_labels
+        battery = self._battery_labels.get(bl) or self._label(
+            self._battery_labels, bl, self.battery_sets, BATTERY_SETS
+        )
+        to_d = distances.get(drd) or self._label(distances, drd, self.distance_sets, DISTANCE_SETS)
+        to_c = distances.get(drc) or self._label(distances, drc, self.distance_sets, DISTANCE_SETS)
+        return battery, to_d, to_c
+
+    def _label(
+        self,
+        cache: dict[float, str],
+        x: float,
+        sets: tuple[Trapezoid, ...],
+        labels: tuple[str, ...],
+    ) -> str:
+        """The name of ``x``'s strongest set among ``sets``, remembered in ``cache``."""
+        memberships = (trapezoid(x, sets[0]), trapezoid(x, sets[1]), trapezoid(x, sets[2]))
+        found = labels[_strongest(memberships)]
+        _remember(cache, x, found, self.CACHE_SIZE)
         return found
 
 

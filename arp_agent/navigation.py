@@ -93,6 +93,18 @@ class StepResult(NamedTuple):
         return self.reached or self.depleted
 
 
+# The results of most steps, built once: a fleet makes one per robot every tick.
+_PLAIN: dict[StepKind, StepResult] = {
+    kind: StepResult(kind, 0, False, False, False)
+    for kind in ("move", "standby", "stuck", "blocked")
+}
+
+
+def plain_result(kind: StepKind, bumps: int) -> StepResult:
+    """A step of ``kind`` with ``bumps`` that neither charged, reached D nor ran out."""
+    return _PLAIN[kind] if bumps == 0 else StepResult(kind, bumps, False, False, False)
+
+
 class Navigator:
     """One robot in a :class:`World`: Algorithm 1 with the decision taken from outside."""
 
@@ -172,7 +184,8 @@ class Navigator:
 
     def inputs(self) -> tuple[float, float, float]:
         """(BL, DRD, DRC): the three inputs of the paper's decision module."""
-        return (self.battery.level, *self.ratios())
+        drd, drc = self._ratios.get(self.position) or self.ratios()
+        return (self.battery.level, drd, drc)
 
     def percept(self, routes: bool = False) -> Percept:
         """Everything a policy may use for the next decision (route lengths if ``routes``)."""
@@ -237,8 +250,8 @@ class Navigator:
     def commit(self, intent: Intent) -> StepResult:
         """Carry out an intent from :meth:`intend` of this step: move, drain, arrive."""
         if intent.kind != "move":
-            return StepResult(intent.kind, intent.bumps, False, False, False)
-        route = self.route(intent.target)
+            return plain_result(intent.kind, intent.bumps)
+        route = self._routes.get(intent.target) or self.route(intent.target)
         if not route or route[0] != intent.cell:
             raise RuntimeError(f"stale intent {intent}: the robot is at {self.position}.")
         self._move_along(intent.target, route)
@@ -246,7 +259,7 @@ class Navigator:
 
     def hold(self, intent: Intent) -> StepResult:
         """The robot may not enter its next cell this step (another robot): it stays put."""
-        return StepResult("blocked", intent.bumps, False, False, False)
+        return plain_result("blocked", intent.bumps)
 
     def detour(self, target: Cell, avoid: Cell) -> bool:
         """Replan the route to ``target`` around ``avoid`` (a cell another robot holds), as if
@@ -278,4 +291,6 @@ class Navigator:
         if charged:
             self.battery.recharge()
         reached = self.position == self.world.destination
+        if not (charged or reached):
+            return plain_result("move", bumps)
         return StepResult("move", bumps, charged=charged, reached=reached, depleted=False)

@@ -44,3 +44,22 @@ def reward_after(
     if result.depleted:
         return reward + config.depleted
     return reward + config.reached if result.reached else reward
+
+
+class PaperRewards(dict[tuple[float, float, float], float]):
+    """Eq 12 (:func:`paper_reward`) of one rule base by ``(BL, DRD, DRC)``, worked out the
+    first time an input vector is asked for: a fleet asks once per robot every tick, and its
+    robots meet the same inputs again and again. Read it as ``rewards[inputs]``."""
+
+    LIMIT = 1 << 16
+    """Input vectors remembered; a full memo starts afresh (the answers stay the same)."""
+
+    def __init__(self, rules: FuzzyRuleBase) -> None:
+        super().__init__()
+        self.rules = rules
+
+    def __missing__(self, inputs: tuple[float, float, float]) -> float:
+        if len(self) >= self.LIMIT:
+            self.clear()
+        reward = self[inputs] = paper_reward(self.rules, *inputs)
+        return reward

@@ -22,9 +22,9 @@ from pettingzoo.utils import parallel_to_aec
 
 from arp_agent.config import AgentConfig
 from arp_agent.fuzzy import FuzzyRuleBase
-from arp_agent.navigation import A1, Intent, Navigator, Percept, StepResult
+from arp_agent.navigation import A1, Intent, Navigator, Percept, StepResult, plain_result
 from arp_agent.planner import Planner
-from arp_agent.reward import reward_after
+from arp_agent.reward import PaperRewards
 from arp_agent.world import Cell, World
 from fleet.conflicts import grant_moves
 from fleet.render import render_ansi, render_rgb
@@ -49,6 +49,9 @@ otherwise wait for each other until the episode ends."""
 OBSERVATION_SIZE = 5
 """BL, DRD, DRC (the paper's inputs, 0-100), then queue length and free chargers (0-1)."""
 
+_STANDING = plain_result("standby", 0)
+"""The result of a robot that stays at its station (a2 while queued, charging or full)."""
+
 
 @dataclass
 class Robot:
@@ -59,6 +62,8 @@ class Robot:
     station: int
     """Index of the station it charges at (the nearest to its start, by route)."""
     rules: FuzzyRuleBase
+    rewards: PaperRewards
+    """Eq 12 of ``rules``, remembered (shared by the robots that share ``rules``)."""
     status: Status = "moving"
     session: ChargingSession | None = None
     waited: float = 0.0
@@ -202,7 +207,7 @@ class FleetEnv(ParallelEnv):
     def _build_robots(self) -> dict[str, Robot]:
         # Plans and fuzzy answers are pure: robots with the same settings share them.
         planners: dict[tuple[str, str], Planner] = {}
-        rule_bases: dict[str, FuzzyRuleBase] = {}
+        rule_bases: dict[str, tuple[FuzzyRuleBase, PaperRewards]] = {}
         robots = {}
         specs = zip(self.possible_agents, self.scenario.robots, self.robot_agents, strict=True)
         for name, spec, agent in specs:
@@ -211,8 +216,9 @@ class FleetEnv(ParallelEnv):
                 planners[key] = Planner(self.size, agent.apf, agent.planner)
             fuzzy = agent.fuzzy.model_dump_json()
             if fuzzy not in rule_bases:
-                rule_bases[fuzzy] = FuzzyRuleBase(agent.fuzzy)
-            planner, rules = planners[key], rule_bases[fuzzy]
+                rules = FuzzyRuleBase(agent.fuzzy)
+                rule_bases[fuzzy] = (rules, PaperRewards(rules))
+            planner, (rules, rewards) = planners[key], rule_bases[fuzzy]
             k = nearest_station(self._distances, spec.start)
             # One obstacle set for every robot (the schema's cells are plain int pairs already):
             # World.build would copy it per robot, about 80 KB each on a 64x64 map.
@@ -220,7 +226,7 @@ class FleetEnv(ParallelEnv):
                 self.size, self.obstacles, spec.start, spec.destination, self.station_cells[k]
             )
             navigator = Navigator(world, agent, planner, charge_on_arrival=False)
-            robots[name] = Robot(name, navigator, k, rules, tasks=spec.tasks)
+            robots[name] = Robot(name, navigator, k, rules, rewards, tasks=spec.tasks)
         return robots
 
     # --- spaces ----------------------------------------------------------------------------
@@ -281,25 +287,35 @@ class FleetEnv(ParallelEnv):
         return self._observations(robots, seen), infos
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
-        live = [self.robots[a] for a in self.agents]
+        robots = self.robots
+        live = [robots[a] for a in self.agents]
         results = self._act(live, actions)
         self.sim.tick()  # exactly one tick of SimPy per step: run(until=now + 1)
         self.cycles += 1
         truncate = self.cycles >= self.max_cycles
-        for robot in live:
-            self._settle(robot, results[robot.name])
+        for robot, result in zip(live, results, strict=True):
+            # Nothing to settle for a robot on its way that did not finish (most of them).
+            busy = robot.session is not None or robot.status != "moving"
+            if busy or result.reached or result.depleted:
+                self._settle(robot, result)
         self._snapshot_stations()  # after every robot settled: some may have left a station
+        lifelong = self.lifelong
         rewards, terminations, truncations, infos = {}, {}, {}, {}
         seen = []
-        for robot in live:
-            name, nav, result = robot.name, robot.navigator, results[robot.name]
+        for robot, result in zip(live, results, strict=True):
+            name, nav = robot.name, robot.navigator
             inputs = nav.inputs()
-            rewards[name] = reward_after(robot.rules, nav.config.reward, *inputs, result)
-            if result.reached and self.lifelong:
-                self._next_task(robot)  # after the reward: +1 is for the destination reached
-                inputs = nav.inputs()  # eq 10-11 now measure towards the new D
+            reward = robot.rewards[inputs]  # eq 12 on the state after the step
+            if result.depleted:
+                reward += nav.config.reward.depleted
+            elif result.reached:
+                reward += nav.config.reward.reached
+                if lifelong:
+                    self._next_task(robot)  # after the reward: +1 is for the destination reached
+                    inputs = nav.inputs()  # eq 10-11 now measure towards the new D
+            rewards[name] = reward
             seen.append(inputs)
-            terminations[name] = ended = self._ends(result)
+            terminations[name] = ended = result.depleted or (result.reached and not lifelong)
             truncations[name] = truncate and not ended
             infos[name] = self._info(robot, result, inputs)
         observations = self._observations(live, seen)
@@ -308,9 +324,11 @@ class FleetEnv(ParallelEnv):
             self.render()
         return observations, rewards, terminations, truncations, infos
 
-    def _act(self, live: list[Robot], actions: dict[str, int]) -> dict[str, StepResult]:
-        """Every robot's decision, the conflicts between their moves settled."""
-        intents = {}
+    def _act(self, live: list[Robot], actions: dict[str, int]) -> list[StepResult]:
+        """Every robot's decision, the conflicts between their moves settled; each robot's
+        result, in the order of ``live``."""
+        intents: list[Intent | None] = []
+        wanted = {}
         for robot in live:
             action = actions[robot.name]
             if action not in (0, 1):
@@ -318,38 +336,44 @@ class FleetEnv(ParallelEnv):
             action = int(action)
             if robot.session is not None:
                 if action != A1:
-                    continue  # stays in the queue, on the charger, or standing by when full
+                    intents.append(None)  # stays queued, on the charger or standing by when full
+                    continue
                 self._leave_station(robot)
             if action == A1:
                 robot.heading = False
             elif not robot.heading:
                 self._choose_station(robot)
-            intents[robot.name] = robot.navigator.intend(action)
-        wanted = {name: i.cell for name, i in intents.items() if i.kind == "move"}
+            intent = robot.navigator.intend(action)
+            intents.append(intent)
+            if intent.kind == "move":
+                wanted[robot.name] = intent.cell
         positions: dict[str, Cell] = {}
         if len(live) == 1:
             granted = set(wanted)  # nobody to run into
         else:
-            # The order is drawn every step with two or more robots, whatever they do.
-            order = [live[i].name for i in self._rng.permutation(len(live))]
+            # The order is drawn every step with two or more robots, whatever they do. Shuffling
+            # the names draws exactly what rng.permutation(len(live)) would (the same swaps),
+            # in a third of the time.
+            order = [r.name for r in live]
+            self._rng.shuffle(order)
             positions = {r.name: r.navigator.position for r in live}
             granted = grant_moves(order, positions, wanted, self.shared_cells)
         holders: dict[Cell, list[str]] = {}  # who stands where, for the refused robots
         if len(granted) < len(wanted):
             for name, cell in positions.items():
                 holders.setdefault(cell, []).append(name)
-        results = {}
-        for robot in live:
-            intent = intents.get(robot.name)
+        results = []
+        for robot, intent in zip(live, intents, strict=True):
             if intent is None:
-                results[robot.name] = StepResult("standby", 0, False, False, False)
+                results.append(_STANDING)
             elif intent.kind == "move" and robot.name not in granted:
-                results[robot.name] = robot.navigator.hold(intent)
+                results.append(robot.navigator.hold(intent))
                 self._wait_or_detour(robot, intent, wanted, holders)
             else:
                 robot.blocked = 0
-                results[robot.name] = robot.navigator.commit(intent)
-                self._maybe_arrive(robot, results[robot.name])
+                result = robot.navigator.commit(intent)
+                results.append(result)
+                self._maybe_arrive(robot, result)
         return results
 
     def _wait_or_detour(
@@ -450,19 +474,20 @@ class FleetEnv(ParallelEnv):
     def _observations(
         self, robots: list[Robot], inputs: list[tuple[float, float, float]]
     ) -> dict[str, np.ndarray]:
-        """Each robot's observation, from its (BL, DRD, DRC) and its station's view."""
+        """Each robot's observation, from its (BL, DRD, DRC) and its station's view: the rows
+        of one array (one conversion to float32 for the fleet, not one per robot)."""
         view = self._station_view
-        return {
-            r.name: np.array((*i, *view[r.station]), dtype=np.float32)
-            for r, i in zip(robots, inputs, strict=True)
-        }
+        rows = np.array([(*i, *view[r.station]) for r, i in zip(robots, inputs, strict=True)],
+                        dtype=np.float32).reshape(len(robots), OBSERVATION_SIZE)
+        return dict(zip([r.name for r in robots], rows, strict=True))
 
     def _info(
         self, robot: Robot, result: StepResult | None, inputs: tuple[float, float, float]
     ) -> dict[str, Any]:
         nav = robot.navigator
+        position = nav.position
         info: dict[str, Any] = {
-            "position": nav.position,
+            "position": position,
             "status": robot.status,
             "battery": inputs[0],
             "drain_per_step": nav.config.battery.drain_per_step,
@@ -471,7 +496,7 @@ class FleetEnv(ParallelEnv):
             "arrivals": robot.arrivals,
             "tasks_done": robot.done_tasks,
             "station": robot.station,
-            "at_station": nav.position == nav.world.station,
+            "at_station": position == nav.world.station,
             "action_mask": ACTION_MASK,
             "step": "reset" if result is None else result.kind,
             "bumps": 0 if result is None else result.bumps,

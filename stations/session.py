@@ -62,6 +62,10 @@ class ChargingSession:
         self._level = level
         self._waited: SimTime = 0
         self._charged: SimTime = 0
+        self._read_at: SimTime | None = None
+        """When ``level`` last worked out a charge, and what it was (``_read``): the station
+        and the robot ask for it several times a tick."""
+        self._read = level
 
     @property
     def state(self) -> SessionState:
@@ -78,7 +82,11 @@ class ChargingSession:
         """The battery level now: it rises with every tick on a charger, else stays."""
         if self._state != "charging":
             return self._level
-        return self._model.charge(self._level, self._env.now - self._since, self.capacity)
+        now = self._env.now
+        if now != self._read_at:  # the charge is a pure function of the time charged
+            self._read = self._model.charge(self._level, now - self._since, self.capacity)
+            self._read_at = now
+        return self._read
 
     @property
     def percent(self) -> float:
@@ -135,6 +143,7 @@ class ChargingSession:
             self.finished = now
         self._state = state
         self._since = now
+        self._read_at = None  # a new spell: the charge so far is in _level now
 
     def record(self) -> SessionRecord:
         """A snapshot of the visit so far."""

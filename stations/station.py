@@ -221,7 +221,8 @@ class ChargingStation:
         self._sample()
 
     def _sample(self) -> None:
-        self.stats.series.record(self.env.now, self.queue_length, self.chargers_in_use)
+        counts = self._counts
+        self.stats.series.record(self.env.now, counts["queued"], counts["charging"])
 
     def _count(self, state: SessionState) -> int:
         return self._counts[state]
