@@ -249,13 +249,27 @@ class Navigator:
 
     def commit(self, intent: Intent) -> StepResult:
         """Carry out an intent from :meth:`intend` of this step: move, drain, arrive."""
-        if intent.kind != "move":
-            return plain_result(intent.kind, intent.bumps)
-        route = self._routes.get(intent.target) or self.route(intent.target)
-        if not route or route[0] != intent.cell:
+        kind, target, cell, bumps = intent
+        if kind != "move":
+            return plain_result(kind, bumps)
+        route = self._routes.get(target) or self.route(target)
+        if not route or route[0] != cell:
             raise RuntimeError(f"stale intent {intent}: the robot is at {self.position}.")
-        self._move_along(intent.target, route)
-        return self._arrive(intent.bumps)
+        self.position = position = route.pop(0)
+        # Only the route being followed stays valid; the other is replanned from here when chosen.
+        self._routes = {target: route}
+        battery = self.battery
+        battery.drain()
+        if battery.depleted:
+            return StepResult("move", bumps, charged=False, reached=False, depleted=True)
+        world = self.world
+        charged = self.charge_on_arrival and position == world.station
+        if charged:
+            battery.recharge()
+        reached = position == world.destination
+        if not (charged or reached):
+            return plain_result("move", bumps)
+        return StepResult("move", bumps, charged=charged, reached=reached, depleted=False)
 
     def hold(self, intent: Intent) -> StepResult:
         """The robot may not enter its next cell this step (another robot): it stays put."""
@@ -277,20 +291,3 @@ class Navigator:
         """Algorithm 1: record the obstacle and update both routes."""
         self.known = self.known | {cell}
         self._routes.clear()
-
-    def _move_along(self, target: Cell, route: Route) -> None:
-        self.position = route.pop(0)
-        # Only the route being followed stays valid; the other is replanned from here when chosen.
-        self._routes = {target: route}
-        self.battery.drain()
-
-    def _arrive(self, bumps: int) -> StepResult:
-        if self.battery.depleted:
-            return StepResult("move", bumps, charged=False, reached=False, depleted=True)
-        charged = self.charge_on_arrival and self.position == self.world.station
-        if charged:
-            self.battery.recharge()
-        reached = self.position == self.world.destination
-        if not (charged or reached):
-            return plain_result("move", bumps)
-        return StepResult("move", bumps, charged=charged, reached=reached, depleted=False)

@@ -77,9 +77,10 @@ class Planner:
     """Routes kept: small, and each saves a plan."""
     REST_LIMIT = 1 << 14
     """Shortest paths out of local minima kept (see ``_rest``)."""
-    MASK_LIMIT = 64
-    """Known maps kept as masks: one is 8 bytes a cell (32 KiB on 64x64) and quick to build
-    again, so only the few in use now are kept."""
+    MASK_BYTES = 2 << 20
+    """Memory for the known maps kept as masks: one is 8 bytes a cell (32 KiB on 64x64) and
+    quick to build again, so 64 are kept there, but 2,621 on 10x10, where robots learning
+    obstacles in random orders make many maps."""
 
     def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
         if method not in ("apf", "shortest"):
@@ -91,6 +92,8 @@ class Planner:
         self._maker = field_maker(size, config.xi, config.eta, config.rho0)
         self.FIELD_LIMIT = max(16, self.FIELD_BYTES // (8 * (size * size + 1)))
         """Fields kept: what :attr:`FIELD_BYTES` holds on this grid (at least 16)."""
+        self.MASK_LIMIT = max(16, self.MASK_BYTES // (8 * size * size))
+        """Masks kept: what :attr:`MASK_BYTES` holds on this grid (at least 16)."""
         self._fields: dict[tuple[frozenset[Cell], Cell], memoryview] = {}
         self._masks: dict[frozenset[Cell], Mask] = {}
         self._rests: dict[tuple[frozenset[Cell], int, int], list[int] | None] = {}

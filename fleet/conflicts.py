@@ -35,14 +35,20 @@ def grant_moves(
         still: list[str] = []
         for robot in waiting:
             cell, here = wanted[robot], positions[robot]
-            swap = (cell, here) in crossings  # two robots along one edge, even at a station
-            if not swap and (cell in shared or cell not in occupant):
+            into_shared = cell in shared
+            if into_shared or cell not in occupant:
+                # A swap: two robots along one edge, even at a station. Nobody has entered a
+                # cell its robot still holds, so only a robot not holding its cell can be one.
+                holds = occupant.get(here) == robot
+                if not holds and (cell, here) in crossings:
+                    still.append(robot)
+                    continue
                 granted.add(robot)
                 crossings.add((here, cell))
                 progress = True
-                if occupant.get(here) == robot:
+                if holds:
                     del occupant[here]
-                if cell not in shared:
+                if not into_shared:
                     occupant[cell] = robot
             else:
                 still.append(robot)

@@ -366,14 +366,17 @@ class FleetEnv(ParallelEnv):
         for robot, intent in zip(live, intents, strict=True):
             if intent is None:
                 results.append(_STANDING)
-            elif intent.kind == "move" and robot.name not in granted:
-                results.append(robot.navigator.hold(intent))
+                continue
+            nav = robot.navigator
+            if intent.kind == "move" and robot.name not in granted:
+                results.append(nav.hold(intent))
                 self._wait_or_detour(robot, intent, wanted, holders)
-            else:
-                robot.blocked = 0
-                result = robot.navigator.commit(intent)
-                results.append(result)
-                self._maybe_arrive(robot, result)
+                continue
+            robot.blocked = 0
+            result = nav.commit(intent)
+            results.append(result)
+            if result.kind == "move" and not result.depleted and nav.position == nav.world.station:
+                self._arrive(robot)
         return results
 
     def _wait_or_detour(
@@ -397,7 +400,10 @@ class FleetEnv(ParallelEnv):
         def distance(k: int) -> float:
             return self._distances[k].get(here, math.inf)
 
-        if self.least_queued:
+        if len(self.stations) == 1:
+            k = 0  # the only choice (the keys below have no side effects)
+        elif self.least_queued:
+
             def load(k: int) -> tuple[float, float]:
                 station = self.stations[k]
                 return (station.queue_length + station.chargers_in_use, distance(k))
@@ -408,14 +414,14 @@ class FleetEnv(ParallelEnv):
         robot.station, robot.heading = k, True
         robot.navigator.use_station(self.station_cells[k])
 
-    def _maybe_arrive(self, robot: Robot, result: StepResult) -> None:
+    def _arrive(self, robot: Robot) -> None:
+        """A robot that moved into its station's cell with charge left joins its queue."""
         nav = robot.navigator
-        if result.kind == "move" and not result.depleted and nav.position == nav.world.station:
-            robot.session = self.stations[robot.station].arrive(
-                robot.name, nav.battery.level, nav.battery.capacity
-            )
-            robot.status = "queued"
-            robot.arrivals += 1
+        robot.session = self.stations[robot.station].arrive(
+            robot.name, nav.battery.level, nav.battery.capacity
+        )
+        robot.status = "queued"
+        robot.arrivals += 1
 
     def _leave_station(self, robot: Robot) -> None:
         if robot.session is not None:
@@ -477,8 +483,11 @@ class FleetEnv(ParallelEnv):
         """Each robot's observation, from its (BL, DRD, DRC) and its station's view: the rows
         of one array (one conversion to float32 for the fleet, not one per robot)."""
         view = self._station_view
-        rows = np.array([(*i, *view[r.station]) for r, i in zip(robots, inputs, strict=True)],
-                        dtype=np.float32).reshape(len(robots), OBSERVATION_SIZE)
+        flat: list[float] = []
+        for robot, seen in zip(robots, inputs, strict=True):
+            flat += seen
+            flat += view[robot.station]
+        rows = np.array(flat, dtype=np.float32).reshape(len(robots), OBSERVATION_SIZE)
         return dict(zip([r.name for r in robots], rows, strict=True))
 
     def _info(
