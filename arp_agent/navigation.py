@@ -189,14 +189,14 @@ class Navigator:
 
     def percept(self, routes: bool = False) -> Percept:
         """Everything a policy may use for the next decision (route lengths if ``routes``)."""
-        drd, drc = self.ratios()
-        return Percept(
-            bl=self.battery.level,
-            drd=drd,
-            drc=drc,
-            at_station=self.position == self.world.station,
-            drain_per_step=self.config.battery.drain_per_step,
-            routes=self.route_lengths() if routes else None,
+        drd, drc = self._ratios.get(self.position) or self.ratios()
+        return Percept(  # by position: a single robot's loop makes one a step
+            self.battery.level,
+            drd,
+            drc,
+            self.position == self.world.station,
+            self.config.battery.drain_per_step,
+            self.route_lengths() if routes else None,
         )
 
     def route_lengths(self) -> RouteLengths:

@@ -11,7 +11,7 @@ from arp_agent.planner import Planner
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import METHODS, agent_for, make_policy
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
-from arp_agent.reward import step_reward
+from arp_agent.reward import PaperRewards
 from arp_agent.world import World
 
 __all__ = ["METHODS", "planner_for", "robot_generators", "run_episode", "run_method"]
@@ -32,9 +32,19 @@ def planner_for(size: int, method: str, agent: AgentConfig) -> Planner:
 
 
 def run_episode(
-    navigator: Navigator, policy: Policy, rules: FuzzyRuleBase, max_steps: int, index: int
+    navigator: Navigator,
+    policy: Policy,
+    rules: FuzzyRuleBase | PaperRewards,
+    max_steps: int,
+    index: int,
 ) -> EpisodeRecord:
-    """One episode from the start with a full battery, until D, depletion or ``max_steps``."""
+    """One episode from the start with a full battery, until D, depletion or ``max_steps``.
+
+    ``rules`` gives eq 12; as :class:`~arp_agent.reward.PaperRewards`, kept from one episode
+    to the next, it remembers the rewards it worked out (the same ones, sooner).
+    """
+    rewards = rules if isinstance(rules, PaperRewards) else PaperRewards(rules)
+    config = navigator.config.reward
     navigator.reset()
     policy.begin_episode()
     percept = navigator.percept(policy.needs_routes)
@@ -48,7 +58,11 @@ def run_episode(
         action = policy.act(percept)
         result = navigator.step(action)
         percept = navigator.percept(policy.needs_routes)
-        reward = step_reward(rules, navigator.config.reward, percept, result)
+        reward = rewards[(percept.bl, percept.drd, percept.drc)]  # eq 12 after the step
+        if result.depleted:
+            reward += config.depleted
+        elif result.reached:
+            reward += config.reached
         policy.learn(reward, percept, terminal=result.terminated)
         actions.append(action)
         trajectory.append(navigator.position)
@@ -95,13 +109,13 @@ def run_method(
     training = training or TrainingConfig()
     policy = make_policy(method, agent, robot_generators(seed, 1)[0])
     navigator = Navigator(world, agent_for(method, agent), planner)
-    rules = FuzzyRuleBase(agent.fuzzy)
+    rewards = PaperRewards(FuzzyRuleBase(agent.fuzzy))
     episodes: list[EpisodeRecord] = []
     wins = 0
     wanted = training.successes if policy.stochastic else 1
     budget = training.max_episodes if policy.stochastic else 1
     while wins < wanted and len(episodes) < budget:
-        record = run_episode(navigator, policy, rules, training.max_steps, len(episodes) + 1)
+        record = run_episode(navigator, policy, rewards, training.max_steps, len(episodes) + 1)
         episodes.append(record)
         wins += record.success
     return RunResult(
