@@ -27,7 +27,12 @@ _EPS = 1e-9
 
 
 class ChargeModel(Protocol):
-    """What a charging station needs of a charge model."""
+    """What a charging station needs of a charge model.
+
+    ``charge`` must not fall as ``ticks`` grow (a battery on a charger only fills): a station
+    waits for a robot's full battery with one timeout of ``ticks_to_full`` ticks, checking
+    only that one tick fewer falls short.
+    """
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
         """The level after charging for ``ticks`` from ``level`` (never above ``capacity``)."""

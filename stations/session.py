@@ -98,6 +98,19 @@ class ChargingSession:
         """Whether the battery is at capacity."""
         return self.level >= self.capacity
 
+    def ticks_until_full(self) -> int:
+        """Ticks from now until ``full``, as reading it once a tick would find them (0 unless
+        charging): the model's ``ticks_to_full`` when the charge one tick sooner falls short
+        (charge models fill monotonically), else 0, and the caller goes tick by tick."""
+        if self._state != "charging":
+            return 0
+        level, capacity, model = self._level, self.capacity, self._model
+        charged = self._env.now - self._since
+        most = model.ticks_to_full(level, capacity)
+        if most == 0 or model.charge(level, charged + most - 1, capacity) < capacity:
+            return most
+        return 0
+
     @property
     def energy(self) -> float:
         """Charge added since arrival."""

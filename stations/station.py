@@ -1,9 +1,10 @@
 """A charging station: a cell, a SimPy resource of chargers, a charge model and a discipline.
 
 Each arriving robot gets a :class:`~stations.session.ChargingSession` driven by a small SimPy
-process: request a charger (per the discipline), then charge tick by tick
-(``yield env.timeout(1)``) until full, then release the charger at once (state ``"done"``; the
-robot stays at the station until it calls :meth:`ChargingStation.leave`).
+process: request a charger (per the discipline), then charge until full (one
+``yield env.timeout(n)`` for the ``n`` ticks the charge model needs: the same run as waking
+every tick to ask, ``tests/test_step_shortcuts.py``), then release the charger at once (state
+``"done"``; the robot stays at the station until it calls :meth:`ChargingStation.leave`).
 
 Timing, for a fleet env that calls ``env.run(until=env.now + 1)`` once per step:
 
@@ -194,7 +195,14 @@ class ChargingStation:
             try:
                 yield req
                 self._enter(session, "charging")
-                while not session.full:
+                # One timeout for the whole charge, not one a tick: on a charger a robot does
+                # nothing but fill up, and its level reads the clock. The events of every tick
+                # still come in the same order: a tick's timeouts are processed in the order
+                # the robots started charging either way, before what that tick schedules.
+                ticks = session.ticks_until_full()
+                if ticks:
+                    yield self.env.timeout(ticks)
+                while not session.full:  # (only if a model's ticks_to_full fell short)
                     yield self.env.timeout(1)
             except simpy.Interrupt as interrupt:
                 if not isinstance(interrupt.cause, Preempted):

@@ -6,8 +6,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import simpy
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from simpy.resources.resource import Preempted
 
 from arp_agent.config import FuzzyConfig
 from arp_agent.fields import FieldMaker
@@ -178,3 +180,74 @@ def test_observations_are_the_inputs_and_the_station_s_view():
             assert math.isclose(float(observation[0]), infos[agent]["battery"], rel_tol=1e-6)
         actions = rng.integers(0, 2, size=len(env.agents)).tolist()
         observations, _, _, _, infos = env.step(dict(zip(env.agents, actions, strict=True)))
+
+
+class TickByTick(ChargingStation):
+    """The station as first written: a charging robot's process wakes every tick to ask
+    whether it is full."""
+
+    def _queue_and_charge(self, session):
+        with self._request(session) as req:
+            session.request = req
+            try:
+                yield req
+                self._enter(session, "charging")
+                while not session.full:
+                    yield self.env.timeout(1)
+            except simpy.Interrupt as interrupt:
+                if not isinstance(interrupt.cause, Preempted):
+                    raise
+                if not session.open or session.full:
+                    return True
+                session.preemptions += 1
+                self._enter(session, "queued")
+                return False
+        return True
+
+
+def station_run(station_class, chargers, model, discipline, schedule):
+    """What a station shows after every tick of ``schedule`` (per robot: stay, arrive with a
+    level, or leave), its event log and its summary."""
+    clock = TickClock()
+    name, params = model
+    station = station_class(
+        clock, (0, 0), chargers, make_charge_model(name, **params), discipline, critical=30.0
+    )
+    seen = []
+    for tick in [*schedule, *([[None] * 4] * 40)]:  # then quiet ticks: every charge ends
+        for robot, move in enumerate(tick):
+            if move == "leave" and robot in station:
+                station.leave(robot)
+            elif isinstance(move, float) and robot not in station:
+                station.arrive(robot, move)
+        clock.tick()
+        sessions = sorted(
+            (r, s.state, s.level, s.wait, s.charge_time, s.queue_position)
+            for r, s in station.sessions.items()
+        )
+        seen.append((clock.now, station.queue_length, station.chargers_in_use, sessions))
+    return seen, list(station.stats.events), repr(station.summary())
+
+
+slow_models = st.sampled_from(
+    [
+        ("instant", {}),
+        ("linear", {"rate": 2.5}),
+        ("linear", {"rate": 7.5}),
+        ("cccv", {"fast_rate": 20.0, "slow_rate": 2.0, "knee": 70.0}),
+    ]
+)
+visits = st.one_of(st.none(), st.none(), st.floats(0.0, 100.0), st.just("leave"))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.integers(1, 2),
+    slow_models,
+    st.sampled_from(["fifo", "lowest_battery_first", "preemptive"]),
+    st.lists(st.lists(visits, min_size=4, max_size=4), max_size=50),
+)
+def test_one_timeout_a_charge_is_a_timeout_a_tick(chargers, model, discipline, schedule):
+    assert station_run(ChargingStation, chargers, model, discipline, schedule) == station_run(
+        TickByTick, chargers, model, discipline, schedule
+    )
