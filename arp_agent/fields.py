@@ -20,8 +20,10 @@ TABLE_LIMIT = 1 << 22
 rho0) each field works out its obstacles' rows itself."""
 
 ATTRACTION_BYTES = 8 << 20
-"""Memory for the attraction parts kept, one per goal (all 100 goals of a 10x10 grid, 255 of a
-64x64 one): a field starts as a copy of its goal's."""
+"""Memory the attraction parts of every goal may take (a 10x10 grid's 100 take 80 KiB, a 32x32
+grid's 1,024 take 8 MiB): on a grid that small a field starts as a copy of its goal's. On a
+larger one each field works its attraction out: a cache holding only some goals would be
+emptied again and again by a large fleet's many destinations."""
 
 
 class FieldMaker:
@@ -44,8 +46,10 @@ class FieldMaker:
         self._pushes = self._push[:0]
         """``_push`` repeated, as many times as the most obstacles a field has had: a field
         takes its first ``len(push) * obstacles`` entries."""
-        self._attractions: dict[Cell, np.ndarray] = {}
-        self._attraction_limit = max(1, ATTRACTION_BYTES // (8 * (size * size + 1)))
+        every_goal = 8 * (size * size) * (size * size + 1)
+        self._attractions: dict[Cell, np.ndarray] | None = (
+            {} if every_goal <= ATTRACTION_BYTES else None
+        )
         self._repelled: np.ndarray | None = None
         """Row c: the cells an obstacle at cell c repels, in offset order (off the grid: the
         scratch); made for every cell only where that table is small (:data:`TABLE_LIMIT`)."""
@@ -64,10 +68,13 @@ class FieldMaker:
         return self._repel(self._attraction(goal), rows)
 
     def _attraction(self, goal: Cell) -> np.ndarray:
-        """A fresh copy of :meth:`_attraction_of` ``goal``, remembered per goal."""
+        """:meth:`_attraction_of` ``goal``, as a fresh copy of the remembered one where every
+        goal's fits in :data:`ATTRACTION_BYTES`."""
+        if self._attractions is None or type(goal) is not tuple:  # (a list is no key)
+            return self._attraction_of(goal)
         found = self._attractions.get(goal)
         if found is None:
-            if len(self._attractions) >= self._attraction_limit:
+            if len(self._attractions) > 2 * self.size * self.size:  # goals off the grid
                 self._attractions.clear()
             found = self._attractions[goal] = self._attraction_of(goal)
         return found.copy()

@@ -522,13 +522,13 @@ class FleetEnv(ParallelEnv):
         single-robot runs bit for bit.
         """
         bl, drd, drc = info["inputs"]
-        return Percept(
-            bl=bl,
-            drd=drd,
-            drc=drc,
-            at_station=bool(info["at_station"]),
-            drain_per_step=info["drain_per_step"],  # the robot's own: robots may differ
-            routes=info.get("routes"),
+        return Percept(  # by position: our training loops make one per robot a step
+            bl,
+            drd,
+            drc,
+            bool(info["at_station"]),
+            info["drain_per_step"],  # the robot's own: robots may differ
+            info.get("routes"),
         )
 
     def state(self) -> np.ndarray:

@@ -30,8 +30,9 @@ class ChargeModel(Protocol):
     """What a charging station needs of a charge model.
 
     ``charge`` must not fall as ``ticks`` grow (a battery on a charger only fills): a station
-    waits for a robot's full battery with one timeout of ``ticks_to_full`` ticks, checking
-    only that one tick fewer falls short.
+    waits for a robot's full battery with one timeout of ``ticks_to_full`` ticks, after
+    checking that the charge is full then and not one tick sooner (otherwise it waits tick by
+    tick).
     """
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:

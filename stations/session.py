@@ -25,6 +25,9 @@ if TYPE_CHECKING:
 
 SessionState = Literal["queued", "charging", "done", "left"]
 
+NEVER = 1 << 53
+"""Ticks past which a charge counts as never full (floats stop counting whole ticks there)."""
+
 
 class ChargingSession:
     """One robot's visit to a station, from arrival until it is full or leaves."""
@@ -99,17 +102,39 @@ class ChargingSession:
         return self.level >= self.capacity
 
     def ticks_until_full(self) -> int:
-        """Ticks from now until ``full``, as reading it once a tick would find them (0 unless
-        charging): the model's ``ticks_to_full`` when the charge one tick sooner falls short
-        (charge models fill monotonically), else 0, and the caller goes tick by tick."""
+        """Ticks from now until ``full``, as reading it once a tick would find them, for a
+        station to wait with one timeout (0 unless charging, or if never full).
+
+        The model's ``ticks_to_full`` when the charge is full then and one tick sooner falls
+        short; otherwise (a model's answer off, or no integer: a rate of 5e-324 % a tick, an
+        infinite capacity) the first full tick by bisection, as a charge never falls as the
+        ticks grow.
+        """
         if self._state != "charging":
             return 0
         level, capacity, model = self._level, self.capacity, self._model
         charged = self._env.now - self._since
-        most = model.ticks_to_full(level, capacity)
-        if most == 0 or model.charge(level, charged + most - 1, capacity) < capacity:
+
+        def full_after(ticks: int) -> bool:
+            return model.charge(level, charged + ticks, capacity) >= capacity
+
+        try:
+            most = model.ticks_to_full(level, capacity)
+        except (OverflowError, ValueError):
+            most = -1
+        if most == 0 or (most > 0 and full_after(most) and not full_after(most - 1)):
             return most
-        return 0
+        if full_after(0):
+            return 0
+        short, long = 0, 1  # not full after ``short`` ticks; full after ``long``, once found
+        while not full_after(long):
+            if long > NEVER:
+                return 0  # never full: the station asks every tick, and it never is
+            short, long = long, 2 * long
+        while long - short > 1:
+            middle = (short + long) // 2
+            short, long = (short, middle) if full_after(middle) else (middle, long)
+        return long
 
     @property
     def energy(self) -> float:

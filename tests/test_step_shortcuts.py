@@ -4,6 +4,7 @@ replaced: the same draws, grants, rewards, labels, fields, charges and observati
 from __future__ import annotations
 
 import math
+from unittest.mock import patch
 
 import numpy as np
 import simpy
@@ -11,15 +12,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from simpy.resources.resource import Preempted
 
-from arp_agent.config import FuzzyConfig
+from arp_agent.config import ApfConfig, FuzzyConfig
 from arp_agent.fields import FieldMaker
 from arp_agent.fuzzy import BATTERY_SETS, DISTANCE_SETS, FuzzyRuleBase
 from arp_agent.reward import PaperRewards, paper_reward
 from benchmarks.fleet_step import Case, make_scenario
 from fleet.conflicts import grant_moves
 from fleet.env import FleetEnv
-from stations import ChargingStation, make_charge_model
+from stations import ChargingStation, LinearCharge, make_charge_model
 from stations.clock import TickClock
+from stations.session import ChargingSession
+from tests.test_grid_paths import _field_by_the_formula
 
 
 @settings(max_examples=200, deadline=None)
@@ -31,6 +34,33 @@ def test_shuffling_names_draws_what_permutation_draws(seed, n):
     by_shuffle.shuffle(names)
     assert names == expected
     assert by_shuffle.bit_generator.state == by_permutation.bit_generator.state
+
+
+def test_the_env_grants_a_contested_cell_in_permutation_order():
+    """Two robots facing one free cell: the one first in ``permutation(2)`` of the env's
+    generator gets it, and the generator moves on exactly as ``permutation`` moves it."""
+    scenario = {
+        "name": "contest",
+        "grid": {"size": 3, "obstacles": [[0, 1], [2, 1], [0, 2], [1, 2], [2, 2]]},
+        "robots": [
+            {"start": [0, 0], "destination": [1, 1]},
+            {"start": [2, 0], "destination": [1, 1]},
+        ],
+        "stations": [{"position": [1, 1]}],
+    }
+    winners = set()
+    for seed in range(40):
+        env = FleetEnv(scenario)
+        env.reset(seed=seed)
+        reference = np.random.default_rng(seed)
+        first = env.possible_agents[reference.permutation(2)[0]]
+        # Both step towards (1, 0), the only way on; (1, 1) is shared, (1, 0) is not.
+        infos = env.step(dict.fromkeys(env.agents, 0))[4]
+        moved = [a for a, info in infos.items() if info["step"] == "move"]
+        assert moved == [first]
+        assert env.rng.bit_generator.state == reference.bit_generator.state
+        winners.add(first)
+    assert winners == set(env.possible_agents)  # both orders were drawn
 
 
 def reference_grants(order, positions, wanted, shared):
@@ -96,15 +126,31 @@ def labels_by_memberships(rules: FuzzyRuleBase, bl: float, drd: float, drc: floa
 
 
 inputs = st.tuples(*(st.floats(0.0, 100.0) for _ in range(3)))
+odd = st.sampled_from([-0.0, math.nan, math.inf, -1.0, 101.0, 1e-300])
+OTHER_SETS = FuzzyConfig(  # triangles and shoulders, crossing elsewhere than the defaults
+    battery={
+        "VLB": (0.0, 0.0, 30.0, 30.0),
+        "LB": (20.0, 30.0, 30.0, 80.0),
+        "FB": (30.0, 80.0, 100.0, 100.0),
+    },
+    distance={
+        "C": (0.0, 0.0, 5.0, 50.0),
+        "N": (5.0, 50.0, 50.0, 95.0),
+        "F": (50.0, 95.0, 100.0, 100.0),
+    },
+)
 # Values on and around the default sets' breakpoints, where ties decide the label.
 edges = st.sampled_from([0.0, 10.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 75.0, 100.0])
 near_edges = st.tuples(edges, edges, edges)
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.lists(st.one_of(inputs, near_edges), min_size=1, max_size=40))
-def test_remembered_labels_and_rewards_are_eq_12_of_the_memberships(vectors):
-    rules = FuzzyRuleBase(FuzzyConfig())
+@given(
+    st.sampled_from([FuzzyConfig(), OTHER_SETS]),
+    st.lists(st.one_of(inputs, near_edges, st.tuples(odd, odd, odd)), min_size=1, max_size=40),
+)
+def test_remembered_labels_and_rewards_are_eq_12_of_the_memberships(config, vectors):
+    rules = FuzzyRuleBase(config)
     rewards = PaperRewards(rules)
     rewards.LIMIT = 7  # start afresh often, so both paths run
     for _ in range(2):  # the second pass reads what the first remembered
@@ -114,14 +160,18 @@ def test_remembered_labels_and_rewards_are_eq_12_of_the_memberships(vectors):
     assert len(rewards) <= rewards.LIMIT
 
 
-def test_a_field_is_the_same_whatever_was_made_before_it():
-    """Fields start from a remembered attraction: making one must not change the next."""
-    goal, others = (4, 5), [np.array([3, 14, 25]), np.array([44, 46, 54, 56]), np.array([], int)]
-    fresh = [FieldMaker(10, 2.3, 61.5, 2.0).scores(goal, obstacles) for obstacles in others]
-    shared = FieldMaker(10, 2.3, 61.5, 2.0)
+def test_a_field_is_the_formula_whatever_was_made_before_it():
+    """Fields start from a remembered attraction and a repeated push array: making one must
+    not change the next, and each is eq 1-3 written out, bit for bit."""
+    config = ApfConfig()
+    cases = [((4, 5), [3, 14, 25]), ((4, 5), [44, 46, 54, 56, 45]), ((4, 5), []), ((0, 9), [9])]
+    maker = FieldMaker(10, config.xi, config.eta, config.rho0)
     for _ in range(2):
-        for obstacles, expected in zip(others, fresh, strict=True):
-            assert shared.scores(goal, obstacles).tobytes() == expected.tobytes()
+        for goal, numbers in cases:
+            obstacles = [divmod(n, 10) for n in numbers]
+            expected = _field_by_the_formula(10, goal, obstacles, config)
+            field = maker.scores(goal, np.array(numbers, dtype=np.int64))[:-1].reshape(10, 10)
+            assert field.tobytes() == expected.tobytes()
 
 
 @settings(max_examples=150, deadline=None)
@@ -205,22 +255,48 @@ class TickByTick(ChargingStation):
         return True
 
 
-def station_run(station_class, chargers, model, discipline, schedule):
+def level_read_afresh(session: ChargingSession) -> float:
+    """``ChargingSession.level`` as first written: the charge model asked on every read."""
+    if session.state != "charging":
+        return session._level
+    return session._model.charge(
+        session._level, session._env.now - session._since, session.capacity
+    )
+
+
+class Sloppy:
+    """A charge model whose ``ticks_to_full`` is one short below 50 %: the station must not
+    trust it."""
+
+    def __init__(self) -> None:
+        self.model = LinearCharge(10.0)
+
+    def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
+        return self.model.charge(level, ticks, capacity)
+
+    def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
+        n = self.model.ticks_to_full(level, capacity)
+        return n - 1 if level < 50 and n > 1 else n
+
+
+def station_run(reference, chargers, model, discipline, schedule, capacity=100.0):
     """What a station shows after every tick of ``schedule`` (per robot: stay, arrive with a
-    level, or leave), its event log and its summary."""
-    clock = TickClock()
+    level, or leave), its event log and its summary: with this change's station, or
+    (``reference``) the first one, run by ``simpy.Environment.run`` a tick at a time."""
     name, params = model
-    station = station_class(
-        clock, (0, 0), chargers, make_charge_model(name, **params), discipline, critical=30.0
+    charge_model = Sloppy() if name == "sloppy" else make_charge_model(name, **params)
+    clock = simpy.Environment() if reference else TickClock()
+    station = (TickByTick if reference else ChargingStation)(
+        clock, (0, 0), chargers, charge_model, discipline, critical=30.0
     )
     seen = []
-    for tick in [*schedule, *([[None] * 4] * 40)]:  # then quiet ticks: every charge ends
+    for tick in [*schedule, *([[None] * 4] * 40)]:  # then quiet ticks: most charges end
         for robot, move in enumerate(tick):
             if move == "leave" and robot in station:
                 station.leave(robot)
             elif isinstance(move, float) and robot not in station:
-                station.arrive(robot, move)
-        clock.tick()
+                station.arrive(robot, move * capacity / 100.0, capacity)
+        clock.run(until=clock.now + 1) if reference else clock.tick()
         sessions = sorted(
             (r, s.state, s.level, s.wait, s.charge_time, s.queue_position)
             for r, s in station.sessions.items()
@@ -229,12 +305,19 @@ def station_run(station_class, chargers, model, discipline, schedule):
     return seen, list(station.stats.events), repr(station.summary())
 
 
+def reference_run(*args, **kwargs):
+    with patch.object(ChargingSession, "level", property(level_read_afresh)):
+        return station_run(True, *args, **kwargs)
+
+
 slow_models = st.sampled_from(
     [
         ("instant", {}),
         ("linear", {"rate": 2.5}),
         ("linear", {"rate": 7.5}),
+        ("linear", {"rate": 1e-3}),
         ("cccv", {"fast_rate": 20.0, "slow_rate": 2.0, "knee": 70.0}),
+        ("sloppy", {}),
     ]
 )
 visits = st.one_of(st.none(), st.none(), st.floats(0.0, 100.0), st.just("leave"))
@@ -242,12 +325,37 @@ visits = st.one_of(st.none(), st.none(), st.floats(0.0, 100.0), st.just("leave")
 
 @settings(max_examples=300, deadline=None)
 @given(
-    st.integers(1, 2),
+    st.integers(1, 3),
     slow_models,
     st.sampled_from(["fifo", "lowest_battery_first", "preemptive"]),
     st.lists(st.lists(visits, min_size=4, max_size=4), max_size=50),
+    st.sampled_from([100.0, 40.0, 250.0]),
 )
-def test_one_timeout_a_charge_is_a_timeout_a_tick(chargers, model, discipline, schedule):
-    assert station_run(ChargingStation, chargers, model, discipline, schedule) == station_run(
-        TickByTick, chargers, model, discipline, schedule
+def test_one_timeout_a_charge_is_a_timeout_a_tick(chargers, model, discipline, schedule, capacity):
+    assert station_run(False, chargers, model, discipline, schedule, capacity) == reference_run(
+        chargers, model, discipline, schedule, capacity
     )
+
+
+def test_a_charge_too_slow_to_count_in_ticks_goes_tick_by_tick():
+    """At 5e-324 % a tick the ticks to full overflow an integer: the station then waits tick
+    by tick, as it always did, instead of failing."""
+    model = ("linear", {"rate": 5e-324})
+    schedule = [[50.0, None, None, None], *([[None] * 4] * 5), ["leave", None, None, None]]
+    assert station_run(False, 1, model, "fifo", schedule) == reference_run(
+        1, model, "fifo", schedule
+    )
+    infinite = [[50.0, 20.0, None, None], *([[None] * 4] * 5)]
+    assert station_run(False, 2, ("linear", {"rate": 10.0}), "fifo", infinite, math.inf) == (
+        reference_run(2, ("linear", {"rate": 10.0}), "fifo", infinite, math.inf)
+    )
+
+
+def test_a_model_short_of_full_does_not_reorder_robots_full_in_one_tick():
+    """Sloppy's ticks_to_full is one short for A (0 %), right for B (60 %, six ticks later):
+    both are full at tick 10, and A, on its charger first, must be done first."""
+    schedule = [[0.0, None, None, None], *([[None] * 4] * 5), [None, 60.0, None, None]]
+    ours = station_run(False, 2, ("sloppy", {}), "fifo", schedule)
+    assert ours == reference_run(2, ("sloppy", {}), "fifo", schedule)
+    done = [(t, robot) for t, robot, what in ours[1] if what == "done"]
+    assert done == [(10, 0), (10, 1)]
