@@ -8,7 +8,7 @@ from unittest.mock import patch
 
 import numpy as np
 import simpy
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from simpy.resources.resource import Preempted
 
@@ -87,28 +87,46 @@ def reference_grants(order, positions, wanted, shared):
     return granted
 
 
-cells = st.tuples(st.integers(0, 3), st.integers(0, 3))
+STEPS = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+
+
+@st.composite
+def crowded_moves(draw):
+    """``grant_moves``'s arguments for up to 8 robots on a 4x4 patch, two or more of them
+    possibly on one plain cell: the env never does that, but the function must not lean on it."""
+    robots = draw(
+        st.lists(
+            st.tuples(
+                st.tuples(st.integers(0, 3), st.integers(0, 3)),
+                st.one_of(st.none(), st.sampled_from(STEPS)),
+            ),
+            min_size=1,
+            max_size=8,
+        )
+    )
+    positions = {f"r{i}": cell for i, (cell, _) in enumerate(robots)}
+    wanted = {
+        f"r{i}": (x + step[0], y + step[1])
+        for i, ((x, y), step) in enumerate(robots)
+        if step is not None
+    }
+    shared = draw(st.sets(st.tuples(st.integers(0, 3), st.integers(0, 3)), max_size=3))
+    return draw(st.permutations(list(positions))), positions, wanted, shared
 
 
 @settings(max_examples=500, deadline=None)
-@given(st.data())
-def test_grants_are_the_plain_pass_s_even_with_robots_sharing_a_plain_cell(data):
-    n = data.draw(st.integers(1, 8))
-    names = [f"r{i}" for i in range(n)]
-    # Not unique: the env never puts two robots on a plain cell, but the function must not
-    # lean on that.
-    positions = dict(zip(names, data.draw(st.lists(cells, min_size=n, max_size=n)), strict=True))
-    shared = data.draw(st.sets(cells, max_size=3))
-    wanted = {}
-    for name in names:
-        if data.draw(st.booleans()):
-            x, y = positions[name]
-            dx, dy = data.draw(st.sampled_from([(1, 0), (-1, 0), (0, 1), (0, -1)]))
-            wanted[name] = (x + dx, y + dy)
-    order = data.draw(st.permutations(names))
-    assert grant_moves(order, positions, wanted, shared) == reference_grants(
-        order, positions, wanted, shared
+@given(crowded_moves())
+# a and b share a plain cell; b leaves it, c enters it, and a must not swap with c.
+@example(
+    (
+        ["b", "c", "a"],
+        {"a": (1, 0), "b": (1, 0), "c": (0, 0)},
+        {"a": (0, 0), "b": (2, 0), "c": (1, 0)},
+        set(),
     )
+)
+def test_grants_are_the_plain_pass_s_even_with_robots_sharing_a_plain_cell(moves):
+    assert grant_moves(*moves) == reference_grants(*moves)
 
 
 def labels_by_memberships(rules: FuzzyRuleBase, bl: float, drd: float, drc: float):
