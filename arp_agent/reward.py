@@ -40,7 +40,12 @@ def reward_after(
     result: StepResult,
 ) -> float:
     """:func:`step_reward` from the inputs after the step (BL, DRD, DRC), without a percept."""
-    reward = paper_reward(rules, bl, drd, drc)
+    return with_outcome(paper_reward(rules, bl, drd, drc), config, result)
+
+
+def with_outcome(reward: float, config: RewardConfig, result: StepResult) -> float:
+    """Eq 12's ``reward`` plus the depletion penalty if the step ran out, or the bonus for
+    reaching D if it reached it."""
     if result.depleted:
         return reward + config.depleted
     return reward + config.reached if result.reached else reward

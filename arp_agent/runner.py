@@ -11,7 +11,7 @@ from arp_agent.planner import Planner
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import METHODS, agent_for, make_policy
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
-from arp_agent.reward import PaperRewards
+from arp_agent.reward import PaperRewards, with_outcome
 from arp_agent.world import World
 
 __all__ = ["METHODS", "planner_for", "robot_generators", "run_episode", "run_method"]
@@ -58,11 +58,7 @@ def run_episode(
         action = policy.act(percept)
         result = navigator.step(action)
         percept = navigator.percept(policy.needs_routes)
-        reward = rewards[(percept.bl, percept.drd, percept.drc)]  # eq 12 after the step
-        if result.depleted:
-            reward += config.depleted
-        elif result.reached:
-            reward += config.reached
+        reward = with_outcome(rewards[(percept.bl, percept.drd, percept.drc)], config, result)
         policy.learn(reward, percept, terminal=result.terminated)
         actions.append(action)
         trajectory.append(navigator.position)

@@ -24,7 +24,7 @@ from arp_agent.config import AgentConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import A1, Intent, Navigator, Percept, StepResult, plain_result
 from arp_agent.planner import Planner
-from arp_agent.reward import PaperRewards
+from arp_agent.reward import PaperRewards, with_outcome
 from arp_agent.world import Cell, World
 from fleet.conflicts import grant_moves
 from fleet.render import render_ansi, render_rgb
@@ -305,17 +305,13 @@ class FleetEnv(ParallelEnv):
         for robot, result in zip(live, results, strict=True):
             name, nav = robot.name, robot.navigator
             inputs = nav.inputs()
-            reward = robot.rewards[inputs]  # eq 12 on the state after the step
-            if result.depleted:
-                reward += nav.config.reward.depleted
-            elif result.reached:
-                reward += nav.config.reward.reached
-                if lifelong:
-                    self._next_task(robot)  # after the reward: +1 is for the destination reached
-                    inputs = nav.inputs()  # eq 10-11 now measure towards the new D
-            rewards[name] = reward
+            # Eq 12 on the state after the step, and what the step's outcome adds.
+            rewards[name] = with_outcome(robot.rewards[inputs], nav.config.reward, result)
+            if result.reached and lifelong:
+                self._next_task(robot)  # after the reward: +1 is for the destination reached
+                inputs = nav.inputs()  # eq 10-11 now measure towards the new D
             seen.append(inputs)
-            terminations[name] = ended = result.depleted or (result.reached and not lifelong)
+            terminations[name] = ended = self._ends(result)
             truncations[name] = truncate and not ended
             infos[name] = self._info(robot, result, inputs)
         observations = self._observations(live, seen)
