@@ -42,25 +42,39 @@ FULL = FirstEpisodes(robot_steps=60_000, max_cycles=100)
 QUICK = FirstEpisodes(robot_steps=2_000, max_cycles=10)
 
 
+def to_the_end(case: Case, env: FleetEnv, rng: np.random.Generator) -> Figure:
+    """Random steps of ``env`` (a fleet of ``case``) until no robot is left; only the steps
+    are timed."""
+    robot_steps = env_steps = moves = 0
+    start = time.perf_counter()
+    while env.agents:
+        live, moved = random_step(env, rng)
+        robot_steps += live
+        env_steps += 1
+        moves += moved
+    seconds = time.perf_counter() - start
+    return Figure(case.grid, case.robots, robot_steps, env_steps, 1, moves, seconds)
+
+
 def measure(case: Case, budget: FirstEpisodes, seed: int) -> Figure:
     """Fresh fleets of ``case`` (map k from ``seed + k``), one episode each under random
     actions, until ``budget.robot_steps``; only the steps are timed (not building or the
     first reset)."""
-    robot_steps = env_steps = fleets = moves = 0
-    seconds = 0.0
-    while robot_steps < budget.robot_steps:
-        rng = np.random.default_rng(seed + fleets)
+    runs: list[Figure] = []
+    while sum(f.robot_steps for f in runs) < budget.robot_steps:
+        rng = np.random.default_rng(seed + len(runs))
         env = FleetEnv(make_scenario(case, rng), max_cycles=budget.max_cycles)
-        env.reset(seed=seed + fleets)
-        fleets += 1
-        start = time.perf_counter()
-        while env.agents:
-            live, moved = random_step(env, rng)
-            robot_steps += live
-            env_steps += 1
-            moves += moved
-        seconds += time.perf_counter() - start
-    return Figure(case.grid, case.robots, robot_steps, env_steps, fleets, moves, seconds)
+        env.reset(seed=seed + len(runs))
+        runs.append(to_the_end(case, env, rng))
+    return Figure(
+        case.grid,
+        case.robots,
+        sum(f.robot_steps for f in runs),
+        sum(f.env_steps for f in runs),
+        len(runs),
+        sum(f.moves for f in runs),
+        sum(f.seconds for f in runs),
+    )
 
 
 def episodes(case: Case, count: int, seed: int) -> list[Figure]:
@@ -71,15 +85,7 @@ def episodes(case: Case, count: int, seed: int) -> list[Figure]:
     env.reset(seed=seed)
     figures = []
     for _ in range(count):
-        robot_steps = env_steps = moves = 0
-        start = time.perf_counter()
-        while env.agents:
-            live, moved = random_step(env, rng)
-            robot_steps += live
-            env_steps += 1
-            moves += moved
-        seconds = time.perf_counter() - start
-        figures.append(Figure(case.grid, case.robots, robot_steps, env_steps, 1, moves, seconds))
+        figures.append(to_the_end(case, env, rng))
         env.reset()
     return figures
 
