@@ -28,19 +28,7 @@ def step_reward(
 ) -> float:
     """The reward of one step: eq 12 on the state after it, plus the depletion penalty or
     the bonus for reaching D."""
-    return reward_after(rules, config, after.bl, after.drd, after.drc, result)
-
-
-def reward_after(
-    rules: FuzzyRuleBase,
-    config: RewardConfig,
-    bl: float,
-    drd: float,
-    drc: float,
-    result: StepResult,
-) -> float:
-    """:func:`step_reward` from the inputs after the step (BL, DRD, DRC), without a percept."""
-    return with_outcome(paper_reward(rules, bl, drd, drc), config, result)
+    return with_outcome(paper_reward(rules, after.bl, after.drd, after.drc), config, result)
 
 
 def with_outcome(reward: float, config: RewardConfig, result: StepResult) -> float:
