@@ -31,8 +31,8 @@ class ChargeModel(Protocol):
 
     ``charge`` must not fall as ``ticks`` grow (a battery on a charger only fills): a station
     waits for a robot's full battery with one timeout of ``ticks_to_full`` ticks, after
-    checking that the charge is full then and not one tick sooner (otherwise it waits tick by
-    tick).
+    checking that the charge is full then and not one tick sooner (otherwise it bisects for
+    the first full tick).
     """
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:

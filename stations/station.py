@@ -202,7 +202,7 @@ class ChargingStation:
                 ticks = session.ticks_until_full()
                 if ticks:
                     yield self.env.timeout(ticks)
-                while not session.full:  # (only if a model's ticks_to_full fell short)
+                while not session.full:  # (only a charge that is never full gets here)
                     yield self.env.timeout(1)
             except simpy.Interrupt as interrupt:
                 if not isinstance(interrupt.cause, Preempted):
@@ -229,8 +229,7 @@ class ChargingStation:
         self._sample()
 
     def _sample(self) -> None:
-        counts = self._counts
-        self.stats.series.record(self.env.now, counts["queued"], counts["charging"])
+        self.stats.series.record(self.env.now, self.queue_length, self.chargers_in_use)
 
     def _count(self, state: SessionState) -> int:
         return self._counts[state]
