@@ -122,6 +122,9 @@ class Navigator:
         self.charge_on_arrival = charge_on_arrival
         """Fill up on reaching the station (the paper); a fleet leaves it to its stations."""
         self.battery = make_battery(config.battery)
+        self.drain_per_step = config.battery.drain_per_step
+        """The charge one move costs, % (read by every percept: a plain float is quicker to
+        get than the config's)."""
         self.world = world
         self._ratios: dict[Cell, tuple[float, float]] = {}
         self._set_world(world)
@@ -195,7 +198,7 @@ class Navigator:
             drd,
             drc,
             self.position == self.world.station,
-            self.config.battery.drain_per_step,
+            self.drain_per_step,
             self.route_lengths() if routes else None,
         )
 

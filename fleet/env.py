@@ -284,7 +284,9 @@ class FleetEnv(ParallelEnv):
         robots = [self.robots[a] for a in self.agents]
         seen = [r.navigator.inputs() for r in robots]
         infos = {r.name: self._info(r, None, i) for r, i in zip(robots, seen, strict=True)}
-        return self._observations(robots, seen), infos
+        view = self._station_view
+        flat = [x for r, i in zip(robots, seen, strict=True) for x in (*i, *view[r.station])]
+        return self._observations(self.agents, flat), infos
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
         robots = self.robots
@@ -299,23 +301,31 @@ class FleetEnv(ParallelEnv):
             if busy or result.reached or result.depleted:
                 self._settle(robot, result)
         self._snapshot_stations()  # after every robot settled: some may have left a station
-        lifelong = self.lifelong
         rewards, terminations, truncations, infos = {}, {}, {}, {}
-        seen = []
+        view = self._station_view
+        flat: list[float] = []  # the observations, row after row
+        still: list[str] = []  # the robots live after this step
         for robot, result in zip(live, results, strict=True):
             name, nav = robot.name, robot.navigator
             inputs = nav.inputs()
-            # Eq 12 on the state after the step, and what the step's outcome adds.
-            rewards[name] = with_outcome(robot.rewards[inputs], nav.config.reward, result)
-            if result.reached and lifelong:
-                self._next_task(robot)  # after the reward: +1 is for the destination reached
-                inputs = nav.inputs()  # eq 10-11 now measure towards the new D
-            seen.append(inputs)
-            terminations[name] = ended = self._ends(result)
+            reward = robot.rewards[inputs]  # eq 12 on the state after the step
+            ended = False
+            if result.reached or result.depleted:  # what the step's outcome adds
+                reward = with_outcome(reward, nav.config.reward, result)
+                if result.reached and self.lifelong:
+                    self._next_task(robot)  # after the reward: +1 is for the destination reached
+                    inputs = nav.inputs()  # eq 10-11 now measure towards the new D
+                ended = self._ends(result)
+            rewards[name] = reward
+            terminations[name] = ended
             truncations[name] = truncate and not ended
             infos[name] = self._info(robot, result, inputs)
-        observations = self._observations(live, seen)
-        self.agents = [r.name for r in live if not (terminations[r.name] or truncations[r.name])]
+            flat += inputs
+            flat += view[robot.station]
+            if not (ended or truncate):
+                still.append(name)
+        observations = self._observations(self.agents, flat)
+        self.agents = still
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terminations, truncations, infos
@@ -473,31 +483,27 @@ class FleetEnv(ParallelEnv):
             (min(s.queue_length / n, 1.0), s.free_chargers / s.capacity) for s in self.stations
         ]
 
-    def _observations(
-        self, robots: list[Robot], inputs: list[tuple[float, float, float]]
-    ) -> dict[str, np.ndarray]:
-        """Each robot's observation, from its (BL, DRD, DRC) and its station's view: the rows
-        of one array (one conversion to float32 for the fleet, not one per robot)."""
-        view = self._station_view
-        flat: list[float] = []
-        for robot, seen in zip(robots, inputs, strict=True):
-            flat += seen
-            flat += view[robot.station]
-        rows = np.array(flat, dtype=np.float32).reshape(len(robots), OBSERVATION_SIZE)
-        return dict(zip([r.name for r in robots], rows, strict=True))
+    @staticmethod
+    def _observations(names: list[str], flat: list[float]) -> dict[str, np.ndarray]:
+        """Each robot's observation, its (BL, DRD, DRC) and its station's view, from ``flat``,
+        row after row: the rows of one array (one conversion to float32 for the fleet, not
+        one per robot)."""
+        rows = np.array(flat, dtype=np.float32).reshape(len(names), OBSERVATION_SIZE)
+        return dict(zip(names, rows, strict=True))
 
     def _info(
         self, robot: Robot, result: StepResult | None, inputs: tuple[float, float, float]
     ) -> dict[str, Any]:
         nav = robot.navigator
         position = nav.position
+        session = robot.session
         info: dict[str, Any] = {
             "position": position,
             "status": robot.status,
             "battery": inputs[0],
-            "drain_per_step": nav.config.battery.drain_per_step,
+            "drain_per_step": nav.drain_per_step,
             "inputs": inputs,
-            "wait": robot.wait,
+            "wait": robot.waited + session.wait if session else robot.waited,  # robot.wait
             "arrivals": robot.arrivals,
             "tasks_done": robot.done_tasks,
             "station": robot.station,
