@@ -100,6 +100,13 @@ _PLAIN: dict[StepKind, StepResult] = {
 }
 
 
+_MOVED = _PLAIN["move"]
+
+# A named tuple's own constructor costs a Python call on top of the tuple; the robots make an
+# intent and a percept every step, so they are built as the tuples they are.
+_new_tuple = tuple.__new__
+
+
 def plain_result(kind: StepKind, bumps: int) -> StepResult:
     """A step of ``kind`` with ``bumps`` that neither charged, reached D nor ran out."""
     return _PLAIN[kind] if bumps == 0 else StepResult(kind, bumps, False, False, False)
@@ -193,13 +200,16 @@ class Navigator:
     def percept(self, routes: bool = False) -> Percept:
         """Everything a policy may use for the next decision (route lengths if ``routes``)."""
         drd, drc = self._ratios.get(self.position) or self.ratios()
-        return Percept(  # by position: a single robot's loop makes one a step
-            self.battery.level,
-            drd,
-            drc,
-            self.position == self.world.station,
-            self.drain_per_step,
-            self.route_lengths() if routes else None,
+        return _new_tuple(
+            Percept,
+            (
+                self.battery.level,
+                drd,
+                drc,
+                self.position == self.world.station,
+                self.drain_per_step,
+                self.route_lengths() if routes else None,
+            ),
         )
 
     def route_lengths(self) -> RouteLengths:
@@ -233,22 +243,23 @@ class Navigator:
         """
         if action not in (A1, A2):
             raise ValueError(f'"action" must be 0 (a1) or 1 (a2), got {action!r}.')
-        target = self.world.destination if action == A1 else self.world.station
+        world = self.world
+        target = world.destination if action == A1 else world.station
         if self.position == target:
             # a2 at the station: the Discussion's standby. No move, no drain. (a1 at D cannot
             # happen: reaching D ends the episode, and a start on D is refused by World.)
-            return Intent("standby", target, None, 0)
+            return _new_tuple(Intent, ("standby", target, None, 0))
         bumps = 0
         while True:
-            route = self.route(target)
+            route = self._routes.get(target) or self.route(target)
             if not route:
-                return Intent("stuck", target, None, bumps)
+                return _new_tuple(Intent, ("stuck", target, None, bumps))
             nxt = route[0]
-            if nxt in self.world.obstacles and nxt not in self.known:
+            if nxt in world.obstacles and nxt not in self.known:
                 self._discover(nxt)
                 bumps += 1
                 continue
-            return Intent("move", target, nxt, bumps)
+            return _new_tuple(Intent, ("move", target, nxt, bumps))
 
     def commit(self, intent: Intent) -> StepResult:
         """Carry out an intent from :meth:`intend` of this step: move, drain, arrive."""
@@ -271,7 +282,7 @@ class Navigator:
             battery.recharge()
         reached = position == world.destination
         if not (charged or reached):
-            return plain_result("move", bumps)
+            return _MOVED if bumps == 0 else plain_result("move", bumps)
         return StepResult("move", bumps, charged=charged, reached=reached, depleted=False)
 
     def hold(self, intent: Intent) -> StepResult:

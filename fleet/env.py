@@ -335,11 +335,14 @@ class FleetEnv(ParallelEnv):
         result, in the order of ``live``."""
         intents: list[Intent | None] = []
         wanted = {}
+        positions: dict[str, Cell] = {}  # where each robot stands (intending moves none)
         for robot in live:
-            action = actions[robot.name]
+            name, nav = robot.name, robot.navigator
+            action = actions[name]
             if action not in (0, 1):
-                raise ValueError(f'"action" of {robot.name} must be 0 or 1, got {action!r}.')
+                raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
             action = int(action)
+            positions[name] = nav.position
             if robot.session is not None:
                 if action != A1:
                     intents.append(None)  # stays queued, on the charger or standing by when full
@@ -349,20 +352,18 @@ class FleetEnv(ParallelEnv):
                 robot.heading = False
             elif not robot.heading:
                 self._choose_station(robot)
-            intent = robot.navigator.intend(action)
+            intent = nav.intend(action)
             intents.append(intent)
             if intent.kind == "move":
-                wanted[robot.name] = intent.cell
-        positions: dict[str, Cell] = {}
+                wanted[name] = intent.cell
         if len(live) == 1:
             granted = set(wanted)  # nobody to run into
         else:
             # The order is drawn every step with two or more robots, whatever they do. Shuffling
             # the names draws exactly what rng.permutation(len(live)) would (the same swaps),
             # in a third of the time.
-            order = [r.name for r in live]
+            order = list(positions)
             self._rng.shuffle(order)
-            positions = {r.name: r.navigator.position for r in live}
             granted = grant_moves(order, positions, wanted, self.shared_cells)
         holders: dict[Cell, list[str]] = {}  # who stands where, for the refused robots
         if len(granted) < len(wanted):
@@ -392,7 +393,11 @@ class FleetEnv(ParallelEnv):
         cell wants its cell: a swap, which is never granted) for :data:`PATIENCE` ticks in a
         row; then it plans around that robot. A robot behind a queue or losing a merge waits."""
         here = robot.navigator.position
-        facing = any(wanted.get(name) == here for name in holders.get(intent.cell, ()))
+        facing = False  # (a loop: any() over a generator costs more than the check)
+        for name in holders.get(intent.cell, ()):
+            if wanted.get(name) == here:
+                facing = True
+                break
         robot.blocked = robot.blocked + 1 if facing else 0
         if robot.blocked >= PATIENCE:
             robot.navigator.detour(intent.target, intent.cell)
