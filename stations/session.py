@@ -10,6 +10,7 @@ clock, so they are exact at any ``env.now``, even between two ``env.run`` calls:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Hashable
 from typing import TYPE_CHECKING, Literal
 
@@ -27,6 +28,35 @@ SessionState = Literal["queued", "charging", "done", "left"]
 
 NEVER = 1 << 53
 """Ticks past which a charge counts as never full (floats stop counting whole ticks there)."""
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def _first_full_tick(model: ChargeModel, level: float, charged: SimTime, capacity: float) -> int:
+    """Ticks until full after ``charged`` ticks from ``level`` (see
+    :meth:`ChargingSession.ticks_until_full`). It is a pure function of the model and the
+    numbers, and robots come to a charger with the same levels again and again, so the
+    answers are remembered."""
+
+    def full_after(ticks: int) -> bool:
+        return model.charge(level, charged + ticks, capacity) >= capacity
+
+    try:
+        most = model.ticks_to_full(level, capacity)
+    except (OverflowError, ValueError):
+        most = -1
+    if most == 0 or (most > 0 and full_after(most) and not full_after(most - 1)):
+        return most
+    if full_after(0):
+        return 0
+    short, long = 0, 1  # not full after ``short`` ticks; full after ``long``, once found
+    while not full_after(long):
+        if long > NEVER:
+            return 0  # never full: the station asks every tick, and it never is
+        short, long = long, 2 * long
+    while long - short > 1:
+        middle = (short + long) // 2
+        short, long = (short, middle) if full_after(middle) else (middle, long)
+    return long
 
 
 class ChargingSession:
@@ -112,29 +142,11 @@ class ChargingSession:
         """
         if self._state != "charging":
             return 0
-        level, capacity, model = self._level, self.capacity, self._model
-        charged = self._env.now - self._since
-
-        def full_after(ticks: int) -> bool:
-            return model.charge(level, charged + ticks, capacity) >= capacity
-
+        question = (self._model, self._level, self._env.now - self._since, self.capacity)
         try:
-            most = model.ticks_to_full(level, capacity)
-        except (OverflowError, ValueError):
-            most = -1
-        if most == 0 or (most > 0 and full_after(most) and not full_after(most - 1)):
-            return most
-        if full_after(0):
-            return 0
-        short, long = 0, 1  # not full after ``short`` ticks; full after ``long``, once found
-        while not full_after(long):
-            if long > NEVER:
-                return 0  # never full: the station asks every tick, and it never is
-            short, long = long, 2 * long
-        while long - short > 1:
-            middle = (short + long) // 2
-            short, long = (short, middle) if full_after(middle) else (middle, long)
-        return long
+            return _first_full_tick(*question)
+        except TypeError:  # a model that cannot be a dict key: worked out every time
+            return _first_full_tick.__wrapped__(*question)
 
     @property
     def energy(self) -> float:

@@ -297,12 +297,24 @@ class Sloppy:
         return n - 1 if level < 50 and n > 1 else n
 
 
+class Unhashable(Sloppy):
+    """A right charge model that cannot be a dict key: the station asks it every time."""
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
+        return self.model.ticks_to_full(level, capacity)
+
+
+MODELS = {"sloppy": Sloppy, "unhashable": Unhashable}
+
+
 def station_run(reference, chargers, model, discipline, schedule, capacity=100.0):
     """What a station shows after every tick of ``schedule`` (per robot: stay, arrive with a
     level, or leave), its event log and its summary: with this change's station, or
     (``reference``) the first one, run by ``simpy.Environment.run`` a tick at a time."""
     name, params = model
-    charge_model = Sloppy() if name == "sloppy" else make_charge_model(name, **params)
+    charge_model = MODELS[name]() if name in MODELS else make_charge_model(name, **params)
     clock = simpy.Environment() if reference else TickClock()
     station = (TickByTick if reference else ChargingStation)(
         clock, (0, 0), chargers, charge_model, discipline, critical=30.0
@@ -336,6 +348,7 @@ slow_models = st.sampled_from(
         ("linear", {"rate": 1e-3}),
         ("cccv", {"fast_rate": 20.0, "slow_rate": 2.0, "knee": 70.0}),
         ("sloppy", {}),
+        ("unhashable", {}),
     ]
 )
 visits = st.one_of(st.none(), st.none(), st.floats(0.0, 100.0), st.just("leave"))
@@ -377,3 +390,23 @@ def test_a_model_short_of_full_does_not_reorder_robots_full_in_one_tick():
     assert ours == reference_run(2, ("sloppy", {}), "fifo", schedule)
     done = [(t, robot) for t, robot, what in ours[1] if what == "done"]
     assert done == [(10, 0), (10, 1)]
+
+
+def test_the_first_full_tick_is_worked_out_once_per_model_and_level():
+    """Robots arriving with the same level: the model's ticks_to_full is asked once."""
+    asked = []
+
+    class Counting(Sloppy):
+        def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
+            asked.append(level)
+            return self.model.ticks_to_full(level, capacity)
+
+    clock = TickClock()
+    station = ChargingStation(clock, (0, 0), 1, Counting())
+    for robot in range(3):
+        station.arrive(robot, 42.0)
+        for _ in range(8):
+            clock.tick()
+        assert station.sessions[robot].state == "done"
+        station.leave(robot)
+    assert asked == [42.0]
