@@ -8,6 +8,7 @@ import numpy as np
 
 from arp_agent.config import LearningConfig
 from arp_agent.navigation import Percept
+from arp_agent.policies.uniforms import Uniforms
 
 
 class Policy(Protocol):
@@ -65,10 +66,23 @@ class NoLearning:
 
 class TableLearner:
     """What FQL and QL share: a table (``table.steps`` is T, possibly counted over several
-    robots) and the exploration schedule eps = c / (c + T) of ``learning.epsilon_scale``."""
+    robots), the exploration schedule eps = c / (c + T) of ``learning.epsilon_scale``, and a
+    generator of their own that they draw uniforms from."""
 
     table: Any
     learning: LearningConfig
+    _uniforms: Uniforms
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """This robot's generator, as drawing every decision's uniforms on their own would
+        have left it (see :class:`~arp_agent.policies.uniforms.Uniforms`)."""
+        self._uniforms.sync()
+        return self._uniforms.rng
+
+    @rng.setter
+    def rng(self, rng: np.random.Generator) -> None:
+        self._uniforms = Uniforms(rng)
 
     @property
     def steps(self) -> int:

@@ -99,19 +99,6 @@ class FuzzyQLearning(TableLearner):
         self._scale = learning.epsilon_scale
 
     @property
-    def rng(self) -> np.random.Generator:
-        """This robot's generator: two uniforms per firing rule and decision."""
-        return self._rng
-
-    @rng.setter
-    def rng(self, rng: np.random.Generator) -> None:
-        self._rng = rng
-        self._random = rng.random
-        self._draws: dict[int, np.ndarray] = {}
-        """A reusable output array per number of draws: ``random(out=...)`` skips allocating
-        one and gives the same doubles, and leaves the same state, as ``random(size)``."""
-
-    @property
     def q(self) -> np.ndarray:
         """q(i, j): the learned table, 27 rules x 2 actions (a read-only copy)."""
         return self.table.as_array()
@@ -161,11 +148,7 @@ class FuzzyQLearning(TableLearner):
             firing = self.rules.firing(percept.bl, percept.drd, percept.drc)
         slots = firing.slots
         n = len(slots)
-        # Two uniforms per firing rule: explore?, and which action if so.
-        out = self._draws.get(n)
-        if out is None:
-            out = self._draws[n] = np.empty(2 * n)
-        draws = self._random(out=out).tolist()
+        draws = self._uniforms.take(2 * n)  # two per firing rule: explore?, and which action
         table = self.table
         scale = self._scale
         epsilon = scale / (scale + table.steps)

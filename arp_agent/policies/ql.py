@@ -81,7 +81,7 @@ class TabularQLearning(TableLearner):
     def act(self, percept: Percept) -> int:
         state = discretise(percept)
         # Both draws every step keep the random stream independent of the branch taken.
-        explore, pick = self.rng.random(2).tolist()
+        explore, pick = self._uniforms.take(2)
         if explore < self.epsilon:
             action = int(pick < 0.5)
         else:

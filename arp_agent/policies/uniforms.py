@@ -1,0 +1,68 @@
+"""Uniform draws for the learners, a block at a time, the same numbers as one call each."""
+
+from __future__ import annotations
+
+import numpy as np
+
+_REWINDABLE = (np.random.PCG64, np.random.PCG64DXSM)
+"""Bit generators that can be wound back (``advance`` by a negative count): numpy's default
+and its successor. Their ``random`` turns one 64-bit output into one double."""
+
+
+class Uniforms:
+    """The uniform doubles of ``rng.random(k)``, call after call, drawn from ``rng`` in blocks.
+
+    A learner draws two uniforms per firing rule at every decision. One numpy call a decision
+    costs about 1.8 us, most of an FQL decision's draw; a slice of a block drawn ahead costs
+    a tenth of that, and gives the very same numbers in the same order: for these bit
+    generators ``random(a)`` then ``random(b)`` is ``random(a + b)`` cut in two.
+
+    The generator runs ahead by the numbers drawn but not yet taken. :meth:`sync` winds it
+    back, so a generator read through its learner (``learner.rng``, as checkpoints do) is
+    where drawing per decision would have left it, and a generator set there is drawn from
+    next. Drawing from a generator behind a learner's back while it holds a block gets the
+    numbers after the block, not the ones after its last decision. Any other bit generator
+    cannot be wound back, so it is drawn from once per ``take``, as before.
+    """
+
+    BLOCK = 1024
+    """Doubles drawn at once: about 60 FQL decisions, 500 of QL."""
+
+    __slots__ = ("_ahead", "_block", "_next", "rng")
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        """The generator the draws come from."""
+        self._block: list[float] = []
+        self._next = 0
+        """Index in ``_block`` of the next double to take."""
+        self._ahead = type(rng.bit_generator) in _REWINDABLE
+        """Whether blocks are drawn ahead (otherwise every take is its own call)."""
+
+    def take(self, k: int) -> list[float]:
+        """The next ``k`` uniforms in [0, 1): what ``rng.random(k).tolist()`` would give."""
+        start = self._next
+        end = start + k
+        if end > len(self._block):
+            if not self._ahead:
+                return self.rng.random(k).tolist()
+            # The rest of the block first: those are the next numbers of the stream.
+            self._block = self._block[start:] + self.rng.random(max(self.BLOCK, k)).tolist()
+            start, end = 0, k
+        self._next = end
+        return self._block[start:end]
+
+    def sync(self) -> None:
+        """Wind the generator back by the doubles drawn ahead and not taken, and drop them."""
+        unused = len(self._block) - self._next
+        self._block, self._next = [], 0
+        if unused:
+            bit_generator = self.rng.bit_generator
+            state = bit_generator.state
+            bit_generator.advance(-unused)
+            # advance also drops the half of a 64-bit output kept for a 32-bit draw; doubles
+            # never use it, so it is put back as it was.
+            if state.get("has_uint32"):
+                wound = bit_generator.state
+                wound["has_uint32"], wound["uinteger"] = state["has_uint32"], state["uinteger"]
+                bit_generator.state = wound

@@ -1,0 +1,95 @@
+"""Uniforms drawn in blocks are the numbers, and leave the generator where, one call each would."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from arp_agent.config import AgentConfig
+from arp_agent.navigation import Percept
+from arp_agent.policies.factory import make_policy
+from arp_agent.policies.uniforms import Uniforms
+
+
+class SmallBlocks(Uniforms):
+    """Many refills, and takes across the ends of blocks."""
+
+    BLOCK = 16
+
+
+BIT_GENERATORS = [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.SFC64]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from(BIT_GENERATORS),
+    st.integers(0, 2**32),
+    st.lists(st.integers(0, 20), max_size=200),
+    st.booleans(),
+)
+def test_takes_are_the_calls_and_sync_leaves_the_generator_where_they_would(
+    bit_generator, seed, sizes, half_used
+):
+    ours, reference = (np.random.Generator(bit_generator(seed)) for _ in range(2))
+    if half_used:  # a 32-bit draw keeps half of a 64-bit output for the next one
+        ours.integers(0, 10, dtype=np.uint32)
+        reference.integers(0, 10, dtype=np.uint32)
+    uniforms = SmallBlocks(ours)
+    for k in sizes:
+        assert uniforms.take(k) == reference.random(k).tolist()
+    uniforms.sync()
+    assert same_state(ours.bit_generator.state, reference.bit_generator.state)
+    assert ours.integers(0, 2**32, dtype=np.uint32) == reference.integers(
+        0, 2**32, dtype=np.uint32
+    )
+    assert uniforms.take(3) == reference.random(3).tolist()
+
+
+def same_state(a: object, b: object) -> bool:
+    """Generator states are equal (MT19937's holds an array)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same_state(a[k], b[k]) for k in a)
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.array_equal(a, b))
+    return a == b
+
+
+def test_a_take_larger_than_a_block():
+    ours, reference = np.random.default_rng(1), np.random.default_rng(1)
+    uniforms = Uniforms(ours)
+    assert uniforms.take(5) == reference.random(5).tolist()
+    assert uniforms.take(3 * Uniforms.BLOCK) == reference.random(3 * Uniforms.BLOCK).tolist()
+    assert uniforms.take(2) == reference.random(2).tolist()
+
+
+@pytest.mark.parametrize("method", ["fql", "ql"])
+def test_a_generator_read_and_set_through_the_learner_is_drawn_from_next(method):
+    """What a checkpoint does: read ``learner.rng``'s state, later set it back; the learner
+    then draws what a learner started from that state draws."""
+    agent = AgentConfig()
+    percept = Percept(55.0, 40.0, 70.0, False, 1.8245)
+    learner = make_policy(method, agent, np.random.default_rng(3))
+    for _ in range(7):
+        learner.act(percept)
+    saved = learner.rng.bit_generator.state
+    assert saved == _after_decisions(method, 7)
+    for _ in range(5):
+        learner.act(percept)
+    learner.rng.bit_generator.state = saved
+    fresh = make_policy(method, agent, np.random.default_rng())
+    fresh.rng.bit_generator.state = saved
+    learner.table.steps = fresh.table.steps = 0
+    assert [learner.act(percept) for _ in range(40)] == [fresh.act(percept) for _ in range(40)]
+    assert learner.rng.bit_generator.state == fresh.rng.bit_generator.state
+
+
+def _after_decisions(method: str, decisions: int) -> dict:
+    """The generator's state after ``decisions`` at the test's percept, drawn per decision:
+    two uniforms per firing rule for FQL, two a decision for QL."""
+    rng = np.random.default_rng(3)
+    learner = make_policy(method, AgentConfig(), np.random.default_rng())
+    per_decision = 2 * len(learner.rules.firing(55.0, 40.0, 70.0).slots) if method == "fql" else 2
+    rng.random(decisions * per_decision)
+    return rng.bit_generator.state
