@@ -47,26 +47,32 @@ def run_episode(
     config = navigator.config.reward
     navigator.reset()
     policy.begin_episode()
-    percept = navigator.percept(policy.needs_routes)
+    routes = policy.needs_routes
+    percept = navigator.percept(routes)
     trajectory = [navigator.position]
     battery = [navigator.battery.level]
     actions: list[int] = []
     total_reward = 0.0
     bumps = charges = 0
     outcome: Outcome = "truncated"
+    # The loop runs a hundred thousand times in a reproduction: its calls are looked up once.
+    act, learn, step, perceive = policy.act, policy.learn, navigator.step, navigator.percept
     for _ in range(max_steps):
-        action = policy.act(percept)
-        result = navigator.step(action)
-        percept = navigator.percept(policy.needs_routes)
-        reward = with_outcome(rewards[(percept.bl, percept.drd, percept.drc)], config, result)
-        policy.learn(reward, percept, terminal=result.terminated)
+        action = act(percept)
+        result = step(action)
+        percept = perceive(routes)
+        reward = rewards[percept[:3]]  # eq 12 on (BL, DRD, DRC) after the step
+        ended = result.reached or result.depleted
+        if ended:
+            reward = with_outcome(reward, config, result)
+        learn(reward, percept, ended)
         actions.append(action)
         trajectory.append(navigator.position)
         battery.append(navigator.battery.level)
         total_reward += reward
         bumps += result.bumps
         charges += result.charged
-        if result.terminated:
+        if ended:
             outcome = "success" if result.reached else "depleted"
             break
     return EpisodeRecord(
