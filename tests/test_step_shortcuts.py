@@ -15,6 +15,7 @@ from simpy.resources.resource import Preempted
 from arp_agent.config import ApfConfig, FuzzyConfig
 from arp_agent.fields import FieldMaker
 from arp_agent.fuzzy import BATTERY_SETS, DISTANCE_SETS, FuzzyRuleBase
+from arp_agent.policies.ql import to_level
 from arp_agent.reward import PaperRewards, paper_reward
 from benchmarks.fleet_step import Case, make_scenario
 from fleet.conflicts import grant_moves
@@ -410,3 +411,14 @@ def test_the_first_full_tick_is_worked_out_once_per_model_and_level():
         assert station.sessions[robot].state == "done"
         station.leave(robot)
     assert asked == [42.0]
+
+
+@given(st.floats(-1e9, 1e9))
+@example(-0.5)
+@example(-0.50000001)
+@example(-0.0)
+@example(99.5)
+@example(100.49999)
+@example(100.5)
+def test_a_ql_level_is_the_rounding_clipped_by_min_and_max(value):
+    assert to_level(value) == min(max(math.floor(value + 0.5), 0), 100)

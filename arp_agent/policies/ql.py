@@ -18,7 +18,8 @@ State = tuple[int, int, int]
 
 def to_level(value: float) -> int:
     """Round half up to an integer level in 0..100."""
-    return min(max(math.floor(value + 0.5), 0), LEVELS - 1)
+    level = math.floor(value + 0.5)
+    return 0 if level < 0 else LEVELS - 1 if level >= LEVELS else level  # (min/max cost calls)
 
 
 def discretise(percept: Percept) -> State:
@@ -64,6 +65,8 @@ class TabularQLearning(TableLearner):
         self.table = table if table is not None else QTable()
         """Q and T; possibly shared with other robots' learners."""
         self._last: tuple[State, int] | None = None
+        self._next: tuple[Percept | None, State] = (None, (0, 0, 0))
+        """The percept ``learn`` last discretised and its state: usually the next ``act``'s."""
 
     @property
     def q(self) -> np.ndarray:
@@ -79,7 +82,9 @@ class TabularQLearning(TableLearner):
         self._last = None
 
     def act(self, percept: Percept) -> int:
-        state = discretise(percept)
+        seen, state = self._next
+        if percept is not seen:  # (percepts are immutable: the same one, the same state)
+            state = discretise(percept)
         # Both draws every step keep the random stream independent of the branch taken.
         explore, pick = self._uniforms.take(2)
         if explore < self.epsilon:
@@ -101,7 +106,11 @@ class TabularQLearning(TableLearner):
             raise RuntimeError("learn() called before act().")
         state, action = self._last
         q = self.table.q
-        future = 0.0 if terminal else max(q[discretise(next_percept)].tolist())
+        future = 0.0
+        if not terminal:
+            after = discretise(next_percept)
+            self._next = (next_percept, after)
+            future = max(q[after].tolist())
         target = reward + self.learning.gamma * future
         index = (*state, action)
         q[index] += self.learning.alpha * (target - q[index])
