@@ -65,7 +65,7 @@ def run_episode(
         ended = result.reached or result.depleted
         if ended:
             reward = with_outcome(reward, config, result)
-        learn(reward, percept, ended)
+        learn(reward, percept, terminal=ended)
         actions.append(action)
         trajectory.append(navigator.position)
         battery.append(navigator.battery.level)

@@ -501,14 +501,13 @@ class FleetEnv(ParallelEnv):
     ) -> dict[str, Any]:
         nav = robot.navigator
         position = nav.position
-        session = robot.session
         info: dict[str, Any] = {
             "position": position,
             "status": robot.status,
             "battery": inputs[0],
             "drain_per_step": nav.drain_per_step,
             "inputs": inputs,
-            "wait": robot.waited + session.wait if session else robot.waited,  # robot.wait
+            "wait": robot.wait,
             "arrivals": robot.arrivals,
             "tasks_done": robot.done_tasks,
             "station": robot.station,

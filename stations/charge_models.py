@@ -32,9 +32,8 @@ class ChargeModel(Protocol):
     ``charge`` must not fall as ``ticks`` grow (a battery on a charger only fills): a station
     waits for a robot's full battery with one timeout of ``ticks_to_full`` ticks, after
     checking that the charge is full then and not one tick sooner (otherwise it bisects for
-    the first full tick). Both must be pure functions of the model and the numbers: the
-    answers are remembered, per model (a key of a dict: a hashable model's equal copies share
-    them; an unhashable model is asked every time).
+    the first full tick). The station remembers that first full tick for the models of this
+    module (frozen: equal models give equal answers); any other model is asked every time.
     """
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Literal
 import simpy
 from simpy.core import SimTime
 
-from stations.charge_models import ChargeModel
+from stations.charge_models import CcCvCharge, ChargeModel, InstantCharge, LinearCharge
 from stations.stats import SessionRecord
 
 if TYPE_CHECKING:
@@ -30,12 +30,9 @@ NEVER = 1 << 53
 """Ticks past which a charge counts as never full (floats stop counting whole ticks there)."""
 
 
-@functools.lru_cache(maxsize=1 << 14)
 def _first_full_tick(model: ChargeModel, level: float, charged: SimTime, capacity: float) -> int:
     """Ticks until full after ``charged`` ticks from ``level`` (see
-    :meth:`ChargingSession.ticks_until_full`). It is a pure function of the model and the
-    numbers, and robots come to a charger with the same levels again and again, so the
-    answers are remembered."""
+    :meth:`ChargingSession.ticks_until_full`)."""
 
     def full_after(ticks: int) -> bool:
         return model.charge(level, charged + ticks, capacity) >= capacity
@@ -57,6 +54,16 @@ def _first_full_tick(model: ChargeModel, level: float, charged: SimTime, capacit
         middle = (short + long) // 2
         short, long = (short, middle) if full_after(middle) else (middle, long)
     return long
+
+
+_remembered_first_full_tick = functools.lru_cache(maxsize=1 << 14)(_first_full_tick)
+""":func:`_first_full_tick` remembered: robots come to a charger with the same few levels
+again and again. Only for :data:`REMEMBERED_MODELS`."""
+
+REMEMBERED_MODELS = (InstantCharge, LinearCharge, CcCvCharge)
+"""Models whose answers are a function of their fields and the numbers alone (frozen
+dataclasses): equal models answer alike, and none changes after it is built. A model of any
+other type (a subclass too) may, so it is asked every time."""
 
 
 class ChargingSession:
@@ -142,11 +149,11 @@ class ChargingSession:
         """
         if self._state != "charging":
             return 0
-        question = (self._model, self._level, self._env.now - self._since, self.capacity)
-        try:
-            return _first_full_tick(*question)
-        except TypeError:  # a model that cannot be a dict key: worked out every time
-            return _first_full_tick.__wrapped__(*question)
+        model = self._model
+        first_full_tick = (
+            _remembered_first_full_tick if type(model) in REMEMBERED_MODELS else _first_full_tick
+        )
+        return first_full_tick(model, self._level, self._env.now - self._since, self.capacity)
 
     @property
     def energy(self) -> float:

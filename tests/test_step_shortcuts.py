@@ -21,6 +21,7 @@ from benchmarks.fleet_step import Case, make_scenario
 from fleet.conflicts import grant_moves
 from fleet.env import FleetEnv
 from stations import ChargingStation, LinearCharge, make_charge_model
+from stations import session as session_module
 from stations.clock import TickClock
 from stations.session import ChargingSession
 from tests.test_grid_paths import _field_by_the_formula
@@ -393,24 +394,48 @@ def test_a_model_short_of_full_does_not_reorder_robots_full_in_one_tick():
     assert done == [(10, 0), (10, 1)]
 
 
-def test_the_first_full_tick_is_worked_out_once_per_model_and_level():
-    """Robots arriving with the same level: the model's ticks_to_full is asked once."""
-    asked = []
+def visits(model, levels, ticks=8):
+    """A station's sessions, one robot after another arriving with each of ``levels``: how
+    long each took to be full."""
+    clock = TickClock()
+    station = ChargingStation(clock, (0, 0), 1, model)
+    took = []
+    for robot, level in enumerate(levels):
+        station.arrive(robot, level)
+        start = clock.now
+        while station.sessions[robot].state != "done":
+            clock.tick()
+        took.append(clock.now - start)
+        station.leave(robot)
+    return took
 
-    class Counting(Sloppy):
+
+def test_a_built_in_model_s_first_full_tick_is_worked_out_once_per_level():
+    """Robots arriving with the same level: the model's ticks_to_full is asked once."""
+    session_module._remembered_first_full_tick.cache_clear()
+    asked = []
+    ticks_to_full = LinearCharge.ticks_to_full
+
+    def counted(self, level, capacity=100.0):
+        asked.append(level)
+        return ticks_to_full(self, level, capacity)
+
+    with patch.object(LinearCharge, "ticks_to_full", counted):
+        assert visits(LinearCharge(10.0), [42.0, 42.0, 42.0, 91.0]) == [7, 7, 7, 2]
+    assert asked == [42.0, 91.0]
+
+
+def test_any_other_model_is_asked_every_time():
+    """A model of the user's own may change (here its rate): the station asks it afresh."""
+
+    class Dial(Sloppy):
         def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
-            asked.append(level)
             return self.model.ticks_to_full(level, capacity)
 
-    clock = TickClock()
-    station = ChargingStation(clock, (0, 0), 1, Counting())
-    for robot in range(3):
-        station.arrive(robot, 42.0)
-        for _ in range(8):
-            clock.tick()
-        assert station.sessions[robot].state == "done"
-        station.leave(robot)
-    assert asked == [42.0]
+    dial = Dial()
+    clock_ticks = visits(dial, [40.0])
+    dial.model = LinearCharge(50.0)
+    assert clock_ticks + visits(dial, [40.0]) == [7, 3]  # 6 ticks at 10 %, 2 at 50 %, +1 each
 
 
 @given(st.floats(-1e9, 1e9))

@@ -76,7 +76,8 @@ class TableLearner:
     @property
     def rng(self) -> np.random.Generator:
         """This robot's generator, as drawing every decision's uniforms on their own would
-        have left it (see :class:`~arp_agent.policies.uniforms.Uniforms`)."""
+        have left it. The learner owns it: read or set its state through this property
+        each time (see :class:`~arp_agent.policies.uniforms.Uniforms`)."""
         self._uniforms.sync()
         return self._uniforms.rng
 

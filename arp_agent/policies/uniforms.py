@@ -14,15 +14,21 @@ class Uniforms:
 
     A learner draws two uniforms per firing rule at every decision. One numpy call a decision
     costs about 1.8 us, most of an FQL decision's draw; a slice of a block drawn ahead costs
-    a tenth of that, and gives the very same numbers in the same order: for these bit
-    generators ``random(a)`` then ``random(b)`` is ``random(a + b)`` cut in two.
+    a tenth of that, and gives the very same numbers in the same order: ``random(a)`` then
+    ``random(b)`` is ``random(a + b)`` cut in two.
 
     The generator runs ahead by the numbers drawn but not yet taken. :meth:`sync` winds it
     back, so a generator read through its learner (``learner.rng``, as checkpoints do) is
-    where drawing per decision would have left it, and a generator set there is drawn from
-    next. Drawing from a generator behind a learner's back while it holds a block gets the
-    numbers after the block, not the ones after its last decision. Any other bit generator
-    cannot be wound back, so it is drawn from once per ``take``, as before.
+    where drawing per decision would have left it, and a state set through that read is
+    drawn from next. Only PCG64 (numpy's default) and PCG64DXSM can be wound back; any other
+    bit generator is drawn from once per ``take``, as before.
+
+    So a learner owns its generator. Give each learner its own (as
+    :func:`~arp_agent.runner.robot_generators` does), and read or set its state through
+    ``learner.rng`` each time, not through a reference kept from before the learner acted:
+    while the learner holds a block, another consumer of the same generator gets the numbers
+    after the block, and a state set through a stale reference is not seen until the block
+    runs out.
     """
 
     BLOCK = 1024
