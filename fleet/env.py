@@ -61,9 +61,9 @@ class Robot:
     navigator: Navigator
     station: int
     """Index of the station it charges at (the nearest to its start, by route)."""
-    rules: FuzzyRuleBase
     rewards: PaperRewards
-    """Eq 12 of ``rules``, remembered (shared by the robots that share ``rules``)."""
+    """Eq 12 of the robot's rule base, remembered (shared by the robots whose fuzzy sets are
+    the same)."""
     status: Status = "moving"
     session: ChargingSession | None = None
     waited: float = 0.0
@@ -78,6 +78,11 @@ class Robot:
     """Whether it has picked a station for its current trip there (``least_queued``)."""
     blocked: int = 0
     """Ticks in a row it has faced a robot that wants its cell (a refused swap)."""
+
+    @property
+    def rules(self) -> FuzzyRuleBase:
+        """The robot's fuzzy rule base (the one its rewards are worked out with)."""
+        return self.rewards.rules
 
     @property
     def wait(self) -> float:
@@ -207,7 +212,7 @@ class FleetEnv(ParallelEnv):
     def _build_robots(self) -> dict[str, Robot]:
         # Plans and fuzzy answers are pure: robots with the same settings share them.
         planners: dict[tuple[str, str], Planner] = {}
-        rule_bases: dict[str, tuple[FuzzyRuleBase, PaperRewards]] = {}
+        rule_bases: dict[str, PaperRewards] = {}
         robots = {}
         specs = zip(self.possible_agents, self.scenario.robots, self.robot_agents, strict=True)
         for name, spec, agent in specs:
@@ -216,9 +221,8 @@ class FleetEnv(ParallelEnv):
                 planners[key] = Planner(self.size, agent.apf, agent.planner)
             fuzzy = agent.fuzzy.model_dump_json()
             if fuzzy not in rule_bases:
-                rules = FuzzyRuleBase(agent.fuzzy)
-                rule_bases[fuzzy] = (rules, PaperRewards(rules))
-            planner, (rules, rewards) = planners[key], rule_bases[fuzzy]
+                rule_bases[fuzzy] = PaperRewards(FuzzyRuleBase(agent.fuzzy))
+            planner, rewards = planners[key], rule_bases[fuzzy]
             k = nearest_station(self._distances, spec.start)
             # One obstacle set for every robot (the schema's cells are plain int pairs already):
             # World.build would copy it per robot, about 80 KB each on a 64x64 map.
@@ -226,7 +230,7 @@ class FleetEnv(ParallelEnv):
                 self.size, self.obstacles, spec.start, spec.destination, self.station_cells[k]
             )
             navigator = Navigator(world, agent, planner, charge_on_arrival=False)
-            robots[name] = Robot(name, navigator, k, rules, rewards, tasks=spec.tasks)
+            robots[name] = Robot(name, navigator, k, rewards, tasks=spec.tasks)
         return robots
 
     # --- spaces ----------------------------------------------------------------------------
