@@ -38,7 +38,10 @@ def test_takes_are_the_calls_and_sync_leaves_the_generator_where_they_would(
         reference.integers(0, 10, dtype=np.uint32)
     uniforms = SmallBlocks(ours)
     for k in sizes:
-        assert uniforms.take(k) == reference.random(k).tolist()
+        if k == 0:  # one() for the random policy's single draw, a scalar random() call
+            assert uniforms.one() == reference.random()
+        else:
+            assert uniforms.take(k) == reference.random(k).tolist()
     uniforms.sync()
     assert same_state(ours.bit_generator.state, reference.bit_generator.state)
     assert ours.integers(0, 2**32, dtype=np.uint32) == reference.integers(
@@ -83,6 +86,18 @@ def test_a_generator_read_and_set_through_the_learner_is_drawn_from_next(method)
     learner.table.steps = fresh.table.steps = 0
     assert [learner.act(percept) for _ in range(40)] == [fresh.act(percept) for _ in range(40)]
     assert learner.rng.bit_generator.state == fresh.rng.bit_generator.state
+
+
+def test_the_random_policy_draws_what_one_call_a_step_draws():
+    """Its choices and its generator's state, read mid-block, against ``rng.random() < 0.5``
+    a step."""
+    policy = make_policy("random", AgentConfig(), np.random.default_rng(11))
+    reference = np.random.default_rng(11)
+    percept = Percept(55.0, 40.0, 70.0, False, 1.8245)
+    for steps in (1, 5, Uniforms.BLOCK, 3):
+        choices = [policy.act(percept) for _ in range(steps)]
+        assert choices == [int(reference.random() < 0.5) for _ in range(steps)]
+        assert policy.rng.bit_generator.state == reference.bit_generator.state
 
 
 def _after_decisions(method: str, decisions: int) -> dict:

@@ -8,7 +8,7 @@ import numpy as np
 
 from arp_agent.config import LearningConfig
 from arp_agent.navigation import Percept
-from arp_agent.policies.uniforms import Uniforms
+from arp_agent.policies.uniforms import DrawsUniforms
 
 
 class Policy(Protocol):
@@ -64,26 +64,14 @@ class NoLearning:
         pass
 
 
-class TableLearner:
+class TableLearner(DrawsUniforms):
     """What FQL and QL share: a table (``table.steps`` is T, possibly counted over several
     robots), the exploration schedule eps = c / (c + T) of ``learning.epsilon_scale``, and a
-    generator of their own that they draw uniforms from."""
+    generator of their own that they draw uniforms from (``rng``, see
+    :class:`~arp_agent.policies.uniforms.DrawsUniforms`)."""
 
     table: Any
     learning: LearningConfig
-    _uniforms: Uniforms
-
-    @property
-    def rng(self) -> np.random.Generator:
-        """This robot's generator, as drawing every decision's uniforms on their own would
-        have left it. The learner owns it: read or set its state through this property
-        each time (see :class:`~arp_agent.policies.uniforms.Uniforms`)."""
-        self._uniforms.sync()
-        return self._uniforms.rng
-
-    @rng.setter
-    def rng(self, rng: np.random.Generator) -> None:
-        self._uniforms = Uniforms(rng)
 
     @property
     def steps(self) -> int:

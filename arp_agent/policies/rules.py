@@ -6,6 +6,7 @@ import numpy as np
 
 from arp_agent.navigation import A1, A2, Percept, RouteLengths
 from arp_agent.policies.base import NoLearning
+from arp_agent.policies.uniforms import DrawsUniforms
 
 
 def _routes(percept: Percept) -> RouteLengths:
@@ -87,8 +88,13 @@ class Oracle(NoLearning):
         return A2
 
 
-class RandomChoice(NoLearning):
-    """a1 or a2 with equal odds at every step: what learning has to beat."""
+class RandomChoice(NoLearning, DrawsUniforms):
+    """a1 or a2 with equal odds at every step: what learning has to beat.
+
+    Its uniforms come a block at a time (one ``rng.random()`` call costs more than the rest of
+    the decision), the same numbers as a call each; ``rng`` reads the generator as those calls
+    would have left it.
+    """
 
     name = "random"
     stochastic = True
@@ -97,4 +103,4 @@ class RandomChoice(NoLearning):
         self.rng = rng
 
     def act(self, percept: Percept) -> int:
-        return int(self.rng.random() < 0.5)
+        return 1 if self._uniforms.one() < 0.5 else 0

@@ -1,4 +1,5 @@
-"""Uniform draws for the learners, a block at a time, the same numbers as one call each."""
+"""Uniform draws, a block at a time, the same numbers as one call each: for the learners and
+the random policy."""
 
 from __future__ import annotations
 
@@ -45,6 +46,14 @@ class Uniforms:
         self._ahead = type(rng.bit_generator) in _REWINDABLE
         """Whether blocks are drawn ahead (otherwise every take is its own call)."""
 
+    def one(self) -> float:
+        """The next uniform in [0, 1): what ``rng.random()`` would give."""
+        i = self._next
+        if i < len(self._block):
+            self._next = i + 1
+            return self._block[i]
+        return self.take(1)[0]
+
     def take(self, k: int) -> list[float]:
         """The next ``k`` uniforms in [0, 1): what ``rng.random(k).tolist()`` would give."""
         start = self._next
@@ -72,3 +81,22 @@ class Uniforms:
                 wound = bit_generator.state
                 wound["has_uint32"], wound["uinteger"] = state["has_uint32"], state["uinteger"]
                 bit_generator.state = wound
+
+
+class DrawsUniforms:
+    """A policy that draws its uniforms through :class:`Uniforms` from a generator of its own:
+    ``rng`` reads it as drawing one call at a time would have left it, and sets a new one."""
+
+    _uniforms: Uniforms
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """This robot's generator, as drawing every decision's uniforms on their own would
+        have left it. The policy owns it: read or set its state through this property
+        each time (see :class:`Uniforms`)."""
+        self._uniforms.sync()
+        return self._uniforms.rng
+
+    @rng.setter
+    def rng(self, rng: np.random.Generator) -> None:
+        self._uniforms = Uniforms(rng)
