@@ -100,7 +100,7 @@ _PLAIN: dict[StepKind, StepResult] = {
 }
 
 
-_MOVED = _PLAIN["move"]
+_MOVED, _STANDBY = _PLAIN["move"], _PLAIN["standby"]
 
 # A named tuple's own constructor costs a Python call on top of the tuple; the robots make an
 # intent and a percept every step, so they are built as the tuples they are.
@@ -232,8 +232,18 @@ class Navigator:
     # --- acting ----------------------------------------------------------------------------
 
     def step(self, action: int) -> StepResult:
-        """Carry out one decision: 0 = a1 (go to D), 1 = a2 (go to the station)."""
-        return self.commit(self.intend(action))
+        """Carry out one decision: 0 = a1 (go to D), 1 = a2 (go to the station).
+
+        :meth:`intend` then :meth:`commit`, without the intent between them: the single
+        robot's loop takes a hundred thousand steps in a reproduction.
+        """
+        target = self._target(action)
+        if self.position == target:
+            return _STANDBY
+        route, bumps = self._route_ahead(target)
+        if not route:
+            return plain_result("stuck", bumps)
+        return self._advance(target, route, bumps)
 
     def intend(self, action: int) -> Intent:
         """Find the next cell of a decision, learning the obstacles in the way (Algorithm 1).
@@ -241,25 +251,35 @@ class Navigator:
         Nothing moves yet: a fleet settles who may enter which cell first, then calls
         :meth:`commit` or :meth:`hold`.
         """
-        if action not in (A1, A2):
-            raise ValueError(f'"action" must be 0 (a1) or 1 (a2), got {action!r}.')
-        world = self.world
-        target = world.destination if action == A1 else world.station
+        target = self._target(action)
         if self.position == target:
             # a2 at the station: the Discussion's standby. No move, no drain. (a1 at D cannot
             # happen: reaching D ends the episode, and a start on D is refused by World.)
             return _new_tuple(Intent, ("standby", target, None, 0))
+        route, bumps = self._route_ahead(target)
+        if not route:
+            return _new_tuple(Intent, ("stuck", target, None, bumps))
+        return _new_tuple(Intent, ("move", target, route[0], bumps))
+
+    def _target(self, action: int) -> Cell:
+        """D for a1, the station for a2."""
+        if action == A1:
+            return self.world.destination
+        if action == A2:
+            return self.world.station
+        raise ValueError(f'"action" must be 0 (a1) or 1 (a2), got {action!r}.')
+
+    def _route_ahead(self, target: Cell) -> tuple[Route | None, int]:
+        """The route to ``target`` whose next cell is free, learning the obstacles in the way
+        (Algorithm 1: record, replan, try again), and how many it found."""
+        obstacles = self.world.obstacles
         bumps = 0
         while True:
             route = self._routes.get(target) or self.route(target)
-            if not route:
-                return _new_tuple(Intent, ("stuck", target, None, bumps))
-            nxt = route[0]
-            if nxt in world.obstacles and nxt not in self.known:
-                self._discover(nxt)
-                bumps += 1
-                continue
-            return _new_tuple(Intent, ("move", target, nxt, bumps))
+            if not route or route[0] not in obstacles or route[0] in self.known:
+                return route, bumps
+            self._discover(route[0])
+            bumps += 1
 
     def commit(self, intent: Intent) -> StepResult:
         """Carry out an intent from :meth:`intend` of this step: move, drain, arrive."""
@@ -269,6 +289,10 @@ class Navigator:
         route = self._routes.get(target) or self.route(target)
         if not route or route[0] != cell:
             raise RuntimeError(f"stale intent {intent}: the robot is at {self.position}.")
+        return self._advance(target, route, bumps)
+
+    def _advance(self, target: Cell, route: Route, bumps: int) -> StepResult:
+        """Move to the next cell of ``route`` (towards ``target``), drain, arrive."""
         self.position = position = route.pop(0)
         # Only the route being followed stays valid; the other is replanned from here when chosen.
         self._routes = {target: route}
