@@ -184,7 +184,7 @@ def fig7_routes(
     """Fig. 7: the grid and the reported FQL route of each scenario given, ``columns`` per row
     (another method's route where FQL was not run)."""
     rows = max(math.ceil(len(scenarios) / columns), 1)
-    fig = new_figure(3.2 * columns, 3.4 * rows)
+    fig = _panel_grid(columns, rows)
     for i, s in enumerate(scenarios):
         ax = fig.add_subplot(rows, columns, i + 1)
         method = _route_method(s)
@@ -193,8 +193,29 @@ def fig7_routes(
         draw_route(ax, s, episode, _route_title(s, method, episode))
     if scenarios:
         handles, names = fig.axes[0].get_legend_handles_labels()
-        fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize=8)
+        fig.legend(handles, names, loc="lower center", ncols=len(names), fontsize=8)
     return save_figure(fig, path)
+
+
+def _panel_grid(columns: int, rows: int, width: float = 3.2, height: float = 3.4) -> Figure:
+    """A figure for ``columns`` x ``rows`` map panels of ``width`` x ``height`` inches, with
+    fixed margins in inches (a title above each panel, tick labels, the legend below):
+    constrained layout would measure every tick label of every panel, over half the time
+    of a 15-panel figure."""
+    from matplotlib.figure import Figure
+
+    legend, title, ticks, side = 0.45, 0.3, 0.3, 0.1  # inches
+    fig_width, fig_height = width * columns, height * rows + legend
+    fig = Figure(figsize=(fig_width, fig_height))
+    fig.subplots_adjust(
+        left=ticks / fig_width,
+        right=1 - side / fig_width,
+        bottom=(legend + ticks) / fig_height,
+        top=1 - title / fig_height,
+        wspace=(ticks + side) / (width - ticks - side),
+        hspace=(title + ticks) / (height - title - ticks),
+    )
+    return fig
 
 
 def write_figures(
