@@ -234,8 +234,9 @@ class Navigator:
     def step(self, action: int) -> StepResult:
         """Carry out one decision: 0 = a1 (go to D), 1 = a2 (go to the station).
 
-        :meth:`intend` then :meth:`commit`, without the intent between them: the single
-        robot's loop takes a hundred thousand steps in a reproduction.
+        What :meth:`intend` then :meth:`commit` do, without calling them or building the
+        intent between them (they share the same three helpers): the single robot's loop
+        takes a hundred thousand steps in a reproduction.
         """
         target = self._target(action)
         if self.position == target:
@@ -270,8 +271,9 @@ class Navigator:
         raise ValueError(f'"action" must be 0 (a1) or 1 (a2), got {action!r}.')
 
     def _route_ahead(self, target: Cell) -> tuple[Route | None, int]:
-        """The route to ``target`` whose next cell is free, learning the obstacles in the way
-        (Algorithm 1: record, replan, try again), and how many it found."""
+        """The route to ``target`` whose next cell is free (``None`` or empty when there is no
+        known route), learning the obstacles in the way (Algorithm 1: record, replan, try
+        again), and how many it found."""
         obstacles = self.world.obstacles
         bumps = 0
         while True:

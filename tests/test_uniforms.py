@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import pickle
+import random
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -26,19 +29,21 @@ BIT_GENERATORS = [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.ra
 @given(
     st.sampled_from(BIT_GENERATORS),
     st.integers(0, 2**32),
-    st.lists(st.integers(0, 20), max_size=200),
-    st.booleans(),
+    st.lists(st.one_of(st.integers(0, 20), st.just("one")), max_size=200),
+    st.integers(0, 2),
 )
 def test_takes_are_the_calls_and_sync_leaves_the_generator_where_they_would(
-    bit_generator, seed, sizes, half_used
+    bit_generator, seed, sizes, halves
 ):
     ours, reference = (np.random.Generator(bit_generator(seed)) for _ in range(2))
-    if half_used:  # a 32-bit draw keeps half of a 64-bit output for the next one
+    # A 32-bit draw keeps half of a 64-bit output for the next one; the next uses it and
+    # leaves it behind, stale: both are part of the state.
+    for _ in range(halves):
         ours.integers(0, 10, dtype=np.uint32)
         reference.integers(0, 10, dtype=np.uint32)
     uniforms = SmallBlocks(ours)
     for k in sizes:
-        if k == 0:  # one() for the random policy's single draw, a scalar random() call
+        if k == "one":  # the random policy's single draw, a scalar random() call
             assert uniforms.one() == reference.random()
         else:
             assert uniforms.take(k) == reference.random(k).tolist()
@@ -98,6 +103,37 @@ def test_the_random_policy_draws_what_one_call_a_step_draws():
         choices = [policy.act(percept) for _ in range(steps)]
         assert choices == [int(reference.random() < 0.5) for _ in range(steps)]
         assert policy.rng.bit_generator.state == reference.bit_generator.state
+
+
+@pytest.mark.parametrize("legacy", [np.random.RandomState, random.Random])
+def test_the_random_policy_takes_a_generator_without_a_bit_generator(legacy):
+    """As before its draws went through blocks: a legacy generator is drawn from each step."""
+    policy = make_policy("random", AgentConfig(), legacy(5))
+    reference = legacy(5)
+    percept = Percept(55.0, 40.0, 70.0, False, 1.8245)
+    assert [policy.act(percept) for _ in range(50)] == [
+        int(reference.random() < 0.5) for _ in range(50)
+    ]
+    assert policy.rng is not reference and policy.rng.random() == reference.random()
+
+
+@pytest.mark.parametrize("method", ["random", "fql", "ql"])
+def test_a_policy_pickled_with_a_plain_rng_attribute_loads_and_draws_on(method):
+    """The state of a policy pickled before the blocks: its generator as ``rng``."""
+    percept = Percept(55.0, 40.0, 70.0, False, 1.8245)
+    policy = make_policy(method, AgentConfig(), np.random.default_rng(7))
+    old_state = {k: v for k, v in vars(policy).items() if k != "_uniforms"}
+    old_state["rng"] = np.random.default_rng(8)
+    loaded = type(policy).__new__(type(policy))
+    loaded.__setstate__(pickle.loads(pickle.dumps(old_state)))
+    fresh = make_policy(method, AgentConfig(), np.random.default_rng(8))
+    if method != "random":
+        loaded.table.steps = fresh.table.steps = 0
+    assert [loaded.act(percept) for _ in range(30)] == [fresh.act(percept) for _ in range(30)]
+    assert loaded.rng.bit_generator.state == fresh.rng.bit_generator.state
+    # A policy pickled now keeps its place in the block.
+    again = pickle.loads(pickle.dumps(loaded))
+    assert [again.act(percept) for _ in range(30)] == [fresh.act(percept) for _ in range(30)]
 
 
 def _after_decisions(method: str, decisions: int) -> dict:

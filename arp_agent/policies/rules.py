@@ -93,7 +93,9 @@ class RandomChoice(NoLearning, DrawsUniforms):
 
     Its uniforms come a block at a time (one ``rng.random()`` call costs more than the rest of
     the decision), the same numbers as a call each; ``rng`` reads the generator as those calls
-    would have left it.
+    would have left it. So, as a learner does, the policy owns its generator: give each
+    policy its own, and read or set its state through ``policy.rng`` each time (see
+    :class:`~arp_agent.policies.uniforms.Uniforms`).
     """
 
     name = "random"

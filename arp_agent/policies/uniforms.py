@@ -43,8 +43,9 @@ class Uniforms:
         self._block: list[float] = []
         self._next = 0
         """Index in ``_block`` of the next double to take."""
-        self._ahead = type(rng.bit_generator) in _REWINDABLE
-        """Whether blocks are drawn ahead (otherwise every take is its own call)."""
+        self._ahead = type(getattr(rng, "bit_generator", None)) in _REWINDABLE
+        """Whether blocks are drawn ahead (otherwise every take is its own call, which also
+        serves generators without a bit generator, such as a legacy ``RandomState``)."""
 
     def one(self) -> float:
         """The next uniform in [0, 1): what ``rng.random()`` would give."""
@@ -52,7 +53,7 @@ class Uniforms:
         if i < len(self._block):
             self._next = i + 1
             return self._block[i]
-        return self.take(1)[0]
+        return self.take(1)[0] if self._ahead else self.rng.random()
 
     def take(self, k: int) -> list[float]:
         """The next ``k`` uniforms in [0, 1): what ``rng.random(k).tolist()`` would give."""
@@ -75,10 +76,14 @@ class Uniforms:
             bit_generator = self.rng.bit_generator
             state = bit_generator.state
             bit_generator.advance(-unused)
-            # advance also drops the half of a 64-bit output kept for a 32-bit draw; doubles
-            # never use it, so it is put back as it was.
-            if state.get("has_uint32"):
-                wound = bit_generator.state
+            # advance also clears the half of a 64-bit output kept for a 32-bit draw (and the
+            # stale one left after it was used); doubles never touch either, so both are put
+            # back as they were.
+            wound = bit_generator.state
+            if (wound["has_uint32"], wound["uinteger"]) != (
+                state["has_uint32"],
+                state["uinteger"],
+            ):
                 wound["has_uint32"], wound["uinteger"] = state["has_uint32"], state["uinteger"]
                 bit_generator.state = wound
 
@@ -88,6 +93,14 @@ class DrawsUniforms:
     ``rng`` reads it as drawing one call at a time would have left it, and sets a new one."""
 
     _uniforms: Uniforms
+
+    def __setstate__(self, state: dict) -> None:
+        # A policy pickled before its draws went through Uniforms kept its generator as a
+        # plain ``rng`` attribute, which the property now shadows: wrap it on the way in.
+        rng = state.pop("rng", None)
+        self.__dict__.update(state)
+        if "_uniforms" not in state and rng is not None:
+            self.rng = rng
 
     @property
     def rng(self) -> np.random.Generator:
