@@ -79,6 +79,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="run each robot through the fleet env and the PettingZoo API (the same results, "
         "slower; by default a one-robot scenario runs on the single robot's own loop)",
     )
+    rep.add_argument(
+        "--workers",
+        type=positive_int,
+        default=1,
+        metavar="N",
+        help="make the runs on N local processes (the same results; default: 1)",
+    )
     add_set_option(rep)
     rep.set_defaults(handler=_cmd_reproduce)
 
@@ -208,6 +215,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             progress=True,
             overrides=overrides,
             via_fleet=args.via_fleet,
+            workers=args.workers,
         )
     except ScenarioError as err:
         return report_problems(err.problems)

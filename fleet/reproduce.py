@@ -181,6 +181,8 @@ class ReproductionReport:
     """Whether the file is the paper's: its k-th scenario is the paper's scenario k."""
     csv_path: Path
     figures: list[Path] = field(default_factory=list)
+    workers: int = 1
+    """Processes the runs were made on (``seconds`` is their wall time)."""
 
 
 def paper_numbers(names: Sequence[str]) -> list[int] | None:
@@ -267,6 +269,64 @@ def _run_scenario(
     return ScenarioRuns(scenario.name, number, world, scenario.agent, scenario.training, runs)
 
 
+RunKey = tuple[int, str, int]
+"""A run of a reproduction: (scenario index, method, seed)."""
+
+RunTask = tuple[RunKey, ScenarioLike, bool]
+"""A run to make on a worker: its key, its scenario and whether to go through the fleet env."""
+
+
+def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
+    """One run on a worker process (a top-level function: tasks travel by pickle)."""
+    key, scenario, via_fleet = task
+    run = run_robot_in_fleet if via_fleet else run_robot
+    return key, run(scenario, key[1], key[2])
+
+
+def _run_on_workers(
+    scenarios: Sequence[ScenarioLike],
+    numbers: list[int] | None,
+    methods: Sequence[str],
+    seeds: int,
+    via_fleet: bool,
+    workers: int,
+    progress: bool,
+    start: float,
+) -> list[ScenarioRuns]:
+    """Every run on ``workers`` local processes, then put back in the order of the file.
+
+    Each run is a function of its scenario, method and seed alone (a worker's planners only
+    remember plans, which are pure), so the results are those of one process.
+    """
+    from fleet.executors import run_local
+
+    tasks: list[RunTask] = [
+        ((k, method, seed), scenario, via_fleet)
+        for k, scenario in enumerate(scenarios)
+        for method in methods
+        for seed in range(seeds)
+    ]
+    results: dict[RunKey, RunResult] = {}
+    left = [len(methods) * seeds] * len(scenarios)  # runs still out, per scenario
+    for key, result in run_local(_run_task, tasks, workers):
+        results[key] = result
+        left[key[0]] -= 1
+        if progress and not left[key[0]]:
+            elapsed = time.perf_counter() - start
+            print(f"  {scenarios[key[0]].name}: done ({elapsed:.1f} s)", file=sys.stderr)
+    return [
+        ScenarioRuns(
+            scenario.name,
+            numbers[k] if numbers else None,
+            scenario.to_world(),
+            scenario.agent,
+            scenario.training,
+            {method: [results[(k, method, seed)] for seed in range(seeds)] for method in methods},
+        )
+        for k, scenario in enumerate(scenarios)
+    ]
+
+
 def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
     """Write ``rows`` to ``path`` with :data:`CSV_COLUMNS`; return the path."""
     with path.open("w", newline="", encoding="utf-8") as handle:
@@ -286,25 +346,35 @@ def reproduce_scenarios(
     figures: bool = True,
     progress: bool = False,
     via_fleet: bool = False,
+    workers: int = 1,
 ) -> ReproductionReport:
     """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
 
     ``progress`` prints one line per finished scenario to stderr (stdout stays the tables').
     ``via_fleet`` runs every robot through the fleet env (:func:`run_robot_in_fleet`), even
-    where the single robot's loop gives the same run faster (:func:`run_robot`).
+    where the single robot's loop gives the same run faster (:func:`run_robot`). ``workers``
+    above 1 makes the runs on that many local processes (:func:`fleet.executors.run_local`):
+    the same results, sooner when there are many seeds.
     """
     chosen = check_request(seeds, methods)
+    if workers < 1:
+        raise ValueError(f'"workers" must be >= 1, got {workers}.')
     run = run_robot_in_fleet if via_fleet else run_robot
     numbers = paper_numbers([s.name for s in scenarios])
     done: list[ScenarioRuns] = []
     start = time.perf_counter()
     try:
-        for k, scenario in enumerate(scenarios):
-            number = numbers[k] if numbers else None
-            done.append(_run_scenario(scenario, number, chosen, seeds, run))
-            if progress:
-                elapsed = time.perf_counter() - start
-                print(f"  {scenario.name}: done ({elapsed:.1f} s)", file=sys.stderr)
+        if workers > 1:
+            done = _run_on_workers(
+                scenarios, numbers, chosen, seeds, via_fleet, workers, progress, start
+            )
+        else:
+            for k, scenario in enumerate(scenarios):
+                number = numbers[k] if numbers else None
+                done.append(_run_scenario(scenario, number, chosen, seeds, run))
+                if progress:
+                    elapsed = time.perf_counter() - start
+                    print(f"  {scenario.name}: done ({elapsed:.1f} s)", file=sys.stderr)
     finally:
         _planner.cache_clear()  # the shared planners' caches live for one reproduction only
     seconds = time.perf_counter() - start
@@ -321,6 +391,7 @@ def reproduce_scenarios(
         scenarios=done,
         rows=rows,
         seconds=seconds,
+        workers=workers,
         paper=numbers is not None,
         csv_path=write_results_csv(rows, out / "results.csv"),
     )
@@ -342,6 +413,7 @@ def reproduce(
     progress: bool = False,
     overrides: Sequence[str] = (),
     via_fleet: bool = False,
+    workers: int = 1,
 ) -> ReproductionReport:
     """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`).
 
@@ -366,4 +438,5 @@ def reproduce(
         figures=figures,
         progress=progress,
         via_fleet=via_fleet,
+        workers=workers,
     )

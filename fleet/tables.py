@@ -278,6 +278,7 @@ def run_time(report: ReproductionReport) -> str:
     return (
         f"{_plural(len(report.scenarios), 'scenario')} x {_plural(len(report.methods), 'method')}"
         f" x {_plural(report.seeds, 'seed')} in {report.seconds:.1f} s"
+        + (f" on {report.workers} workers" if report.workers > 1 else "")
     )
 
 

@@ -482,7 +482,13 @@ def test_a_malformed_set_is_reported_once(
 
 
 @pytest.mark.parametrize(
-    "argv", [["reproduce", "--seeds", "0"], ["reproduce", "--methods", "fql,nope"], []]
+    "argv",
+    [
+        ["reproduce", "--seeds", "0"],
+        ["reproduce", "--methods", "fql,nope"],
+        ["reproduce", "--workers", "0"],
+        [],
+    ],
 )
 def test_bad_arguments_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exited:

@@ -16,6 +16,7 @@ from arp_agent.runner import METHODS
 from fleet import reproduce as rep
 from fleet.loader import load_scenarios
 from fleet.scenario import Scenario
+from fleet.tables import run_time
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -95,3 +96,40 @@ def test_infinite_apf_settings_reproduce_both_ways(paper: list[Scenario], tmp_pa
         chosen, tmp_path / "b", methods=methods, figures=False, via_fleet=True
     )
     assert [r.as_csv() for r in report.rows] == [r.as_csv() for r in other.rows]
+
+
+@pytest.mark.parametrize("via_fleet", [False, True])
+def test_workers_give_the_results_of_one_process(
+    paper: list[Scenario], tmp_path: Path, via_fleet: bool
+) -> None:
+    """Every run, record for record, in the file's order, on two worker processes."""
+    chosen = paper[:3] if not via_fleet else paper[:1]
+    methods = ("fql", "fis", "random")
+    one = rep.reproduce_scenarios(
+        chosen, tmp_path / "a", seeds=2, methods=methods, figures=False, via_fleet=via_fleet
+    )
+    two = rep.reproduce_scenarios(
+        chosen,
+        tmp_path / "b",
+        seeds=2,
+        methods=methods,
+        figures=False,
+        via_fleet=via_fleet,
+        workers=2,
+    )
+    assert (two.workers, one.workers) == (2, 1)
+    assert run_time(two).endswith(" on 2 workers") and " on " not in run_time(one)
+    assert (tmp_path / "a" / "results.csv").read_text() == (
+        tmp_path / "b" / "results.csv"
+    ).read_text()
+    for ours, theirs in zip(one.scenarios, two.scenarios, strict=True):
+        assert (ours.name, ours.number, ours.world) == (theirs.name, theirs.number, theirs.world)
+        for method in methods:
+            assert [asdict(r) for r in ours.runs[method]] == [
+                asdict(r) for r in theirs.runs[method]
+            ]
+
+
+def test_workers_must_be_at_least_one(paper: list[Scenario], tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match='"workers" must be >= 1'):
+        rep.reproduce_scenarios(paper[:1], tmp_path, methods=("fis",), workers=0)
