@@ -195,6 +195,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from arp_agent.runner import METHODS
+    from fleet.executors import ExecutorError
     from fleet.loader import ScenarioError
     from fleet.reproduce import reproduce
     from fleet.tables import format_report
@@ -219,6 +220,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         )
     except ScenarioError as err:
         return report_problems(err.problems)
+    except ExecutorError as err:  # a worker process died (killed, out of memory)
+        print(f"fleet reproduce: {err}; nothing was written", file=sys.stderr)
+        return 1
     print(format_report(report))
     return 0
 

@@ -520,3 +520,18 @@ def test_python_m_fleet_validates_without_matplotlib() -> None:
     assert done.stdout == f"{good}: 15 scenarios OK\n"
     imported = {line.split("|")[-1].strip() for line in done.stderr.splitlines()}
     assert not any(name.startswith("matplotlib") for name in imported)
+
+
+def test_a_dead_worker_is_one_line_and_exit_1(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fleet.executors import ExecutorError
+
+    def dies(*args: object, **kwargs: object) -> None:
+        raise ExecutorError("a worker process died (killed)")
+
+    monkeypatch.setattr(rep, "reproduce", dies)
+    assert cli.main(["reproduce", "--workers", "2", "--no-figures"]) == 1
+    err = capsys.readouterr().err
+    assert "fleet reproduce: a worker process died (killed); nothing was written" in err
+    assert "Traceback" not in err
