@@ -312,19 +312,21 @@ def _run_on_workers(
         results[key] = result
         left[key[0]] -= 1
         if progress and not left[key[0]]:
-            elapsed = time.perf_counter() - start
-            print(f"  {scenarios[key[0]].name}: done ({elapsed:.1f} s)", file=sys.stderr)
+            _report_done(scenarios[key[0]], start)
     return [
-        ScenarioRuns(
-            scenario.name,
+        _run_scenario(
+            scenario,
             numbers[k] if numbers else None,
-            scenario.to_world(),
-            scenario.agent,
-            scenario.training,
-            {method: [results[(k, method, seed)] for seed in range(seeds)] for method in methods},
+            methods,
+            seeds,
+            lambda _, method, seed, k=k: results[(k, method, seed)],  # (made already)
         )
         for k, scenario in enumerate(scenarios)
     ]
+
+
+def _report_done(scenario: ScenarioLike, start: float) -> None:
+    print(f"  {scenario.name}: done ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
 
 
 def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
@@ -373,8 +375,7 @@ def reproduce_scenarios(
                 number = numbers[k] if numbers else None
                 done.append(_run_scenario(scenario, number, chosen, seeds, run))
                 if progress:
-                    elapsed = time.perf_counter() - start
-                    print(f"  {scenario.name}: done ({elapsed:.1f} s)", file=sys.stderr)
+                    _report_done(scenario, start)
     finally:
         _planner.cache_clear()  # the shared planners' caches live for one reproduction only
     seconds = time.perf_counter() - start
