@@ -35,21 +35,32 @@ class ReproduceTime:
     """The runs alone, as :class:`~fleet.reproduce.ReproductionReport` times them."""
     load_seconds: float
     """Reading and validating the scenario file."""
+    parallel: tuple[int, float] | None = None
+    """(workers, wall seconds) of the same runs on that many processes, if measured."""
 
     @property
     def complete(self) -> bool:
         return self.scenarios == self.of
 
 
-def measure(limit: int | None = None, path: Path = PAPER) -> ReproduceTime:
+def measure(
+    limit: int | None = None, path: Path = PAPER, workers: int | None = None
+) -> ReproduceTime:
     """Reproduce the first ``limit`` scenarios of ``path`` (all if ``None``) with every method
-    and seed 0, without figures."""
+    and seed 0, without figures; with ``workers``, again on that many processes
+    (``fleet reproduce --workers``), for its wall time."""
     start = time.perf_counter()
     scenarios = load_scenarios(path)
     loaded = time.perf_counter() - start
     chosen = scenarios[:limit] if limit is not None else scenarios
     with tempfile.TemporaryDirectory(prefix="bench-reproduce-") as out:
         report = reproduce_scenarios(chosen, out, seeds=1, methods=METHODS, figures=False)
+        parallel = None
+        if workers is not None:
+            spread = reproduce_scenarios(
+                chosen, out, seeds=1, methods=METHODS, figures=False, workers=workers
+            )
+            parallel = (workers, spread.seconds)
     return ReproduceTime(
-        len(chosen), len(scenarios), METHODS, len(report.rows), report.seconds, loaded
+        len(chosen), len(scenarios), METHODS, len(report.rows), report.seconds, loaded, parallel
     )

@@ -146,7 +146,7 @@ def run_decisions(results: Results) -> None:
 
 
 def run_reproduce(results: Results) -> None:
-    results.reproduce = reproduce_time.measure(results.budget.reproduce)
+    results.reproduce = reproduce_time.measure(results.budget.reproduce, workers=2)
 
 
 def run_sweep(results: Results) -> None:

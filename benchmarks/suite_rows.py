@@ -156,7 +156,7 @@ def reproduce_rows(results: Results) -> list[Row]:
     if r is None:
         return []
     met = r.seconds < REPRODUCE_TARGET if r.complete else (False if r.seconds >= 1 else None)
-    return [
+    rows = [
         Row(
             "reproduce_seconds",
             f"fleet reproduce compute ({r.scenarios}/{r.of} scenarios)",
@@ -168,6 +168,20 @@ def reproduce_rows(results: Results) -> list[Row]:
             f"loading the YAML {r.load_seconds:.2f} s not included",
         )
     ]
+    if r.parallel is not None:
+        workers, seconds = r.parallel
+        rows.append(
+            Row(
+                "reproduce_wall_seconds_parallel",
+                f"  the same runs, --workers {workers}",
+                seconds,
+                "s wall",
+                "",
+                None,
+                note="wall time on that many processes, not compute: not the target's figure",
+            )
+        )
+    return rows
 
 
 def memory_rows(memory: dict) -> list[Row]:
