@@ -149,15 +149,40 @@ def measure(case: Case, budget: Budget, seed: int) -> Figure:
     return Figure(case.grid, case.robots, robot_steps, env_steps, resets, moves, seconds)
 
 
-def run(env: FleetEnv, rng: np.random.Generator, robot_steps: int) -> tuple[int, int, int, int]:
+class DrawnAhead:
+    """Uniformly random actions drawn before the timed window, a slice a step: a lighter
+    driver than :func:`random_step`'s call to ``rng.integers`` every step (about 13 us here),
+    for figures that should hold less of the driver."""
+
+    SIZE = 1 << 20
+    """Actions drawn at once; the slices start again at the front when they run out."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.actions: list[int] = rng.integers(0, 2, size=self.SIZE).tolist()
+        self.at = 0
+
+    def take(self, n: int) -> list[int]:
+        """The next ``n`` actions."""
+        at = self.at if self.at + n <= len(self.actions) else 0
+        self.at = at + n
+        return self.actions[at : at + n]
+
+
+def run(
+    env: FleetEnv,
+    rng: np.random.Generator,
+    robot_steps: int,
+    ahead: DrawnAhead | None = None,
+) -> tuple[int, int, int, int]:
     """Step ``env`` until at least ``robot_steps`` robot-steps ran, resetting it whenever every
-    robot is done; (robot-steps, env steps, resets, moves)."""
+    robot is done; (robot-steps, env steps, resets, moves). The actions are drawn every step
+    from ``rng``, or taken from ``ahead``."""
     done = steps = resets = moves = 0
     while done < robot_steps:
         if not env.agents:
             env.reset()
             resets += 1
-        live, moved = random_step(env, rng)
+        live, moved = random_step(env, rng) if ahead is None else ahead_step(env, ahead)
         done += live
         steps += 1
         moves += moved
@@ -167,8 +192,16 @@ def run(env: FleetEnv, rng: np.random.Generator, robot_steps: int) -> tuple[int,
 def random_step(env: ParallelEnv, rng: np.random.Generator) -> tuple[int, int]:
     """One ``env.step`` with a uniformly random action for each live robot (drawn with one
     ``rng.integers``); (robots stepped, robots that moved, from the infos)."""
+    return _step(env, rng.integers(0, 2, size=len(env.agents)).tolist())
+
+
+def ahead_step(env: ParallelEnv, ahead: DrawnAhead) -> tuple[int, int]:
+    """:func:`random_step` with the actions taken from ``ahead``."""
+    return _step(env, ahead.take(len(env.agents)))
+
+
+def _step(env: ParallelEnv, actions: list[int]) -> tuple[int, int]:
     agents = env.agents
-    actions = rng.integers(0, 2, size=len(agents)).tolist()
     infos = env.step(dict(zip(agents, actions, strict=True)))[4]
     return len(agents), sum(info["step"] == "move" for info in infos.values())
 

@@ -43,6 +43,9 @@ CASES: tuple[Case, ...] = (
 )
 """The dict-API cases, each run on the fleet env and on the floor."""
 
+AHEAD_CASE = Case(10, 16, obstacles=20)
+"""The target's case, run again on both envs with the actions drawn before the timed window."""
+
 FIRST_EPISODE_CASES: tuple[Case, ...] = tuple(
     Case(64, n, obstacles=BIG, stations=4, chargers=4) for n in (16, 1024)
 )
@@ -110,10 +113,13 @@ class Results:
     memory: dict[str, Any] = field(default_factory=dict)
     sweep: list[Row] = field(default_factory=list)
     sweep_line: str = ""
+    ahead: list[Rate] = field(default_factory=list)
+    """:data:`AHEAD_CASE` on the fleet env, then on the floor, the actions drawn ahead."""
 
 
 def run_fleet(results: Results) -> None:
     results.fleet = [measure_fleet(c, results.budget.fleet, results.seed) for c in CASES]
+    results.ahead[:0] = [measure_fleet(AHEAD_CASE, results.budget.fleet, results.seed, True)]
 
 
 def run_first(results: Results) -> None:
@@ -123,6 +129,7 @@ def run_first(results: Results) -> None:
 
 def run_floor(results: Results) -> None:
     results.floor = [measure_floor(c, results.budget.floor, results.seed) for c in CASES]
+    results.ahead.append(measure_floor(AHEAD_CASE, results.budget.floor, results.seed, ahead=True))
 
 
 def run_numpy(results: Results) -> None:
@@ -204,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     if results.fleet or results.floor:
         print("\ndict-API cases (the fleet env and the floor, same driver):")
         print(details(results.fleet + results.floor))
+    if results.ahead:
+        print("the same driver with the actions drawn before the timed window:")
+        print(details(results.ahead))
     print()
     print(peers(ours_by_n(results)))
     if results.sweep_line:
@@ -224,6 +234,7 @@ def main(argv: list[str] | None = None) -> int:
             "sections_seconds": timings,
             "rows": [asdict(r) for r in rows],
             "rates": [rate_json(r) for r in results.fleet + results.floor],
+            "rates_drawn_ahead": [rate_json(r) for r in results.ahead],
             "first_episodes": [
                 {**asdict(f), "us_per_robot_step": f.us_per_robot_step} for f in results.first
             ],

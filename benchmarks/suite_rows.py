@@ -32,8 +32,13 @@ REPRODUCE_TARGET = 1.0
 
 def rows_of(results: Results) -> list[Row]:
     """Every row the results allow, in the printed order: ours first, then the references."""
+    fleet = fleet_rows(results.fleet, results.floor)
+    # The drawn-ahead figures go right after the target's case they repeat.
+    after = next((i + 1 for i, r in enumerate(fleet) if r.key == "fleet_10x10_n16_vs_floor"), 0)
     return [
-        *fleet_rows(results.fleet, results.floor),
+        *fleet[:after],
+        *ahead_rows(results.ahead),
+        *fleet[after:],
         *first_episode_rows(results.first),
         *decision_rows(results),
         *reproduce_rows(results),
@@ -41,6 +46,32 @@ def rows_of(results: Results) -> list[Row]:
         *memory_rows(results.memory),
         *floor_rows(results.floor, results.numpy),
     ]
+
+
+def ahead_rows(ahead: list[Rate]) -> list[Row]:
+    """The target's case with the actions drawn before the timed window, on both envs: the
+    ratio with less of the driver in it. Shown beside the target's, not judged."""
+    fleet = next((r for r in ahead if r.env == "fleet"), None)
+    floor = next((r for r in ahead if r.env == "floor"), None)
+    if fleet is None:
+        return []
+    ratio = fleet.us_per_robot_step / floor.us_per_robot_step if floor else None
+    rows = [
+        Row(
+            "fleet_10x10_n16_drawn_ahead",
+            "  the same, actions drawn ahead",
+            fleet.per_second,
+            "robot-steps/s",
+            floor=ratio,
+            note="the per-step rng.integers left out of both envs' driver (benchmarks."
+            "fleet_step.DrawnAhead)",
+        )
+    ]
+    if ratio is not None:
+        rows.append(
+            Row("fleet_10x10_n16_drawn_ahead_vs_floor", "  its cost / floor's", ratio, "x floor")
+        )
+    return rows
 
 
 def by_case(rates: list[Rate]) -> dict[tuple[str, int], Rate]:

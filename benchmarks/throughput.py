@@ -2,9 +2,11 @@
 
 The fleet env and the dict floor are driven by the same loop, :func:`benchmarks.fleet_step.run`
 (random actions from one seeded generator, the actions dict built, moves counted from the
-infos), so their ratio holds the rules only: the driver's own cost is in both. Each case stops
-at its robot-step budget or its time limit, whichever comes first, so that a slow env bounds
-the suite's run time instead of stretching it.
+infos), so the driver's own cost is in both figures. At n = 16 on 10x10 it is about half of
+the floor's, which makes their ratio smaller than the envs' own: with ``ahead`` the actions
+are drawn before the timed window, which takes the draw, the driver's largest part, out of
+both. Each case stops at its robot-step budget or its time limit, whichever comes first, so
+that a slow env bounds the suite's run time instead of stretching it.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from benchmarks.fleet_step import Case, Figure, make_scenario, run
+from benchmarks.fleet_step import Case, DrawnAhead, Figure, make_scenario, run
 from benchmarks.floor_env import FloorEnv
 from fleet.env import FleetEnv
 
@@ -43,10 +45,14 @@ class Rate(Figure):
     """Building the env and the first reset (not in ``seconds``)."""
 
 
-def drive(env: ParallelEnv, rng: np.random.Generator, limits: Limits) -> tuple[int, ...]:
+def drive(
+    env: ParallelEnv, rng: np.random.Generator, limits: Limits, ahead: bool = False
+) -> tuple[int, ...]:
     """Warm ``env`` up, then step it in chunks until either limit; the totals of
-    :func:`~benchmarks.fleet_step.run` and the seconds timed."""
-    run(env, rng, limits.warmup)
+    :func:`~benchmarks.fleet_step.run` and the seconds timed. ``ahead``: the actions are
+    drawn before the timed window (:class:`~benchmarks.fleet_step.DrawnAhead`)."""
+    pool = DrawnAhead(rng) if ahead else None
+    run(env, rng, limits.warmup, pool)
     # Chunks of about a thousand robot-steps: the clock is read rarely at small n, and at
     # least once per env step at large n.
     chunk = max(len(env.possible_agents), 1_000)
@@ -54,30 +60,34 @@ def drive(env: ParallelEnv, rng: np.random.Generator, limits: Limits) -> tuple[i
     start = time.perf_counter()
     end = start + limits.seconds
     while totals[0] < limits.measured and time.perf_counter() < end:
-        part = run(env, rng, min(chunk, limits.measured - totals[0]))
+        part = run(env, rng, min(chunk, limits.measured - totals[0]), pool)
         totals = [t + p for t, p in zip(totals, part, strict=True)]
     return (*totals, time.perf_counter() - start)
 
 
-def measure_fleet(case: Case, limits: Limits, seed: int) -> Rate:
+def measure_fleet(case: Case, limits: Limits, seed: int, ahead: bool = False) -> Rate:
     """The fleet env on ``case``'s generated scenario, as :func:`benchmarks.fleet_step.measure`
-    builds it (same scenario and generator for the same seed), within ``limits``."""
+    builds it (same scenario and generator for the same seed), within ``limits``; ``ahead``:
+    the actions drawn before the timed window."""
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     env = FleetEnv(make_scenario(case, rng))
     env.reset(seed=seed)
     built = time.perf_counter() - start
-    steps, env_steps, resets, moves, seconds = drive(env, rng, limits)
+    steps, env_steps, resets, moves, seconds = drive(env, rng, limits, ahead)
     return Rate(case.grid, case.robots, steps, env_steps, resets, moves, seconds, "fleet", built)
 
 
-def measure_floor(case: Case, limits: Limits, seed: int, max_cycles: int = 100) -> Rate:
+def measure_floor(
+    case: Case, limits: Limits, seed: int, max_cycles: int = 100, ahead: bool = False
+) -> Rate:
     """The dict floor with ``case``'s fleet size and grid side (it ignores the rest), truncated
-    after ``max_cycles`` as the fleet env's default episode is, within ``limits``."""
+    after ``max_cycles`` as the fleet env's default episode is, within ``limits``; ``ahead``:
+    the actions drawn before the timed window."""
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     env = FloorEnv(case.robots, case.size, max_cycles)
     env.reset(seed=seed)
     built = time.perf_counter() - start
-    steps, env_steps, resets, moves, seconds = drive(env, rng, limits)
+    steps, env_steps, resets, moves, seconds = drive(env, rng, limits, ahead)
     return Rate(case.grid, case.robots, steps, env_steps, resets, moves, seconds, "floor", built)
