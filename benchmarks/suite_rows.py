@@ -33,8 +33,9 @@ REPRODUCE_TARGET = 1.0
 def rows_of(results: Results) -> list[Row]:
     """Every row the results allow, in the printed order: ours first, then the references."""
     fleet = fleet_rows(results.fleet, results.floor)
-    # The drawn-ahead figures go right after the target's case they repeat.
-    after = next((i + 1 for i, r in enumerate(fleet) if r.key == "fleet_10x10_n16_vs_floor"), 0)
+    # The drawn-ahead figures go right after the rows of the target's case they repeat.
+    ours = [i + 1 for i, r in enumerate(fleet) if r.key.startswith("fleet_10x10_n16")]
+    after = ours[-1] if ours else len(fleet)
     return [
         *fleet[:after],
         *ahead_rows(results.ahead),
@@ -63,8 +64,8 @@ def ahead_rows(ahead: list[Rate]) -> list[Row]:
             fleet.per_second,
             "robot-steps/s",
             floor=ratio,
-            note="the per-step rng.integers left out of both envs' driver (benchmarks."
-            "fleet_step.DrawnAhead)",
+            note="the driver's per-step rng.integers left out (benchmarks.fleet_step."
+            "DrawnAhead)" + (", on both envs" if floor else ""),
         )
     ]
     if ratio is not None:

@@ -256,12 +256,12 @@ def _planner(size: int, apf: ApfConfig, method: str) -> Planner:
 
 def _run_scenario(
     scenario: ScenarioLike,
+    world: World,
     number: int | None,
     methods: Sequence[str],
     seeds: int,
     run: Callable[[ScenarioLike, str, int], RunResult],
 ) -> ScenarioRuns:
-    world = scenario.to_world()
     runs = {
         method: [run(scenario, method, seed) for seed in range(seeds)]
         for method in methods
@@ -285,6 +285,7 @@ def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
 
 def _run_on_workers(
     scenarios: Sequence[ScenarioLike],
+    worlds: Sequence[World],
     numbers: list[int] | None,
     methods: Sequence[str],
     seeds: int,
@@ -296,7 +297,8 @@ def _run_on_workers(
     """Every run on ``workers`` local processes, then put back in the order of the file.
 
     Each run is a function of its scenario, method and seed alone (a worker's planners only
-    remember plans, which are pure), so the results are those of one process.
+    remember plans, which are pure), so the results are those of one process. The scenarios
+    travel to the workers by pickle (spawned workers also import their class).
     """
     from fleet.executors import run_local
 
@@ -316,6 +318,7 @@ def _run_on_workers(
     return [
         _run_scenario(
             scenario,
+            worlds[k],
             numbers[k] if numbers else None,
             methods,
             seeds,
@@ -356,11 +359,15 @@ def reproduce_scenarios(
     ``via_fleet`` runs every robot through the fleet env (:func:`run_robot_in_fleet`), even
     where the single robot's loop gives the same run faster (:func:`run_robot`). ``workers``
     above 1 makes the runs on that many local processes (:func:`fleet.executors.run_local`):
-    the same results, sooner when there are many seeds.
+    the same results, sooner when there are many seeds; the scenarios must pickle.
+
+    Raises ``ValueError`` before any run if a scenario has more than one robot or station.
     """
     chosen = check_request(seeds, methods)
     if workers < 1:
         raise ValueError(f'"workers" must be >= 1, got {workers}.')
+    workers = max(1, min(workers, len(scenarios) * len(chosen) * seeds))  # none idle
+    worlds = [s.to_world() for s in scenarios]  # one robot and one station each, or raise now
     run = run_robot_in_fleet if via_fleet else run_robot
     numbers = paper_numbers([s.name for s in scenarios])
     done: list[ScenarioRuns] = []
@@ -368,12 +375,12 @@ def reproduce_scenarios(
     try:
         if workers > 1:
             done = _run_on_workers(
-                scenarios, numbers, chosen, seeds, via_fleet, workers, progress, start
+                scenarios, worlds, numbers, chosen, seeds, via_fleet, workers, progress, start
             )
         else:
             for k, scenario in enumerate(scenarios):
                 number = numbers[k] if numbers else None
-                done.append(_run_scenario(scenario, number, chosen, seeds, run))
+                done.append(_run_scenario(scenario, worlds[k], number, chosen, seeds, run))
                 if progress:
                     _report_done(scenario, start)
     finally:
@@ -425,9 +432,18 @@ def reproduce(
     """
     # Imported here: reproduce_scenarios needs only the agent, so in-memory scenarios
     # (tests, notebooks) run without the YAML schema stack.
-    from fleet.loader import load_scenarios
+    from fleet.loader import ScenarioError, load_scenarios
 
     scenarios = load_scenarios(Path(path), overrides)
+    if crowded := [s for s in scenarios if len(s.robots) != 1 or len(s.stations) != 1]:
+        raise ScenarioError(
+            [
+                f"{path}: scenario {s.name!r}: fleet reproduce runs one robot and one station "
+                f"per scenario, this one has {len(s.robots)} and {len(s.stations)} "
+                "(run a fleet with fleet run or fleet train)"
+                for s in crowded
+            ]
+        )
     # The heading names the overrides, so printed tables say which settings made them.
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     return reproduce_scenarios(

@@ -40,3 +40,23 @@ def test_the_drawn_ahead_rows_give_the_ratio_and_judge_nothing() -> None:
     assert abs(ratio.value - 8.0) < 1e-9
     assert all(r.target == "" and r.met is None for r in (fleet, ratio))
     assert ahead_rows([]) == [] and len(ahead_rows([rate("fleet", 0.024)])) == 1
+
+
+def test_the_drawn_ahead_rows_follow_the_case_they_repeat_even_without_a_floor() -> None:
+    from benchmarks.suite import FULL, Results
+    from benchmarks.suite_rows import rows_of
+
+    results = Results(seed=0, budget=FULL)
+    results.fleet = [rate("fleet", 0.025)]
+    results.ahead = [rate("fleet", 0.022)]
+    keys = [r.key for r in rows_of(results)]
+    assert keys.index("fleet_10x10_n16_drawn_ahead") == keys.index("fleet_10x10_n16") + 1
+    results.floor = [rate("floor", 0.004)]
+    results.ahead = [rate("fleet", 0.022), rate("floor", 0.003)]
+    keys = [r.key for r in rows_of(results)]
+    assert keys[:4] == [
+        "fleet_10x10_n16",
+        "fleet_10x10_n16_vs_floor",
+        "fleet_10x10_n16_drawn_ahead",
+        "fleet_10x10_n16_drawn_ahead_vs_floor",
+    ]

@@ -535,3 +535,16 @@ def test_a_dead_worker_is_one_line_and_exit_1(
     err = capsys.readouterr().err
     assert "fleet reproduce: a worker process died (killed); nothing was written" in err
     assert "Traceback" not in err
+
+
+def test_a_fleet_file_is_one_line_per_scenario_and_exit_2(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    path = REPO / "scenarios" / "fleet_one_charger.yaml"
+    assert cli.main(["reproduce", str(path), "--no-figures", "--workers", "2"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == (
+        f"{path}: scenario 'fleet-one-charger': fleet reproduce runs one robot and one station "
+        "per scenario, this one has 4 and 1 (run a fleet with fleet run or fleet train)"
+    )
+    assert not any("Traceback" in line for line in err)

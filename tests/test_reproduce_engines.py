@@ -133,3 +133,20 @@ def test_workers_give_the_results_of_one_process(
 def test_workers_must_be_at_least_one(paper: list[Scenario], tmp_path: Path) -> None:
     with pytest.raises(ValueError, match='"workers" must be >= 1'):
         rep.reproduce_scenarios(paper[:1], tmp_path, methods=("fis",), workers=0)
+
+
+def test_a_fleet_scenario_is_refused_before_any_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On one process or on workers: before any run, so nothing runs for minutes first."""
+    fleets = load_scenarios(SCENARIOS / "fleet_one_charger.yaml")
+
+    def no_run(*args: object) -> None:
+        raise AssertionError("a run was made")  # (raised in a worker, it comes back here)
+
+    monkeypatch.setattr(rep, "run_robot", no_run)
+    monkeypatch.setattr(rep, "run_robot_in_fleet", no_run)
+    for workers in (1, 2):
+        with pytest.raises(ValueError, match="4 robots and 1 stations"):
+            rep.reproduce_scenarios(fleets, tmp_path, methods=("fql",), workers=workers)
+    assert not (tmp_path / "results.csv").exists()
