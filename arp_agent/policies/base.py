@@ -71,7 +71,19 @@ class TableLearner(DrawsUniforms):
     :class:`~arp_agent.policies.uniforms.DrawsUniforms`)."""
 
     table: Any
-    learning: LearningConfig
+
+    @property
+    def learning(self) -> LearningConfig:
+        """alpha, gamma, lambda and the exploration scale c."""
+        return self._learning
+
+    @learning.setter
+    def learning(self, learning: LearningConfig) -> None:
+        self._learning = learning
+        # Plain floats for the hot path: a pydantic model's attributes are slower to read.
+        self._alpha, self._gamma = learning.alpha, learning.gamma
+        self._decay = learning.gamma * learning.lam
+        self._scale = learning.epsilon_scale
 
     @property
     def steps(self) -> int:
@@ -85,5 +97,5 @@ class TableLearner(DrawsUniforms):
     @property
     def epsilon(self) -> float:
         """Exploration probability eps = c / (c + T) for the next decision."""
-        c = self.learning.epsilon_scale
+        c = self._scale
         return c / (c + self.table.steps)

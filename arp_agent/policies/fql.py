@@ -86,19 +86,6 @@ class FuzzyQLearning(TableLearner):
         """The percept ``learn`` last fuzzified and its firing rules: usually the next ``act``'s."""
 
     @property
-    def learning(self) -> LearningConfig:
-        """alpha, gamma, lambda and the exploration scale c."""
-        return self._learning
-
-    @learning.setter
-    def learning(self, learning: LearningConfig) -> None:
-        self._learning = learning
-        # Plain floats for the hot path: a pydantic model's attributes are slower to read.
-        self._alpha, self._gamma = learning.alpha, learning.gamma
-        self._decay = learning.gamma * learning.lam
-        self._scale = learning.epsilon_scale
-
-    @property
     def q(self) -> np.ndarray:
         """q(i, j): the learned table, 27 rules x 2 actions (a read-only copy)."""
         return self.table.as_array()

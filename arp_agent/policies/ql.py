@@ -87,13 +87,14 @@ class TabularQLearning(TableLearner):
             state = discretise(percept)
         # Both draws every step keep the random stream independent of the branch taken.
         explore, pick = self._uniforms.take(2)
-        if explore < self.epsilon:
-            action = int(pick < 0.5)
+        table, scale = self.table, self._scale
+        if explore < scale / (scale + table.steps):  # eps = c / (c + T)
+            action = 1 if pick < 0.5 else 0
         else:
-            q1, q2 = self.table.q[state].tolist()
-            action = int(q2 > q1)  # argmax, ties to a1
+            q1, q2 = table.q[state].tolist()
+            action = 1 if q2 > q1 else 0  # argmax, ties to a1
         self._last = (state, action)
-        self.table.steps += 1
+        table.steps += 1
         return action
 
     def greedy_action(self, percept: Percept) -> int:
@@ -111,6 +112,8 @@ class TabularQLearning(TableLearner):
             after = discretise(next_percept)
             self._next = (next_percept, after)
             future = max(q[after].tolist())
-        target = reward + self.learning.gamma * future
+        target = reward + self._gamma * future
         index = (*state, action)
-        q[index] += self.learning.alpha * (target - q[index])
+        # In Python floats: the same IEEE operations as numpy's scalars, without their cost.
+        old = q.item(index)
+        q[index] = old + self._alpha * (target - old)
