@@ -223,6 +223,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     except ExecutorError as err:  # a worker process died (killed, out of memory)
         print(f"fleet reproduce: {err}; nothing was written", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("fleet reproduce: interrupted; nothing was written", file=sys.stderr)
+        return 130
     print(format_report(report))
     return 0
 

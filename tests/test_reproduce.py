@@ -522,18 +522,31 @@ def test_python_m_fleet_validates_without_matplotlib() -> None:
     assert not any(name.startswith("matplotlib") for name in imported)
 
 
-def test_a_dead_worker_is_one_line_and_exit_1(
-    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+@pytest.mark.parametrize(
+    ("stop", "status", "said"),
+    [
+        ("dead worker", 1, "a worker process died (killed); nothing was written"),
+        ("ctrl-c", 130, "interrupted; nothing was written"),
+    ],
+)
+def test_a_dead_worker_or_an_interrupt_is_one_line(
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    stop: str,
+    status: int,
+    said: str,
 ) -> None:
     from fleet.executors import ExecutorError
 
-    def dies(*args: object, **kwargs: object) -> None:
+    def stops(*args: object, **kwargs: object) -> None:
+        if stop == "ctrl-c":
+            raise KeyboardInterrupt
         raise ExecutorError("a worker process died (killed)")
 
-    monkeypatch.setattr(rep, "reproduce", dies)
-    assert cli.main(["reproduce", "--workers", "2", "--no-figures"]) == 1
+    monkeypatch.setattr(rep, "reproduce", stops)
+    assert cli.main(["reproduce", "--workers", "2", "--no-figures"]) == status
     err = capsys.readouterr().err
-    assert "fleet reproduce: a worker process died (killed); nothing was written" in err
+    assert f"fleet reproduce: {said}" in err
     assert "Traceback" not in err
 
 
