@@ -114,12 +114,12 @@ class Results:
     sweep: list[Row] = field(default_factory=list)
     sweep_line: str = ""
     ahead: list[Rate] = field(default_factory=list)
-    """:data:`AHEAD_CASE` on the fleet env, then on the floor, the actions drawn ahead."""
+    """:data:`AHEAD_CASE` on the fleet env and on the floor, the actions drawn ahead."""
 
 
 def run_fleet(results: Results) -> None:
     results.fleet = [measure_fleet(c, results.budget.fleet, results.seed) for c in CASES]
-    results.ahead[:0] = [measure_fleet(AHEAD_CASE, results.budget.fleet, results.seed, True)]
+    results.ahead.append(measure_fleet(AHEAD_CASE, results.budget.fleet, results.seed, ahead=True))
 
 
 def run_first(results: Results) -> None:

@@ -33,11 +33,12 @@ FIGURE_NAMES: dict[str, str] = {
 _DPI = 120
 
 
-def new_figure(width: float, height: float) -> Figure:
-    """A matplotlib Figure with no pyplot (so no backend is chosen), laid out automatically."""
+def new_figure(width: float, height: float, layout: str | None = "constrained") -> Figure:
+    """A matplotlib Figure with no pyplot (so no backend is chosen), laid out automatically
+    unless ``layout`` is None."""
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(width, height), layout="constrained")
+    return Figure(figsize=(width, height), layout=layout)
 
 
 def save_figure(fig: Figure, path: Path, dpi: int = _DPI) -> Path:
@@ -202,11 +203,9 @@ def _panel_grid(columns: int, rows: int, width: float = 3.2, height: float = 3.4
     fixed margins in inches (a title above each panel, tick labels, the legend below):
     constrained layout would measure every tick label of every panel, over half the time
     of a 15-panel figure."""
-    from matplotlib.figure import Figure
-
     legend, title, ticks, side = 0.45, 0.3, 0.3, 0.1  # inches
     fig_width, fig_height = width * columns, height * rows + legend
-    fig = Figure(figsize=(fig_width, fig_height))
+    fig = new_figure(fig_width, fig_height, layout=None)
     fig.subplots_adjust(
         left=ticks / fig_width,
         right=1 - side / fig_width,

@@ -272,14 +272,14 @@ def _run_scenario(
 RunKey = tuple[int, str, int]
 """A run of a reproduction: (scenario index, method, seed)."""
 
-RunTask = tuple[RunKey, ScenarioLike, bool]
-"""A run to make on a worker: its key, its scenario and whether to go through the fleet env."""
+RunTask = tuple[RunKey, ScenarioLike, Callable[[ScenarioLike, str, int], RunResult]]
+"""A run to make on a worker: its key, its scenario and the function that makes it
+(:func:`run_robot` or :func:`run_robot_in_fleet`, which pickle by name)."""
 
 
 def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
     """One run on a worker process (a top-level function: tasks travel by pickle)."""
-    key, scenario, via_fleet = task
-    run = run_robot_in_fleet if via_fleet else run_robot
+    key, scenario, run = task
     return key, run(scenario, key[1], key[2])
 
 
@@ -289,7 +289,7 @@ def _run_on_workers(
     numbers: list[int] | None,
     methods: Sequence[str],
     seeds: int,
-    via_fleet: bool,
+    run: Callable[[ScenarioLike, str, int], RunResult],
     workers: int,
     progress: bool,
     start: float,
@@ -303,7 +303,7 @@ def _run_on_workers(
     from fleet.executors import run_local
 
     tasks: list[RunTask] = [
-        ((k, method, seed), scenario, via_fleet)
+        ((k, method, seed), scenario, run)
         for k, scenario in enumerate(scenarios)
         for method in methods
         for seed in range(seeds)
@@ -375,7 +375,7 @@ def reproduce_scenarios(
     try:
         if workers > 1:
             done = _run_on_workers(
-                scenarios, worlds, numbers, chosen, seeds, via_fleet, workers, progress, start
+                scenarios, worlds, numbers, chosen, seeds, run, workers, progress, start
             )
         else:
             for k, scenario in enumerate(scenarios):
