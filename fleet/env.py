@@ -357,6 +357,12 @@ class FleetEnv(ParallelEnv):
             elif not robot.heading:
                 self._choose_station(robot)
             intent = nav.intend(action)
+            if intent.kind == "standby" and action != A1:
+                # a2 on its station's cell outside the queue: it left and its move out was
+                # refused or had no route, or it started here. It queues again, at the back.
+                self._arrive(robot)
+                intents.append(None)
+                continue
             intents.append(intent)
             if intent.kind == "move":
                 wanted[name] = intent.cell

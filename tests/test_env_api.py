@@ -295,3 +295,42 @@ def test_an_env_is_freed_after_use() -> None:
     del env_
     gc.collect()
     assert ref() is None
+
+
+EXIT_BLOCKED = {  # the station's only way out is (1, 0): robot_1 takes it as robot_0 leaves
+    "name": "exit-blocked",
+    "grid": {"size": 3, "obstacles": [[0, 1]]},
+    "robots": [
+        {"start": [1, 0], "destination": [0, 2]},
+        {"start": [2, 0], "destination": [2, 2]},
+    ],
+    "stations": [
+        {"position": [0, 0], "chargers": 2, "charge_model": {"model": "linear", "rate": 5.0}}
+    ],
+    "agent": {"battery": {"drain_per_step": 10.0}},
+}
+
+
+def test_a_robot_whose_way_out_was_refused_queues_again_on_a2() -> None:
+    env_ = FleetEnv(EXIT_BLOCKED)
+    env_.reset(seed=0)
+    env_.step({"robot_0": 1, "robot_1": 1})  # robot_0 enters the station and charges
+    _, _, _, _, infos = env_.step({"robot_0": 0, "robot_1": 1})  # leaves; robot_1 blocks it
+    info = infos["robot_0"]
+    assert (info["step"], info["status"], info["at_station"]) == ("blocked", "moving", True)
+    assert infos["robot_1"]["position"] == (0, 0)  # robot_1 is now at the station too
+    level = info["battery"]
+    _, _, _, _, infos = env_.step({"robot_0": 1, "robot_1": 1})
+    info = infos["robot_0"]
+    assert info["status"] == "charging" and info["arrivals"] == 2
+    assert info["battery"] == level + 5.0  # it charged this tick: it stood by outside before
+    assert "robot_0" in env_.stations[0]
+
+
+def test_a_robot_that_starts_on_its_station_queues_on_a2() -> None:
+    scenario = {**EXIT_BLOCKED, "robots": [{"start": [0, 0], "destination": [0, 2]}]}
+    env_ = FleetEnv(scenario)
+    env_.reset(seed=0)
+    _, _, _, _, infos = env_.step({"robot_0": 1})
+    assert infos["robot_0"]["status"] == "charged"  # full already: no charger taken
+    assert infos["robot_0"]["arrivals"] == 1 and "robot_0" in env_.stations[0]
