@@ -99,6 +99,11 @@ class Planner:
         self._rests: dict[tuple[frozenset[Cell], int, int], list[int] | None] = {}
         self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
 
+    def __getstate__(self) -> dict[str, object]:
+        # Memoryviews do not pickle (nor deep-copy): a copy made fresh fields when it needs
+        # them, the same floats, as every cache here holds pure results.
+        return {**self.__dict__, "_fields": {}}
+
     def plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
         """The route from ``start`` to ``goal`` avoiding ``obstacles``, or ``None``."""
         key = (obstacles, start, goal)

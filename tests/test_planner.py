@@ -1,6 +1,8 @@
 """APF scores (eq 1-3), Algorithm 2's greedy steps, and the traps where the field alone fails."""
 
+import copy
 import math
+import pickle
 
 import networkx as nx
 import pytest
@@ -131,3 +133,14 @@ def test_bounded_caches_give_the_same_routes():
             for goal in [(7, 7), (0, 7), (7, 0)]:
                 assert small.plan((0, 0), goal, obstacles) == big.plan((0, 0), goal, obstacles)
     assert len(small._fields) <= 2 and len(small._routes) <= 2
+
+
+@pytest.mark.parametrize("copy_of", [copy.deepcopy, lambda p: pickle.loads(pickle.dumps(p))])
+def test_a_planner_that_planned_copies_and_plans_the_same(copy_of):
+    planner = Planner(8, CONFIG)
+    walls = [frozenset({(3, 3)}), u_trap()]
+    before = [planner.plan((0, 0), (7, 7), obstacles) for obstacles in walls]
+    copied = copy_of(planner)  # its fields are memoryviews, which do not copy
+    assert [copied.plan((0, 0), (7, 7), obstacles) for obstacles in walls] == before
+    fresh = Planner(8, CONFIG)
+    assert copied.plan((0, 7), (7, 0), u_trap()) == fresh.plan((0, 7), (7, 0), u_trap())
