@@ -90,6 +90,26 @@ class Robot:
         return self.waited + (self.session.wait if self.session else 0.0)
 
 
+def _checked_actions(live: list[Robot], actions: dict[str, Any]) -> list[int]:
+    """Each live robot's action as the int 0 or 1, every one checked before any robot acts:
+    a step refused for a bad action changes nothing."""
+    chosen = []
+    for robot in live:
+        name = robot.name
+        try:
+            action = actions[name]
+        except KeyError:
+            raise KeyError(f'"actions" has none for {name}: every live agent needs one.') from None
+        if type(action) is not int:  # numpy integers, 0-d arrays, bools, floats such as 1.0
+            if np.ndim(action) != 0 or action not in (0, 1):
+                raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
+            action = int(action)
+        elif action != 0 and action != 1:
+            raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
+        chosen.append(action)
+    return chosen
+
+
 def load_scenario(scenario: Scenario | str | Path | dict[str, Any] | None) -> Scenario:
     """A scenario from an object, a mapping, a YAML file with one scenario, or the demo."""
     if isinstance(scenario, Scenario):
@@ -340,12 +360,8 @@ class FleetEnv(ParallelEnv):
         intents: list[Intent | None] = []
         wanted = {}
         positions: dict[str, Cell] = {}  # where each robot stands (intending moves none)
-        for robot in live:
+        for robot, action in zip(live, _checked_actions(live, actions), strict=True):
             name, nav = robot.name, robot.navigator
-            action = actions[name]
-            if action not in (0, 1):
-                raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
-            action = int(action)
             positions[name] = nav.position
             if robot.session is not None:
                 if action != A1:

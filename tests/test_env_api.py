@@ -334,3 +334,34 @@ def test_a_robot_that_starts_on_its_station_queues_on_a2() -> None:
     _, _, _, _, infos = env_.step({"robot_0": 1})
     assert infos["robot_0"]["status"] == "charged"  # full already: no charger taken
     assert infos["robot_0"]["arrivals"] == 1 and "robot_0" in env_.stations[0]
+
+
+@pytest.mark.parametrize("bad", [7, -1, 0.5, None, "1", np.array([1]), [0]])
+def test_a_step_refused_for_one_bad_action_changes_nothing(bad) -> None:
+    env_ = FleetEnv(
+        {**CORRIDOR, "robots": [*CORRIDOR["robots"], {"start": [4, 1], "destination": [0, 1]}]}
+    )
+    env_.reset(seed=0)
+    env_.step({"robot_0": 0, "robot_1": 1, "robot_2": 0})
+    env_.step({"robot_0": 0, "robot_1": 1, "robot_2": 0})  # robot_1 reaches the station
+    assert env_.robots["robot_1"].session is not None  # the setting
+    before = (env_.state().tolist(), env_.cycles, env_.rng.bit_generator.state)
+    with pytest.raises(ValueError, match="robot_2"):
+        env_.step({"robot_1": 0, "robot_2": bad})  # robot_1, first, would leave the station
+    assert (env_.state().tolist(), env_.cycles, env_.rng.bit_generator.state) == before
+    assert env_.robots["robot_1"].session is not None
+
+
+def test_a_missing_action_is_named() -> None:
+    env_ = FleetEnv(fleet_scenario(2))
+    env_.reset(seed=0)
+    with pytest.raises(KeyError, match="robot_1"):
+        env_.step({"robot_0": 0})
+
+
+@pytest.mark.parametrize("good", [1, True, 1.0, np.int64(1), np.float32(1), np.array(1)])
+def test_an_action_equal_to_1_is_a2(good) -> None:
+    env_ = FleetEnv(CORRIDOR)
+    env_.reset(seed=0)
+    _, _, _, _, infos = env_.step({"robot_0": 0, "robot_1": good})
+    assert infos["robot_1"]["position"] == (3, 0)  # towards the station at (2, 0), not D
