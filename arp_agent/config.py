@@ -89,8 +89,9 @@ class BatteryConfig(_Frozen):
     """The paper's linear battery, BL(t) = capacity - drain * t, full again at the station."""
 
     model: Literal["linear"] = "linear"
-    capacity: float = Field(100.0, gt=0.0)
-    """Full charge, in %."""
+    capacity: float = Field(100.0, gt=0.0, le=100.0)
+    """Full charge, in % (at most 100: BL, the rules' input and the observation's first
+    value, is a percentage; a worn battery holds less)."""
     drain_per_step: float = Field(1.8245, gt=0.0)
     """Charge lost per move, in %."""
 
