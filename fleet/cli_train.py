@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import argparse
 import csv
+import signal
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from fleet.cli_args import (
     add_set_option,
@@ -140,23 +141,61 @@ def _cmd_train(args: argparse.Namespace) -> int:
         + (f", from episode {training.episodes} of {args.resume}" if args.resume else ""),
         file=sys.stderr,
     )
+    stop = _StopAfterEpisode()
     try:
-        report = train_scenario(
-            training,
-            curve,
-            out,
-            episodes=args.episodes,
-            checkpoint_every=args.checkpoint_every,
-            progress=lambda line: print(line, file=sys.stderr, flush=True),
-        )
-    except KeyboardInterrupt:
+        with stop:
+            report = train_scenario(
+                training,
+                curve,
+                out,
+                episodes=args.episodes,
+                checkpoint_every=args.checkpoint_every,
+                progress=lambda line: print(line, file=sys.stderr, flush=True),
+                stop=stop,
+            )
+    except KeyboardInterrupt:  # a second Ctrl-C: the episode under way is lost
+        last = out / "checkpoint.npz"
         print(
-            f"fleet train: interrupted; go on with --resume {out / 'checkpoint.npz'}",
+            f"fleet train: interrupted; go on with --resume {last}"
+            if last.exists()
+            else "fleet train: interrupted before the first checkpoint: nothing to resume",
+            file=sys.stderr,
+        )
+        return 130
+    if report.stopped:
+        print(
+            f"fleet train: interrupted after episode {report.training.episodes}; go on with "
+            f"--resume {report.checkpoint}",
             file=sys.stderr,
         )
         return 130
     print(format_report(report))
     return 0
+
+
+class _StopAfterEpisode:
+    """While entered, the first Ctrl-C asks training to stop after the episode under way (and
+    write its checkpoint); a second one interrupts at once."""
+
+    def __init__(self) -> None:
+        self.asked = False
+        self._before: Any = None
+
+    def __call__(self) -> bool:
+        return self.asked
+
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        if self.asked:
+            raise KeyboardInterrupt
+        self.asked = True
+        print("fleet train: stopping after this episode (Ctrl-C again: now)", file=sys.stderr)
+
+    def __enter__(self) -> _StopAfterEpisode:
+        self._before = signal.signal(signal.SIGINT, self._on_sigint)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        signal.signal(signal.SIGINT, self._before)
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:

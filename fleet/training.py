@@ -49,6 +49,8 @@ class TrainReport:
     """Seconds the command took: the episodes, the checkpoints and the plot."""
     episode_time: float = 0.0
     """Seconds in the episodes alone (this run's, not the resumed checkpoint's)."""
+    stopped: bool = False
+    """Whether ``stop`` ended it early (its checkpoint holds every episode run)."""
 
     @property
     def checkpoint(self) -> Path:
@@ -116,13 +118,17 @@ def train_scenario(
     episodes: int | None = None,
     checkpoint_every: int = 10,
     progress: Callable[[str], None] | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> TrainReport:
     """Train until ``episodes`` episodes in all (None: the scenario's rule, ``training.successes``
     per learner or ``training.max_episodes``), writing the curve and checkpoints into ``out``.
+
+    ``stop`` is asked after every episode: when it says True, training ends there, with a
+    checkpoint of every episode run (a Ctrl-C in ``fleet train``).
     """
     out.mkdir(parents=True, exist_ok=True)
     started, resumed_from = time.perf_counter(), training.episodes
-    in_episodes = 0.0
+    in_episodes, stopped = 0.0, False
     total = episodes if episodes is not None else training.budget
     with (out / CURVE).open("w", newline="") as file:
         writer = csv.DictWriter(file, fieldnames=CURVE_COLUMNS)
@@ -142,11 +148,14 @@ def train_scenario(
             index = training.episodes
             if progress is not None and (should_report(index, total) or index == total):
                 progress(_progress_line(training, row, total))
+            if stop is not None and stop():
+                stopped = True
+                break
     save_checkpoint(training, out / CHECKPOINT, curve)
     if curve:
         plot_curve(curve, out / CURVE_PLOT, title=training.scenario.name)
     wall = time.perf_counter() - started
-    return TrainReport(training, curve, out, resumed_from, wall, in_episodes)
+    return TrainReport(training, curve, out, resumed_from, wall, in_episodes, stopped)
 
 
 def plot_curve(curve: list[dict[str, float]], path: Path, title: str = "") -> Path:

@@ -176,6 +176,53 @@ def test_fleet_train_killed_midway_resumes_to_the_unbroken_result(tmp_path: Path
     assert _curve(part / CURVE) == _curve(whole / CURVE)
 
 
+def test_ctrl_c_in_fleet_train_ends_the_episode_and_keeps_it(tmp_path: Path):
+    """A real SIGINT before any regular checkpoint: the episode under way ends, a checkpoint
+    holds every episode run, exit status 130, and ``--resume`` gives the unbroken result."""
+    file = _write(tmp_path, FLEET | {"name": "fleet"})
+    args = ["--method", "fql", "--seed", "5", "--episodes", "300", "--checkpoint-every", "1000"]
+    fleet = [sys.executable, "-m", "fleet.cli", "train", str(file), *args]
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    subprocess.run([*fleet, "--out", str(whole)], check=True, capture_output=True)
+    process = subprocess.Popen(
+        [*fleet, "--out", str(part)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and process.poll() is None:
+        curve = part / CURVE
+        if curve.exists() and len(curve.read_text().splitlines()) > 3:
+            break
+        time.sleep(0.01)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    episodes = load_checkpoint(part / "checkpoint.npz").episodes
+    assert 3 <= episodes < 300
+    assert f"interrupted after episode {episodes}; go on with --resume" in stderr
+    assert "Traceback" not in stderr
+    resume = ["--resume", str(part / "checkpoint.npz"), "--episodes", "300"]
+    subprocess.run(
+        [sys.executable, "-m", "fleet.cli", "train", str(file), *resume, "--out", str(part)],
+        check=True,
+        capture_output=True,
+    )
+    a, b = (load_checkpoint(d / "checkpoint.npz").arrays for d in (whole, part))
+    for key in ("fql_q", "traces", "rngs", "env_rng", "curve_return_mean"):
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert _curve(part / CURVE) == _curve(whole / CURVE)
+
+
+def test_a_stop_ends_training_after_the_episode_with_a_checkpoint(tmp_path: Path):
+    training, curve = start_training(load_scenario(FLEET), "fql", 5)
+    asked = iter([False, False, True])
+    report = train_scenario(training, curve, tmp_path, episodes=50, stop=lambda: next(asked))
+    assert report.stopped and training.episodes == 3
+    assert load_checkpoint(tmp_path / "checkpoint.npz").episodes == 3
+
+
 def test_without_episodes_it_trains_until_the_scenario_s_successes(tmp_path: Path):
     scenario = load_scenario(FLEET)
     training, curve = start_training(scenario, "fql", 0)
