@@ -202,7 +202,21 @@ def _existing(sweep: Sweep, out: Path, header: list[str], resume: bool) -> dict[
                     "(or seeded by an older fleet); choose another --out"
                 ]
             )
-    return read_results(results, header)
+    rows = read_results(results, header)
+    planned = {run.run_id for run in sweep.runs}
+    if stale := [row for rid, row in rows.items() if rid not in planned]:
+        # A resumed sweep may add runs (another seed, a policy), never drop any: its figures
+        # and counts would mix in results of runs it no longer has.
+        params = header[1 : header.index("run_seed")]
+        first = " ".join(f"{k}={v}" for k, v in zip(params, stale[0][1:], strict=False))
+        raise SweepError(
+            [
+                f"{results}: holds {len(stale)} runs that are not in {sweep.source} (the first: "
+                f"{first}); a resumed sweep may add runs, not drop them: choose another --out, "
+                "or put them back in the grid"
+            ]
+        )
+    return rows
 
 
 def _write_manifest(

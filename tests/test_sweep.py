@@ -262,6 +262,19 @@ def test_existing_results_need_resume_and_the_same_sweep(tmp_path: Path) -> None
         run_sweep(load_sweep(changed), tmp_path / "out", resume=True)
 
 
+def test_a_resumed_sweep_may_add_runs_but_not_drop_them(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, {"policy": ["fis", "threshold"]})
+    run_sweep(load_sweep(path), tmp_path / "out")
+    grown = write_sweep(tmp_path, {"policy": ["fis", "threshold"], "seed": [0, 1]})
+    report = run_sweep(load_sweep(grown), tmp_path / "out", resume=True)
+    assert (report.skipped, report.done) == (2, 2)
+    before = (tmp_path / "out" / "results.csv").read_bytes()
+    shrunk = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1]})
+    with pytest.raises(SweepError, match=r"holds 2 runs that are not in .*policy=threshold"):
+        run_sweep(load_sweep(shrunk), tmp_path / "out", resume=True)
+    assert (tmp_path / "out" / "results.csv").read_bytes() == before  # nothing lost
+
+
 def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
     fcntl = pytest.importorskip("fcntl", reason="the folder lock needs POSIX fcntl")
     path = write_sweep(tmp_path, {"policy": ["fis"]})
