@@ -18,6 +18,7 @@ from fleet.cli_args import (
     method_list,
     method_name,
     missing_file,
+    out_problems,
     override_problems,
     positive_int,
     report_problems,
@@ -202,7 +203,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     path = args.file if args.file is not None else default_scenarios()
     overrides = given_overrides(args)
-    if problems := missing_file(path) or override_problems(overrides):
+    if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
     print(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)", file=sys.stderr)
@@ -254,6 +255,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     except ExecutorError as err:
         return report_problems([f"fleet sweep: {err}"])
     out = args.out if args.out is not None else Path("out") / "sweeps" / sweep.name
+    if problems := out_problems(out):
+        return report_problems(problems)
     workers = args.workers or len(os.sched_getaffinity(0))
     print(
         f"fleet sweep {args.file}: {len(sweep.runs)} runs, {workers} {args.executor} "
@@ -318,6 +321,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         animate = False
     seed = args.seed if args.seed is not None else scenario.seeds[0]
     out = args.out if args.out is not None else Path(scenario.outputs.dir)
+    if problems := out_problems(out):
+        return report_problems(problems)
     print(
         f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}",
         file=sys.stderr,

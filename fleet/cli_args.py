@@ -80,6 +80,18 @@ def report_problems(lines: Sequence[str]) -> int:
     return EXIT_PROBLEMS
 
 
+def out_problems(out: Path) -> list[str]:
+    """The problem of an output folder that cannot be made, found before any work: the
+    folder is made here (empty until the command writes into it)."""
+    if out.exists() and not out.is_dir():
+        return [f"{out}: is a file, not a folder: choose another --out"]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        return [f"{out}: cannot make the folder: {err.strerror or err}"]
+    return []
+
+
 def missing_file(path: Path) -> list[str]:
     """The problem of a path that is no file, or none."""
     return [] if path.is_file() else [f"{path}: no such file"]

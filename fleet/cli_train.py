@@ -18,6 +18,7 @@ from fleet.cli_args import (
     given_overrides,
     method_list,
     method_name,
+    out_problems,
     override_problems,
     positive_int,
     report_problems,
@@ -120,7 +121,7 @@ def _load_one(
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from fleet.checkpoint import CheckpointError
-    from fleet.training import format_report, start_training, train_scenario
+    from fleet.training import CHECKPOINT, format_report, start_training, train_scenario
 
     scenario, problems = _load_one(args.file, args.scenario, given_overrides(args))
     if problems:
@@ -129,6 +130,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if seed is None and args.resume is None:
         seed = scenario.seeds[0]
     out = args.out if args.out is not None else Path("out") / "train" / scenario.name
+    if problems := out_problems(out) or _kept_checkpoint(out, args.resume):
+        return report_problems(problems)
     try:
         training, curve = start_training(
             scenario, args.method, seed, share=args.share, resume=args.resume
@@ -154,7 +157,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
                 stop=stop,
             )
     except KeyboardInterrupt:  # a second Ctrl-C: the episode under way is lost
-        last = out / "checkpoint.npz"
+        last = out / CHECKPOINT
         print(
             f"fleet train: interrupted; go on with --resume {last}"
             if last.exists()
@@ -171,6 +174,18 @@ def _cmd_train(args: argparse.Namespace) -> int:
         return 130
     print(format_report(report))
     return 0
+
+
+def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
+    """The problem of a training that would write over another's checkpoint in ``out``."""
+    from fleet.training import CHECKPOINT
+
+    existing = out / CHECKPOINT
+    if not existing.exists() or (resume is not None and resume.resolve() == existing.resolve()):
+        return []
+    return [
+        f"{existing}: exists: go on with it with --resume {existing}, or choose another --out"
+    ]
 
 
 class _StopAfterEpisode:
@@ -203,6 +218,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.evaluation import BASELINES, COLUMNS, compare, evaluate_training, format_table
 
     scenario, problems = _load_one(args.file, args.scenario, given_overrides(args))
+    if not problems and args.out is not None:
+        problems = out_problems(args.out)
     if problems:
         return report_problems(problems)
     first = []

@@ -1,0 +1,50 @@
+"""An ``--out`` that cannot be a folder is one line and exit status 2, before any work."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from fleet import cli
+
+REPO = Path(__file__).resolve().parents[1]
+FLEET = str(REPO / "scenarios" / "fleet_one_charger.yaml")
+COMMANDS = {
+    "run": ["run", FLEET, "--method", "fql"],
+    "train": ["train", FLEET, "--method", "fql"],
+    "eval": ["eval", FLEET],
+    "reproduce": ["reproduce", "--no-figures"],
+    "sweep": ["sweep", str(REPO / "scenarios" / "sweeps" / "smoke.yaml")],
+}
+
+
+@pytest.mark.parametrize("command", COMMANDS.values(), ids=COMMANDS.keys())
+@pytest.mark.parametrize(("where", "said"), [("a-file", "is a file"), ("a-file/sub", "cannot")])
+def test_an_out_that_cannot_be_a_folder_is_refused_first(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: list[str], where: str, said: str
+) -> None:
+    (tmp_path / "a-file").write_text("mine\n")
+    out = tmp_path / where
+    assert cli.main([*command, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.splitlines()[-1].startswith(f"{out}: {said}")
+    assert "episode" not in err and "Traceback" not in err  # nothing ran
+    assert (tmp_path / "a-file").read_text() == "mine\n"
+
+
+def test_train_refuses_to_write_over_another_checkpoint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "t"
+    args = ["train", FLEET, "--method", "fql", "--episodes", "2", "--out", str(out)]
+    assert cli.main(args) == 0
+    kept = (out / "checkpoint.npz").read_bytes()
+    assert cli.main(args) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f"{out / 'checkpoint.npz'}: exists: go on with it with --resume "
+        f"{out / 'checkpoint.npz'}, or choose another --out"
+    )
+    assert (out / "checkpoint.npz").read_bytes() == kept
+    resume = ["--resume", str(out / "checkpoint.npz"), "--episodes", "3"]
+    assert cli.main([*args[:4], *resume, "--out", str(out)]) == 0  # its own: goes on
