@@ -6,6 +6,7 @@ these models unchanged, so a YAML file and Python code set the same fields with 
 
 from __future__ import annotations
 
+import itertools
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -15,7 +16,8 @@ Trapezoid = tuple[float, float, float, float]
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # No knob here means anything infinite or NaN: refused when loaded, not mid-run.
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 def _check_trapezoid(name: str, points: Trapezoid) -> Trapezoid:
@@ -58,7 +60,25 @@ class FuzzyConfig(_Frozen):
             raise ValueError(f"needs all three sets, got {sorted(sets)}")
         for name, points in sets.items():
             _check_trapezoid(name, points)
+        if (gap := _uncovered(list(sets.values()))) is not None:
+            raise ValueError(
+                f"no set covers {gap:g}: every value in [0, 100] needs one, or no rule fires there"
+            )
         return sets
+
+
+def _uncovered(sets: list[Trapezoid]) -> float | None:
+    """A value in [0, 100] where every set's membership is 0, if there is one.
+
+    Each membership is positive on ``(a, d)`` and on ``[b, c]``, so between two neighbouring
+    breakpoints coverage cannot change: the breakpoints and the midpoints between them decide.
+    """
+    points = sorted({0.0, 100.0, *(p for points in sets for p in points)})
+    candidates = [*points, *((x + y) / 2 for x, y in itertools.pairwise(points))]
+    for x in sorted(candidates):
+        if not any(a < x < d or b <= x <= c for a, b, c, d in sets):
+            return x
+    return None
 
 
 class LearningConfig(_Frozen):
@@ -81,8 +101,9 @@ class ApfConfig(_Frozen):
     """Attractive factor."""
     eta: float = Field(61.5, ge=0.0)
     """Repulsive factor."""
-    rho0: float = Field(2.0, gt=0.0)
-    """Obstacle influence radius, in cells."""
+    rho0: float = Field(2.0, gt=0.0, le=256.0)
+    """Obstacle influence radius, in cells (at most 256, the largest grid's side: a field's
+    memory grows with its square)."""
 
 
 class BatteryConfig(_Frozen):

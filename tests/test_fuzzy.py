@@ -1,10 +1,11 @@
 """Fig. 2 memberships, Table 1's rule order, rule strengths, and the reward of eq 12."""
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
+from pydantic import ValidationError
 
-from arp_agent.config import FuzzyConfig, RewardConfig
+from arp_agent.config import FuzzyConfig, RewardConfig, _uncovered
 from arp_agent.fuzzy import FuzzyRuleBase, rule_labels, trapezoid
 from arp_agent.navigation import Percept, StepResult
 from arp_agent.reward import paper_reward, step_reward
@@ -94,3 +95,28 @@ def test_reaching_bonus_is_added_only_on_the_step_at_d():
     assert step_reward(RULES, RewardConfig(), at_d, reached) == 1.0  # eq 12's near-D reward
     assert step_reward(RULES, RewardConfig(reached=10.0), at_d, reached) == 11.0
     assert step_reward(RULES, RewardConfig(reached=10.0), at_d, near) == 1.0
+
+
+_breakpoints = st.lists(
+    st.sampled_from([0.0, 10.0, 20.0, 35.0, 50.0, 60.0, 95.0, 100.0]), min_size=4, max_size=4
+)
+
+
+@given(st.lists(_breakpoints.map(sorted).map(tuple), min_size=3, max_size=3))
+@settings(max_examples=300, deadline=None)
+def test_a_gap_in_the_sets_is_found_exactly(sets) -> None:
+    gap = _uncovered(sets)
+    fires = [any(trapezoid(x / 4, p) > 0 for p in sets) for x in range(401)]
+    if gap is None:
+        assert all(fires)
+    else:
+        assert all(trapezoid(gap, p) == 0 for p in sets)
+
+
+def test_sets_with_a_gap_are_refused_when_loaded() -> None:
+    gap = {"VLB": (0, 0, 10, 20), "LB": (10, 20, 50, 60), "FB": (50, 60, 90, 95)}
+    with pytest.raises(ValidationError, match="no set covers 95"):
+        FuzzyConfig(battery=gap)
+    with pytest.raises(ValidationError, match="no set covers 100"):  # FB is 0 at its d
+        FuzzyConfig(battery={**gap, "FB": (50, 60, 90, 100)})
+    FuzzyConfig(battery={**gap, "FB": (50, 60, 100, 100)})  # a shoulder at 100: covered

@@ -196,6 +196,14 @@ CASES = {
         BASE + "agent:\n  battery:\n    capacity: 150\n",
         "FILE:13: agent.battery.capacity: Input should be less than or equal to 100, got 150",
     ),
+    "an infinite AgentConfig value": (
+        BASE + "agent:\n  apf:\n    eta: .inf\n",
+        "FILE:13: agent.apf.eta: Input should be a finite number, got inf",
+    ),
+    "a field radius past the largest grid": (
+        BASE + "agent:\n  apf:\n    rho0: 1000\n",
+        "FILE:13: agent.apf.rho0: Input should be less than or equal to 256, got 1000",
+    ),
     "a bad AgentConfig choice": (
         BASE + "agent: {sensing: sonar}\n",
         "FILE:11: agent.sensing: Input should be 'bump' or 'full', got 'sonar'",
@@ -398,4 +406,18 @@ def test_destination_on_the_start_is_refused(tmp_path):
         load_scenarios(path)
     assert caught.value.problems == [
         f"{path}:4: robots[0].destination: (1, 1) is the start: there is nothing to do"
+    ]
+
+
+def test_a_lifelong_map_without_two_task_cells_is_refused(tmp_path: Path) -> None:
+    text = (
+        "name: t\n"
+        "grid: {size: 2, obstacles: [[0, 1], [1, 1]]}\n"
+        "robots: [{start: [1, 0], destination: [0, 0]}]\n"
+        "stations: [{position: [0, 0]}]\n"
+        "episode: {mode: lifelong, horizon: 20}\n"
+    )
+    assert problems_of(write(tmp_path, text)) == [
+        "FILE:5: episode.mode: a lifelong robot needs two task cells to go between (free, "
+        "reachable, no station); this map has 1"
     ]
