@@ -18,15 +18,19 @@ threads outlive ``ray.shutdown``). numpy's OpenBLAS threads are always there and
 OpenBLAS stops them around a fork (``pthread_atfork``). macOS system libraries are not fork-safe
 (Python spawns there by default), and Windows cannot fork. A forked worker also holds a copy of
 this process's open files: the standard streams are flushed before the fork, and a worker ends
-with ``os._exit``, which never flushes another file's buffer.
+with ``os._exit``, which never flushes another file's buffer. A local worker ends when the
+process that started it does, however that ends (it looks twice a second): left behind, it
+would hold the sweep folder's lock.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Generator, Iterable, Sized
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -82,7 +86,9 @@ def run_local(
         sys.stdout.flush()  # a forked worker flushes its copy of the streams when it ends
         sys.stderr.flush()
     context = multiprocessing.get_context(method)
-    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_ignore_interrupts)
+    pool = ProcessPoolExecutor(
+        workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(),)
+    )
     sizer = ChunkSizer(iter(tasks), workers, _length(tasks))
     try:
         pending = {pool.submit(run_chunk, fn, chunk) for chunk in sizer.chunks(sizer.in_flight)}
@@ -185,6 +191,19 @@ def _length(tasks: Iterable[Any]) -> int | None:
     return len(tasks) if isinstance(tasks, Sized) else None
 
 
-def _ignore_interrupts() -> None:
-    """In a local worker: leave Ctrl-C to the parent, which cancels what has not started."""
+PARENT_CHECK_SECONDS = 0.5
+"""How often a local worker checks that the process that started it is still there."""
+
+
+def _start_worker(parent: int) -> None:
+    """In a local worker: leave Ctrl-C to the parent, which cancels what has not started, and
+    end when the parent is gone, however it went (a worker left behind would hold the
+    sweep's folder lock, and its files, for ever)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_end_with, args=(parent,), daemon=True).start()
+
+
+def _end_with(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_CHECK_SECONDS)
+    os._exit(1)  # orphaned: nobody will read its results

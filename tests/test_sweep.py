@@ -3,6 +3,7 @@ change, duplicate or lose (beyond the runs in flight), and one-line problems for
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 import signal
@@ -18,7 +19,7 @@ from test_metrics import corridor
 
 from fleet import sweep as sweep_module
 from fleet.cli import main
-from fleet.executors import ExecutorError, run_local
+from fleet.executors import PARENT_CHECK_SECONDS, ExecutorError, run_local
 from fleet.loader import ScenarioError
 from fleet.sweep import MANIFEST, run_sweep
 from fleet.sweep_keys import assign, canonical_key
@@ -215,6 +216,53 @@ def test_killed_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
     report = run_sweep(sweep, out, workers=1, resume=True)
     assert report.skipped == len(written)
     assert run_ids(out / RESULTS) == [run.run_id for run in sweep.runs]
+
+
+def _alive_in_group(group: int) -> bool:
+    """Whether a process of ``group`` is running (a zombie has ended: it waits to be reaped)."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue  # ended while we looked
+        if int(fields[2]) == group and fields[0] != "Z":
+            return True
+    return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_workers_end_when_their_parent_is_killed_alone(tmp_path: Path) -> None:
+    """SIGKILL to the parent only: its workers end too, and the folder can be resumed."""
+    path = write_sweep(tmp_path, {"policy": ["threshold"], "seed": list(range(600))})
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "fleet", "sweep", str(path), "--out", str(out)]
+    process = subprocess.Popen(
+        [*command, "--workers", "2", "--no-figures"],
+        cwd=REPO,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and process.poll() is None:
+            if (out / RESULTS).is_file() and (out / RESULTS).read_bytes().count(b"\n") > 20:
+                break
+            time.sleep(0.01)
+        assert process.poll() is None, "the sweep ended before it could be killed"
+        os.kill(process.pid, signal.SIGKILL)
+        process.wait()
+        deadline = time.monotonic() + 10 * PARENT_CHECK_SECONDS + 5
+        while _alive_in_group(process.pid):
+            assert time.monotonic() < deadline, "the workers outlived their parent"
+            time.sleep(0.05)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+    sweep = load_sweep(path)
+    report = run_sweep(sweep, out, workers=1, resume=True)  # the lock went with them
+    assert run_ids(out / RESULTS) == [run.run_id for run in sweep.runs]
+    assert report.skipped > 20
 
 
 def test_torn_last_line_is_dropped_on_resume(tmp_path: Path) -> None:
