@@ -103,10 +103,13 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
     changes = parse_overrides(overrides)
     name = str(path)
     text = _read(path, name)
-    data = _parse(text, name)
-    # Composed separately from safe_load: construction flattens merge keys in place.
-    root = yaml.compose(text, Loader=yaml.SafeLoader)
-    found = [(line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
+    try:
+        data = _parse(text, name)
+        # Composed separately from safe_load: construction flattens merge keys in place.
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        found = [(line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
+    except RecursionError:
+        raise ScenarioError([too_deep(name)]) from None
     model: type[Scenario | ScenarioSuite] = ScenarioSuite if "scenarios" in data else Scenario
     data, written, unapplied = _with_overrides(data, model is ScenarioSuite, changes)
     found += [(None, loc, msg) for loc, msg in unapplied]
@@ -129,6 +132,16 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
         found.sort(key=lambda item: item[0] if item[0] is not None else 1 << 30)
         raise ScenarioError([_line(name, line, loc, msg) for line, loc, msg in found])
     return scenarios
+
+
+def too_deep(name: str) -> str:
+    """The problem of a document nested deeper than the YAML reader's recursion allows."""
+    return f"{name}: nested too deeply (lists or mappings inside each other hundreds deep)"
+
+
+def duplicate_key_problems(root: Node | None, name: str) -> list[str]:
+    """One line per key given twice in one mapping of the composed document ``root``."""
+    return [_line(name, line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
 
 
 def _line(file: str, line: int | None, loc: Loc, message: str) -> str:

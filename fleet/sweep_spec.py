@@ -53,8 +53,10 @@ from pydantic_core import PydanticCustomError
 from arp_agent.policies.factory import METHODS
 from fleet.loader import (
     ScenarioError,
+    duplicate_key_problems,
     line_of,
     load_scenarios,
+    too_deep,
     validation_problems,
     yaml_problem,
 )
@@ -242,13 +244,13 @@ def is_sweep_file(path: str | Path) -> bool:
     ``scenario``) rather than a scenario file; False for anything that does not parse."""
     try:
         data = yaml.safe_load(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError):
         return False
+    # A scenario has neither key, so a grid beside one is a sweep, even a malformed one.
     return (
         isinstance(data, dict)
         and ("base" in data or "scenario" in data)
         and isinstance(data.get("grid"), dict)
-        and all(isinstance(v, list) for v in data["grid"].values())
     )
 
 
@@ -264,10 +266,14 @@ def load_sweep(path: str | Path) -> Sweep:
     try:
         data = yaml.safe_load(text)
         root = yaml.compose(text, Loader=yaml.SafeLoader)
+        if duplicates := duplicate_key_problems(root, name):
+            raise SweepError(duplicates)
     except yaml.MarkedYAMLError as exc:
         raise SweepError([yaml_problem(exc, name)]) from None
     except yaml.YAMLError as exc:
         raise SweepError([_one_line(f"{name}: YAML error: {exc}")]) from None
+    except RecursionError:
+        raise SweepError([too_deep(name)]) from None
     if not isinstance(data, dict):
         raise SweepError([f"{name}:1: the top level must be a mapping with 'grid:' and 'base:'"])
     try:

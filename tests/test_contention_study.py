@@ -73,3 +73,11 @@ def test_fleet_validate_reports_a_broken_sweep_in_one_line(tmp_path, capsys) -> 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"{broken}:4: ")
     assert "stations[0].charger: unknown field" in err[0]
+
+
+def test_fleet_validate_reads_a_grid_that_is_no_list_as_a_sweep(tmp_path, capsys) -> None:
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(f"base: {FLEET}\ngrid:\n  policy: threshold\n")
+    assert main(["validate", str(broken)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{broken}:3: grid.policy: Input should be a valid list, got 'threshold'"]

@@ -232,6 +232,10 @@ CASES = {
         "'tag:yaml.org,2002:python/object/apply:os.system'",
     ),
     "empty file": ("", "FILE: the file is empty: expected a scenario or 'scenarios:'"),
+    "nested hundreds deep": (
+        "name: t\ndescription: " + "[" * 500 + "]" * 500 + "\n",
+        "FILE: nested too deeply (lists or mappings inside each other hundreds deep)",
+    ),
     "only comments": (
         "# nothing yet\n",
         "FILE: the file is empty: expected a scenario or 'scenarios:'",

@@ -378,6 +378,11 @@ scenario:
         (BASE.replace("[0, 0]", "[9, 9]") + "grid: {policy: [fis]}\n", ["s.yaml:4: scenario.rob"]),
         ("grid: [1\n", ["s.yaml:2: YAML syntax error"]),
         ("- 1\n", ["s.yaml:1: the top level must be a mapping"]),
+        (
+            BASE + "grid:\n  policy: [threshold]\n  policy: [fis]\n",
+            ["s.yaml:8: grid.policy: duplicate key (first at line 7)"],
+        ),
+        (BASE + "grid:\n  policy: " + "[" * 500 + "]" * 500 + "\n", ["s.yaml: nested too deeply"]),
     ],
 )
 def test_bad_sweep_files_give_one_line_problems(
