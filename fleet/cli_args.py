@@ -40,6 +40,8 @@ def method_list(text: str) -> tuple[str, ...]:
         raise argparse.ArgumentTypeError(
             f"unknown method(s) {unknown or [text]}; choose from {','.join(METHODS)}"
         )
+    if twice := sorted({m for m in chosen if chosen.count(m) > 1}):
+        raise argparse.ArgumentTypeError(f"method(s) {twice} given twice; name each once")
     return chosen
 
 

@@ -486,6 +486,8 @@ def test_a_malformed_set_is_reported_once(
     [
         ["reproduce", "--seeds", "0"],
         ["reproduce", "--methods", "fql,nope"],
+        ["reproduce", "--methods", "fis,threshold,fis"],
+        ["eval", str(REPO / "scenarios" / "fleet_one_charger.yaml"), "--baselines", "fis,fis"],
         ["reproduce", "--workers", "0"],
         [],
     ],
