@@ -45,13 +45,22 @@ def read_results(path: Path, header: list[str]) -> dict[str, list[str]]:
     """
     data = path.read_bytes()
     end = data.rfind(b"\n") + 1
+    try:  # before anything is cut: a file that is not ours stays as it is
+        lines = data[:end].decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        where = f"{exc.reason} at byte {exc.start}"
+        raise SweepError([f"{path}: not UTF-8 text ({where}): not a sweep's results"]) from None
+    try:
+        rows = _rows(path, header, lines) if lines else {}
+    except csv.Error as exc:
+        raise SweepError([f"{path}: not a sweep's results: {exc}"]) from None
     if end < len(data):
         with path.open("r+b") as file:
             file.truncate(end)
-        data = data[:end]
-    lines = data.decode("utf-8").splitlines()
-    if not lines:
-        return {}
+    return rows
+
+
+def _rows(path: Path, header: list[str], lines: list[str]) -> dict[str, list[str]]:
     found = next(csv.reader(lines[:1]))
     if found != header:
         raise SweepError(

@@ -323,6 +323,20 @@ def test_a_resumed_sweep_may_add_runs_but_not_drop_them(tmp_path: Path) -> None:
     assert (tmp_path / "out" / "results.csv").read_bytes() == before  # nothing lost
 
 
+@pytest.mark.parametrize("junk", [b"\xff\xfe\n", b"a,\x00b\n"], ids=["not utf-8", "nul"])
+def test_a_results_file_that_is_not_ours_is_refused_on_resume(
+    tmp_path: Path, junk: bytes, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1]})
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "results.csv").write_bytes(junk + b"torn")
+    argv = ["sweep", str(path), "--out", str(tmp_path / "out"), "--resume", "--no-figures"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "not a sweep's results" in err or "the columns are not this sweep's" in err
+    assert (tmp_path / "out" / "results.csv").read_bytes() == junk + b"torn"  # untouched
+
+
 def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
     fcntl = pytest.importorskip("fcntl", reason="the folder lock needs POSIX fcntl")
     path = write_sweep(tmp_path, {"policy": ["fis"]})
