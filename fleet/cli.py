@@ -237,7 +237,7 @@ _GO_ON = "go on with --resume"
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import os
 
-    from fleet.executors import ExecutorError, import_ray
+    from fleet.executors import ExecutorError, ExecutorUnavailable, import_ray
     from fleet.loader import ScenarioError
     from fleet.sweep import run_sweep
     from fleet.sweep_plots import plot_contention
@@ -275,6 +275,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     except ScenarioError as err:
         return report_problems(err.problems)
+    except ExecutorUnavailable as err:  # before any run: nothing written
+        return report_problems([f"fleet sweep: {err}"])
     except ExecutorError as err:
         print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)
         return 1

@@ -65,6 +65,10 @@ class ExecutorError(Exception):
     down on the way (a worker killed): the results yielded so far stand, the rest are lost."""
 
 
+class ExecutorUnavailable(ExecutorError):
+    """An executor that cannot run here: raised before any task is started."""
+
+
 def run_local(
     fn: Callable[[T], R],
     tasks: Iterable[T],
@@ -116,9 +120,18 @@ def run_ray(
     With ``address`` it joins that cluster (whose workers must have this package installed);
     without, it starts a local Ray with ``num_cpus=workers``. Either way at most ``workers``
     x :data:`~fleet.task_chunks.IN_FLIGHT_PER_WORKER` chunks are submitted at once. A Ray it
-    started is shut down at the end.
+    started is shut down at the end of the iteration.
+
+    Ray is started here, before the results are asked for: a Ray that cannot start raises
+    :class:`ExecutorUnavailable` from this call.
     """
     ray = import_ray()
+    started = _start_ray(ray, workers, address)
+    return _ray_results(ray, fn, tasks, workers, started)
+
+
+def _start_ray(ray: Any, workers: int, address: str | None) -> bool:
+    """Start or join Ray unless it runs already; whether this started it."""
     started = not ray.is_initialized()
     if started:
         try:
@@ -132,7 +145,13 @@ def run_ray(
                 )
         except Exception as exc:  # Ray raises many kinds; all mean "cannot run here"
             message = " ".join(f"cannot start Ray at {address or 'this machine'}: {exc}".split())
-            raise ExecutorError(message) from exc
+            raise ExecutorUnavailable(message) from exc
+    return started
+
+
+def _ray_results(
+    ray: Any, fn: Callable[[T], R], tasks: Iterable[T], workers: int, started: bool
+) -> Generator[R, None, None]:
     remote = ray.remote(run_chunk)
     sizer = ChunkSizer(iter(tasks), workers, _length(tasks))
     pending: list[Any] = []
@@ -161,7 +180,7 @@ def import_ray() -> Any:
     try:
         import ray
     except ImportError:
-        raise ExecutorError(
+        raise ExecutorUnavailable(
             "the ray executor needs Ray, which is not installed: install the [ray] extra "
             "(pip install 'arp-fleet[ray]')"
         ) from None
@@ -178,11 +197,10 @@ def run_tasks(
     """The results of ``fn`` over ``tasks`` from the executor named, as they complete."""
     if executor == "local":
         if address:
-            raise ExecutorError("--address is for the ray executor; the local one runs here")
+            raise ExecutorUnavailable("--address is for the ray executor; the local one runs here")
         return run_local(fn, tasks, workers)
     if executor == "ray":
-        import_ray()  # fail now, not at the first result
-        return run_ray(fn, tasks, workers, address)
+        return run_ray(fn, tasks, workers, address)  # started now, not at the first result
     raise ValueError(f'"executor" must be one of {EXECUTORS}, got {executor!r}.')
 
 

@@ -458,6 +458,19 @@ def test_no_figure_without_a_fleet_size_axis(tmp_path: Path) -> None:
     assert not list((tmp_path / "out").glob("*.png"))
 
 
+def test_a_ray_that_cannot_start_writes_no_results(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("ray", reason="Ray is not installed (the [ray] extra)")
+    out = tmp_path / "out"
+    argv = ["sweep", str(SMOKE), "--out", str(out), "--no-figures"]
+    assert main([*argv, "--executor", "ray", "--address", "http://"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith("fleet sweep: cannot start Ray at http://: ")
+    assert not (out / RESULTS).exists()
+    assert main([*argv, "--workers", "1"]) == 0  # a plain rerun: nothing in its way
+
+
 def test_address_needs_the_ray_executor(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", str(SMOKE), "--address", "auto"]) == 2
     assert "--address is for --executor ray" in capsys.readouterr().err
