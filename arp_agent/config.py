@@ -16,8 +16,7 @@ Trapezoid = tuple[float, float, float, float]
 
 
 class _Frozen(BaseModel):
-    # No knob here means anything infinite or NaN: refused when loaded, not mid-run.
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(frozen=True, extra="forbid")
 
 
 def _check_trapezoid(name: str, points: Trapezoid) -> Trapezoid:

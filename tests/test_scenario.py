@@ -196,9 +196,9 @@ CASES = {
         BASE + "agent:\n  battery:\n    capacity: 150\n",
         "FILE:13: agent.battery.capacity: Input should be less than or equal to 100, got 150",
     ),
-    "an infinite AgentConfig value": (
-        BASE + "agent:\n  apf:\n    eta: .inf\n",
-        "FILE:13: agent.apf.eta: Input should be a finite number, got inf",
+    "an infinite field radius": (
+        BASE + "agent:\n  apf:\n    rho0: .inf\n",
+        "FILE:13: agent.apf.rho0: Input should be less than or equal to 256, got inf",
     ),
     "a field radius past the largest grid": (
         BASE + "agent:\n  apf:\n    rho0: 1000\n",
