@@ -313,6 +313,8 @@ class FleetEnv(ParallelEnv):
         return self._observations(self.agents, flat), infos
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.stations:  # a scenario has one at least: they are built by reset
+            raise RuntimeError("call reset() before step(): the episode has not begun")
         robots = self.robots
         live = [robots[a] for a in self.agents]
         results = self._act(live, actions)
@@ -566,6 +568,8 @@ class FleetEnv(ParallelEnv):
         )
 
     def state(self) -> np.ndarray:
+        if not self.stations:
+            raise RuntimeError("call reset() before state(): the episode has not begun")
         values: list[float] = []
         for name in self.possible_agents:
             robot = self.robots[name]

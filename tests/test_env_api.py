@@ -365,3 +365,12 @@ def test_an_action_equal_to_1_is_a2(good) -> None:
     env_.reset(seed=0)
     _, _, _, _, infos = env_.step({"robot_0": 0, "robot_1": good})
     assert infos["robot_1"]["position"] == (3, 0)  # towards the station at (2, 0), not D
+
+
+@pytest.mark.parametrize("call", ["step", "state"])
+def test_step_or_state_before_reset_says_so(call: str) -> None:
+    env_ = FleetEnv(fleet_scenario(2))
+    args = ({"robot_0": 0, "robot_1": 0},) if call == "step" else ()
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before"):
+        getattr(env_, call)(*args)
+    assert env_.cycles == 0

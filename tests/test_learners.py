@@ -159,9 +159,11 @@ def test_ql_terminal_and_ties():
 
 
 def test_a_gap_in_the_fuzzy_sets_is_an_error():
-    gappy = FuzzyConfig(
-        battery={"VLB": (0, 0, 10, 20), "LB": (30, 40, 50, 60), "FB": (70, 80, 100, 100)}
-    )
+    battery = {"VLB": (0, 0, 10, 20), "LB": (30, 40, 50, 60), "FB": (70, 80, 100, 100)}
+    with pytest.raises(ValueError, match="no set covers 20"):  # refused when configured
+        FuzzyConfig(battery=battery)
+    # and, past validation (model_construct checks nothing), when no rule fires
+    gappy = FuzzyConfig.model_construct(battery=battery, distance=FuzzyConfig().distance)
     fql = FuzzyQLearning(gappy, LearningConfig(), np.random.default_rng(0))
     with pytest.raises(ValueError, match="gap"):
         fql.act(percept(25.0, 50.0, 50.0))
