@@ -95,7 +95,9 @@ def fleet_episode(
 def summarise(result: EpisodeResult) -> dict[str, float]:
     """The episode's numbers, keyed as :data:`METRICS`; NaN where one is undefined.
 
-    - ``completion_rate``: robots that reached D over robots; ``depleted``: robots that ran out.
+    - ``completion_rate``: robots that reached D over robots; in lifelong mode, where D is
+      only the end of one task, robots that lasted to the horizon without running out (their
+      tasks count in ``throughput``). ``depleted``: robots that ran out.
     - ``wait_mean``, ``wait_p95`` (nearest rank), ``wait_max``: ticks queued, over every robot
       (0 for one that never queued).
     - ``utilisation``: charger-busy time over chargers x ticks, all stations together (so each
