@@ -189,19 +189,25 @@ def _existing(sweep: Sweep, out: Path, header: list[str], resume: bool) -> dict[
         raise SweepError(
             [f"{results}: exists: pass --resume to go on with it, or choose another --out"]
         )
-    if manifest.is_file():
-        try:
-            made_with = json.loads(manifest.read_text(encoding="utf-8")).get("fingerprint")
-        except (ValueError, AttributeError):
-            message = f"{manifest}: not a sweep's manifest; choose another --out"
-            raise SweepError([message]) from None
-        if made_with != sweep.fingerprint:
-            raise SweepError(
-                [
-                    f"{manifest}: made from another scenario, 'set' or seed than {sweep.source} "
-                    "(or seeded by an older fleet); choose another --out"
-                ]
-            )
+    if not manifest.is_file():  # (a sweep writes it before its first row)
+        raise SweepError(
+            [
+                f"{results}: no {MANIFEST} beside it, so nothing says which sweep made it; "
+                "choose another --out"
+            ]
+        )
+    try:
+        made_with = json.loads(manifest.read_text(encoding="utf-8")).get("fingerprint")
+    except (ValueError, AttributeError):
+        message = f"{manifest}: not a sweep's manifest; choose another --out"
+        raise SweepError([message]) from None
+    if made_with != sweep.fingerprint:
+        raise SweepError(
+            [
+                f"{manifest}: made from another scenario, 'set' or seed than {sweep.source} "
+                "(or seeded by an older fleet); choose another --out"
+            ]
+        )
     rows = read_results(results, header)
     planned = {run.run_id for run in sweep.runs}
     if stale := [row for rid, row in rows.items() if rid not in planned]:

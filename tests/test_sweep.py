@@ -328,13 +328,22 @@ def test_a_results_file_that_is_not_ours_is_refused_on_resume(
     tmp_path: Path, junk: bytes, capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1]})
-    (tmp_path / "out").mkdir()
+    run_sweep(load_sweep(path), tmp_path / "out")  # its manifest stays
     (tmp_path / "out" / "results.csv").write_bytes(junk + b"torn")
     argv = ["sweep", str(path), "--out", str(tmp_path / "out"), "--resume", "--no-figures"]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "not a sweep's results" in err or "the columns are not this sweep's" in err
     assert (tmp_path / "out" / "results.csv").read_bytes() == junk + b"torn"  # untouched
+
+
+def test_results_without_their_manifest_are_refused(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, {"policy": ["fis"]})
+    run_sweep(load_sweep(path), tmp_path / "out")
+    (tmp_path / "out" / MANIFEST).unlink()
+    changed = write_sweep(tmp_path, {"policy": ["fis"]}, set={"training.max_steps": 7})
+    with pytest.raises(SweepError, match="no manifest.json beside it"):
+        run_sweep(load_sweep(changed), tmp_path / "out", resume=True)
 
 
 def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
