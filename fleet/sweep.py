@@ -11,6 +11,7 @@ CSV, so a stop loses at most the runs in flight. A lock keeps a second sweep out
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import platform
@@ -27,6 +28,7 @@ try:
 except ImportError:  # pragma: no cover - Windows runs without it
     fcntl = None  # type: ignore[assignment]
 
+import fleet
 from fleet.executors import ExecutorError, ExecutorName, run_tasks
 from fleet.metrics import fleet_episode, summarise
 from fleet.sweep_results import (
@@ -129,6 +131,8 @@ def _run_locked(
 ) -> SweepReport:
     results, header = out / RESULTS, columns(sweep)
     done = _existing(sweep, out, header, resume)
+    if done and progress is not None and (other := _made_by_other_code(out)):
+        progress(other)
     report = SweepReport(planned=len(sweep.runs), skipped=len(done))
     todo = [run for run in sweep.runs if run.run_id not in done]
     by_id = {run.run_id: run for run in todo}
@@ -250,10 +254,37 @@ def _write_manifest(
         "started": started,
         "updated": _now(),
         "python": platform.python_version(),
+        "code": code_digest(),
     }
     temporary = out / f"{MANIFEST}.tmp"
     temporary.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
     os.replace(temporary, out / MANIFEST)
+
+
+def code_digest() -> str:
+    """16 hex digits of the simulator's own source (``arp_agent``, ``stations``, ``fleet``): a
+    resumed sweep says when its earlier rows came from other code, whose runs may differ."""
+    import arp_agent
+    import stations
+
+    digest = hashlib.sha256()
+    for package in (arp_agent, stations, fleet):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            digest.update(path.relative_to(root.parent).as_posix().encode() + b"\0")
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _made_by_other_code(out: Path) -> str | None:
+    """A note when the manifest in ``out`` was written by other code than this."""
+    made_by = json.loads((out / MANIFEST).read_text(encoding="utf-8")).get("code")
+    if made_by == code_digest():
+        return None
+    return (
+        f"note: the runs already in {out / RESULTS} were made by other code "
+        f"({made_by or 'an older fleet'}, now {code_digest()}): theirs and this code's may differ"
+    )
 
 
 def _progress_line(report: SweepReport, run: Run, outcome: Outcome) -> str:

@@ -21,7 +21,7 @@ from fleet import sweep as sweep_module
 from fleet.cli import main
 from fleet.executors import PARENT_CHECK_SECONDS, ExecutorError, run_local
 from fleet.loader import ScenarioError
-from fleet.sweep import MANIFEST, run_sweep
+from fleet.sweep import MANIFEST, code_digest, run_sweep
 from fleet.sweep_keys import assign, canonical_key
 from fleet.sweep_plots import plot_contention
 from fleet.sweep_results import RESULTS, columns
@@ -342,8 +342,24 @@ def test_results_without_their_manifest_are_refused(tmp_path: Path) -> None:
     run_sweep(load_sweep(path), tmp_path / "out")
     (tmp_path / "out" / MANIFEST).unlink()
     changed = write_sweep(tmp_path, {"policy": ["fis"]}, set={"training.max_steps": 7})
-    with pytest.raises(SweepError, match="no manifest.json beside it"):
+    with pytest.raises(SweepError, match=r"no manifest\.json beside it"):
         run_sweep(load_sweep(changed), tmp_path / "out", resume=True)
+
+
+def test_a_resume_says_when_the_rows_came_from_other_code(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path, {"policy": ["fis"]})
+    run_sweep(load_sweep(path), tmp_path / "out")
+    grown = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1]})
+    said: list[str] = []
+    run_sweep(load_sweep(grown), tmp_path / "out", resume=True, progress=said.append)
+    assert not any(line.startswith("note:") for line in said)  # the same code
+    manifest = tmp_path / "out" / MANIFEST
+    manifest.write_text(manifest.read_text().replace(code_digest(), "0123456789abcdef"))
+    grown = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1, 2]})
+    said.clear()
+    report = run_sweep(load_sweep(grown), tmp_path / "out", resume=True, progress=said.append)
+    assert said[0].startswith("note: the runs already in ") and "0123456789abcdef" in said[0]
+    assert (report.skipped, report.done) == (2, 1)  # a note: the rows stand
 
 
 def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
