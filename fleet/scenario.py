@@ -35,6 +35,7 @@ from arp_agent.world import Cell, World
 from fleet.schema_base import (
     PROBLEMS_ERROR_TYPE,
     Extensible,
+    FolderName,
     GridCell,
     Loc,
     MappingForm,
@@ -95,8 +96,8 @@ __all__ = [
 class Scenario(Extensible):
     """One scenario: a world, its robots and stations, and how the agents learn and run in it."""
 
-    name: StrictStr = Field(min_length=1)
-    """Identifier used in results and on the command line (``paper-01``)."""
+    name: FolderName
+    """Identifier used in results, output folders and on the command line (``paper-01``)."""
     description: StrictStr | None = None
     """Free text for people."""
     grid: GridSpec

@@ -11,7 +11,15 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictInt,
+    StrictStr,
+    model_validator,
+)
 from pydantic_core import ErrorDetails, PydanticCustomError
 
 from arp_agent.world import Cell
@@ -24,6 +32,15 @@ GridCell = tuple[StrictInt, StrictInt]
 
 Seed = Annotated[StrictInt, Field(ge=0)]
 """A seed of ``np.random.default_rng``, which takes no negative number."""
+
+def _folder_name(name: str) -> str:
+    if "/" in name or "\\" in name or name in (".", ".."):
+        raise ValueError("names a folder: no '/' or '\\', and not '.' or '..'")
+    return name
+
+
+FolderName = Annotated[StrictStr, Field(min_length=1), AfterValidator(_folder_name)]
+"""A name that output folders are named after (``out/train/NAME``): one folder, not a path."""
 
 PROBLEMS_ERROR_TYPE = "scenario_problems"
 """The pydantic error type that carries a tuple of :class:`Problem` in ``ctx["problems"]``."""

@@ -61,6 +61,7 @@ from fleet.loader import (
     yaml_problem,
 )
 from fleet.scenario import PROBLEMS_ERROR_TYPE, Loc, Problem, Scenario, format_loc
+from fleet.schema_base import FolderName
 from fleet.sweep_keys import (
     FieldPath,
     assign,
@@ -97,8 +98,8 @@ class SweepSpec(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    name: StrictStr | None = Field(None, min_length=1)
-    """Shown in the manifest; default: the file's stem."""
+    name: FolderName | None = None
+    """Shown in the manifest, and names the default output folder; default: the file's stem."""
     description: StrictStr | None = None
     base: StrictStr | None = Field(None, min_length=1)
     """The scenario file, relative to the sweep file."""

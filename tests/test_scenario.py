@@ -192,6 +192,10 @@ CASES = {
         BASE + "agent:\n  learning:\n    gamma: 2\n",
         "FILE:13: agent.learning.gamma: Input should be less than or equal to 1, got 2",
     ),
+    "a name that is a path": (
+        edited(("name: t", "name: ../../t")),
+        "FILE:1: name: names a folder: no '/' or '\\', and not '.' or '..', got '../../t'",
+    ),
     "a battery over 100 %": (
         BASE + "agent:\n  battery:\n    capacity: 150\n",
         "FILE:13: agent.battery.capacity: Input should be less than or equal to 100, got 150",

@@ -415,6 +415,7 @@ scenario:
         ),
         ("base: nowhere.yaml\ngrid: {policy: [fis]}\n", ["s.yaml:1: base: ", "no such file"]),
         (BASE.replace("[0, 0]", "[9, 9]") + "grid: {policy: [fis]}\n", ["s.yaml:4: scenario.rob"]),
+        (BASE + "name: ../x\ngrid: {policy: [fis]}\n", ["s.yaml:6: name: names a folder: no '/'"]),
         ("grid: [1\n", ["s.yaml:2: YAML syntax error"]),
         ("- 1\n", ["s.yaml:1: the top level must be a mapping"]),
         (
