@@ -96,6 +96,8 @@ def out_problems(out: Path) -> list[str]:
 
 def missing_file(path: Path) -> list[str]:
     """The problem of a path that is no file, or none."""
+    if path.is_dir():
+        return [f"{path}: is a folder, not a file"]
     return [] if path.is_file() else [f"{path}: no such file"]
 
 

@@ -138,6 +138,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
         )
     except CheckpointError as err:
         return report_problems(err.problems)
+    if args.episodes is not None and args.episodes <= training.episodes:
+        return report_problems(
+            [
+                f"{args.resume}: has run {training.episodes} episodes already; --episodes counts "
+                f"them too (episodes in all), so give more than {training.episodes}"
+            ]
+        )
     print(
         f"fleet train {args.file}: {scenario.name}, {training.method or 'own policies'}, "
         f"seed {training.seed}"

@@ -156,6 +156,8 @@ def _read(path: str | Path, name: str) -> str:
         return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError([f"{name}: file not found"]) from None
+    except IsADirectoryError:
+        raise ScenarioError([f"{name}: is a folder, not a file"]) from None
     except UnicodeDecodeError as exc:
         problem = f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start})"
         raise ScenarioError([problem]) from None
@@ -466,7 +468,8 @@ def load_one_scenario(
     ``name`` is None; a :class:`ScenarioError` if there is no such file or scenario, if the
     file has problems, or if it holds several scenarios and no name picks one."""
     if not Path(path).is_file():
-        raise ScenarioError([f"{path}: no such file"])
+        found = "is a folder, not a file" if Path(path).is_dir() else "no such file"
+        raise ScenarioError([f"{path}: {found}"])
     scenarios = load_scenarios(path, overrides)
     names = ", ".join(s.name for s in scenarios)
     if name is not None:

@@ -395,6 +395,8 @@ def _read(path: Path) -> str:
         return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SweepError([f"{path}: no such file"]) from None
+    except IsADirectoryError:
+        raise SweepError([f"{path}: is a folder, not a file"]) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SweepError([_one_line(f"{path}: cannot read the file: {exc}")]) from None
 

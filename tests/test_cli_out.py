@@ -1,4 +1,5 @@
-"""An ``--out`` that cannot be a folder is one line and exit status 2, before any work."""
+"""Paths that cannot be what the command line says they are: an ``--out`` that cannot be a
+folder, a folder given as the file. One line and exit status 2, before any work."""
 
 from __future__ import annotations
 
@@ -48,3 +49,15 @@ def test_train_refuses_to_write_over_another_checkpoint(
     assert (out / "checkpoint.npz").read_bytes() == kept
     resume = ["--resume", str(out / "checkpoint.npz"), "--episodes", "3"]
     assert cli.main([*args[:4], *resume, "--out", str(out)]) == 0  # its own: goes on
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["validate"], ["run", "--method", "fis"], ["train"], ["eval"], ["sweep"], ["reproduce"]],
+    ids=lambda c: c[0],
+)
+def test_a_folder_given_as_the_file_is_named_as_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: list[str]
+) -> None:
+    assert cli.main([command[0], str(tmp_path), *command[1:]]) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == f"{tmp_path}: is a folder, not a file"

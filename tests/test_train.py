@@ -233,3 +233,18 @@ def test_without_episodes_it_trains_until_the_scenario_s_successes(tmp_path: Pat
         training.episodes == scenario.training.max_episodes
     )
     assert len(report.curve) == training.episodes
+
+
+def test_resume_to_no_more_episodes_than_the_checkpoint_has_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    file = _write(tmp_path, FLEET | {"name": "fleet"})
+    out = tmp_path / "out"
+    assert main(["train", str(file), "--method", "fql", "--episodes", "4", "--out", str(out)]) == 0
+    resume = ["--resume", str(out / "checkpoint.npz"), "--out", str(out)]
+    assert main(["train", str(file), *resume, "--episodes", "4"]) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f"{out / 'checkpoint.npz'}: has run 4 episodes already; --episodes counts them too "
+        "(episodes in all), so give more than 4"
+    )
+    assert load_checkpoint(out / "checkpoint.npz").episodes == 4
