@@ -76,6 +76,12 @@ def parse_overrides(texts: Sequence[str]) -> list[Override]:
         if not equals or not all(path):
             problems.append(f"--set {text}: expected KEY=VALUE")
             continue
+        if item := next((part for part in path if "[" in part or "]" in part), None):
+            problems.append(
+                f"--set {text}: KEY names fields, not list items ({item}): set the whole list "
+                f"({item.partition('[')[0]}=[...]) or edit the file"
+            )
+            continue
         try:
             value = yaml.safe_load(raw)
         except yaml.YAMLError as exc:

@@ -192,12 +192,14 @@ def test_a_problem_names_the_override_that_wrote_the_field_last(tmp_path: Path) 
 
 
 def test_malformed_overrides_are_reported_before_the_file_is_read(tmp_path: Path) -> None:
-    overrides = ["agent.apf.rho0", "=1", "agent..rho0=1", "ok=1", "x=[1,"]
+    overrides = ["agent.apf.rho0", "=1", "agent..rho0=1", "ok=1", "x=[1,", "robots[0].start=[1,1]"]
     assert problems_of(tmp_path / "not-read.yaml", *overrides) == [
         "--set agent.apf.rho0: expected KEY=VALUE",
         "--set =1: expected KEY=VALUE",
         "--set agent..rho0=1: expected KEY=VALUE",
         "--set x=[1,: VALUE is not valid YAML: expected the node content, but found '<stream end>'",
+        "--set robots[0].start=[1,1]: KEY names fields, not list items (robots[0]): set the whole "
+        "list (robots=[...]) or edit the file",
     ]
 
 
