@@ -202,6 +202,16 @@ class ChargingSession:
         self._since = now
         self._read_at = None  # a new spell: the charge so far is in _level now
 
+    def __getstate__(self) -> dict[str, object]:
+        # Its SimPy process is a generator, which no pickle or deep copy can take. Once the
+        # visit is over nothing resumes it, so a copy goes without it (and its request).
+        if self.process is not None and self.process.is_alive:
+            raise TypeError(
+                f"the charging session of {self.robot!r} cannot be copied while its visit runs "
+                "(a SimPy process is a generator): copy when no robot is at a station"
+            )
+        return {**self.__dict__, "process": None, "request": None}
+
     def record(self) -> SessionRecord:
         """A snapshot of the visit so far."""
         return SessionRecord(

@@ -88,6 +88,16 @@ class ChargingStation:
         self._counts: Counter[SessionState] = Counter()
         """How many present sessions are in each state: read every tick by every robot."""
 
+    def __getstate__(self) -> dict[str, Any]:
+        # A SimPy resource binds its request and release methods to itself, which pickle
+        # cannot load back; with no robot on or waiting for a charger (a session refuses to
+        # be copied while its visit runs) it is a fresh resource of the same capacity.
+        return {**self.__dict__, "chargers": self.chargers.capacity}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.chargers = self.discipline.make_resource(self.env, state["chargers"])
+
     # -- the robots' side ------------------------------------------------------------------
 
     def arrive(self, robot: Hashable, level: float, capacity: float = 100.0) -> ChargingSession:

@@ -8,8 +8,10 @@ episode into the next.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
+import pickle
 from typing import Any
 
 import numpy as np
@@ -138,3 +140,37 @@ def test_reset_without_a_seed_goes_on_with_the_generator() -> None:
     rollout(first, 3, action_seed=0)
     rollout(second, 3, action_seed=0)
     assert_same(rollout(first, None, action_seed=4), rollout(second, None, action_seed=4))
+
+
+@pytest.mark.parametrize(
+    "copy_of", [copy.deepcopy, lambda env: pickle.loads(pickle.dumps(env))], ids=["deep", "pickle"]
+)
+@pytest.mark.parametrize("discipline", DISCIPLINES)
+def test_an_env_copied_between_visits_goes_on_as_the_original(copy_of, discipline: str) -> None:
+    env = FleetEnv(scenario(4, discipline))
+    env.reset(seed=3)
+    rng = np.random.default_rng(7)
+    copied = None
+    while env.agents:
+        at_station = any(r.session is not None for r in env.robots.values())
+        visited = any(station.stats.sessions for station in env.stations)
+        if visited and not at_station:  # a visit is over, none runs: it copies
+            copied = copy_of(env)
+            break
+        env.step({a: int(rng.random() < 0.4) for a in env.agents})
+    assert copied is not None, "no step between visits"
+    actions = np.random.default_rng(8)
+    while env.agents:
+        chosen = {a: int(actions.random() < 0.4) for a in env.agents}
+        assert_same(env.step(chosen), copied.step(chosen))
+    assert not copied.agents
+
+
+def test_an_env_with_a_visit_under_way_says_why_it_cannot_be_copied() -> None:
+    env = FleetEnv(scenario(4))
+    env.reset(seed=3)
+    rng = np.random.default_rng(7)
+    while not any(r.session is not None for r in env.robots.values()):
+        env.step({a: int(rng.random() < 0.4) for a in env.agents})
+    with pytest.raises(TypeError, match="cannot be copied while its visit runs"):
+        copy.deepcopy(env)
