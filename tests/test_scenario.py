@@ -282,7 +282,7 @@ def test_the_message_starts_with_the_file_as_given(tmp_path: Path) -> None:
 
 def test_missing_and_unreadable_files(tmp_path: Path) -> None:
     assert problems_of(tmp_path / "nope.yaml") == ["FILE: file not found"]
-    assert problems_of(tmp_path) == ["FILE: cannot read the file: Is a directory"]
+    assert problems_of(tmp_path) == ["FILE: is a folder, not a file"]
     binary = tmp_path / "bin.yaml"
     binary.write_bytes(b"\xff\xfe")
     assert problems_of(binary) == ["FILE: not UTF-8 text (invalid start byte at byte 0)"]
