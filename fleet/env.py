@@ -152,7 +152,8 @@ class FleetEnv(ParallelEnv):
 
     ## Action Space
     ``Discrete(2)`` per robot: 0 = a1, go to D; 1 = a2, go to the station. At the station, a2
-    stays (queued, charging or standing by when full) and a1 leaves the queue or the charger.
+    stays (queued, charging or standing by when full) and a1 leaves the queue or the charger
+    as the robot moves out (refused its way out, it stays).
 
     ## Observation Space
     ``Box(5,)`` float32: BL, DRD, DRC (eq 10-11), each in [0, 100], then the robot's station's
@@ -362,6 +363,7 @@ class FleetEnv(ParallelEnv):
         intents: list[Intent | None] = []
         wanted = {}
         positions: dict[str, Cell] = {}  # where each robot stands (intending moves none)
+        leaving: list[Robot] = []  # at a station, choosing a1: they leave if they move out
         for robot, action in zip(live, _checked_actions(live, actions), strict=True):
             name, nav = robot.name, robot.navigator
             positions[name] = nav.position
@@ -369,15 +371,14 @@ class FleetEnv(ParallelEnv):
                 if action != A1:
                     intents.append(None)  # stays queued, on the charger or standing by when full
                     continue
-                self._leave_station(robot)
+                leaving.append(robot)
             if action == A1:
                 robot.heading = False
             elif not robot.heading:
                 self._choose_station(robot)
             intent = nav.intend(action)
             if intent.kind == "standby" and action != A1:
-                # a2 on its station's cell outside the queue: it left and its move out was
-                # refused or had no route, or it started here. It queues again, at the back.
+                # a2 on its station's cell outside its queue (it started there): it queues.
                 self._arrive(robot)
                 intents.append(None)
                 continue
@@ -393,6 +394,11 @@ class FleetEnv(ParallelEnv):
             order = list(positions)
             self._rng.shuffle(order)
             granted = grant_moves(order, positions, wanted, self.shared_cells)
+        for robot in leaving:
+            # Before any robot arrives (a charger it frees serves this tick's arrivals too);
+            # one refused its way out stays in the queue or on the charger.
+            if robot.name in granted:
+                self._leave_station(robot)
         holders: dict[Cell, list[str]] = {}  # who stands where, for the refused robots
         if len(granted) < len(wanted):
             for name, cell in positions.items():

@@ -311,20 +311,21 @@ EXIT_BLOCKED = {  # the station's only way out is (1, 0): robot_1 takes it as ro
 }
 
 
-def test_a_robot_whose_way_out_was_refused_queues_again_on_a2() -> None:
+def test_a_robot_refused_its_way_out_of_the_station_stays_on_the_charger() -> None:
     env_ = FleetEnv(EXIT_BLOCKED)
     env_.reset(seed=0)
-    env_.step({"robot_0": 1, "robot_1": 1})  # robot_0 enters the station and charges
-    _, _, _, _, infos = env_.step({"robot_0": 0, "robot_1": 1})  # leaves; robot_1 blocks it
+    _, _, _, _, infos = env_.step({"robot_0": 1, "robot_1": 1})  # robot_0 enters and charges
+    level = infos["robot_0"]["battery"]
+    _, _, _, _, infos = env_.step({"robot_0": 0, "robot_1": 1})  # a1, but robot_1 blocks it
     info = infos["robot_0"]
-    assert (info["step"], info["status"], info["at_station"]) == ("blocked", "moving", True)
+    assert (info["step"], info["status"], info["at_station"]) == ("blocked", "charging", True)
     assert infos["robot_1"]["position"] == (0, 0)  # robot_1 is now at the station too
-    level = info["battery"]
+    assert info["battery"] == level + 5.0  # still on the charger, so it charged this tick
     _, _, _, _, infos = env_.step({"robot_0": 1, "robot_1": 1})
     info = infos["robot_0"]
-    assert info["status"] == "charging" and info["arrivals"] == 2
-    assert info["battery"] == level + 5.0  # it charged this tick: it stood by outside before
-    assert "robot_0" in env_.stations[0]
+    assert (info["status"], info["arrivals"], info["battery"]) == ("charged", 1, 100.0)
+    _, _, _, _, infos = env_.step({"robot_0": 0, "robot_1": 1})  # its way is free now
+    assert infos["robot_0"]["position"] == (1, 0) and "robot_0" not in env_.stations[0]
 
 
 def test_a_robot_that_starts_on_its_station_queues_on_a2() -> None:
