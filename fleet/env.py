@@ -377,11 +377,6 @@ class FleetEnv(ParallelEnv):
             elif not robot.heading:
                 self._choose_station(robot)
             intent = nav.intend(action)
-            if intent.kind == "standby" and action != A1:
-                # a2 on its station's cell outside its queue (it started there): it queues.
-                self._arrive(robot)
-                intents.append(None)
-                continue
             intents.append(intent)
             if intent.kind == "move":
                 wanted[name] = intent.cell

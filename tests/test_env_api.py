@@ -328,13 +328,14 @@ def test_a_robot_refused_its_way_out_of_the_station_stays_on_the_charger() -> No
     assert infos["robot_0"]["position"] == (1, 0) and "robot_0" not in env_.stations[0]
 
 
-def test_a_robot_that_starts_on_its_station_queues_on_a2() -> None:
+def test_a_robot_that_starts_on_its_station_stands_by_on_a2() -> None:
     scenario = {**EXIT_BLOCKED, "robots": [{"start": [0, 0], "destination": [0, 2]}]}
     env_ = FleetEnv(scenario)
     env_.reset(seed=0)
     _, _, _, _, infos = env_.step({"robot_0": 1})
-    assert infos["robot_0"]["status"] == "charged"  # full already: no charger taken
-    assert infos["robot_0"]["arrivals"] == 1 and "robot_0" in env_.stations[0]
+    info = infos["robot_0"]  # full, and no arrival: as the single robot, which never moved in
+    assert (info["step"], info["status"], info["arrivals"]) == ("standby", "moving", 0)
+    assert "robot_0" not in env_.stations[0]
 
 
 @pytest.mark.parametrize("bad", [7, -1, 0.5, None, "1", np.array([1]), [0]])

@@ -117,3 +117,23 @@ def test_one_robot_fleet_is_the_single_robot_on_long_trips(
 ) -> None:
     assert list(long_trips) == LONG_TRIP_NAMES
     assert_same_run(long_trips[name], method, 0, built)
+
+
+START_ON_STATION = Scenario.model_validate(
+    {
+        "name": "start-on-station",
+        "grid": {"size": 6, "obstacles": [[2, 2], [3, 2]]},
+        "robots": [{"start": [5, 5], "destination": [0, 0]}],
+        "stations": [{"position": [5, 5]}],
+    }
+)
+
+
+@pytest.mark.parametrize("method", ["fql", "random", "fis"])
+def test_one_robot_fleet_is_the_single_robot_when_it_starts_on_the_station(
+    method: str, built: dict
+) -> None:
+    """A start on the station's cell is no arrival: the robot stands by there on a2, as the
+    single robot does, and charges only once it has moved in."""
+    for seed in (0, 1):
+        assert_same_run(START_ON_STATION, method, seed, built)
