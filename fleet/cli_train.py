@@ -10,6 +10,7 @@ import argparse
 import csv
 import signal
 import sys
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -213,11 +214,15 @@ class _StopAfterEpisode:
         print("fleet train: stopping after this episode (Ctrl-C again: now)", file=sys.stderr)
 
     def __enter__(self) -> _StopAfterEpisode:
-        self._before = signal.signal(signal.SIGINT, self._on_sigint)
+        # Only the main thread may set a handler: elsewhere (the CLI run from a thread of a
+        # notebook or a test) Ctrl-C reaches the main thread, and training goes on as it may.
+        if threading.current_thread() is threading.main_thread():
+            self._before = signal.signal(signal.SIGINT, self._on_sigint)
         return self
 
     def __exit__(self, *exc: object) -> None:
-        signal.signal(signal.SIGINT, self._before)
+        if self._before is not None:
+            signal.signal(signal.SIGINT, self._before)
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:

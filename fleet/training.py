@@ -130,12 +130,16 @@ def train_scenario(
     started, resumed_from = time.perf_counter(), training.episodes
     in_episodes, stopped = 0.0, False
     total = episodes if episodes is not None else training.budget
+
+    def more() -> bool:
+        return training.episodes < total and (episodes is not None or not training.finished)
+
     with (out / CURVE).open("w", newline="") as file:
         writer = csv.DictWriter(file, fieldnames=CURVE_COLUMNS)
         writer.writeheader()
         writer.writerows(_as_text(row) for row in curve)
         file.flush()
-        while training.episodes < total and (episodes is not None or not training.finished):
+        while more():
             tick = time.perf_counter()
             records = training.run_episode()
             in_episodes += time.perf_counter() - tick
@@ -148,7 +152,7 @@ def train_scenario(
             index = training.episodes
             if progress is not None and (should_report(index, total) or index == total):
                 progress(_progress_line(training, row, total))
-            if stop is not None and stop():
+            if stop is not None and more() and stop():  # (asked in the last one: it is done)
                 stopped = True
                 break
     save_checkpoint(training, out / CHECKPOINT, curve)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import csv
 import os
 import signal
@@ -221,6 +222,23 @@ def test_a_stop_ends_training_after_the_episode_with_a_checkpoint(tmp_path: Path
     report = train_scenario(training, curve, tmp_path, episodes=50, stop=lambda: next(asked))
     assert report.stopped and training.episodes == 3
     assert load_checkpoint(tmp_path / "checkpoint.npz").episodes == 3
+
+
+def test_a_stop_asked_in_the_last_episode_is_no_interruption(tmp_path: Path):
+    training, curve = start_training(load_scenario(FLEET), "fql", 5)
+    report = train_scenario(training, curve, tmp_path, episodes=3, stop=lambda: True)
+    assert training.episodes == 1 and report.stopped  # asked after the first: it stops there
+    asked = iter([False, False, True])
+    training, curve = start_training(load_scenario(FLEET), "fql", 5)
+    report = train_scenario(training, curve, tmp_path, episodes=3, stop=lambda: next(asked))
+    assert training.episodes == 3 and not report.stopped  # asked in the last: done anyway
+
+
+def test_fleet_train_runs_from_a_thread_other_than_the_main_one(tmp_path: Path) -> None:
+    file = _write(tmp_path, FLEET | {"name": "fleet"})
+    argv = ["train", str(file), "--method", "fql", "--episodes", "2", "--out", str(tmp_path / "o")]
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        assert pool.submit(main, argv).result() == 0  # no SIGINT handler there, and none needed
 
 
 def test_without_episodes_it_trains_until_the_scenario_s_successes(tmp_path: Path):
