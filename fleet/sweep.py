@@ -131,15 +131,19 @@ def _run_locked(
 ) -> SweepReport:
     results, header = out / RESULTS, columns(sweep)
     done = _existing(sweep, out, header, resume)
-    if done and progress is not None and (other := _made_by_other_code(out)):
+    codes = _codes_of(out) if done else []
+    if progress is not None and (other := _other_code_note(out, codes)):
         progress(other)
+    if code_digest() not in codes:
+        codes.append(code_digest())
     report = SweepReport(planned=len(sweep.runs), skipped=len(done))
     todo = [run for run in sweep.runs if run.run_id not in done]
     by_id = {run.run_id: run for run in todo}
     started = _now()
-    _write_manifest(out, sweep, header, report, executor, workers, started)
+    _write_manifest(out, sweep, header, report, executor, workers, started, codes)
     try:
-        outcomes = run_tasks(executor, run_task, todo, workers, address)
+        # Nothing left (a resume of a sweep that was done): no executor to start, Ray least.
+        outcomes = run_tasks(executor, run_task, todo, workers, address) if todo else _none()
         with results.open("a", encoding="utf-8", newline="") as file, closing(outcomes):
             if file.tell() == 0:
                 file.write(csv_line(header))
@@ -166,7 +170,7 @@ def _run_locked(
         report.status = "failed"
         raise
     finally:
-        _write_manifest(out, sweep, header, report, executor, workers, started)
+        _write_manifest(out, sweep, header, report, executor, workers, started, codes)
     if report.status == "complete":
         sort_results(results, header, [run.run_id for run in sweep.runs])
     return report
@@ -237,6 +241,7 @@ def _write_manifest(
     executor: str,
     workers: int,
     started: str,
+    codes: list[str],
 ) -> None:
     manifest = {
         "sweep": sweep.name,
@@ -254,7 +259,7 @@ def _write_manifest(
         "started": started,
         "updated": _now(),
         "python": platform.python_version(),
-        "code": code_digest(),
+        "code": codes,
     }
     temporary = out / f"{MANIFEST}.tmp"
     temporary.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
@@ -276,14 +281,26 @@ def code_digest() -> str:
     return digest.hexdigest()[:16]
 
 
-def _made_by_other_code(out: Path) -> str | None:
-    """A note when the manifest in ``out`` was written by other code than this."""
-    made_by = json.loads((out / MANIFEST).read_text(encoding="utf-8")).get("code")
-    if made_by == code_digest():
+def _none() -> Iterator[Outcome]:
+    yield from ()
+
+
+def _codes_of(out: Path) -> list[str]:
+    """The digests of the code that made the rows in ``out`` (see :func:`code_digest`)."""
+    codes = json.loads((out / MANIFEST).read_text(encoding="utf-8")).get("code")
+    if codes is None:
+        return ["an older fleet"]  # from before manifests said
+    return [codes] if isinstance(codes, str) else list(codes)
+
+
+def _other_code_note(out: Path, codes: list[str]) -> str | None:
+    """A note when rows in ``out`` were made by other code than this."""
+    other = [code for code in codes if code != code_digest()]
+    if not other:
         return None
     return (
-        f"note: the runs already in {out / RESULTS} were made by other code "
-        f"({made_by or 'an older fleet'}, now {code_digest()}): theirs and this code's may differ"
+        f"note: runs already in {out / RESULTS} were made by other code ({', '.join(other)}; "
+        f"now {code_digest()}): theirs and this code's may differ"
     )
 
 

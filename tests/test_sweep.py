@@ -358,8 +358,11 @@ def test_a_resume_says_when_the_rows_came_from_other_code(tmp_path: Path) -> Non
     grown = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1, 2]})
     said.clear()
     report = run_sweep(load_sweep(grown), tmp_path / "out", resume=True, progress=said.append)
-    assert said[0].startswith("note: the runs already in ") and "0123456789abcdef" in said[0]
+    assert said[0].startswith("note: runs already in ") and "0123456789abcdef" in said[0]
     assert (report.skipped, report.done) == (2, 1)  # a note: the rows stand
+    said.clear()
+    run_sweep(load_sweep(grown), tmp_path / "out", resume=True, progress=said.append)
+    assert "0123456789abcdef" in said[0]  # said again: the folder still holds those rows
 
 
 def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
