@@ -551,6 +551,11 @@ class FleetEnv(ParallelEnv):
             info["routes"] = nav.route_lengths()
         return info
 
+    def __getstate__(self) -> dict[str, Any]:
+        for station in self.stations:  # first: SimPy's queue would fail with no reason given
+            station.check_copyable()
+        return self.__dict__
+
     def percept(self, info: dict[str, Any]) -> Percept:
         """The single robot's percept from a robot's info: how our policies read a step.
 

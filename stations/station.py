@@ -88,10 +88,21 @@ class ChargingStation:
         self._counts: Counter[SessionState] = Counter()
         """How many present sessions are in each state: read every tick by every robot."""
 
+    def check_copyable(self) -> None:
+        """Raise a ``TypeError`` that says why, while a visit's SimPy process runs: a process
+        is a Python generator, which no pickle or deep copy can take."""
+        running = [s.robot for s in self.stats.sessions if s.process and s.process.is_alive]
+        if running:
+            raise TypeError(
+                f"the station at {self.position} cannot be copied while a visit runs (of "
+                f"{', '.join(map(repr, running))}: a SimPy process is a generator); copy when "
+                "no robot is queued or charging"
+            )
+
     def __getstate__(self) -> dict[str, Any]:
+        self.check_copyable()
         # A SimPy resource binds its request and release methods to itself, which pickle
-        # cannot load back; with no robot on or waiting for a charger (a session refuses to
-        # be copied while its visit runs) it is a fresh resource of the same capacity.
+        # cannot load back; with no visit under way it is a fresh resource of its capacity.
         return {**self.__dict__, "chargers": self.chargers.capacity}
 
     def __setstate__(self, state: dict[str, Any]) -> None:

@@ -166,11 +166,24 @@ def test_an_env_copied_between_visits_goes_on_as_the_original(copy_of, disciplin
     assert not copied.agents
 
 
-def test_an_env_with_a_visit_under_way_says_why_it_cannot_be_copied() -> None:
-    env = FleetEnv(scenario(4))
-    env.reset(seed=3)
+@pytest.mark.parametrize("chargers", [1, 2])
+def test_an_env_with_a_visit_under_way_says_why_it_cannot_be_copied(chargers: int) -> None:
+    env = FleetEnv(fleet_scenario(8, chargers=chargers, charge_model="linear", seed=0))
+    env.reset(seed=0)
     rng = np.random.default_rng(7)
-    while not any(r.session is not None for r in env.robots.values()):
+    refused = 0
+    while env.agents:
+        running = any(
+            s.process is not None and s.process.is_alive
+            for station in env.stations
+            for s in station.stats.sessions
+        )
+        for copy_of in (copy.deepcopy, pickle.dumps):
+            if running:
+                with pytest.raises(TypeError, match="cannot be copied while a visit runs"):
+                    copy_of(env)
+            else:
+                copy_of(env)
+        refused += running
         env.step({a: int(rng.random() < 0.4) for a in env.agents})
-    with pytest.raises(TypeError, match="cannot be copied while its visit runs"):
-        copy.deepcopy(env)
+    assert refused > 0  # the episode had visits to refuse
