@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -89,8 +90,13 @@ def out_problems(out: Path) -> list[str]:
         return [f"{out}: is a file, not a folder: choose another --out"]
     try:
         out.mkdir(parents=True, exist_ok=True)
+    except (OSError, ValueError) as err:  # ValueError: a NUL in the path
+        return [f"{out}: cannot make the folder: {getattr(err, 'strerror', None) or err}"]
+    try:  # a folder that exists may still refuse files (permissions, /proc, a read-only mount)
+        with tempfile.TemporaryFile(dir=out):
+            pass
     except OSError as err:
-        return [f"{out}: cannot make the folder: {err.strerror or err}"]
+        return [f"{out}: cannot write in the folder: {err.strerror or err}"]
     return []
 
 

@@ -21,10 +21,15 @@ COMMANDS = {
 
 
 @pytest.mark.parametrize("command", COMMANDS.values(), ids=COMMANDS.keys())
-@pytest.mark.parametrize(("where", "said"), [("a-file", "is a file"), ("a-file/sub", "cannot")])
+@pytest.mark.parametrize(
+    ("where", "said"),
+    [("a-file", "is a file"), ("a-file/sub", "cannot make"), ("/proc/self", "cannot write")],
+)
 def test_an_out_that_cannot_be_a_folder_is_refused_first(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], command: list[str], where: str, said: str
 ) -> None:
+    if where.startswith("/proc") and not Path(where).is_dir():
+        pytest.skip("no /proc here")
     (tmp_path / "a-file").write_text("mine\n")
     out = tmp_path / where
     assert cli.main([*command, "--out", str(out)]) == 2

@@ -194,7 +194,7 @@ CASES = {
     ),
     "a name that is a path": (
         edited(("name: t", "name: ../../t")),
-        "FILE:1: name: names a folder: no '/' or '\\', and not '.' or '..', got '../../t'",
+        "FILE:1: name: names a folder: no '/', '\\' or NUL, and not '.' or '..', got '../../t'",
     ),
     "a battery over 100 %": (
         BASE + "agent:\n  battery:\n    capacity: 150\n",
