@@ -13,8 +13,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from fleet.cli_args import (
+    add_scenario_arguments,
     add_set_option,
     given_overrides,
+    load_one,
     method_list,
     method_name,
     missing_file,
@@ -105,7 +107,7 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
     run = commands.add_parser(
         "run", help="run one scenario and write its episodes, metrics and figures"
     )
-    run.add_argument("file", type=Path, metavar="FILE", help="a file holding one scenario")
+    add_scenario_arguments(run)
     run.add_argument(
         "--out",
         type=Path,
@@ -298,22 +300,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from fleet.loader import ScenarioError, load_scenarios
     from fleet.run import format_summary, pillow_available, run_scenario, write_outputs
 
-    if missing := missing_file(args.file):
-        return report_problems(missing)
     if args.animate and not pillow_available():
         return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
-    try:
-        scenarios = load_scenarios(args.file)
-    except ScenarioError as err:
-        return report_problems(err.problems)
-    if len(scenarios) != 1:
-        return report_problems(
-            [f"{args.file}: holds {len(scenarios)} scenarios; fleet run takes a file with one"]
-        )
-    scenario = scenarios[0]
+    scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
+    if scenario is None:
+        return report_problems(problems)
     animate = args.animate or scenario.outputs.animate
     if animate and not pillow_available():
         print(

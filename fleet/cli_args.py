@@ -11,6 +11,10 @@ import sys
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fleet.scenario import Scenario
 
 EXIT_PROBLEMS = 2
 """Exit status for unusable input, the same as argparse's for bad arguments."""
@@ -105,6 +109,29 @@ def missing_file(path: Path) -> list[str]:
     if path.is_dir():
         return [f"{path}: is a folder, not a file"]
     return [] if path.is_file() else [f"{path}: no such file"]
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """FILE, ``--scenario NAME`` and ``--set``: the commands that work on one scenario."""
+    parser.add_argument("file", type=Path, metavar="FILE", help="scenario file (YAML)")
+    parser.add_argument(
+        "--scenario", default=None, metavar="NAME", help="the scenario to use, if FILE has several"
+    )
+    add_set_option(parser)
+
+
+def load_one(
+    file: Path, name: str | None, overrides: tuple[str, ...]
+) -> tuple[Scenario | None, list[str]]:
+    """The scenario :func:`fleet.loader.load_one_scenario` picks, or a list of problems."""
+    from fleet.loader import ScenarioError, load_one_scenario
+
+    if problems := override_problems(overrides):
+        return None, problems
+    try:
+        return load_one_scenario(file, name, overrides), []
+    except ScenarioError as err:
+        return None, err.problems
 
 
 def given_overrides(args: argparse.Namespace) -> tuple[str, ...]:

@@ -12,22 +12,19 @@ import signal
 import sys
 import threading
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from fleet.cli_args import (
-    add_set_option,
+    add_scenario_arguments,
     given_overrides,
+    load_one,
     method_list,
     method_name,
     out_problems,
-    override_problems,
     positive_int,
     report_problems,
     seed_value,
 )
-
-if TYPE_CHECKING:
-    from fleet.scenario import Scenario
 
 
 def add_train_commands(commands: argparse._SubParsersAction) -> None:
@@ -35,7 +32,7 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     trn = commands.add_parser(
         "train", help="train FQL or QL on a scenario: learning curve and checkpoints"
     )
-    _scenario_arguments(trn)
+    add_scenario_arguments(trn)
     trn.add_argument(
         "--episodes",
         type=positive_int,
@@ -77,7 +74,7 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     evl = commands.add_parser(
         "eval", help="evaluate a checkpoint greedily against the baselines, on paired episodes"
     )
-    _scenario_arguments(evl)
+    add_scenario_arguments(evl)
     evl.add_argument("--checkpoint", type=Path, default=None, metavar="C", help="a trained fleet")
     evl.add_argument("--episodes", type=positive_int, default=20, metavar="N", help="(default: 20)")
     evl.add_argument(
@@ -94,37 +91,15 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     evl.set_defaults(handler=_cmd_eval)
 
 
-def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", type=Path, metavar="FILE", help="scenario file (YAML)")
-    parser.add_argument(
-        "--scenario", default=None, metavar="NAME", help="the scenario to use, if FILE has several"
-    )
-    add_set_option(parser)
-
-
 def _baselines(text: str) -> tuple[str, ...]:
     return () if text.strip().lower() == "none" else method_list(text)
-
-
-def _load_one(
-    file: Path, name: str | None, overrides: tuple[str, ...]
-) -> tuple[Scenario | None, list[str]]:
-    """The scenario :func:`fleet.loader.load_one_scenario` picks, or a list of problems."""
-    from fleet.loader import ScenarioError, load_one_scenario
-
-    if problems := override_problems(overrides):
-        return None, problems
-    try:
-        return load_one_scenario(file, name, overrides), []
-    except ScenarioError as err:
-        return None, err.problems
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
     from fleet.checkpoint import CheckpointError
     from fleet.training import CHECKPOINT, format_report, start_training, train_scenario
 
-    scenario, problems = _load_one(args.file, args.scenario, given_overrides(args))
+    scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if problems:
         return report_problems(problems)
     seed = args.seed
@@ -229,7 +204,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.checkpoint import CheckpointError, load_checkpoint, training_from
     from fleet.evaluation import BASELINES, COLUMNS, compare, evaluate_training, format_table
 
-    scenario, problems = _load_one(args.file, args.scenario, given_overrides(args))
+    scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if not problems and args.out is not None:
         problems = out_problems(args.out)
     if problems:

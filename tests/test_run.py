@@ -145,6 +145,19 @@ def test_two_scenarios_exit_2_with_one_line(
     assert not (tmp_path / "o").exists()
 
 
+def test_scenario_and_set_pick_and_change_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    file = write(tmp_path / "two.yaml", {"scenarios": [tiny("a"), tiny("b")]})
+    args = ["run", str(file), "--scenario", "b", "--method", "threshold", "--out", str(tmp_path)]
+    assert main([*args, "--set", "agent.battery.drain_per_step=2.5"]) == 0
+    err = capsys.readouterr().err
+    assert f"fleet run {file}: b, threshold" in err
+    robots = (tmp_path / "robots.csv").read_text()
+    assert main([*args, "--out", str(tmp_path / "plain")]) == 0
+    assert (tmp_path / "plain" / "robots.csv").read_text() != robots  # --set changed the run
+
+
 def test_bad_file_exits_2_with_its_problems(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
