@@ -13,13 +13,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from arp_agent.policies.base import Policy
 from arp_agent.policies.greedy import Greedy
 from arp_agent.records import EpisodeRecord
-from fleet.env import FleetEnv
+from fleet.env import FleetEnv, load_scenario
 from fleet.metrics import METRICS, episode_result, summarise
 from fleet.runner import Actor, Training, make_fleet_policies, play_episode, run_episode
 from fleet.scenario import Scenario
@@ -98,9 +100,16 @@ def evaluate_policies(
 
 
 def evaluate_method(
-    scenario: Scenario, method: str, *, episodes: int, seed: int, max_cycles: int | None = None
+    scenario: Scenario | str | Path | dict[str, Any],
+    method: str,
+    *,
+    episodes: int,
+    seed: int,
+    max_cycles: int | None = None,
 ) -> Evaluation:
-    """A baseline (or an untrained learner, acting greedily on empty tables) on every robot."""
+    """A baseline (or an untrained learner, acting greedily on empty tables) on every robot of
+    ``scenario`` (or of the one scenario of a YAML file, or a mapping)."""
+    scenario = load_scenario(scenario)
     methods = [method] * len(scenario.robots)
     policies, agents = make_fleet_policies(scenario, methods, seed, share=False)
     return evaluate_policies(

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +20,7 @@ from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import agent_for, make_policy, new_table
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
 from arp_agent.runner import robot_generators
-from fleet.env import FleetEnv
+from fleet.env import FleetEnv, load_scenario
 from fleet.scenario import Scenario
 
 
@@ -156,13 +158,14 @@ class Training:
 
     def __init__(
         self,
-        scenario: Scenario,
+        scenario: Scenario | str | Path | dict[str, Any],
         method: str | None,
         seed: int,
         *,
         share: bool = False,
         max_cycles: int | None = None,
     ) -> None:
+        scenario = load_scenario(scenario)  # (a YAML file with one scenario, or a mapping)
         n = len(scenario.robots)
         self.scenario = scenario
         self.method = method
@@ -236,7 +239,7 @@ class Training:
 
 
 def train(
-    scenario: Scenario,
+    scenario: Scenario | str | Path | dict[str, Any],
     method: str | None,
     seed: int,
     *,

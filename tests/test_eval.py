@@ -144,3 +144,16 @@ def test_fleet_eval_compares_a_checkpoint_with_the_baselines(
         rows = list(csv.DictReader(handle))
     assert [r["method"] for r in rows] == ["fql (trained, 4 episodes)", "fis", "random"]
     assert all(0.0 <= float(r["completion_rate"]) <= 1.0 for r in rows)
+
+
+def test_a_scenario_file_or_mapping_serves_as_a_scenario() -> None:
+    from fleet.loader import load_scenarios
+    from fleet.runner import train
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "fleet_one_charger.yaml"
+    scenario = load_scenarios(path)[0]
+    mapping = yaml.safe_load(path.read_text())
+    by_object = evaluate_method(scenario, "threshold", episodes=2, seed=0).mean
+    assert evaluate_method(path, "threshold", episodes=2, seed=0).mean == by_object
+    assert evaluate_method(mapping, "threshold", episodes=2, seed=0).mean == by_object
+    assert train(str(path), "fis", 0).robots == train(scenario, "fis", 0).robots
