@@ -177,6 +177,7 @@ class _StopAfterEpisode:
 
     def __init__(self) -> None:
         self.asked = False
+        self._installed = False
         self._before: Any = None
 
     def __call__(self) -> bool:
@@ -193,11 +194,12 @@ class _StopAfterEpisode:
         # notebook or a test) Ctrl-C reaches the main thread, and training goes on as it may.
         if threading.current_thread() is threading.main_thread():
             self._before = signal.signal(signal.SIGINT, self._on_sigint)
+            self._installed = True
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self._before is not None:
-            signal.signal(signal.SIGINT, self._before)
+        if self._installed:  # (the handler before may be None: set outside Python)
+            signal.signal(signal.SIGINT, self._before or signal.SIG_DFL)
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:

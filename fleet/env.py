@@ -100,13 +100,11 @@ def _checked_actions(live: list[Robot], actions: dict[str, Any]) -> list[int]:
             action = actions[name]
         except KeyError:
             raise KeyError(f'"actions" has none for {name}: every live agent needs one.') from None
-        if type(action) is not int:  # numpy integers, 0-d arrays, bools, floats such as 1.0
-            if np.ndim(action) != 0 or action not in (0, 1):
-                raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
-            action = int(action)
-        elif action != 0 and action != 1:
+        # Besides ints: numpy integers, 0-d arrays, bools, floats such as 1.0 (not arrays of
+        # one item, which compare as their item).
+        if (type(action) is not int and np.ndim(action) != 0) or action not in (0, 1):
             raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
-        chosen.append(action)
+        chosen.append(int(action))
     return chosen
 
 

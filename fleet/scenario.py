@@ -147,11 +147,11 @@ class Scenario(Extensible):
                 problems += agent_problems(self.agent, robot.agent, ("robots", i, "agent"))
             grid, world = listed_world(self.grid, self.robots, self.stations)
         object.__setattr__(self, "grid", grid)
-        if not world and self.episode.mode == "lifelong" and len(self.task_cells()) < 2:
+        if not world and self.episode.mode == "lifelong" and (n := len(self.task_cells())) < 2:
             # A robot at its destination is given another one: a cell it does not stand on.
             message = (
                 f"a lifelong robot needs two task cells to go between (free, reachable, no "
-                f"station); this map has {len(self.task_cells())}"
+                f"station); this map has {n}"
             )
             problems.append(Problem(("episode", "mode"), message))
         raise_problems(problems + world)

@@ -130,12 +130,15 @@ def _run_locked(
     progress: Callable[[str], None] | None,
 ) -> SweepReport:
     results, header = out / RESULTS, columns(sweep)
-    done = _existing(sweep, out, header, resume)
-    codes = _codes_of(out) if done else []
-    if progress is not None and (other := _other_code_note(out, codes)):
-        progress(other)
-    if code_digest() not in codes:
-        codes.append(code_digest())
+    done, codes = _existing(sweep, out, header, resume)
+    now = code_digest()
+    if progress is not None and (other := [code for code in codes if code != now]):
+        progress(
+            f"note: runs already in {results} were made by other code ({', '.join(other)}; "
+            f"now {now}): theirs and this code's may differ"
+        )
+    if now not in codes:
+        codes.append(now)
     report = SweepReport(planned=len(sweep.runs), skipped=len(done))
     todo = [run for run in sweep.runs if run.run_id not in done]
     by_id = {run.run_id: run for run in todo}
@@ -189,10 +192,14 @@ def _lock(out: Path) -> Iterator[None]:
         yield
 
 
-def _existing(sweep: Sweep, out: Path, header: list[str], resume: bool) -> dict[str, list[str]]:
+def _existing(
+    sweep: Sweep, out: Path, header: list[str], resume: bool
+) -> tuple[dict[str, list[str]], list[str]]:
+    """The rows already in ``out`` by run id, and the digests of the code that made them (see
+    :func:`code_digest`); refused if they are not this sweep's."""
     results, manifest = out / RESULTS, out / MANIFEST
     if not results.is_file() or results.stat().st_size == 0:
-        return {}
+        return {}, []
     if not resume:
         raise SweepError(
             [f"{results}: exists: pass --resume to go on with it, or choose another --out"]
@@ -205,7 +212,8 @@ def _existing(sweep: Sweep, out: Path, header: list[str], resume: bool) -> dict[
             ]
         )
     try:
-        made_with = json.loads(manifest.read_text(encoding="utf-8")).get("fingerprint")
+        written = json.loads(manifest.read_text(encoding="utf-8"))
+        made_with, codes = written.get("fingerprint"), written.get("code")
     except (ValueError, AttributeError):
         message = f"{manifest}: not a sweep's manifest; choose another --out"
         raise SweepError([message]) from None
@@ -230,7 +238,11 @@ def _existing(sweep: Sweep, out: Path, header: list[str], resume: bool) -> dict[
                 "or put them back in the grid"
             ]
         )
-    return rows
+    if not rows:
+        return rows, []
+    if codes is None:  # a manifest from before manifests said
+        return rows, ["an older fleet"]
+    return rows, [codes] if isinstance(codes, str) else list(codes)
 
 
 def _write_manifest(
@@ -283,25 +295,6 @@ def code_digest() -> str:
 
 def _none() -> Iterator[Outcome]:
     yield from ()
-
-
-def _codes_of(out: Path) -> list[str]:
-    """The digests of the code that made the rows in ``out`` (see :func:`code_digest`)."""
-    codes = json.loads((out / MANIFEST).read_text(encoding="utf-8")).get("code")
-    if codes is None:
-        return ["an older fleet"]  # from before manifests said
-    return [codes] if isinstance(codes, str) else list(codes)
-
-
-def _other_code_note(out: Path, codes: list[str]) -> str | None:
-    """A note when rows in ``out`` were made by other code than this."""
-    other = [code for code in codes if code != code_digest()]
-    if not other:
-        return None
-    return (
-        f"note: runs already in {out / RESULTS} were made by other code ({', '.join(other)}; "
-        f"now {code_digest()}): theirs and this code's may differ"
-    )
 
 
 def _progress_line(report: SweepReport, run: Run, outcome: Outcome) -> str:
