@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -188,8 +189,10 @@ def test_interrupted_sweep_resumes_with_every_run_once(tmp_path: Path, workers: 
     assert run_ids(out / RESULTS) == [run.run_id for run in sweep.runs]
 
 
-def test_killed_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
-    """The whole process group killed (parent and workers) while rows are being written."""
+@contextlib.contextmanager
+def _sweep_writing_rows(tmp_path: Path) -> Iterator[tuple[Path, Path, subprocess.Popen]]:
+    """A sweep of 600 runs on 2 workers, in a session of its own, once it has written 20 rows:
+    (its file, its folder, its process). Whatever is left of it is killed on the way out."""
     path = write_sweep(tmp_path, {"policy": ["threshold"], "seed": list(range(600))})
     out = tmp_path / "out"
     command = [sys.executable, "-m", "fleet", "sweep", str(path), "--out", str(out)]
@@ -207,9 +210,17 @@ def test_killed_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
                 break
             time.sleep(0.01)
         assert process.poll() is None, "the sweep ended before it could be killed"
+        yield path, out, process
     finally:
-        os.killpg(process.pid, signal.SIGKILL)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
         process.wait()
+
+
+def test_killed_sweep_resumes_with_every_run_once(tmp_path: Path) -> None:
+    """The whole process group killed (parent and workers) while rows are being written."""
+    with _sweep_writing_rows(tmp_path) as (path, out, process):
+        os.killpg(process.pid, signal.SIGKILL)
     written = run_ids(out / RESULTS)
     assert 20 <= len(written) < 600 and len(set(written)) == len(written)
     sweep = load_sweep(path)
@@ -233,32 +244,13 @@ def _alive_in_group(group: int) -> bool:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 def test_workers_end_when_their_parent_is_killed_alone(tmp_path: Path) -> None:
     """SIGKILL to the parent only: its workers end too, and the folder can be resumed."""
-    path = write_sweep(tmp_path, {"policy": ["threshold"], "seed": list(range(600))})
-    out = tmp_path / "out"
-    command = [sys.executable, "-m", "fleet", "sweep", str(path), "--out", str(out)]
-    process = subprocess.Popen(
-        [*command, "--workers", "2", "--no-figures"],
-        cwd=REPO,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and process.poll() is None:
-            if (out / RESULTS).is_file() and (out / RESULTS).read_bytes().count(b"\n") > 20:
-                break
-            time.sleep(0.01)
-        assert process.poll() is None, "the sweep ended before it could be killed"
+    with _sweep_writing_rows(tmp_path) as (path, out, process):
         os.kill(process.pid, signal.SIGKILL)
         process.wait()
         deadline = time.monotonic() + 10 * PARENT_CHECK_SECONDS + 5
         while _alive_in_group(process.pid):
             assert time.monotonic() < deadline, "the workers outlived their parent"
             time.sleep(0.05)
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGKILL)
     sweep = load_sweep(path)
     report = run_sweep(sweep, out, workers=1, resume=True)  # the lock went with them
     assert run_ids(out / RESULTS) == [run.run_id for run in sweep.runs]
