@@ -28,6 +28,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import socket
 import sys
 import threading
 import time
@@ -134,6 +135,9 @@ def _start_ray(ray: Any, workers: int, address: str | None) -> bool:
     """Start or join Ray unless it runs already; whether this started it."""
     started = not ray.is_initialized()
     if started:
+        if address and (problem := unreachable(address)):
+            # Ray itself retries an address that does not answer for minutes, in silence.
+            raise ExecutorUnavailable(f"cannot start Ray at {address}: {problem}")
         try:
             if address:
                 ray.init(address=address)
@@ -173,6 +177,29 @@ def _ray_results(
             ray.cancel(ref)
         if started:
             ray.shutdown()
+
+
+PROBE_SECONDS = 5.0
+"""How long to wait for a cluster's address to take a connection before saying it does not."""
+
+
+def unreachable(address: str) -> str | None:
+    """Why nothing takes a connection at ``address`` (``host:port`` or ``ray://host:port``),
+    or None if something does, or if ``address`` is another of Ray's forms (``auto``)."""
+    host, colon, port = address.removeprefix("ray://").rpartition(":")
+    if not (colon and host and port.isdigit()):
+        return None  # Ray's own forms: it says what is wrong with them, and soon
+    host = host.removeprefix("[").removesuffix("]")  # [::1]:6379
+    if not 0 < int(port) < 1 << 16:
+        return f"{port} is no port (ports are 1 to 65535)"
+    try:
+        with socket.create_connection((host, int(port)), timeout=PROBE_SECONDS):
+            return None
+    except TimeoutError:
+        return f"no answer there within {PROBE_SECONDS:g} s"
+    except OSError as exc:  # refused, unknown host, no route
+        reason = exc.strerror or exc
+        return f"nothing takes a connection there ({reason})"
 
 
 def import_ray() -> Any:

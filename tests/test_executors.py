@@ -3,6 +3,7 @@ whatever the start method or the number of workers."""
 
 from __future__ import annotations
 
+import socket
 import sys
 import threading
 import time
@@ -10,7 +11,14 @@ import time
 import pytest
 
 from fleet import task_chunks
-from fleet.executors import run_local, start_method
+from fleet.executors import (
+    PROBE_SECONDS,
+    ExecutorUnavailable,
+    _start_ray,
+    run_local,
+    start_method,
+    unreachable,
+)
 from fleet.task_chunks import ChunkSizer, run_chunk
 
 
@@ -77,3 +85,62 @@ def test_fork_on_linux_in_a_plain_process() -> None:
     while threading.active_count() > 1 and time.monotonic() < deadline:
         time.sleep(0.01)
     assert start_method() == "fork"
+
+
+def closed_port() -> int:
+    """A port on the loopback address that nothing listens on (it was just freed)."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_an_address_that_takes_connections_passes_the_probe() -> None:
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        port = server.getsockname()[1]
+        assert unreachable(f"127.0.0.1:{port}") is None
+        assert unreachable(f"ray://127.0.0.1:{port}") is None
+
+
+@pytest.mark.parametrize("address", ["auto", "local", "http://", "ray://", "head"])
+def test_rays_own_forms_are_left_to_ray(address: str) -> None:
+    assert unreachable(address) is None
+
+
+def test_an_address_that_refuses_or_is_no_address_says_why() -> None:
+    port = closed_port()
+    assert unreachable(f"127.0.0.1:{port}") == (
+        "nothing takes a connection there (Connection refused)"
+    )
+    assert unreachable(f"[::1]:{port}") is not None
+    assert unreachable("127.0.0.1:99999") == "99999 is no port (ports are 1 to 65535)"
+    assert unreachable("127.0.0.1:0") == "0 is no port (ports are 1 to 65535)"
+    assert "nothing takes a connection there" in unreachable("no-such-host.invalid:6379")
+
+
+def test_an_address_that_does_not_answer_times_out(monkeypatch: pytest.MonkeyPatch) -> None:
+    asked: list[tuple[object, float]] = []
+
+    def silent(where: object, timeout: float) -> socket.socket:
+        asked.append((where, timeout))
+        raise TimeoutError("timed out")
+
+    monkeypatch.setattr(socket, "create_connection", silent)
+    assert unreachable("10.1.2.3:6379") == "no answer there within 5 s"
+    assert asked == [(("10.1.2.3", 6379), PROBE_SECONDS)]
+
+
+def test_ray_is_not_asked_to_join_an_address_that_refuses(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    class NoRay:  # what _start_ray asks of Ray, failing loudly if it gets as far as init
+        def is_initialized(self) -> bool:
+            return False
+
+        def init(self, **_: object) -> None:
+            raise AssertionError("ray.init was called: it retries in silence for minutes")
+
+    address = f"127.0.0.1:{closed_port()}"
+    with pytest.raises(ExecutorUnavailable, match=f"cannot start Ray at {address}: nothing"):
+        _start_ray(NoRay(), 2, address)
