@@ -7,11 +7,30 @@ these models unchanged, so a YAML file and Python code set the same fields with 
 from __future__ import annotations
 
 import itertools
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
 
-Trapezoid = tuple[float, float, float, float]
+
+def _not_a_bool(value: object) -> object:
+    if isinstance(value, bool):  # pydantic would take true for 1 (YAML's yes and on too)
+        raise ValueError("should be a number")
+    return value
+
+
+Real = Annotated[float, BeforeValidator(_not_a_bool)]
+"""A float field: a number, or a text that reads as one, but not ``true``."""
+Whole = Annotated[int, BeforeValidator(_not_a_bool)]
+"""An int field: a whole number, or a text that reads as one, but not ``true``."""
+
+Trapezoid = tuple[Real, Real, Real, Real]
 """Breakpoints ``(a, b, c, d)``: 0 below a, rising to 1 at b, 1 up to c, falling to 0 at d."""
 
 
@@ -83,24 +102,24 @@ def _uncovered(sets: list[Trapezoid]) -> float | None:
 class LearningConfig(_Frozen):
     """FQL and QL hyperparameters (eq 7-9 and the exploration schedule)."""
 
-    alpha: float = Field(0.01, gt=0.0, le=1.0)
+    alpha: Real = Field(0.01, gt=0.0, le=1.0)
     """Learning rate of eq 8 (the paper writes epsilon there; its text says alpha = 0.01)."""
-    gamma: float = Field(0.9, ge=0.0, le=1.0)
+    gamma: Real = Field(0.9, ge=0.0, le=1.0)
     """Discount factor."""
-    lam: float = Field(0.9, ge=0.0, lt=1.0)
+    lam: Real = Field(0.9, ge=0.0, lt=1.0)
     """Eligibility-trace decay lambda of eq 7 (not given by the paper)."""
-    epsilon_scale: float = Field(10.0, gt=0.0)
+    epsilon_scale: Real = Field(10.0, gt=0.0)
     """Exploration eps = c / (c + T), T the steps since training began; the paper's c is 10."""
 
 
 class ApfConfig(_Frozen):
     """The potential field of eq 1-3 (Khatib's repulsion; eq 2 is garbled in the paper)."""
 
-    xi: float = Field(2.3, ge=0.0)
+    xi: Real = Field(2.3, ge=0.0)
     """Attractive factor."""
-    eta: float = Field(61.5, ge=0.0)
+    eta: Real = Field(61.5, ge=0.0)
     """Repulsive factor."""
-    rho0: float = Field(2.0, gt=0.0, le=256.0)
+    rho0: Real = Field(2.0, gt=0.0, le=256.0)
     """Obstacle influence radius, in cells (at most 256, the largest grid's side: a field's
     memory grows with its square)."""
 
@@ -109,19 +128,19 @@ class BatteryConfig(_Frozen):
     """The paper's linear battery, BL(t) = capacity - drain * t, full again at the station."""
 
     model: Literal["linear"] = "linear"
-    capacity: float = Field(100.0, gt=0.0, le=100.0)
+    capacity: Real = Field(100.0, gt=0.0, le=100.0)
     """Full charge, in % (at most 100: BL, the rules' input and the observation's first
     value, is a percentage; a worn battery holds less)."""
-    drain_per_step: float = Field(1.8245, gt=0.0)
+    drain_per_step: Real = Field(1.8245, gt=0.0)
     """Charge lost per move, in %."""
 
 
 class RewardConfig(_Frozen):
     """Eq 12, plus what the paper leaves out: signals when the battery runs out and at D."""
 
-    depleted: float = Field(0.0, le=0.0)
+    depleted: Real = Field(0.0, le=0.0)
     """Added to eq 12's reward on the step the battery runs out; 0 (none) in the paper."""
-    reached: float = Field(0.0, ge=0.0)
+    reached: Real = Field(0.0, ge=0.0)
     """Added to eq 12's reward on the step the robot reaches D; 0 (none) in the paper, where
     eq 12's +1 a step near D is all there is, and standing by at the station (+0.1 a step)
     can be worth more to a learner than finishing."""
@@ -130,15 +149,15 @@ class RewardConfig(_Frozen):
 class PolicyConfig(_Frozen):
     """Parameters of the rule-based baselines."""
 
-    threshold: float = Field(30.0, ge=0.0, le=100.0)
+    threshold: Real = Field(30.0, ge=0.0, le=100.0)
     """Threshold policy: go to the station when BL < threshold."""
-    charge_to: float = Field(100.0, ge=0.0, le=100.0)
+    charge_to: Real = Field(100.0, ge=0.0, le=100.0)
     """Threshold policy: once at the station, stay until BL >= this (Open-RMF's
     ``recharge_soc``). With the paper's instant charger it makes no difference; with a slow one
     it keeps the robot from leaving at ``threshold`` and coming straight back."""
-    reserve_threshold: float = Field(10.0, ge=0.0, le=100.0)
+    reserve_threshold: Real = Field(10.0, ge=0.0, le=100.0)
     """Reserve policy: the battery that must be left after D and then the nearest charger..."""
-    reserve_safety: float = Field(1.2, ge=1.0)
+    reserve_safety: Real = Field(1.2, ge=1.0)
     """...times this safety factor (Open-RMF's fleet adapter uses 1.2)."""
 
     @model_validator(mode="after")
@@ -169,9 +188,9 @@ class AgentConfig(_Frozen):
 class TrainingConfig(_Frozen):
     """When an episode and a training run end."""
 
-    max_steps: int = Field(100, gt=0)
+    max_steps: Whole = Field(100, gt=0)
     """Steps before an episode is truncated."""
-    successes: int = Field(5, gt=0)
+    successes: Whole = Field(5, gt=0)
     """Training stops at this many successful episodes (the paper trains until five)."""
-    max_episodes: int = Field(500, gt=0)
+    max_episodes: Whole = Field(500, gt=0)
     """Give up ("not converged") after this many episodes."""

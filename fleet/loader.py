@@ -24,6 +24,7 @@ from pydantic import BaseModel, ValidationError
 from pydantic_core import ErrorDetails
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
+from fleet import yaml_text
 from fleet.scenario import (
     PROBLEMS_ERROR_TYPE,
     Loc,
@@ -55,7 +56,8 @@ class Override:
     path: tuple[str, ...]
     """The dotted key split at the dots: ``("agent", "apf", "rho0")``."""
     value: Any
-    """``VALUE`` read by ``yaml.safe_load``, so ``1.0``, ``true``, ``[1, 2]`` and ``fifo`` work."""
+    """``VALUE`` read as YAML (:func:`fleet.yaml_text.load`), so ``1e-3``, ``true``, ``[1, 2]`` and
+    ``fifo`` work."""
 
 
 _Written = dict[Loc, str]
@@ -83,7 +85,7 @@ def parse_overrides(texts: Sequence[str]) -> list[Override]:
             )
             continue
         try:
-            value = yaml.safe_load(raw)
+            value = yaml_text.load(raw)
         except yaml.YAMLError as exc:
             reason = getattr(exc, "problem", None) or "cannot parse"
             problems.append(" ".join(f"--set {text}: VALUE is not valid YAML: {reason}".split()))
@@ -111,8 +113,8 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
     text = _read(path, name)
     try:
         data = _parse(text, name)
-        # Composed separately from safe_load: construction flattens merge keys in place.
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        # Composed separately from loading: construction flattens merge keys in place.
+        root = yaml_text.compose(text)
         found = [(line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
     except RecursionError:
         raise ScenarioError([too_deep(name)]) from None
@@ -174,7 +176,7 @@ def _read(path: str | Path, name: str) -> str:
 def _parse(text: str, name: str) -> dict[Any, Any]:
     """The document as plain data, which must be a non-empty mapping."""
     try:
-        data = yaml.safe_load(text)
+        data = yaml_text.load(text)
     except yaml.MarkedYAMLError as exc:
         raise ScenarioError([yaml_problem(exc, name)]) from None
     except yaml.YAMLError as exc:
@@ -427,7 +429,7 @@ def _child(node: Node, step: str | int) -> tuple[Node, Node] | None:
         if isinstance(key, ScalarNode) and key.tag != _MERGE_TAG and key.value == str(step)
     ]
     if explicit:
-        return explicit[-1]  # the last of duplicate keys is the one safe_load keeps
+        return explicit[-1]  # the last of duplicate keys is the one loading keeps
     for key, value in node.value:  # a key not written here may come from a merged anchor
         if key.tag == _MERGE_TAG:
             sources = value.value if isinstance(value, SequenceNode) else [value]

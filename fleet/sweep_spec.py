@@ -51,6 +51,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from arp_agent.policies.factory import METHODS
+from fleet import yaml_text
 from fleet.loader import (
     ScenarioError,
     duplicate_key_problems,
@@ -244,7 +245,7 @@ def is_sweep_file(path: str | Path) -> bool:
     """Whether ``path`` reads as a sweep file (a top-level ``grid`` of lists beside ``base`` or
     ``scenario``) rather than a scenario file; False for anything that does not parse."""
     try:
-        data = yaml.safe_load(Path(path).read_text())
+        data = yaml_text.load(Path(path).read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError):
         return False
     # A scenario has neither key, so a grid beside one is a sweep, even a malformed one.
@@ -265,8 +266,8 @@ def load_sweep(path: str | Path) -> Sweep:
     name = str(path)
     text = _read(Path(path))
     try:
-        data = yaml.safe_load(text)
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml_text.load(text)
+        root = yaml_text.compose(text)
         if duplicates := duplicate_key_problems(root, name):
             raise SweepError(duplicates)
     except yaml.MarkedYAMLError as exc:
@@ -338,7 +339,7 @@ def _base_mapping(spec: SweepSpec, name: str, root: Any, folder: Path) -> dict[s
     if len(scenarios) != 1:
         message = f"{path} holds {len(scenarios)} scenarios; a sweep's base holds one"
         raise SweepError([_problem(name, line, "base", message)])
-    data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    data = yaml_text.load(path.read_text(encoding="utf-8"))
     return copy.deepcopy(data["scenarios"][0] if "scenarios" in data else data)
 
 

@@ -83,6 +83,7 @@ def test_an_override_replaces_a_file_value_and_keeps_its_siblings() -> None:
         ("grid.obstacles=[[3, 3], [1, 2]]", lambda s: s.obstacle_cells() == {(3, 3), (1, 2)}),
         ("description=a note", lambda s: s.description == "a note"),
         (" training . successes = 3", lambda s: s.training.successes == 3),
+        ("agent.learning.alpha=1e-3", lambda s: s.agent.learning.alpha == 0.001),
     ],
 )
 def test_values_are_read_as_yaml(

@@ -171,6 +171,19 @@ CASES = {
         edited(("robots:\n  - start: [0, 0]\n    destination: [4, 4]\n", "")),
         "FILE:1: robots: required field is missing",
     ),
+    "a count given true": (
+        BASE + "training:\n  max_steps: true\n",
+        "FILE:12: training.max_steps: should be a number, got True",
+    ),
+    "a rate given yes (YAML 1.1's true)": (
+        BASE + "agent:\n  learning: {alpha: yes}\n",
+        "FILE:12: agent.learning.alpha: should be a number, got True",
+    ),
+    "a breakpoint given true": (
+        BASE + "agent:\n  fuzzy:\n    distance: {C: [0, 0, 15, true], N: [15, 35, 55, 75], "
+        "F: [55, 75, 100, 100]}\n",
+        "FILE:13: agent.fuzzy.distance.C[3]: should be a number, got True",
+    ),
     "chargers 0": (
         edited(("chargers: 1", "chargers: 0")),
         "FILE:10: stations[0].chargers: Input should be greater than or equal to 1, got 0",
@@ -429,3 +442,17 @@ def test_a_lifelong_map_without_two_task_cells_is_refused(tmp_path: Path) -> Non
         "FILE:5: episode.mode: a lifelong robot needs two task cells to go between (free, "
         "reachable, no station); this map has 1"
     ]
+
+
+def test_exponents_without_a_dot_are_numbers(tmp_path: Path) -> None:
+    # PyYAML (YAML 1.1) reads 1e-3 and 1.5e3 as text; a scenario file reads them as numbers.
+    text = edited(
+        ("    chargers: 1\n", "    chargers: 1\n    charge_model: {model: linear, rate: 2.5e1}\n")
+    )
+    text += "agent:\n  learning: {alpha: 1e-3, epsilon_scale: 1E1}\n  apf: {eta: .5e2}\n"
+    (scenario,) = load_scenarios(write(tmp_path, text))
+    assert scenario.stations[0].charge_model.rate == 25.0
+    learning = scenario.agent.learning
+    assert (learning.alpha, learning.epsilon_scale, scenario.agent.apf.eta) == (0.001, 10.0, 50.0)
+    (quoted,) = load_scenarios(write(tmp_path, BASE.replace("name: t", "name: '1e3'")))
+    assert quoted.name == "1e3"  # quoted, it stays text
