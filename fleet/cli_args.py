@@ -7,6 +7,7 @@ like a bad argument does.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -88,19 +89,24 @@ def report_problems(lines: Sequence[str]) -> int:
 
 
 def out_problems(out: Path) -> list[str]:
-    """The problem of an output folder that cannot be made, found before any work: the
-    folder is made here (empty until the command writes into it)."""
+    """The problem of an output folder that cannot be made or written in, found before any
+    work. It leaves nothing behind: the folders made to find out are removed again (the
+    command makes them when it writes), so a command refused later leaves no empty folder."""
     if out.exists() and not out.is_dir():
         return [f"{out}: is a file, not a folder: choose another --out"]
+    made = [folder for folder in (out, *out.parents) if not folder.exists()]  # deepest first
     try:
         out.mkdir(parents=True, exist_ok=True)
-    except (OSError, ValueError) as err:  # ValueError: a NUL in the path
-        return [f"{out}: cannot make the folder: {getattr(err, 'strerror', None) or err}"]
-    try:  # a folder that exists may still refuse files (permissions, /proc, a read-only mount)
+        # A folder that exists may still refuse files (permissions, /proc, a read-only mount).
         with tempfile.TemporaryFile(dir=out):
             pass
-    except OSError as err:
-        return [f"{out}: cannot write in the folder: {err.strerror or err}"]
+    except (OSError, ValueError) as err:  # ValueError: a NUL in the path
+        verb = "write in" if out.is_dir() else "make"
+        return [f"{out}: cannot {verb} the folder: {getattr(err, 'strerror', None) or err}"]
+    finally:
+        for folder in made:
+            with contextlib.suppress(OSError):  # (something else wrote there meanwhile)
+                folder.rmdir()
     return []
 
 

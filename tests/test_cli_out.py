@@ -66,3 +66,18 @@ def test_a_folder_given_as_the_file_is_named_as_one(
 ) -> None:
     assert cli.main([command[0], str(tmp_path), *command[1:]]) == 2
     assert capsys.readouterr().err.splitlines()[-1] == f"{tmp_path}: is a folder, not a file"
+
+
+@pytest.mark.parametrize("command", ["run", "train", "eval", "reproduce", "sweep"])
+def test_a_command_refused_after_the_out_check_leaves_no_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str
+) -> None:
+    bad = tmp_path / "bad.yaml"  # found wrong when loaded, after --out was checked
+    bad.write_text(Path(FLEET).read_text().replace("chargers: 1", "chargers: 0"))
+    if command == "sweep":
+        bad.write_text(f"name: s\nbase: {bad.with_name('missing.yaml')}\ngrid: {{seed: [0]}}\n")
+    out = tmp_path / "new" / "deeper"
+    argv = [command, str(bad), "--out", str(out)]
+    assert cli.main([*argv, "--method", "fql"] if command in ("run", "train") else argv) == 2
+    assert "Traceback" not in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
