@@ -23,6 +23,7 @@ from fleet.cli_args import (
     out_problems,
     override_problems,
     positive_int,
+    progress,
     report_problems,
     seed_value,
 )
@@ -273,7 +274,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             workers=workers,
             address=args.address,
             resume=args.resume,
-            progress=lambda line: print(line, file=sys.stderr, flush=True),
+            progress=progress,
         )
     except ScenarioError as err:
         return report_problems(err.problems)
@@ -326,7 +327,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario,
         args.method,
         seed,
-        progress=lambda line: print(line, file=sys.stderr, flush=True),
+        progress=progress,
     )
     write_outputs(report, out, animate=animate)
     print(format_summary(report, out))

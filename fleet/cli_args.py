@@ -88,6 +88,11 @@ def report_problems(lines: Sequence[str]) -> int:
     return EXIT_PROBLEMS
 
 
+def progress(line: str) -> None:
+    """A command's progress line, to the standard error at once (its results go elsewhere)."""
+    print(line, file=sys.stderr, flush=True)
+
+
 def out_problems(out: Path) -> list[str]:
     """The problem of an output folder that cannot be made or written in, found before any
     work. It leaves nothing behind: the folders made to find out are removed again (the

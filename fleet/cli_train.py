@@ -22,6 +22,7 @@ from fleet.cli_args import (
     method_name,
     out_problems,
     positive_int,
+    progress,
     report_problems,
     seed_value,
 )
@@ -136,7 +137,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
                 out,
                 episodes=args.episodes,
                 checkpoint_every=args.checkpoint_every,
-                progress=lambda line: print(line, file=sys.stderr, flush=True),
+                progress=progress,
                 stop=stop,
             )
     except KeyboardInterrupt:  # a second Ctrl-C: the episode under way is lost
@@ -228,7 +229,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         baselines,
         episodes=args.episodes,
         seed=args.seed,
-        progress=lambda line: print(line, file=sys.stderr, flush=True),
+        progress=progress,
     )
     print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
     print(format_table(rows))

@@ -307,7 +307,8 @@ def memory(report: ReproductionReport) -> str:
 
 
 def _charged(s: ScenarioRuns, method: str) -> bool:
-    return any(r.reported.charges > 0 for r in s.runs[method])
+    # Only runs whose reported episode counts: the tables show the others as n.c. or fail.
+    return any(counts(r) and r.reported.charges > 0 for r in s.runs[method])
 
 
 def charging(report: ReproductionReport) -> str:
@@ -318,7 +319,7 @@ def charging(report: ReproductionReport) -> str:
         m: sum(_charged(s, m) for s in report.scenarios) for m in ordered_methods(report.methods)
     }
     parts = ", ".join(f"{m} {c}" for m, c in counted.items())
-    text = f"Scenarios (of {n}) whose {which} charged: {parts}"
+    text = f"Scenarios (of {n}) whose {which} charged (n.c. and fail left out): {parts}"
     if "oracle" in counted:
         need = counted["oracle"]
         text += f". The oracle charged in {need}: a full battery suffices in {n - need} of {n}"

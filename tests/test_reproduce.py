@@ -280,6 +280,13 @@ def test_closing_lines() -> None:
     charging = tables.charging(report)
     assert "threshold 1" in charging and "fql 0" in charging
     assert "a full battery suffices in 15 of 15" in charging
+
+    def charges_without_converging(k: int, method: str, seed: int) -> RunResult:
+        # Scenario 3's FQL charges in its last episode but never converges (n.c. in the tables)
+        return run(method, seed, charges=int(k == 3), converged=not (method == "fql" and k == 3))
+
+    charging = tables.charging(paper_report(charges_without_converging, ("fql", "ql")))
+    assert "charged (n.c. and fail left out): ql 1, fql 0" in " ".join(charging.split())
     assert "BL = 100 - 1.8245 x moves" in text
     assert "100 - 1.83 (steps - 2)" in text and "not fitted" in text
 
