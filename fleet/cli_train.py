@@ -167,9 +167,7 @@ def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
     existing = out / CHECKPOINT
     if not existing.exists() or (resume is not None and resume.resolve() == existing.resolve()):
         return []
-    return [
-        f"{existing}: exists: go on with it with --resume {existing}, or choose another --out"
-    ]
+    return [f"{existing}: exists: go on with it with --resume {existing}, or choose another --out"]
 
 
 class _StopAfterEpisode:

@@ -144,9 +144,7 @@ def _start_ray(ray: Any, workers: int, address: str | None) -> bool:
             else:
                 # A local cluster on the loopback address: Ray would otherwise pick the
                 # machine's network address for its own processes.
-                ray.init(
-                    num_cpus=workers, include_dashboard=False, _node_ip_address="127.0.0.1"
-                )
+                ray.init(num_cpus=workers, include_dashboard=False, _node_ip_address="127.0.0.1")
         except Exception as exc:  # Ray raises many kinds; all mean "cannot run here"
             message = " ".join(f"cannot start Ray at {address or 'this machine'}: {exc}".split())
             raise ExecutorUnavailable(message) from exc

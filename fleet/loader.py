@@ -290,9 +290,7 @@ def _override_of(loc: Loc, suite: bool, written: list[_Written]) -> str | None:
 # --- pydantic errors to problems -------------------------------------------------------------
 
 
-def validation_problems(
-    exc: ValidationError, model: type[BaseModel]
-) -> Iterator[tuple[Loc, str]]:
+def validation_problems(exc: ValidationError, model: type[BaseModel]) -> Iterator[tuple[Loc, str]]:
     """Each error of ``exc`` as ``(full field path, message)``, cross-field lists unpacked."""
     for error in exc.errors():
         loc = tuple(error["loc"])

@@ -262,10 +262,7 @@ def _run_scenario(
     seeds: int,
     run: Callable[[ScenarioLike, str, int], RunResult],
 ) -> ScenarioRuns:
-    runs = {
-        method: [run(scenario, method, seed) for seed in range(seeds)]
-        for method in methods
-    }
+    runs = {method: [run(scenario, method, seed) for seed in range(seeds)] for method in methods}
     return ScenarioRuns(scenario.name, number, world, scenario.agent, scenario.training, runs)
 
 

@@ -33,6 +33,7 @@ GridCell = tuple[StrictInt, StrictInt]
 Seed = Annotated[StrictInt, Field(ge=0)]
 """A seed of ``np.random.default_rng``, which takes no negative number."""
 
+
 def _folder_name(name: str) -> str:
     if "/" in name or "\\" in name or "\0" in name or name in (".", ".."):
         raise ValueError("names a folder: no '/', '\\' or NUL, and not '.' or '..'")

@@ -134,9 +134,7 @@ def ascii_map(layout: Layout, obstacles: list[Cell]) -> list[str]:
     """The map as lines (y = 0 first, x along the line): . free, # obstacle, S, D, C."""
     marks = {layout.start: "S", layout.destination: "D", layout.station: "C"}
     marks.update((cell, "#") for cell in obstacles)
-    return [
-        "".join(marks.get((x, y), ".") for x in range(layout.size)) for y in range(layout.size)
-    ]
+    return ["".join(marks.get((x, y), ".") for x in range(layout.size)) for y in range(layout.size)]
 
 
 def flow_cells(cells: list[Cell], indent: int, width: int = 100) -> str:
@@ -209,8 +207,7 @@ def long_trip_yaml() -> str:
     """The text of scenarios/long_trip.yaml."""
     lines = header("Long trips: one battery cannot reach D, a detour to the station can.")
     lines += [
-        f"# Accepted only if, with BFS shortest paths on the true map, S->D * drain > "
-        f"{CAPACITY:g}",
+        f"# Accepted only if, with BFS shortest paths on the true map, S->D * drain > {CAPACITY:g}",
         f"# and S->C * drain <= {LEG_BUDGET:g} and C->D * drain <= {LEG_BUDGET:g}.",
         "",
         "scenarios:",

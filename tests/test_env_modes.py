@@ -46,8 +46,9 @@ def test_lifelong_robots_follow_their_task_list_then_drawn_tasks_deterministical
 
 
 def test_lifelong_episodes_last_to_the_horizon_and_count_tasks():
-    scenario = lifelong().model_copy(update={"episode": lifelong().episode.model_copy(
-        update={"horizon": 60})})
+    scenario = lifelong().model_copy(
+        update={"episode": lifelong().episode.model_copy(update={"horizon": 60})}
+    )
     env = FleetEnv(scenario)
     env.reset(seed=0)
     steps = 0
@@ -92,10 +93,17 @@ def test_least_queued_sends_a_robot_past_a_busy_station():
 
 
 def test_robots_can_have_settings_of_their_own():
-    heavy = {**TWO_STATIONS, "robots": [
-        {"start": [1, 0], "destination": [6, 6], "agent": {"battery": {"drain_per_step": 10.0}}},
-        {"start": [2, 0], "destination": [6, 5]},
-    ]}
+    heavy = {
+        **TWO_STATIONS,
+        "robots": [
+            {
+                "start": [1, 0],
+                "destination": [6, 6],
+                "agent": {"battery": {"drain_per_step": 10.0}},
+            },
+            {"start": [2, 0], "destination": [6, 5]},
+        ],
+    }
     env = FleetEnv(heavy)
     env.reset(seed=0)
     _, _, _, _, infos = env.step({"robot_0": 0, "robot_1": 0})
@@ -114,8 +122,9 @@ def test_a_robot_reads_its_own_drain():
 def test_lifelong_throughput_counts_destinations_reached():
     from fleet.metrics import fleet_episode, summarise
 
-    scenario = lifelong().model_copy(update={"episode": lifelong().episode.model_copy(
-        update={"horizon": 60})})
+    scenario = lifelong().model_copy(
+        update={"episode": lifelong().episode.model_copy(update={"horizon": 60})}
+    )
     result = fleet_episode(scenario, "fis", 0)
     tasks = sum(result.tasks.values())
     assert tasks >= 2

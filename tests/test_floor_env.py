@@ -78,9 +78,7 @@ def test_moves_one_cell_by_the_action_and_truncates_at_max_cycles(vectorise: boo
     env = FloorEnv(robots=2, size=5, max_cycles=3, vectorise=vectorise)
     start = env.reset(seed=0)[0]
     scale = 100.0 / 4
-    observations, rewards, terminations, truncations, infos = env.step(
-        {"robot_0": 0, "robot_1": 1}
-    )
+    observations, rewards, terminations, truncations, infos = env.step({"robot_0": 0, "robot_1": 1})
     x0, y0 = start["robot_0"][:2] / scale
     x1, y1 = start["robot_1"][:2] / scale
     assert observations["robot_0"][:2] * (1 / scale) == pytest.approx([(x0 + 1) % 5, y0])

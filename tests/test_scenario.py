@@ -17,7 +17,6 @@ from fleet.scenario import Scenario
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
-
 def write(tmp_path: Path, text: str, name: str = "bad.yaml") -> Path:
     path = tmp_path / name
     path.write_text(text, encoding="utf-8")
@@ -288,9 +287,7 @@ def test_the_message_starts_with_the_file_as_given(tmp_path: Path) -> None:
     path = write(tmp_path, edited(("size: 5", "size: -5")))
     with pytest.raises(ScenarioError) as caught:
         load_scenarios(str(path))
-    assert caught.value.problems == [
-        f"{path}:3: grid.size: Input should be greater than 0, got -5"
-    ]
+    assert caught.value.problems == [f"{path}:3: grid.size: Input should be greater than 0, got -5"]
 
 
 def test_missing_and_unreadable_files(tmp_path: Path) -> None:

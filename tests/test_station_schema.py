@@ -25,7 +25,6 @@ from stations import CcCvCharge, InstantCharge, LinearCharge
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
-
 def station_of(tmp_path: Path, extra: str) -> StationSpec:
     """The one station of BASE with ``extra`` (indented keys) added to it."""
     path = tmp_path / "ok.yaml"

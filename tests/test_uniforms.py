@@ -49,9 +49,7 @@ def test_takes_are_the_calls_and_sync_leaves_the_generator_where_they_would(
             assert uniforms.take(k) == reference.random(k).tolist()
     uniforms.sync()
     assert same_state(ours.bit_generator.state, reference.bit_generator.state)
-    assert ours.integers(0, 2**32, dtype=np.uint32) == reference.integers(
-        0, 2**32, dtype=np.uint32
-    )
+    assert ours.integers(0, 2**32, dtype=np.uint32) == reference.integers(0, 2**32, dtype=np.uint32)
     assert uniforms.take(3) == reference.random(3).tolist()
 
 

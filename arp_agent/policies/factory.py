@@ -59,7 +59,7 @@ def make_policy(
         return Oracle(agent.battery.capacity)
     if method == "random":
         return RandomChoice(rng)
-    raise ValueError(f'unknown method {method!r}; choose one of {", ".join(METHODS)}.')
+    raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}.")
 
 
 def make_policies(
