@@ -73,6 +73,9 @@ class RunReport:
     """The reported (last) episode, with waits and station summaries."""
     converged: dict[str, bool]
     """Whether each robot reached its wanted number of successes."""
+    trained: bool = False
+    """Whether some robot's method runs episodes until its successes (a learner, random); a
+    deterministic baseline runs one episode, and its "converged" is "reached D"."""
     occupancy: list[list[Sample]] = field(default_factory=list)
     """Each station's ``(t, queue_length, in_use)`` samples in the reported episode."""
     sessions: list[list[SessionRecord]] = field(default_factory=list)
@@ -131,6 +134,7 @@ def run_scenario(
         history={a: r.episodes for a, r in run.robots.items()},
         result=episode_result(env, run.last, episodes=run.episodes),
         converged={a: r.converged for a, r in run.robots.items()},
+        trained=any(r.successes_wanted > 1 for r in run.robots.values()),
         occupancy=[list(s.stats.series.samples) for s in env.stations],
         sessions=[s.stats.records() for s in env.stations],
         wall_time=time.perf_counter() - started,
@@ -232,7 +236,10 @@ def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> lis
 def format_summary(report: RunReport, out: Path) -> str:
     """A few lines for stdout: the run, the metrics, where the files went."""
     m = summarise(report.result)
-    state = "converged" if all(report.converged.values()) else "not converged"
+    if report.trained:
+        state = "converged" if all(report.converged.values()) else "not converged"
+    else:
+        state = "all reached D" if all(report.converged.values()) else "not all reached D"
     lines = [
         f"{report.scenario.name}: {report.method or 'mixed'} seed {report.seed}, "
         f"{report.episodes} episode(s), {state}, reported: {REPORTED}",

@@ -63,6 +63,7 @@ def test_run_writes_tables_summary_and_figures(
     captured = capsys.readouterr()
     assert "episode 1/15" in captured.err
     assert "tiny: mixed seed 7" in captured.out
+    assert "converged, reported" in captured.out  # a learner among the robots: training
 
     columns, episodes = rows(out / "episodes.csv")
     assert columns == list(EPISODE_COLUMNS)
@@ -98,6 +99,15 @@ def test_run_writes_tables_summary_and_figures(
         data = (out / name).read_bytes()
         assert data.startswith(PNG) and len(data) > 1000, name
     assert not (out / "animation.gif").exists()
+
+
+def test_baselines_say_whether_they_reached_d_not_whether_they_converged(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    file = write(tmp_path / "tiny.yaml", tiny())
+    assert main(["run", str(file), "--out", str(tmp_path / "out"), "--method", "fis"]) == 0
+    report = capsys.readouterr().out
+    assert "reached D, reported: last episode" in report and "converged" not in report
 
 
 def test_method_seed_and_animation(tmp_path: Path) -> None:
