@@ -114,7 +114,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
             scenario, args.method, seed, share=args.share, resume=args.resume
         )
     except CheckpointError as err:
-        return report_problems(err.problems)
+        # A checkpoint's problems name it; a fresh training's are about the scenario's file.
+        where = "" if args.resume is not None else f"{args.file}: "
+        return report_problems([where + problem for problem in err.problems])
     if args.episodes is not None and args.episodes <= training.episodes:
         return report_problems(
             [

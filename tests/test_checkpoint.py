@@ -158,4 +158,7 @@ def test_training_a_fleet_without_learners_is_refused(
 ):
     code, err = _cli(tmp_path, capsys, "train", "--method", "fis", "--out", str(tmp_path))
     assert code == 2
-    assert len(err) == 1 and "fleet train trains fql or ql" in err[0]
+    assert err == [
+        f"{tmp_path / 'fleet.yaml'}: scenario '{FLEET['name']}': fleet train trains fql or ql, "
+        "and no robot runs one (methods: fis); pick one with --method"
+    ]
