@@ -397,6 +397,7 @@ class FleetEnv(ParallelEnv):
             for name, cell in positions.items():
                 holders.setdefault(cell, []).append(name)
         results = []
+        arriving: list[Robot] = []
         for robot, intent in zip(live, intents, strict=True):
             if intent is None:
                 results.append(_STANDING)
@@ -410,7 +411,9 @@ class FleetEnv(ParallelEnv):
             result = nav.commit(intent)
             results.append(result)
             if result.kind == "move" and not result.depleted and nav.position == nav.world.station:
-                self._arrive(robot)
+                arriving.append(robot)
+        if arriving:
+            self._arrive(arriving)
         return results
 
     def _wait_or_detour(
@@ -452,14 +455,24 @@ class FleetEnv(ParallelEnv):
         robot.station, robot.heading = k, True
         robot.navigator.use_station(self.station_cells[k])
 
-    def _arrive(self, robot: Robot) -> None:
-        """A robot that moved into its station's cell with charge left joins its queue."""
-        nav = robot.navigator
-        robot.session = self.stations[robot.station].arrive(
-            robot.name, nav.battery.level, nav.battery.capacity
-        )
-        robot.status = "queued"
-        robot.arrivals += 1
+    def _arrive(self, robots: list[Robot]) -> None:
+        """Robots that moved into their station's cell with charge left join its queue, a
+        station's arrivals together: its discipline, not the robots' order, says which of
+        them a free charger serves first."""
+        if len(robots) == 1:  # (most steps with an arrival)
+            groups: dict[int, list[Robot]] = {robots[0].station: robots}
+        else:
+            groups = {}
+            for robot in robots:
+                groups.setdefault(robot.station, []).append(robot)
+        for k, group in groups.items():
+            arrivals = [
+                (r.name, r.navigator.battery.level, r.navigator.battery.capacity) for r in group
+            ]
+            for robot, session in zip(group, self.stations[k].arrive_all(arrivals), strict=True):
+                robot.session = session
+                robot.status = "queued"
+                robot.arrivals += 1
 
     def _leave_station(self, robot: Robot) -> None:
         if robot.session is not None:

@@ -13,6 +13,11 @@ A discipline picks the SimPy resource a station's chargers are and how a robot r
   again with priority 0.5 and ``preempt=False``: behind every critical robot, ahead of the
   non-critical ones that have not been preempted, and never displacing anyone. Criticality is
   judged when the robot requests; a critical robot on a charger is never preempted.
+
+SimPy grants a request at once when a charger is free, so among robots arriving at the same
+instant the first to request would take it, whoever the discipline serves first.
+:meth:`Discipline.admission_key` orders such arrivals: :meth:`ChargingStation.arrive_all
+<stations.station.ChargingStation.arrive_all>` makes their requests in that order.
 """
 
 from __future__ import annotations
@@ -52,6 +57,12 @@ class Discipline(Protocol):
         """
         ...
 
+    def admission_key(self, percent: float) -> float:
+        """Where a robot arriving at ``percent`` % stands among the robots arriving at the
+        same instant (smaller first; equal keys keep their order): the order in which the
+        discipline would serve them."""
+        ...
+
 
 @dataclass(frozen=True, slots=True)
 class Fifo:
@@ -67,6 +78,10 @@ class Fifo:
         """A plain request; the level plays no part."""
         return resource.request()
 
+    def admission_key(self, percent: float) -> float:
+        """The same for all: robots arriving together are served in the order they came."""
+        return 0.0
+
 
 @dataclass(frozen=True, slots=True)
 class LowestBatteryFirst:
@@ -81,6 +96,10 @@ class LowestBatteryFirst:
     def request(self, resource: simpy.Resource, percent: float, resumed: bool) -> Request:
         """A request whose priority is the battery level."""
         return PriorityRequest(resource, priority=percent)  # type: ignore[arg-type]
+
+    def admission_key(self, percent: float) -> float:
+        """The battery level: the emptiest robot first."""
+        return percent
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,6 +123,10 @@ class Preemptive:
             return PriorityRequest(resource, priority=PRIORITY_CRITICAL, preempt=True)
         priority = PRIORITY_RESUMING if resumed else PRIORITY_NORMAL
         return PriorityRequest(resource, priority=priority, preempt=False)  # type: ignore[arg-type]
+
+    def admission_key(self, percent: float) -> float:
+        """Critical robots first, so none takes a free charger only to be displaced from it."""
+        return PRIORITY_CRITICAL if percent < self.critical else PRIORITY_NORMAL
 
 
 def _check_critical(critical: float) -> None:

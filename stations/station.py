@@ -22,6 +22,10 @@ Timing, for a fleet env that calls ``env.run(until=env.now + 1)`` once per step:
   at ``g + n`` in the next run. A robot leaving then is recorded as ``"done"``. ``level``,
   ``wait`` and ``charge_time`` read the clock, so they never lag.
 - A robot that arrives full is ``"done"`` at once and takes no charger.
+- Robots arriving at one instant request in the order of the ``arrive`` calls, and SimPy
+  grants a free charger to the first request: :meth:`ChargingStation.arrive_all` takes them
+  together and calls ``arrive`` in the discipline's order (the fleet env does), so the robot
+  the discipline serves first gets the charger.
 - Preemption (``"preemptive"`` only): the displaced robot keeps its partial charge and queues
   again (see :mod:`stations.disciplines` for its priority); ``wait`` and ``charge_time`` add up
   over its spells.
@@ -30,7 +34,7 @@ Timing, for a fleet env that calls ``env.run(until=env.now + 1)`` once per step:
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Generator, Hashable, Mapping
+from collections.abc import Generator, Hashable, Mapping, Sequence
 from types import MappingProxyType
 from typing import Any
 
@@ -116,12 +120,7 @@ class ChargingStation:
 
         Starts the SimPy process of the visit and returns its handle.
         """
-        if robot in self._present:
-            raise ValueError(f"robot {robot!r} is already at the station.")
-        if not capacity > 0:
-            raise ValueError(f'"capacity" must be > 0, got {capacity}.')
-        if not 0 <= level <= capacity:
-            raise ValueError(f'"level" must be in [0, {capacity}], got {level}.')
+        self._check_arrival(robot, level, capacity)
         session = ChargingSession(self.env, robot, level, capacity, self.charge_model)
         self._present[robot] = session
         self._counts[session.state] += 1
@@ -132,6 +131,30 @@ class ChargingStation:
             self._enter(session, "done")
         session.process = self.env.process(self._visit(session))
         return session
+
+    def arrive_all(
+        self, arrivals: Sequence[tuple[Hashable, float, float]]
+    ) -> list[ChargingSession]:
+        """Robots arriving at the same instant, each ``(robot, level, capacity)``: they
+        :meth:`arrive` in the discipline's order (its ``admission_key``; ties keep the order
+        given), so a free charger goes to the one it serves first, not to the first listed.
+        Nothing arrives unless every arrival is valid. The sessions, in the order given."""
+        for i, (robot, level, capacity) in enumerate(arrivals):
+            self._check_arrival(robot, level, capacity)
+            if any(robot == other for other, _, _ in arrivals[:i]):
+                raise ValueError(f"robot {robot!r} arrives twice.")
+        key = self.discipline.admission_key
+        order = sorted(range(len(arrivals)), key=lambda i: key(_percent(*arrivals[i][1:])))
+        sessions: dict[int, ChargingSession] = {i: self.arrive(*arrivals[i]) for i in order}
+        return [sessions[i] for i in range(len(arrivals))]
+
+    def _check_arrival(self, robot: Hashable, level: float, capacity: float) -> None:
+        if robot in self._present:
+            raise ValueError(f"robot {robot!r} is already at the station.")
+        if not capacity > 0:
+            raise ValueError(f'"capacity" must be > 0, got {capacity}.')
+        if not 0 <= level <= capacity:
+            raise ValueError(f'"level" must be in [0, {capacity}], got {level}.')
 
     def leave(self, robot: Hashable) -> ChargingSession:
         """Robot ``robot`` leaves: its request is cancelled or its charger released.
@@ -254,3 +277,8 @@ class ChargingStation:
 
     def _count(self, state: SessionState) -> int:
         return self._counts[state]
+
+
+def _percent(level: float, capacity: float) -> float:
+    """A level as % of its capacity, as :attr:`ChargingSession.percent` works it out."""
+    return 100.0 * level / capacity

@@ -328,6 +328,41 @@ def test_a_robot_refused_its_way_out_of_the_station_stays_on_the_charger() -> No
     assert infos["robot_0"]["position"] == (1, 0) and "robot_0" not in env_.stations[0]
 
 
+def two_robots_entering_a_free_station(discipline: str, reverse: bool) -> dict:
+    """Two robots beside a free station at (2, 2), from either side: one at 95 %, one at 70 %
+    after the move in (drains of 5 and 30); critical below 80 % under ``preemptive``."""
+    robots = [
+        {"start": [1, 2], "destination": [0, 0], "agent": {"battery": {"drain_per_step": 5.0}}},
+        {"start": [3, 2], "destination": [4, 4], "agent": {"battery": {"drain_per_step": 30.0}}},
+    ]
+    return {
+        "name": "together",
+        "grid": {"size": 5, "obstacles": []},
+        "robots": robots[::-1] if reverse else robots,
+        "stations": [
+            {"position": [2, 2], "discipline": discipline, "critical": 80.0,
+             "charge_model": {"model": "linear", "rate": 10.0}}
+        ],
+        "agent": {"sensing": "full", "planner": "shortest"},
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+@pytest.mark.parametrize("discipline", ["lowest_battery_first", "preemptive"])
+def test_robots_arriving_together_are_served_by_the_discipline_not_their_order(
+    discipline: str, reverse: bool
+) -> None:
+    env_ = FleetEnv(two_robots_entering_a_free_station(discipline, reverse))
+    env_.reset(seed=0)
+    _, _, _, _, infos = env_.step(dict.fromkeys(env_.agents, 1))  # both step onto the station
+    by_battery = sorted(infos.values(), key=lambda info: info["battery"])
+    assert [(i["status"], i["battery"]) for i in by_battery] == [
+        ("charging", 80.0),
+        ("queued", 95.0),
+    ]
+    assert [r.preemptions for r in env_.stations[0].stats.records()] == [0, 0]
+
+
 def test_a_robot_that_starts_on_its_station_stands_by_on_a2() -> None:
     scenario = {**EXIT_BLOCKED, "robots": [{"start": [0, 0], "destination": [0, 2]}]}
     env_ = FleetEnv(scenario)

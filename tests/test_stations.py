@@ -72,6 +72,45 @@ def test_lowest_battery_first(env, log):
     assert log == [("a", 5), ("c", 12), ("d", 19), ("b", 23)]
 
 
+@pytest.mark.parametrize(
+    ("discipline", "first"),
+    [("fifo", "full"), ("lowest_battery_first", "empty"), ("preemptive", "empty")],
+)
+def test_arrivals_of_one_instant_take_a_free_charger_in_the_disciplines_order(
+    env, discipline, first
+):
+    # SimPy grants the first request made to a free charger: arrive_all makes them in the
+    # discipline's order, so under lowest_battery_first and preemptive (critical 20 %) the
+    # empty robot charges, and nobody is granted a charger only to be displaced from it.
+    station = ChargingStation(
+        env, (0, 0), charge_model=LinearCharge(10), discipline=discipline, critical=20.0
+    )
+    full, empty = station.arrive_all([("full", 60.0, 100.0), ("empty", 10.0, 100.0)])
+    assert (full.robot, empty.robot) == ("full", "empty")  # in the order given
+    env.run(until=1)
+    second = "full" if first == "empty" else "empty"
+    assert [station.sessions[r].state for r in (first, second)] == ["charging", "queued"]
+    assert starts(station) == [(first, 0)]
+    assert [s.preemptions for s in (full, empty)] == [0, 0]
+
+
+def test_arrivals_of_one_instant_tie_in_the_order_given(env):
+    station = ChargingStation(env, (0, 0), charge_model=LinearCharge(10), discipline="preemptive")
+    station.arrive_all([(name, 50.0, 100.0) for name in "bca"])  # none critical: all equal
+    env.run(until=1)
+    assert starts(station) == [("b", 0)]
+    assert [station.sessions[r].queue_position for r in "ca"] == [0, 1]
+
+
+def test_arrivals_of_one_instant_arrive_all_or_none(env):
+    station = ChargingStation(env, (0, 0))
+    with pytest.raises(ValueError, match=re.escape('"level" must be in [0, 100.0], got 120.')):
+        station.arrive_all([("a", 50.0, 100.0), ("b", 120.0, 100.0)])
+    with pytest.raises(ValueError, match="robot 'a' arrives twice"):
+        station.arrive_all([("a", 50.0, 100.0), ("a", 40.0, 100.0)])
+    assert not station.sessions and not station.stats.sessions
+
+
 def test_critical_robot_preempts_and_the_preempted_one_resumes(env, log):
     station = ChargingStation(env, (9, 5), charge_model=LinearCharge(10), discipline="preemptive")
     env.process(visit(env, station, log, "a", 50))
