@@ -201,8 +201,16 @@ class ChargingStation:
         return self.capacity - self.chargers_in_use
 
     def summary(self, until: float | None = None) -> StationSummary:
-        """Statistics from the station's creation until ``until`` (default: now)."""
-        return self.stats.summary(self.env.now if until is None else until)
+        """Statistics from the station's creation until now. ``until``, if given, must be
+        now: the visits' waits and charges are read at the current time, so a summary of an
+        earlier or later window would mix two clocks (take it at the time you want it)."""
+        now = self.env.now
+        if until is not None and until != now:
+            raise ValueError(
+                f"a station's summary is taken now (t = {now}), not at {until}: the visits "
+                "are read as they are now; call summary() at the time you want it"
+            )
+        return self.stats.summary(now)
 
     def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
         """Ticks on a charger from ``level`` to full, with this station's charge model."""

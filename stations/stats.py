@@ -164,5 +164,7 @@ class StationStats:
         return [session.record() for session in self.sessions]
 
     def summary(self, until: SimTime) -> StationSummary:
-        """The summary over ``[series.start, until]``."""
+        """The summary over ``[series.start, until]``, with ``until`` the current time: the
+        occupancy is cut at ``until`` but the visits are read as they are now
+        (:meth:`ChargingStation.summary <stations.station.ChargingStation.summary>` checks)."""
         return summarise(self.records(), self.series, self.chargers, until)

@@ -53,9 +53,23 @@ def test_utilisation_with_two_chargers(env):
     station = ChargingStation(env, (9, 5), chargers=2, charge_model=LinearCharge(10))
     station.arrive("a", 60)  # 4 ticks
     station.arrive("b", 80)  # 2 ticks
+    env.run(until=4)
+    assert station.summary().utilisation == station.summary(until=4).utilisation == 6 / 8
     env.run(until=10)
     assert station.summary().utilisation == (4 + 2) / (2 * 10)
-    assert station.summary(until=4).utilisation == 6 / 8
+
+
+@pytest.mark.parametrize("until", [5, 40])
+def test_a_summary_is_taken_now_not_for_another_window(env, until):
+    # The visits' waits and charges read the clock: a window ending before or after now would
+    # cut the occupancy there and read the visits now.
+    station = ChargingStation(env, (0, 0), charge_model=LinearCharge(10))
+    station.arrive("a", 0)
+    station.arrive("b", 0)
+    env.run(until=20)
+    with pytest.raises(ValueError, match=f"taken now \\(t = 20\\), not at {until}"):
+        station.summary(until=until)
+    assert station.summary().mean_wait == 5.0  # b waited 10 ticks, a none
 
 
 def test_summary_without_visits_or_time_is_nan(env):
