@@ -179,7 +179,9 @@ class ChargingSession:
         """Robots ahead of this one in the queue (0: next served); None unless queued.
 
         Also None for the instant between ``arrive`` and the process's first run, before the
-        robot has made its request.
+        robot has made its request. SimPy's queue is what it reads, so a robot ahead that has
+        just left still counts until SimPy next runs and cancels its request (``queue_length``
+        follows a leave at once).
         """
         if self._state != "queued" or self.request is None:
             return None
