@@ -96,8 +96,11 @@ class StationSpec(Frozen):
     discipline: DisciplineName = "fifo"
     """Which waiting robot gets the next free charger (see :mod:`stations.disciplines`)."""
     critical: StrictFloat = Field(10.0, ge=0, le=100)
-    """Battery level (%) under which a robot is critical: the ``preemptive`` discipline lets it
-    displace a non-critical robot from a charger. The other disciplines ignore it."""
+    """Charge under which a robot is critical, in % of its own battery's capacity: the
+    ``preemptive`` discipline lets it displace a non-critical robot from a charger. The other
+    disciplines ignore it. (``lowest_battery_first`` also orders robots by that share, while
+    a charge model's rates and knee are in BL points: the two differ only for a battery whose
+    ``capacity`` is under 100.)"""
 
     @field_validator("charge_model", mode="wrap")
     @classmethod
