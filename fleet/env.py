@@ -459,20 +459,29 @@ class FleetEnv(ParallelEnv):
         """Robots that moved into their station's cell with charge left join its queue, a
         station's arrivals together: its discipline, not the robots' order, says which of
         them a free charger serves first."""
-        if len(robots) == 1:  # (most steps with an arrival)
-            groups: dict[int, list[Robot]] = {robots[0].station: robots}
-        else:
-            groups = {}
-            for robot in robots:
-                groups.setdefault(robot.station, []).append(robot)
+        if len(robots) == 1:  # most steps with an arrival: nobody to order it against
+            robot = robots[0]
+            battery = robot.navigator.battery
+            session = self.stations[robot.station].arrive(
+                robot.name, battery.level, battery.capacity
+            )
+            self._queued(robot, session)
+            return
+        groups: dict[int, list[Robot]] = {}
+        for robot in robots:
+            groups.setdefault(robot.station, []).append(robot)
         for k, group in groups.items():
             arrivals = [
                 (r.name, r.navigator.battery.level, r.navigator.battery.capacity) for r in group
             ]
             for robot, session in zip(group, self.stations[k].arrive_all(arrivals), strict=True):
-                robot.session = session
-                robot.status = "queued"
-                robot.arrivals += 1
+                self._queued(robot, session)
+
+    @staticmethod
+    def _queued(robot: Robot, session: ChargingSession) -> None:
+        robot.session = session
+        robot.status = "queued"
+        robot.arrivals += 1
 
     def _leave_station(self, robot: Robot) -> None:
         if robot.session is not None:
