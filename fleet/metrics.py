@@ -25,6 +25,7 @@ METRICS: tuple[str, ...] = (
     "wait_mean",
     "wait_p95",
     "wait_max",
+    "queued_at_end",
     "utilisation",
     "final_bl_mean",
     "steps_per_task",
@@ -53,6 +54,9 @@ class EpisodeResult:
     """Episodes run to get here: the training episodes and this one (1 for the baselines)."""
     tasks: dict[str, int] | None = None
     """Destinations each robot reached (lifelong mode reaches several); None: one per success."""
+    queued_at_end: int = 0
+    """Robots still waiting for a charger when the episode ended: their waits are counted up
+    to that tick, and the rest is not seen."""
 
 
 def episode_result(
@@ -69,6 +73,10 @@ def episode_result(
         ticks=ticks,
         episodes=episodes,
         tasks={name: env.robots[name].done_tasks for name in records} if env.lifelong else None,
+        queued_at_end=sum(
+            robot.session is not None and robot.session.state == "queued"
+            for robot in (env.robots[name] for name in records)
+        ),
     )
 
 
@@ -99,7 +107,8 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
       only the end of one task, robots that lasted to the horizon without running out (their
       tasks count in ``throughput``). ``depleted``: robots that ran out.
     - ``wait_mean``, ``wait_p95`` (nearest rank), ``wait_max``: ticks queued, over every robot
-      (0 for one that never queued).
+      (0 for one that never queued). ``queued_at_end``: robots still queued when the episode
+      ended, whose waits stop there: with any, the three are lower bounds.
     - ``utilisation``: charger-busy time over chargers x ticks, all stations together (so each
       station weighs by its chargers).
     - ``final_bl_mean``: the battery level each robot ended with, averaged.
@@ -123,6 +132,7 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
         "wait_mean": _mean(waits),
         "wait_p95": nearest_rank(waits, 0.95),
         "wait_max": max(waits, default=math.nan),
+        "queued_at_end": result.queued_at_end,
         "utilisation": busy / capacity if capacity > 0 else math.nan,
         "final_bl_mean": _mean([r.final_bl for r in records]),
         "steps_per_task": _mean([r.steps for r in done]),

@@ -244,8 +244,9 @@ def format_summary(report: RunReport, out: Path) -> str:
         f"{report.scenario.name}: {report.method or 'mixed'} seed {report.seed}, "
         f"{report.episodes} episode(s), {state}, reported: {REPORTED}",
         f"  completion {m['completion_rate']:.2f}, depleted {m['depleted']:.0f}, "
-        f"wait mean {m['wait_mean']:.2f} max {m['wait_max']:.2f}, "
-        f"utilisation {m['utilisation']:.2f}, makespan {m['makespan']:.0f}",
+        f"wait mean {m['wait_mean']:.2f} max {m['wait_max']:.2f}"
+        + (f" ({m['queued_at_end']:.0f} still queued at the end)" if m["queued_at_end"] else "")
+        + f", utilisation {m['utilisation']:.2f}, makespan {m['makespan']:.0f}",
     ]
     for robot, record in report.reported.items():
         lines.append(

@@ -12,6 +12,7 @@ t = 1 and charges 1-3, robot 1 waits 2-3 and charges 3-6, robot 0 waits 3-6 and 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -26,6 +27,7 @@ from fleet.metrics import (
     fleet_episode,
     summarise,
 )
+from fleet.run import format_summary, run_scenario
 from fleet.runner import run_episode, train
 from fleet.scenario import Scenario
 from stations.stats import StationSummary
@@ -81,6 +83,7 @@ def test_fifo_queue_waits_by_hand() -> None:
     assert m["steps_per_task"] == pytest.approx(22 / 3)
     assert m["makespan"] == 11.0
     assert m["throughput"] == pytest.approx(300 / 11)
+    assert m["queued_at_end"] == 0.0
     assert list(m) == list(METRICS)
 
 
@@ -96,6 +99,7 @@ def test_truncated_episode_counts_open_sessions_up_to_its_end() -> None:
     result = _run(corridor(max_steps=5))
     assert result.waits == {"robot_0": 2.0, "robot_1": 1.0, "robot_2": 0.0}
     m = summarise(result)
+    assert m["queued_at_end"] == 1.0  # robot 0: its wait of 2 is cut off at the cap
     assert m["completion_rate"] == pytest.approx(1 / 3)
     assert m["utilisation"] == pytest.approx(4 / 5)  # robot 2 for 2 ticks, robot 1 for 2
     assert m["final_bl_mean"] == pytest.approx((60 + 90 + 90) / 3)  # robot 1 mid-charge at 90
@@ -150,3 +154,10 @@ def test_episode_metrics_from_a_finished_env() -> None:
     policies = make_policies("threshold", agent, robot_generators(0, 3), share=False)
     records = run_episode(env, dict(zip(env.possible_agents, policies, strict=True)), 1, 0)
     assert episode_metrics(env, records) == summarise(_run(corridor()))
+
+
+def test_fleet_run_says_how_many_robots_were_still_queued() -> None:
+    cut = run_scenario(Scenario.model_validate(corridor(max_steps=5)), "threshold", 0)
+    assert "max 2.00 (1 still queued at the end), utilisation" in format_summary(cut, Path("o"))
+    whole = run_scenario(Scenario.model_validate(corridor()), "threshold", 0)
+    assert "still queued" not in format_summary(whole, Path("o"))
