@@ -266,6 +266,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         f"worker(s), results in {out / RESULTS}",
         file=sys.stderr,
     )
+    if same := sweep.share_changes_nothing_for:
+        print(
+            f"fleet sweep: note: share changes nothing for {', '.join(same)} (no table to "
+            "share): their runs with share: true repeat those with share: false",
+            file=sys.stderr,
+        )
     try:
         report = run_sweep(
             sweep,

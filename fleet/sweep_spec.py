@@ -50,7 +50,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from arp_agent.policies.factory import METHODS
+from arp_agent.policies.factory import METHODS, has_table
 from fleet import yaml_text
 from fleet.loader import (
     ScenarioError,
@@ -219,6 +219,14 @@ class Sweep:
     fingerprint: str
     """A hash of the scenario with ``set`` applied, of the seed and of :data:`SEEDING`: what a
     resumed sweep's results must have been made with."""
+
+    @property
+    def share_changes_nothing_for(self) -> tuple[str, ...]:
+        """The policies of a grid with ``share: true`` that have no table to share: their runs
+        with it are the same runs as without (the two are paired, with one seed)."""
+        if True not in self.axes.get("share", ()):
+            return ()
+        return tuple(p for p in self.axes.get("policy", ()) if not has_table(p))
 
 
 def cell_digest(cell: Mapping[str, Any]) -> bytes:

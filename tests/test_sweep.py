@@ -495,3 +495,21 @@ def test_a_ray_that_cannot_start_writes_no_results(
 def test_address_needs_the_ray_executor(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", str(SMOKE), "--address", "auto"]) == 2
     assert "--address is for --executor ray" in capsys.readouterr().err
+
+
+def test_a_share_axis_notes_the_policies_it_changes_nothing_for(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    grid = {"policy": ["fql", "fis", "threshold"], "share": [False, True]}
+    sweep = load_sweep(write_sweep(tmp_path, grid, set={"training.max_episodes": 2}))
+    assert sweep.share_changes_nothing_for == ("fis", "threshold")
+    assert (
+        main(["sweep", str(tmp_path / "sweep.yaml"), "--out", str(tmp_path / "o"), "--no-figures"])
+        == 0
+    )
+    assert (
+        "note: share changes nothing for fis, threshold (no table to share): their runs with "
+        "share: true repeat those with share: false" in " ".join(capsys.readouterr().err.split())
+    )
+    unshared = load_sweep(write_sweep(tmp_path, {**grid, "share": [False]}))
+    assert unshared.share_changes_nothing_for == ()

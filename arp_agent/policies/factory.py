@@ -29,6 +29,11 @@ _TABLES: dict[str, type[FqlTable] | type[QTable]] = {"fql": FqlTable, "ql": QTab
 """The table type of each method that has one."""
 
 
+def has_table(method: str) -> bool:
+    """Whether ``method`` learns a table that robots can share (FQL, QL)."""
+    return method in _TABLES
+
+
 def make_policy(
     method: str, agent: AgentConfig, rng: np.random.Generator, shared: Table | None = None
 ) -> Policy:
