@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -20,7 +21,8 @@ from pydantic import (
 
 
 def _not_a_bool(value: object) -> object:
-    if isinstance(value, bool):  # pydantic would take true for 1 (YAML's yes and on too)
+    # pydantic would take true for 1 (YAML's yes and on too, and numpy's bools)
+    if isinstance(value, bool | np.bool_):
         raise ValueError("should be a number")
     return value
 

@@ -240,7 +240,7 @@ _GO_ON = "go on with --resume"
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import os
 
-    from fleet.executors import ExecutorError, ExecutorUnavailable, import_ray
+    from fleet.executors import ExecutorError, ExecutorUnavailable, import_ray, unreachable
     from fleet.loader import ScenarioError
     from fleet.sweep import run_sweep
     from fleet.sweep_plots import plot_contention
@@ -257,6 +257,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return report_problems(err.problems)
     except ExecutorError as err:
         return report_problems([f"fleet sweep: {err}"])
+    if args.address and (problem := unreachable(args.address)):  # before anything is written
+        return report_problems([f"fleet sweep: cannot start Ray at {args.address}: {problem}"])
     out = args.out if args.out is not None else Path("out") / "sweeps" / sweep.name
     if problems := out_problems(out):
         return report_problems(problems)
@@ -268,8 +270,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     if same := sweep.share_changes_nothing_for:
         print(
-            f"fleet sweep: note: share changes nothing for {', '.join(same)} (no table to "
-            "share): their runs with share: true repeat those with share: false",
+            f"fleet sweep: note: share: true changes nothing for {', '.join(same)} (no table "
+            "to share): their runs are the ones they would be without it",
             file=sys.stderr,
         )
     try:

@@ -110,7 +110,8 @@ def out_problems(out: Path) -> list[str]:
         return [f"{out}: cannot {verb} the folder: {getattr(err, 'strerror', None) or err}"]
     finally:
         for folder in made:
-            with contextlib.suppress(OSError):  # (something else wrote there meanwhile)
+            # OSError: something else wrote there meanwhile; ValueError: a NUL in the path.
+            with contextlib.suppress(OSError, ValueError):
                 folder.rmdir()
     return []
 

@@ -183,10 +183,12 @@ PROBE_SECONDS = 5.0
 
 def unreachable(address: str) -> str | None:
     """Why nothing takes a connection at ``address`` (``host:port`` or ``ray://host:port``),
-    or None if something does, or if ``address`` is another of Ray's forms (``auto``)."""
-    host, colon, port = address.removeprefix("ray://").rpartition(":")
-    if not (colon and host and port.isdigit()):
-        return None  # Ray's own forms: it says what is wrong with them, and soon
+    or None if something does, or if ``address`` is another of Ray's forms (``auto``, another
+    scheme, no port): those are left to Ray. Something listening need not be Ray."""
+    where = address.removeprefix("ray://")
+    host, colon, port = where.rpartition(":")
+    if "://" in where or not (colon and host and port.isdigit()):
+        return None  # Ray's other forms (auto, another scheme): Ray says what it makes of them
     host = host.removeprefix("[").removesuffix("]")  # [::1]:6379
     if not 0 < int(port) < 1 << 16:
         return f"{port} is no port (ports are 1 to 65535)"

@@ -134,7 +134,7 @@ def run_scenario(
         history={a: r.episodes for a, r in run.robots.items()},
         result=episode_result(env, run.last, episodes=run.episodes),
         converged={a: r.converged for a, r in run.robots.items()},
-        trained=any(r.successes_wanted > 1 for r in run.robots.values()),
+        trained=any(policy.stochastic for policy in run.policies.values()),
         occupancy=[list(s.stats.series.samples) for s in env.stations],
         sessions=[s.stats.records() for s in env.stations],
         wall_time=time.perf_counter() - started,

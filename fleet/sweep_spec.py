@@ -223,7 +223,8 @@ class Sweep:
     @property
     def share_changes_nothing_for(self) -> tuple[str, ...]:
         """The policies of a grid with ``share: true`` that have no table to share: their runs
-        with it are the same runs as without (the two are paired, with one seed)."""
+        with it are the runs they would be without it (paired with them, if the grid has
+        ``share: false`` too)."""
         if True not in self.axes.get("share", ()):
             return ()
         return tuple(p for p in self.axes.get("policy", ()) if not has_table(p))

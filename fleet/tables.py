@@ -306,9 +306,10 @@ def memory(report: ReproductionReport) -> str:
     return text
 
 
-def _charged(s: ScenarioRuns, method: str) -> bool:
-    # Only runs whose reported episode counts: the tables show the others as n.c. or fail.
-    return any(counts(r) and r.reported.charges > 0 for r in s.runs[method])
+def _charged(s: ScenarioRuns, method: str, counted_only: bool = True) -> bool:
+    # Only runs whose reported episode counts (the tables show the others as n.c. or fail),
+    # unless every run is wanted.
+    return any((counts(r) or not counted_only) and r.reported.charges > 0 for r in s.runs[method])
 
 
 def charging(report: ReproductionReport) -> str:
@@ -321,7 +322,8 @@ def charging(report: ReproductionReport) -> str:
     parts = ", ".join(f"{m} {c}" for m, c in counted.items())
     text = f"Scenarios (of {n}) whose {which} charged (n.c. and fail left out): {parts}"
     if "oracle" in counted:
-        need = counted["oracle"]
+        # A map needs a charge if the oracle charged, even on the way to failing.
+        need = sum(_charged(s, "oracle", counted_only=False) for s in report.scenarios)
         text += f". The oracle charged in {need}: a full battery suffices in {n - need} of {n}"
     return text
 

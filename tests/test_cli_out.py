@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from fleet import cli
+from fleet import cli, cli_args
 
 REPO = Path(__file__).resolve().parents[1]
 FLEET = str(REPO / "scenarios" / "fleet_one_charger.yaml")
@@ -68,16 +68,29 @@ def test_a_folder_given_as_the_file_is_named_as_one(
     assert capsys.readouterr().err.splitlines()[-1] == f"{tmp_path}: is a folder, not a file"
 
 
-@pytest.mark.parametrize("command", ["run", "train", "eval", "reproduce", "sweep"])
+REFUSED_AFTER_THE_OUT_CHECK = {
+    "reproduce, a bad scenario file": ["reproduce", "BAD", "--no-figures"],
+    "train, no learner": ["train", FLEET, "--method", "fis"],
+    "eval, no such checkpoint": ["eval", FLEET, "--checkpoint", "MISSING"],
+}
+
+
+@pytest.mark.parametrize(
+    "argv", REFUSED_AFTER_THE_OUT_CHECK.values(), ids=REFUSED_AFTER_THE_OUT_CHECK.keys()
+)
 def test_a_command_refused_after_the_out_check_leaves_no_folder(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str]
 ) -> None:
-    bad = tmp_path / "bad.yaml"  # found wrong when loaded, after --out was checked
+    bad = tmp_path / "bad.yaml"  # found wrong when reproduce loads it
     bad.write_text(Path(FLEET).read_text().replace("chargers: 1", "chargers: 0"))
-    if command == "sweep":
-        bad.write_text(f"name: s\nbase: {bad.with_name('missing.yaml')}\ngrid: {{seed: [0]}}\n")
+    names = {"BAD": str(bad), "MISSING": str(tmp_path / "missing.npz")}
     out = tmp_path / "new" / "deeper"
-    argv = [command, str(bad), "--out", str(out)]
-    assert cli.main([*argv, "--method", "fql"] if command in ("run", "train") else argv) == 2
+    assert cli.main([names.get(a, a) for a in argv] + ["--out", str(out)]) == 2
     assert "Traceback" not in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
+
+
+def test_an_out_with_a_nul_is_one_line() -> None:
+    assert cli_args.out_problems(Path("out\0x") / "deeper") == [
+        "out\0x/deeper: cannot make the folder: embedded null byte"
+    ]

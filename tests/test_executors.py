@@ -103,7 +103,9 @@ def test_an_address_that_takes_connections_passes_the_probe() -> None:
         assert unreachable(f"ray://127.0.0.1:{port}") is None
 
 
-@pytest.mark.parametrize("address", ["auto", "local", "http://", "ray://", "head"])
+@pytest.mark.parametrize(
+    "address", ["auto", "local", "http://", "ray://", "head", "ray://head", "http://127.0.0.1:1"]
+)
 def test_rays_own_forms_are_left_to_ray(address: str) -> None:
     assert unreachable(address) is None
 
@@ -144,3 +146,14 @@ def test_ray_is_not_asked_to_join_an_address_that_refuses(
     address = f"127.0.0.1:{closed_port()}"
     with pytest.raises(ExecutorUnavailable, match=f"cannot start Ray at {address}: nothing"):
         _start_ray(NoRay(), 2, address)
+
+
+def test_an_ipv6_address_in_brackets_is_probed_without_them() -> None:
+    try:
+        server = socket.socket(socket.AF_INET6)
+        server.bind(("::1", 0))
+    except OSError:
+        pytest.skip("no IPv6 loopback here")
+    with server:
+        server.listen()
+        assert unreachable(f"[::1]:{server.getsockname()[1]}") is None

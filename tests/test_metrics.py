@@ -100,6 +100,8 @@ def test_truncated_episode_counts_open_sessions_up_to_its_end() -> None:
     assert result.waits == {"robot_0": 2.0, "robot_1": 1.0, "robot_2": 0.0}
     m = summarise(result)
     assert m["queued_at_end"] == 1.0  # robot 0: its wait of 2 is cut off at the cap
+    # Cut at 8 instead: robot 0 is on the charger (6-10), nobody waits.
+    assert summarise(_run(corridor(max_steps=8)))["queued_at_end"] == 0.0
     assert m["completion_rate"] == pytest.approx(1 / 3)
     assert m["utilisation"] == pytest.approx(4 / 5)  # robot 2 for 2 ticks, robot 1 for 2
     assert m["final_bl_mean"] == pytest.approx((60 + 90 + 90) / 3)  # robot 1 mid-charge at 90

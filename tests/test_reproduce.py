@@ -287,6 +287,14 @@ def test_closing_lines() -> None:
 
     charging = tables.charging(paper_report(charges_without_converging, ("fql", "ql")))
     assert "charged (n.c. and fail left out): ql 1, fql 0" in " ".join(charging.split())
+
+    def oracle_charges_and_fails(k: int, method: str, seed: int) -> RunResult:
+        return run(method, seed, charges=int(k == 2), converged=k != 2)
+
+    charging = " ".join(
+        tables.charging(paper_report(oracle_charges_and_fails, ("oracle",))).split()
+    )
+    assert "oracle 0. The oracle charged in 1: a full battery suffices in 14 of 15" in charging
     assert "BL = 100 - 1.8245 x moves" in text
     assert "100 - 1.83 (steps - 2)" in text and "not fitted" in text
 

@@ -110,6 +110,16 @@ def test_baselines_say_whether_they_reached_d_not_whether_they_converged(
     assert "reached D, reported: last episode" in report and "converged" not in report
 
 
+def test_a_learner_that_needs_one_success_still_says_converged(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    file = write(tmp_path / "tiny.yaml", tiny())
+    argv = ["run", str(file), "--out", str(tmp_path / "out"), "--method", "fql"]
+    assert main([*argv, "--set", "training.successes=1"]) == 0
+    report = capsys.readouterr().out
+    assert "converged, reported: last episode" in report and "reached D" not in report
+
+
 def test_method_seed_and_animation(tmp_path: Path) -> None:
     if not fleet_run.pillow_available():
         pytest.skip("pillow not installed")

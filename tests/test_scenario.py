@@ -6,10 +6,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import networkx as nx
+import numpy as np
 import pytest
 from pydantic import ValidationError
 from scenario_text import BASE  # line numbers matter: see the module
 
+from arp_agent.config import LearningConfig, TrainingConfig
 from arp_agent.world import World
 from fleet.loader import ScenarioError, load_scenarios
 from fleet.scenario import Scenario
@@ -439,6 +441,15 @@ def test_a_lifelong_map_without_two_task_cells_is_refused(tmp_path: Path) -> Non
         "FILE:5: episode.mode: a lifelong robot needs two task cells to go between (free, "
         "reachable, no station); this map has 1"
     ]
+
+
+def test_numpy_bools_are_no_numbers_either() -> None:
+    with pytest.raises(ValidationError, match="should be a number"):
+        LearningConfig(alpha=np.True_)
+    with pytest.raises(ValidationError, match="should be a number"):
+        TrainingConfig(max_steps=np.True_)
+    assert LearningConfig(alpha=np.float32(0.5)).alpha == 0.5  # numpy numbers are numbers
+    assert TrainingConfig(max_steps=np.int64(7)).max_steps == 7
 
 
 def test_exponents_without_a_dot_are_numbers(tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ import contextlib
 import csv
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -508,8 +509,25 @@ def test_a_share_axis_notes_the_policies_it_changes_nothing_for(
         == 0
     )
     assert (
-        "note: share changes nothing for fis, threshold (no table to share): their runs with "
-        "share: true repeat those with share: false" in " ".join(capsys.readouterr().err.split())
+        "note: share: true changes nothing for fis, threshold (no table to share): their runs "
+        "are the ones they would be without it" in " ".join(capsys.readouterr().err.split())
     )
     unshared = load_sweep(write_sweep(tmp_path, {**grid, "share": [False]}))
     assert unshared.share_changes_nothing_for == ()
+
+
+def test_an_unreachable_ray_address_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("ray", reason="Ray is not installed (the [ray] extra)")
+    with socket.socket() as probe:  # a port nothing listens on: it was just freed
+        probe.bind(("127.0.0.1", 0))
+        address = f"127.0.0.1:{probe.getsockname()[1]}"
+    out = tmp_path / "out"
+    argv = ["sweep", str(SMOKE), "--out", str(out), "--executor", "ray", "--address", address]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f"fleet sweep: cannot start Ray at {address}: nothing takes a connection there "
+        "(Connection refused)"
+    )
+    assert not out.exists()
