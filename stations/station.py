@@ -121,6 +121,10 @@ class ChargingStation:
         Starts the SimPy process of the visit and returns its handle.
         """
         self._check_arrival(robot, level, capacity)
+        return self._admit(robot, level, capacity)
+
+    def _admit(self, robot: Hashable, level: float, capacity: float) -> ChargingSession:
+        """:meth:`arrive`, its arguments already checked."""
         session = ChargingSession(self.env, robot, level, capacity, self.charge_model)
         self._present[robot] = session
         self._counts[session.state] += 1
@@ -145,7 +149,7 @@ class ChargingStation:
                 raise ValueError(f"robot {robot!r} arrives twice.")
         key = self.discipline.admission_key
         order = sorted(range(len(arrivals)), key=lambda i: key(_percent(*arrivals[i][1:])))
-        sessions: dict[int, ChargingSession] = {i: self.arrive(*arrivals[i]) for i in order}
+        sessions: dict[int, ChargingSession] = {i: self._admit(*arrivals[i]) for i in order}
         return [sessions[i] for i in range(len(arrivals))]
 
     def _check_arrival(self, robot: Hashable, level: float, capacity: float) -> None:
