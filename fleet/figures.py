@@ -92,15 +92,22 @@ def fig4_battery(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -
     """Fig. 4: battery level against step in the reported FQL episode, one line per scenario."""
     fig = new_figure(7, 4)
     ax = fig.add_subplot()
-    for s in scenarios:
+    from matplotlib import colormaps
+
+    colours = colormaps["tab20"]  # a colour of its own for each of up to 20 scenarios
+    for k, s in enumerate(scenarios):
         run = _run(s, "fql", seed)
         if run is not None and run.reported.battery:
             battery = run.reported.battery
-            ax.plot(range(len(battery)), battery, marker=".", label=s.label)
+            # No 5th success: its last episode is shown, dashed, and the legend says so.
+            style = {"marker": "."} if run.converged else {"linestyle": "--"}
+            label = s.label if run.converged else f"{s.label} (n.c.)"
+            colour = colours(k % 20)
+            ax.plot(range(len(battery)), battery, label=label, color=colour, **style)
     ax.set_xlabel("step")
     ax.set_ylabel("battery level (%)")
     ax.set_ylim(0, 105)
-    ax.set_title("Fig. 4: battery in the 5th successful FQL episode")
+    ax.set_title("Fig. 4: battery in the 5th successful FQL episode (n.c.: the last, dashed)")
     if ax.lines:
         ax.legend(title="scenario", fontsize=7, ncols=3)
     return save_figure(fig, path)
@@ -133,9 +140,12 @@ def fig6_reward(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) ->
     runs = [_run(s, "fql", seed) for s in scenarios]
     totals = [sum(e.total_reward for e in r.episodes) if r else 0.0 for r in runs]
     ax.bar(range(len(scenarios)), totals, color="tab:green")
+    for xi, (r, total) in enumerate(zip(runs, totals, strict=True)):
+        if r is not None and not r.converged:  # trained to the episode cap, never converging
+            ax.annotate("n.c.", (xi, max(total, 0.0)), ha="center", va="bottom", fontsize=7)
     _scenario_axis(ax, scenarios)
     ax.set_ylabel("accumulated reward")
-    ax.set_title("Fig. 6: reward accumulated over FQL training")
+    ax.set_title("Fig. 6: reward accumulated over FQL training (n.c.: to the episode cap)")
     return save_figure(fig, path)
 
 

@@ -19,7 +19,7 @@ import pytest
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import EpisodeRecord, RunResult
 from arp_agent.world import World
-from fleet import cli, tables
+from fleet import cli, figures, tables
 from fleet import reproduce as rep
 from fleet.figures import FIGURE_NAMES, write_figures
 from fleet.paper_values import N_SCENARIOS, PAPER_METHODS, TABLE_METRICS, load_paper_tables
@@ -402,6 +402,27 @@ def test_figures_are_written_as_png(tmp_path: Path) -> None:
     for path in written:
         assert path.parent == tmp_path / "figs"
         assert path.read_bytes()[:8] == PNG_MAGIC and path.stat().st_size > 1000
+
+
+def test_figures_4_and_6_mark_the_runs_that_did_not_converge(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn = []
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path, dpi=0: drawn.append(fig) or path)
+    scenarios = [
+        scenario_runs(name, k, {"fql": [run("fql", epochs=9, converged=k == 1)]})
+        for k, name in enumerate(("one", "two"), start=1)
+    ]
+    figures.fig4_battery(scenarios, tmp_path / "4.png")
+    figures.fig6_reward(scenarios, tmp_path / "6.png")
+    lines = drawn[0].axes[0].get_lines()
+    assert [(line.get_label(), line.get_linestyle()) for line in lines] == [
+        ("1", "-"),
+        ("2 (n.c.)", "--"),
+    ]
+    assert lines[0].get_color() != lines[1].get_color()
+    notes = [(t.get_text(), t.xy[0]) for t in drawn[1].axes[0].texts]
+    assert notes == [("n.c.", 1)]  # over the second bar only
 
 
 # --- the command line ------------------------------------------------------------------------
