@@ -286,7 +286,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     except ScenarioError as err:
         return report_problems(err.problems)
-    except ExecutorUnavailable as err:  # before any run: nothing written
+    except ExecutorUnavailable as err:  # before any run: no results file, the manifest says failed
         return report_problems([f"fleet sweep: {err}"])
     except ExecutorError as err:
         print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)

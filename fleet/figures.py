@@ -90,10 +90,10 @@ def _scenario_axis(ax: Axes, scenarios: Sequence[ScenarioRuns]) -> None:
 
 def fig4_battery(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
     """Fig. 4: battery level against step in the reported FQL episode, one line per scenario."""
-    fig = new_figure(7, 4)
-    ax = fig.add_subplot()
     from matplotlib import colormaps
 
+    fig = new_figure(7, 4)
+    ax = fig.add_subplot()
     colours = colormaps["tab20"]  # a colour of its own for each of up to 20 scenarios
     for k, s in enumerate(scenarios):
         run = _run(s, "fql", seed)

@@ -68,7 +68,7 @@ def episode_result(
     return EpisodeResult(
         records=dict(records),
         waits={name: float(env.robots[name].wait) for name in records},
-        stations=tuple(station.summary(until=ticks) for station in env.stations),
+        stations=tuple(station.summary() for station in env.stations),  # at ticks: now
         chargers=tuple(station.capacity for station in env.stations),
         ticks=ticks,
         episodes=episodes,
