@@ -181,15 +181,19 @@ class Navigator:
 
     def ratios(self) -> tuple[float, float]:
         """(DRD, DRC) of eq 10-11 at the current position."""
-        found = self._ratios.get(self.position)
+        return self.ratios_at(self.position)
+
+    def ratios_at(self, cell: Cell) -> tuple[float, float]:
+        """(DRD, DRC) of eq 10-11 at ``cell``, for this task."""
+        found = self._ratios.get(cell)
         if found is None:
-            to_d = math.dist(self.position, self.world.destination)
-            to_s = math.dist(self.position, self.world.station)
+            to_d = math.dist(cell, self.world.destination)
+            to_s = math.dist(cell, self.world.station)
             found = (
                 distance_ratio(to_d, self.initial_to_destination),
                 distance_ratio(to_s, self.initial_to_station),
             )
-            self._ratios[self.position] = found
+            self._ratios[cell] = found
         return found
 
     def inputs(self) -> tuple[float, float, float]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from arp_agent.compiled_episodes import compiled_episodes
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import Navigator
@@ -98,6 +99,7 @@ def run_method(
     agent: AgentConfig | None = None,
     training: TrainingConfig | None = None,
     planner: Planner | None = None,
+    compiled: bool = True,
 ) -> RunResult:
     """Run ``method`` on ``world`` with one seed.
 
@@ -105,7 +107,10 @@ def run_method(
     ``training.max_episodes``: "not converged"); deterministic baselines run one episode, since
     every further one would be the same. ``planner``: one to share with other runs on the same
     grid (plans are pure, so sharing only saves time); it must be the one the method's agent
-    config would build (see :func:`planner_for`).
+    config would build (see :func:`planner_for`). ``compiled``: run FQL, QL and the random
+    policy through the compiled loop where it gives the same results
+    (:func:`~arp_agent.compiled_episodes.compiled_episodes`); ``False`` runs the Python loop,
+    the reference.
     """
     agent = agent or AgentConfig()
     training = training or TrainingConfig()
@@ -116,8 +121,13 @@ def run_method(
     wins = 0
     wanted = training.successes if policy.stochastic else 1
     budget = training.max_episodes if policy.stochastic else 1
+    fast = compiled_episodes(navigator, policy, rewards, training.max_steps) if compiled else None
     while wins < wanted and len(episodes) < budget:
-        record = run_episode(navigator, policy, rewards, training.max_steps, len(episodes) + 1)
+        index = len(episodes) + 1
+        if fast is not None:
+            record = fast.run_episode(index)
+        else:
+            record = run_episode(navigator, policy, rewards, training.max_steps, index)
         episodes.append(record)
         wins += record.success
     return RunResult(

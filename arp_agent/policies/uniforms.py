@@ -68,6 +68,23 @@ class Uniforms:
         self._next = end
         return self._block[start:end]
 
+    @property
+    def draws_ahead(self) -> bool:
+        """Whether blocks are drawn ahead (PCG64 and PCG64DXSM, which can be wound back)."""
+        return self._ahead
+
+    def detach(self) -> list[float]:
+        """The doubles drawn ahead and not yet taken, handed to a caller that takes them
+        itself (the compiled FQL loop); this object holds none until :meth:`attach`."""
+        block = self._block[self._next :]
+        self._block, self._next = [], 0
+        return block
+
+    def attach(self, block: list[float]) -> None:
+        """Take back ``block``: the doubles drawn from :attr:`rng` and not yet taken, the next
+        of the stream first (what a caller of :meth:`detach` leaves)."""
+        self._block, self._next = block, 0
+
     def sync(self) -> None:
         """Wind the generator back by the doubles drawn ahead and not taken, and drop them."""
         unused = len(self._block) - self._next
@@ -113,3 +130,9 @@ class DrawsUniforms:
     @rng.setter
     def rng(self, rng: np.random.Generator) -> None:
         self._uniforms = Uniforms(rng)
+
+    @property
+    def uniforms(self) -> Uniforms:
+        """The block drawer behind :attr:`rng`, for a loop that takes the draws itself (see
+        :meth:`Uniforms.detach`)."""
+        return self._uniforms

@@ -1,0 +1,408 @@
+"""The single robot's training episodes through the compiled loop of
+:mod:`arp_agent.compiled_loop`, for FQL, QL and the random policy.
+
+:func:`arp_agent.runner.run_method` runs those methods through :class:`CompiledEpisodes`
+where it can (:func:`compiled_episodes`): the same episode records, table, T, traces and
+generator as :func:`arp_agent.runner.run_episode` with the Python policies, bit for bit
+(``tests/test_compiled_episodes.py`` checks every paper scenario and random worlds), in a
+fraction of the time. Where it cannot (no numba; a policy of another class, a battery other
+than the linear one, a generator whose draws are not taken ahead; a grid and battery with
+more states than :data:`STATE_LIMIT`), :func:`compiled_episodes` says ``None`` and the Python
+loop runs.
+
+The loop asks this driver for what only Python has: routes, from the run's
+:class:`~arp_agent.planner.Planner`; the rules firing (the policy's
+:class:`~arp_agent.fuzzy.FuzzyRuleBase`), eq 12 (the run's
+:class:`~arp_agent.reward.PaperRewards`) and QL's integer state, at a state first met; and
+more uniforms, from the policy's generator in the blocks its
+:class:`~arp_agent.policies.uniforms.Uniforms` would draw.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+
+import numpy as np
+
+from arp_agent.battery import LinearBattery
+from arp_agent.navigation import Navigator
+from arp_agent.policies.fql import FuzzyQLearning
+from arp_agent.policies.ql import LEVELS, TabularQLearning, to_level
+from arp_agent.policies.rules import RandomChoice
+from arp_agent.policies.uniforms import Uniforms
+from arp_agent.records import EpisodeRecord, Outcome
+from arp_agent.reward import PaperRewards
+from arp_agent.world import Cell
+
+STATE_LIMIT = 1 << 22
+"""States (cells x battery levels) the state table may number: 16 MiB. A grid and battery with
+more run the Python loop."""
+
+MAP_LIMIT = 1 << 22
+"""Entries (obstacle maps x cells) the route tables may hold, about 80 MiB; past it, or past
+:data:`ROUTE_LIMIT`, they start afresh (routes are pure: they are asked for again)."""
+
+ROUTE_LIMIT = 1 << 23
+"""Cells of the routes kept (64 MiB)."""
+
+OUTCOMES: tuple[Outcome, ...] = ("success", "depleted", "truncated")
+"""By the loop's outcome codes."""
+
+Policy = FuzzyQLearning | TabularQLearning | RandomChoice
+
+
+def compiled_loop() -> ModuleType | None:
+    """:mod:`arp_agent.compiled_loop`, or ``None`` without numba. Imported when first asked
+    for: numba takes about 0.3 s to import and 0.25 s more to load its first function, which
+    commands that run no episode need not pay."""
+    try:
+        from arp_agent import compiled_loop as loop
+    except ImportError:
+        return None
+    return loop
+
+
+def battery_levels(battery: LinearBattery) -> list[float]:
+    """The levels of ``battery`` charged full after 0, 1, ... moves, to the first at or below
+    0: the floats :class:`~arp_agent.battery.LinearBattery` gives."""
+    capacity, drain = battery.capacity, battery.drain_per_step
+    levels = [capacity]
+    while levels[-1] > 0.0:
+        level = capacity - drain * len(levels)
+        levels.append(0.0 if level < 0.0 else level)
+    return levels
+
+
+def compiled_episodes(
+    navigator: Navigator, policy: object, rewards: PaperRewards, max_steps: int
+) -> CompiledEpisodes | None:
+    """The compiled episodes of ``policy`` on ``navigator``, or ``None`` where only the Python
+    loop gives the same results (see the module's docstring)."""
+    battery = navigator.battery
+    if type(policy) not in (FuzzyQLearning, TabularQLearning, RandomChoice):
+        return None
+    if type(battery) is not LinearBattery or not policy.uniforms.draws_ahead:  # type: ignore[attr-defined]
+        return None
+    size = navigator.world.size
+    if size * size * (battery.capacity / battery.drain_per_step + 2) > STATE_LIMIT:
+        return None
+    loop = compiled_loop()
+    if loop is None:
+        return None
+    return CompiledEpisodes(loop, navigator, policy, rewards, max_steps)  # type: ignore[arg-type]
+
+
+class CompiledEpisodes:
+    """Episodes of one robot, one navigator and one policy, as
+    :func:`~arp_agent.runner.run_episode` runs them.
+
+    Its tables (states, obstacle maps, routes) last as long as it does: a run's episodes meet
+    the same states, maps and routes again and again.
+    """
+
+    ROWS = 256
+    """States the tables start with room for (they double when full)."""
+    WIDTH = 8
+    """Rules firing at a state the tables start with room for (two sets of each input)."""
+    MAPS = 64
+    """Obstacle maps the route tables start with room for (they double when full)."""
+
+    def __init__(
+        self,
+        loop: ModuleType,
+        navigator: Navigator,
+        policy: Policy,
+        rewards: PaperRewards,
+        max_steps: int,
+    ) -> None:
+        self.loop = loop
+        self.navigator = navigator
+        self.policy = policy
+        self.rewards = rewards
+        world = navigator.world
+        size = world.size
+        n_cells = size * size
+        self.cells: tuple[Cell, ...] = tuple((x, y) for x in range(size) for y in range(size))
+        self.levels = battery_levels(navigator.battery)
+        self.kind = {FuzzyQLearning: loop.FQL, TabularQLearning: loop.QL}.get(
+            type(policy), loop.RANDOM
+        )
+        self.state = np.zeros(loop.STATE_SLOTS, dtype=np.int64)
+        self.state[[loop.MAX_STEPS, loop.DESTINATION, loop.STATION]] = (
+            max_steps,
+            self._number(world.destination),
+            self._number(world.station),
+        )
+        self.state[loop.CHARGE_ON_ARRIVAL] = navigator.charge_on_arrival
+        self.state[loop.POLICY] = self.kind
+        self.real = np.zeros(loop.REAL_SLOTS)
+        if isinstance(policy, FuzzyQLearning | TabularQLearning):
+            learning = policy.learning
+            self.real[[loop.DECAY, loop.ALPHA, loop.GAMMA, loop.SCALE]] = (
+                learning.gamma * learning.lam,  # the learners' own decay, the same product
+                learning.alpha,
+                learning.gamma,
+                learning.epsilon_scale,
+            )
+        reward = navigator.config.reward
+        self.real[[loop.PENALTY, loop.BONUS]] = reward.depleted, reward.reached
+        if isinstance(policy, TabularQLearning):
+            self.q = policy.table.q.reshape(-1)  # a view: Q is learnt in place
+        elif isinstance(policy, FuzzyQLearning):
+            self.q = np.zeros(len(policy.table.q))
+        else:
+            self.q = np.zeros(0)
+        self.traces = np.zeros(self.q.size if self.kind == loop.FQL else 0)
+        self.touched = np.zeros(self.traces.size, dtype=np.bool_)
+        self.level_array = np.array(self.levels, dtype=np.float64)
+        self.row_of = np.full(n_cells * len(self.levels), loop.UNKNOWN, dtype=np.int32)
+        self.rows = 0
+        self.counts = np.zeros(self.ROWS, dtype=np.int64)
+        self.keys = np.zeros((self.ROWS, self.WIDTH), dtype=np.int64)
+        self.weights = np.zeros((self.ROWS, self.WIDTH))
+        self.reward_of = np.zeros(self.ROWS)
+        self.obstacles = np.zeros(n_cells, dtype=np.bool_)
+        self.obstacles[[self._number(c) for c in world.obstacles]] = True
+        self.known = np.zeros(n_cells, dtype=np.bool_)
+        self._new_maps()
+        self.draws = np.zeros(0)
+        self.actions = np.zeros(max_steps, dtype=np.int64)
+        self.cell_log = np.zeros(max_steps + 1, dtype=np.int64)
+        self.move_log = np.zeros(max_steps + 1, dtype=np.int64)
+
+    def _number(self, cell: Cell) -> int:
+        return cell[0] * self.navigator.world.size + cell[1]
+
+    # --- an episode ------------------------------------------------------------------------
+
+    def run_episode(self, index: int) -> EpisodeRecord:
+        """Episode ``index``: what :func:`~arp_agent.runner.run_episode` gives, with the
+        policy and navigator left as it leaves them (the navigator's routes aside, which it
+        plans again when asked for: the same routes)."""
+        loop, navigator, policy = self.loop, self.navigator, self.policy
+        navigator.reset()
+        policy.begin_episode()
+        uniforms = policy.uniforms
+        table = getattr(policy, "table", None)
+        state, real = self.state, self.real
+        start = self._number(navigator.position)
+        state[[loop.POSITION, loop.MOVES, loop.STEP, loop.PHASE]] = (start, 0, 0, loop.DECIDE)
+        state[[loop.BUMPS, loop.CHARGES, loop.NEXT_DRAW]] = 0
+        state[loop.DECISIONS] = 0 if table is None else table.steps
+        state[loop.ROUTE_KIND : loop.ROUTE_KIND + 2] = loop.UNPLANNED
+        self._fresh_if_full()
+        state[loop.MAP] = self._map_number(navigator.known)
+        real[loop.TOTAL_REWARD] = 0.0
+        if self.kind == loop.FQL:
+            real[loop.LAST_Q] = policy.last_q  # type: ignore[union-attr]
+            self.q[:] = table.q
+            self.traces[:] = 0.0
+            self.touched[:] = False
+        self.known[:] = False
+        if navigator.known:
+            self.known[[self._number(c) for c in navigator.known]] = True
+        self.cell_log[0] = start
+        self.move_log[0] = 0
+        self.draws = np.array(uniforms.detach())
+        try:
+            self._run(uniforms)
+        finally:
+            uniforms.attach(self.draws[state[loop.NEXT_DRAW] :].tolist())
+        if table is not None:
+            table.steps = int(state[loop.DECISIONS])
+        if self.kind == loop.FQL:
+            table.q[:] = self.q.tolist()
+            policy.traces = self.traces.reshape(-1, 2)  # type: ignore[union-attr]
+            policy.last_q = float(real[loop.LAST_Q])  # type: ignore[union-attr]
+        return self._record(index)
+
+    def _record(self, index: int) -> EpisodeRecord:
+        """The episode just run, as the Python loop records it; the navigator where it ended."""
+        loop, navigator, state = self.loop, self.navigator, self.state
+        steps = int(state[loop.STEP])
+        levels = self.levels
+        moves = self.move_log[: steps + 1].tolist()
+        actions = self.actions[:steps].tolist()
+        trajectory = [self.cells[c] for c in self.cell_log[: steps + 1].tolist()]
+        navigator.position = trajectory[-1]
+        navigator.known = self._maps[int(state[loop.MAP])]
+        battery = navigator.battery
+        battery.charge_to(battery.capacity)
+        for _ in range(moves[-1]):
+            battery.drain()
+        return EpisodeRecord(
+            episode=index,
+            outcome=OUTCOMES[state[loop.OUTCOME]],
+            steps=steps,
+            final_bl=levels[moves[-1]],
+            a1=actions.count(0),
+            a2=actions.count(1),
+            total_reward=float(self.real[loop.TOTAL_REWARD]),
+            bumps=int(state[loop.BUMPS]),
+            charges=int(state[loop.CHARGES]),
+            trajectory=trajectory,
+            battery=[levels[m] for m in moves],
+            actions=actions,
+        )
+
+    def _run(self, uniforms: Uniforms) -> None:
+        """Call the loop, answering what it asks, until the episode ends."""
+        loop, state = self.loop, self.state
+        while True:
+            code = loop.run_steps(
+                state,
+                self.real,
+                self.q,
+                self.traces,
+                self.touched,
+                self.level_array,
+                self.row_of,
+                self.counts,
+                self.keys,
+                self.weights,
+                self.reward_of,
+                self.obstacles,
+                self.known,
+                self.next_map,
+                self.route_start,
+                self.route_stop,
+                self.route_cells,
+                self.draws,
+                self.actions,
+                self.cell_log,
+                self.move_log,
+            )
+            if code == loop.ENDED:
+                return
+            wanted = int(state[loop.WANTED])
+            if code == loop.NEEDS_ROUTE:
+                self._plan(wanted)
+            elif code == loop.NEEDS_STATE:
+                self._see(wanted)
+            elif code == loop.NEEDS_MAP:
+                self._learn_obstacle(wanted)
+            elif code == loop.NEEDS_DRAWS:
+                # Uniforms.take's refill: the rest of the block, then max(BLOCK, k) more.
+                rest = self.draws[state[loop.NEXT_DRAW] :]
+                fresh = uniforms.rng.random(max(Uniforms.BLOCK, wanted))
+                self.draws = np.concatenate((rest, fresh))
+                state[loop.NEXT_DRAW] = 0
+            else:  # NO_RULE_FIRES: the rule base's own error
+                self.policy.rules.firing(*self._inputs(wanted))  # type: ignore[union-attr]
+                raise RuntimeError(f"the compiled loop found no rule firing at state {wanted}")
+
+    # --- states ----------------------------------------------------------------------------
+
+    def _inputs(self, index: int) -> tuple[float, float, float]:
+        """(BL, DRD, DRC) of state ``index``."""
+        cell, moves = divmod(index, len(self.levels))
+        return (self.levels[moves], *self.navigator.ratios_at(self.cells[cell]))
+
+    def _see(self, index: int) -> None:
+        """Fill the row of state ``index``: eq 12, and the rules firing (FQL) or the integer
+        state (QL)."""
+        loop = self.loop
+        inputs = self._inputs(index)
+        reward = self.rewards[inputs]
+        keys: list[int] = []
+        weights: tuple[float, ...] = ()
+        if self.kind == loop.QL:
+            bl, drd, drc = (to_level(x) for x in inputs)
+            keys = [(bl * LEVELS + drd) * LEVELS + drc]
+        elif self.kind == loop.FQL:
+            try:
+                firing = self.policy.rules.firing(*inputs)  # type: ignore[union-attr]
+            except ValueError:  # raised again if a step needs it, as the Python learner would
+                keys = []
+            else:
+                keys, weights = [key for key, _ in firing.slots], firing.weights
+        row = self.rows
+        rows, width = len(self.counts), self.keys.shape[1]
+        if row == rows or len(keys) > width:
+            self._grow(2 * rows if row == rows else rows, max(len(keys), width))
+        self.reward_of[row] = reward
+        self.counts[row] = len(keys) if keys or self.kind != loop.FQL else loop.NO_RULE
+        self.keys[row, : len(keys)] = keys
+        self.weights[row, : len(weights)] = weights
+        self.row_of[index] = row
+        self.rows = row + 1
+
+    def _grow(self, rows: int, width: int) -> None:
+        used = self.rows
+        counts, keys, weights, reward_of = self.counts, self.keys, self.weights, self.reward_of
+        self.counts = np.zeros(rows, dtype=np.int64)
+        self.keys = np.zeros((rows, width), dtype=np.int64)
+        self.weights = np.zeros((rows, width))
+        self.reward_of = np.zeros(rows)
+        self.counts[:used] = counts[:used]
+        self.keys[:used, : keys.shape[1]] = keys[:used]
+        self.weights[:used, : weights.shape[1]] = weights[:used]
+        self.reward_of[:used] = reward_of[:used]
+
+    # --- obstacle maps and routes ----------------------------------------------------------
+
+    def _new_maps(self) -> None:
+        """Empty route tables, room for :attr:`MAPS` maps."""
+        loop, n_cells = self.loop, len(self.cells)
+        self._maps: list[frozenset[Cell]] = []
+        self._map_numbers: dict[frozenset[Cell], int] = {}
+        self.next_map = np.full((self.MAPS, n_cells), loop.UNKNOWN, dtype=np.int32)
+        self.route_start = np.full((self.MAPS, n_cells, 2), loop.UNKNOWN, dtype=np.int64)
+        self.route_stop = np.zeros((self.MAPS, n_cells, 2), dtype=np.int64)
+        self.route_cells = np.zeros(1024, dtype=np.int64)
+        self._route_end = 0
+
+    def _fresh_if_full(self) -> None:
+        """Start the route tables afresh if they hold too much (:data:`MAP_LIMIT`,
+        :data:`ROUTE_LIMIT`): at the start of an episode, where the loop holds no route. (An
+        episode adds at most one map per obstacle.)"""
+        if self._route_end > ROUTE_LIMIT or 2 * len(self._maps) * len(self.cells) > MAP_LIMIT:
+            self._new_maps()
+
+    def _map_number(self, known: frozenset[Cell]) -> int:
+        """The number of the obstacle map ``known``, given one if it has none."""
+        number = self._map_numbers.get(known)
+        if number is None:
+            number = len(self._maps)
+            if number == len(self.next_map):
+                self._grow_maps(2 * number)
+            self._maps.append(known)
+            self._map_numbers[known] = number
+        return number
+
+    def _grow_maps(self, maps: int) -> None:
+        loop, used = self.loop, len(self._maps)
+        next_map, start, stop = self.next_map, self.route_start, self.route_stop
+        self.next_map = np.full((maps, len(self.cells)), loop.UNKNOWN, dtype=np.int32)
+        self.route_start = np.full((maps, len(self.cells), 2), loop.UNKNOWN, dtype=np.int64)
+        self.route_stop = np.zeros((maps, len(self.cells), 2), dtype=np.int64)
+        self.next_map[:used] = next_map[:used]
+        self.route_start[:used] = start[:used]
+        self.route_stop[:used] = stop[:used]
+
+    def _learn_obstacle(self, cell: int) -> None:
+        """Number the map the robot knows after it learns the obstacle at ``cell``."""
+        state, loop = self.state, self.loop
+        number = int(state[loop.MAP])
+        self.next_map[number, cell] = self._map_number(self._maps[number] | {self.cells[cell]})
+
+    def _plan(self, slot: int) -> None:
+        """Plan the route to D (``slot`` 0) or the station (1) from where the robot is, on the
+        map it knows, as :meth:`Navigator.route` does."""
+        loop, state = self.loop, self.state
+        world = self.navigator.world
+        number, position = int(state[loop.MAP]), int(state[loop.POSITION])
+        target = world.destination if slot == 0 else world.station
+        route = self.navigator.planner.plan(self.cells[position], target, self._maps[number])
+        if route is None:
+            self.route_start[number, position, slot] = loop.NO_ROUTE
+            return
+        start, stop = self._route_end, self._route_end + len(route)
+        if stop > len(self.route_cells):
+            grown = np.zeros(max(2 * len(self.route_cells), stop), dtype=np.int64)
+            grown[:start] = self.route_cells[:start]
+            self.route_cells = grown
+        self.route_cells[start:stop] = [self._number(c) for c in route]
+        self._route_end = stop
+        self.route_start[number, position, slot] = start
+        self.route_stop[number, position, slot] = stop

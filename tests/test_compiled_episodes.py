@@ -1,0 +1,201 @@
+"""The compiled episode loop against the Python one, bit for bit.
+
+:func:`arp_agent.runner.run_method` runs FQL, QL and the random policy through
+:mod:`arp_agent.compiled_loop`; ``compiled=False`` runs the Python loop, the reference. Every
+record (trajectory, battery, rewards), the learner's table, T, traces and generator, and the
+navigator after each episode must come out the same.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from arp_agent import compiled_episodes as compiled
+from arp_agent.config import (
+    AgentConfig,
+    BatteryConfig,
+    FuzzyConfig,
+    LearningConfig,
+    RewardConfig,
+    TrainingConfig,
+)
+from arp_agent.fuzzy import FuzzyRuleBase
+from arp_agent.navigation import Navigator
+from arp_agent.policies.factory import agent_for, make_policy
+from arp_agent.reward import PaperRewards
+from arp_agent.runner import robot_generators, run_episode, run_method
+from arp_agent.world import World
+from fleet.loader import load_scenarios
+
+PAPER = load_scenarios(Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml")
+COMPILED = ("fql", "ql", "random")
+
+pytestmark = pytest.mark.skipif(compiled.compiled_loop() is None, reason="numba is not installed")
+
+
+def snapshot(policy, navigator: Navigator) -> tuple:
+    """What an episode leaves behind in the policy and the navigator."""
+    table = getattr(policy, "table", None)
+    learned: tuple = ()
+    if policy.name == "fql":
+        learned = (list(table.q), policy.traces.tolist(), policy.last_q)
+    elif policy.name == "ql":
+        learned = (np.flatnonzero(table.q).tolist(), table.q[table.q != 0].tolist())
+    battery = navigator.battery
+    return (
+        learned,
+        None if table is None else table.steps,
+        policy.rng.bit_generator.state,
+        navigator.position,
+        (battery.level, battery.moves, battery.charged),
+        navigator.known,
+    )
+
+
+def episodes_both_ways(world, method, seed, agent, max_steps, episodes):
+    """The same ``episodes`` episodes through both loops: records and snapshots, each way."""
+    ways = []
+    for fast in (True, False):
+        policy = make_policy(method, agent, robot_generators(seed, 1)[0])
+        navigator = Navigator(world, agent_for(method, agent))
+        rewards = PaperRewards(FuzzyRuleBase(agent.fuzzy))
+        loop = compiled.compiled_episodes(navigator, policy, rewards, max_steps) if fast else None
+        assert (loop is not None) == fast
+        way = []
+        for index in range(1, episodes + 1):
+            if loop is not None:
+                record = loop.run_episode(index)
+            else:
+                record = run_episode(navigator, policy, rewards, max_steps, index)
+            way.append((record, snapshot(policy, navigator)))
+        ways.append(way)
+    return ways
+
+
+@pytest.mark.parametrize("method", COMPILED)
+@pytest.mark.parametrize("scenario", PAPER, ids=lambda s: s.name)
+def test_paper_runs_are_the_same_through_both_loops(scenario, method):
+    world = scenario.to_world()
+    for seed in (0, 1):
+        fast = run_method(world, method, seed, scenario.agent, scenario.training)
+        slow = run_method(world, method, seed, scenario.agent, scenario.training, compiled=False)
+        assert fast == slow
+
+
+@pytest.mark.parametrize("method", COMPILED)
+def test_each_episode_leaves_learner_and_navigator_the_same(method):
+    scenario = next(s for s in PAPER if s.name == "paper-08")  # 500 episodes, a loop near D
+    fast, slow = episodes_both_ways(
+        scenario.to_world(), method, 3, scenario.agent, scenario.training.max_steps, 40
+    )
+    assert fast == slow
+
+
+def test_tables_grown_and_started_afresh_give_the_same_runs(monkeypatch):
+    """Rows, rule slots and obstacle maps one at a time, and route tables that start afresh
+    at every new map: every growth and reset path, the same episodes."""
+    scenario = next(s for s in PAPER if s.name == "paper-03")
+    world, agent = scenario.to_world(), scenario.agent
+    reference = episodes_both_ways(world, "fql", 0, agent, 100, 30)[1]
+    monkeypatch.setattr(compiled.CompiledEpisodes, "ROWS", 1)
+    monkeypatch.setattr(compiled.CompiledEpisodes, "WIDTH", 1)
+    monkeypatch.setattr(compiled.CompiledEpisodes, "MAPS", 1)
+    assert episodes_both_ways(world, "fql", 0, agent, 100, 30)[0] == reference
+    monkeypatch.setattr(compiled, "MAP_LIMIT", 1)
+    monkeypatch.setattr(compiled, "ROUTE_LIMIT", 1)
+    assert episodes_both_ways(world, "fql", 0, agent, 100, 30)[0] == reference
+
+
+SPREAD = {
+    "C": (0.0, 0.0, 100.0, 100.0),
+    "N": (0.0, 0.0, 100.0, 100.0),
+    "F": (0.0, 50.0, 100.0, 100.0),
+}
+"""Sets that all overlap: up to 27 rules fire at once."""
+
+
+@st.composite
+def worlds_and_agents(draw):
+    size = draw(st.integers(3, 6))
+    inside = st.tuples(st.integers(0, size - 1), st.integers(0, size - 1))
+    start, destination, station = draw(inside), draw(inside), draw(inside)
+    if start == destination:
+        destination = ((start[0] + 1) % size, start[1])
+    obstacles = draw(st.frozensets(inside, max_size=size * size // 3))
+    obstacles -= {start, destination, station}
+    wide = draw(st.booleans())
+    agent = AgentConfig(
+        sensing=draw(st.sampled_from(["bump", "full"])),
+        battery=BatteryConfig(drain_per_step=draw(st.sampled_from([1.8245, 7.5, 21.0]))),
+        reward=RewardConfig(
+            depleted=draw(st.sampled_from([0.0, -5.0])), reached=draw(st.sampled_from([0.0, 2.5]))
+        ),
+        learning=LearningConfig(
+            alpha=draw(st.sampled_from([0.01, 0.5])),
+            gamma=draw(st.sampled_from([0.9, 1.0])),
+            lam=draw(st.sampled_from([0.0, 0.9])),
+            epsilon_scale=draw(st.sampled_from([10.0, 0.5])),
+        ),
+        fuzzy=FuzzyConfig(distance=SPREAD) if wide else FuzzyConfig(),
+    )
+    return World(size, obstacles, start, destination, station), agent
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(case=worlds_and_agents(), method=st.sampled_from(COMPILED), seed=st.integers(0, 2**32))
+def test_random_worlds_are_the_same_through_both_loops(case, method, seed):
+    """Blocked and unreachable destinations, starts on the station, batteries that run out,
+    penalties and bonuses, full sensing, every rule firing at once."""
+    world, agent = case
+    fast, slow = episodes_both_ways(world, method, seed, agent, 40, 6)
+    assert fast == slow
+
+
+def test_runs_it_cannot_match_take_the_python_loop(monkeypatch):
+    scenario = PAPER[0]
+    world, agent = scenario.to_world(), scenario.agent
+    navigator = Navigator(world, agent)
+    rewards = PaperRewards(FuzzyRuleBase(agent.fuzzy))
+    for method in ("fis", "threshold", "reserve", "oracle"):
+        policy = make_policy(method, agent, robot_generators(0, 1)[0])
+        assert compiled.compiled_episodes(navigator, policy, rewards, 100) is None
+    legacy = make_policy("fql", agent, np.random.Generator(np.random.MT19937(0)))
+    assert compiled.compiled_episodes(navigator, legacy, rewards, 100) is None
+    fql = make_policy("fql", agent, robot_generators(0, 1)[0])
+    assert compiled.compiled_episodes(navigator, fql, rewards, 100) is not None
+    monkeypatch.setattr(compiled, "STATE_LIMIT", 100 * 55)
+    assert compiled.compiled_episodes(navigator, fql, rewards, 100) is None
+
+
+def test_without_numba_the_python_loop_runs(monkeypatch):
+    scenario = PAPER[1]
+    world = scenario.to_world()
+    expected = run_method(world, "fql", 0, scenario.agent, scenario.training)
+    monkeypatch.setattr(compiled, "compiled_loop", lambda: None)
+    navigator = Navigator(world, scenario.agent)
+    policy = make_policy("fql", scenario.agent, robot_generators(0, 1)[0])
+    rewards = PaperRewards(FuzzyRuleBase(scenario.agent.fuzzy))
+    assert compiled.compiled_episodes(navigator, policy, rewards, 100) is None
+    assert run_method(world, "fql", 0, scenario.agent, scenario.training) == expected
+
+
+def test_a_state_where_no_rule_fires_raises_the_rule_base_error():
+    gap = {
+        "C": (0.0, 0.0, 10.0, 20.0),
+        "N": (30.0, 40.0, 50.0, 60.0),
+        "F": (60.0, 80.0, 100.0, 100.0),
+    }
+    fuzzy = FuzzyConfig.model_construct(battery=FuzzyConfig().battery, distance=gap)
+    agent = AgentConfig().model_copy(update={"fuzzy": fuzzy})
+    world = World(10, frozenset(), (0, 0), (9, 9), (0, 9))
+    messages = []
+    for fast in (True, False):
+        with pytest.raises(ValueError, match="no rule fires") as error:
+            run_method(world, "fql", 0, agent, TrainingConfig(), compiled=fast)
+        messages.append(str(error.value))
+    assert messages[0] == messages[1]
