@@ -5,29 +5,30 @@
 where it can (:func:`compiled_episodes`): the same episode records, table, T, traces and
 generator as :func:`arp_agent.runner.run_episode` with the Python policies, bit for bit
 (``tests/test_compiled_episodes.py`` checks every paper scenario and random worlds), in a
-fraction of the time. Where it cannot (no numba; a policy of another class, a battery other
-than the linear one, a generator whose draws are not taken ahead; a grid and battery with
-more states than :data:`STATE_LIMIT`), :func:`compiled_episodes` says ``None`` and the Python
-loop runs.
+fraction of the time. Where it cannot (no numba; a policy, rule base or reward memo of
+another class, a battery other than the linear one, a generator whose draws are not taken
+ahead; a grid and battery with more states than :data:`STATE_LIMIT`),
+:func:`compiled_episodes` says ``None`` and the Python loop runs.
 
 The loop asks this driver for what only Python has: routes, from the run's
-:class:`~arp_agent.planner.Planner`; the rules firing (the policy's
-:class:`~arp_agent.fuzzy.FuzzyRuleBase`), eq 12 (the run's
-:class:`~arp_agent.reward.PaperRewards`) and QL's integer state, at a state first met; and
-more uniforms, from the policy's generator in the blocks its
-:class:`~arp_agent.policies.uniforms.Uniforms` would draw.
+:class:`~arp_agent.planner.Planner`; numbers for the obstacle maps it meets; uniforms, from
+the policy's generator in the blocks its :class:`~arp_agent.policies.uniforms.Uniforms`
+would draw; and room in its tables. Eq 10-11 by cell and the fuzzy sets it is given once.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from types import ModuleType
 
 import numpy as np
 
 from arp_agent.battery import LinearBattery
+from arp_agent.fuzzy import N_RULES, FuzzyRuleBase
 from arp_agent.navigation import Navigator
+from arp_agent.planner import Planner
 from arp_agent.policies.fql import FuzzyQLearning
-from arp_agent.policies.ql import LEVELS, TabularQLearning, to_level
+from arp_agent.policies.ql import TabularQLearning
 from arp_agent.policies.rules import RandomChoice
 from arp_agent.policies.uniforms import Uniforms
 from arp_agent.records import EpisodeRecord, Outcome
@@ -83,6 +84,9 @@ def compiled_episodes(
         return None
     if type(battery) is not LinearBattery or not policy.uniforms.draws_ahead:  # type: ignore[attr-defined]
         return None
+    rules = getattr(policy, "rules", rewards.rules)
+    if type(rewards) is not PaperRewards or {type(rewards.rules), type(rules)} != {FuzzyRuleBase}:
+        return None
     size = navigator.world.size
     if size * size * (battery.capacity / battery.drain_per_step + 2) > STATE_LIMIT:
         return None
@@ -90,6 +94,63 @@ def compiled_episodes(
     if loop is None:
         return None
     return CompiledEpisodes(loop, navigator, policy, rewards, max_steps)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class PlannerArrays:
+    """What :func:`arp_agent.compiled_planner.plan` needs of a
+    :class:`~arp_agent.planner.Planner`, as arrays."""
+
+    method: int
+    size: int
+    moves: np.ndarray
+    """Each cell's neighbours in MOVES order (the walk's), padded with -1."""
+    adjacency: np.ndarray
+    """Each cell's neighbours in networkx's order (the search's), padded with -1."""
+    minus_xi: float
+    distance: np.ndarray
+    repulsion: np.ndarray
+    """dx, dy and push of :attr:`FieldMaker.repulsion`, one row each."""
+
+    loop: ModuleType
+    """:mod:`arp_agent.compiled_loop`, whose :func:`plan` these are for."""
+
+    @classmethod
+    def of(cls, planner: Planner, loop: ModuleType) -> PlannerArrays:
+        paths, maker = planner.paths, planner.fields
+        return cls(
+            method=loop.SHORTEST if planner.method == "shortest" else loop.APF,
+            size=planner.size,
+            moves=_padded(paths.moves),
+            adjacency=_padded(paths.adjacency),
+            minus_xi=-maker.xi,
+            distance=np.ascontiguousarray(maker.distance_table, dtype=np.float64),
+            repulsion=np.array(maker.repulsion, dtype=np.float64).reshape(3, -1),
+            loop=loop,
+        )
+
+    def plan(self, start: int, goal: int, known: np.ndarray, out: np.ndarray) -> int:
+        """:func:`arp_agent.compiled_planner.plan` with these arrays."""
+        return self.loop.plan(
+            start,
+            goal,
+            self.method,
+            self.size,
+            known,
+            self.moves,
+            self.adjacency,
+            self.minus_xi,
+            self.distance,
+            self.repulsion,
+            out,
+        )
+
+
+def _padded(rows: tuple[tuple[int, ...], ...]) -> np.ndarray:
+    table = np.full((len(rows), 4), -1, dtype=np.int64)
+    for i, row in enumerate(rows):
+        table[i, : len(row)] = row
+    return table
 
 
 class CompiledEpisodes:
@@ -146,6 +207,9 @@ class CompiledEpisodes:
             )
         reward = navigator.config.reward
         self.real[[loop.PENALTY, loop.BONUS]] = reward.depleted, reward.reached
+        self.plans = PlannerArrays.of(navigator.planner, loop)
+        self.real[loop.MINUS_XI] = self.plans.minus_xi
+        self.state[[loop.SIZE, loop.PLANNER]] = size, self.plans.method
         if isinstance(policy, TabularQLearning):
             self.q = policy.table.q.reshape(-1)  # a view: Q is learnt in place
         elif isinstance(policy, FuzzyQLearning):
@@ -155,8 +219,20 @@ class CompiledEpisodes:
         self.traces = np.zeros(self.q.size if self.kind == loop.FQL else 0)
         self.touched = np.zeros(self.traces.size, dtype=np.bool_)
         self.level_array = np.array(self.levels, dtype=np.float64)
+        self.ratios = np.array([navigator.ratios_at(cell) for cell in self.cells])
+        """(DRD, DRC) of eq 10-11 by cell."""
+        reward_rules, rules = rewards.rules, getattr(policy, "rules", rewards.rules)
+        self.sets = np.array(
+            [
+                reward_rules.battery_sets,
+                reward_rules.distance_sets,
+                rules.battery_sets,
+                rules.distance_sets,
+            ],
+            dtype=np.float64,
+        )
+        """The fuzzy sets of eq 12's rule base and of the learner's (the same in a run)."""
         self.row_of = np.full(n_cells * len(self.levels), loop.UNKNOWN, dtype=np.int32)
-        self.rows = 0
         self.counts = np.zeros(self.ROWS, dtype=np.int64)
         self.keys = np.zeros((self.ROWS, self.WIDTH), dtype=np.int64)
         self.weights = np.zeros((self.ROWS, self.WIDTH))
@@ -256,6 +332,8 @@ class CompiledEpisodes:
                 self.traces,
                 self.touched,
                 self.level_array,
+                self.ratios,
+                self.sets,
                 self.row_of,
                 self.counts,
                 self.keys,
@@ -267,6 +345,10 @@ class CompiledEpisodes:
                 self.route_start,
                 self.route_stop,
                 self.route_cells,
+                self.plans.moves,
+                self.plans.adjacency,
+                self.plans.distance,
+                self.plans.repulsion,
                 self.draws,
                 self.actions,
                 self.cell_log,
@@ -277,8 +359,10 @@ class CompiledEpisodes:
             wanted = int(state[loop.WANTED])
             if code == loop.NEEDS_ROUTE:
                 self._plan(wanted)
-            elif code == loop.NEEDS_STATE:
-                self._see(wanted)
+            elif code == loop.NEEDS_ROOM:
+                self._make_room()
+            elif code == loop.NEEDS_ROUTE_ROOM:
+                self._route_room(len(self.cells))
             elif code == loop.NEEDS_MAP:
                 self._learn_obstacle(wanted)
             elif code == loop.NEEDS_DRAWS:
@@ -298,37 +382,17 @@ class CompiledEpisodes:
         cell, moves = divmod(index, len(self.levels))
         return (self.levels[moves], *self.navigator.ratios_at(self.cells[cell]))
 
-    def _see(self, index: int) -> None:
-        """Fill the row of state ``index``: eq 12, and the rules firing (FQL) or the integer
-        state (QL)."""
-        loop = self.loop
-        inputs = self._inputs(index)
-        reward = self.rewards[inputs]
-        keys: list[int] = []
-        weights: tuple[float, ...] = ()
-        if self.kind == loop.QL:
-            bl, drd, drc = (to_level(x) for x in inputs)
-            keys = [(bl * LEVELS + drd) * LEVELS + drc]
-        elif self.kind == loop.FQL:
-            try:
-                firing = self.policy.rules.firing(*inputs)  # type: ignore[union-attr]
-            except ValueError:  # raised again if a step needs it, as the Python learner would
-                keys = []
-            else:
-                keys, weights = [key for key, _ in firing.slots], firing.weights
-        row = self.rows
+    def _make_room(self) -> None:
+        """Double the state rows if they are full, else make them wide enough for all 27
+        rules (a state where more than :attr:`WIDTH` fire)."""
         rows, width = len(self.counts), self.keys.shape[1]
-        if row == rows or len(keys) > width:
-            self._grow(2 * rows if row == rows else rows, max(len(keys), width))
-        self.reward_of[row] = reward
-        self.counts[row] = len(keys) if keys or self.kind != loop.FQL else loop.NO_RULE
-        self.keys[row, : len(keys)] = keys
-        self.weights[row, : len(weights)] = weights
-        self.row_of[index] = row
-        self.rows = row + 1
+        if self.state[self.loop.ROWS_USED] == rows:
+            self._grow(2 * rows, width)
+        else:
+            self._grow(rows, N_RULES)
 
     def _grow(self, rows: int, width: int) -> None:
-        used = self.rows
+        used = int(self.state[self.loop.ROWS_USED])
         counts, keys, weights, reward_of = self.counts, self.keys, self.weights, self.reward_of
         self.counts = np.zeros(rows, dtype=np.int64)
         self.keys = np.zeros((rows, width), dtype=np.int64)
@@ -349,14 +413,15 @@ class CompiledEpisodes:
         self.next_map = np.full((self.MAPS, n_cells), loop.UNKNOWN, dtype=np.int32)
         self.route_start = np.full((self.MAPS, n_cells, 2), loop.UNKNOWN, dtype=np.int64)
         self.route_stop = np.zeros((self.MAPS, n_cells, 2), dtype=np.int64)
-        self.route_cells = np.zeros(1024, dtype=np.int64)
-        self._route_end = 0
+        self.route_cells = np.zeros(max(1024, 4 * n_cells), dtype=np.int64)
+        self.state[loop.ROUTES_USED] = 0
 
     def _fresh_if_full(self) -> None:
         """Start the route tables afresh if they hold too much (:data:`MAP_LIMIT`,
         :data:`ROUTE_LIMIT`): at the start of an episode, where the loop holds no route. (An
         episode adds at most one map per obstacle.)"""
-        if self._route_end > ROUTE_LIMIT or 2 * len(self._maps) * len(self.cells) > MAP_LIMIT:
+        used = self.state[self.loop.ROUTES_USED]
+        if used > ROUTE_LIMIT or 2 * len(self._maps) * len(self.cells) > MAP_LIMIT:
             self._new_maps()
 
     def _map_number(self, known: frozenset[Cell]) -> int:
@@ -397,12 +462,17 @@ class CompiledEpisodes:
         if route is None:
             self.route_start[number, position, slot] = loop.NO_ROUTE
             return
-        start, stop = self._route_end, self._route_end + len(route)
-        if stop > len(self.route_cells):
-            grown = np.zeros(max(2 * len(self.route_cells), stop), dtype=np.int64)
-            grown[:start] = self.route_cells[:start]
-            self.route_cells = grown
-        self.route_cells[start:stop] = [self._number(c) for c in route]
-        self._route_end = stop
+        start = int(state[loop.ROUTES_USED])
+        self._route_room(len(route))
+        self.route_cells[start : start + len(route)] = [self._number(c) for c in route]
+        state[loop.ROUTES_USED] = start + len(route)
         self.route_start[number, position, slot] = start
-        self.route_stop[number, position, slot] = stop
+        self.route_stop[number, position, slot] = start + len(route)
+
+    def _route_room(self, cells: int) -> None:
+        """Room in the route store for ``cells`` more."""
+        used = int(self.state[self.loop.ROUTES_USED])
+        if used + cells > len(self.route_cells):
+            grown = np.zeros(max(2 * len(self.route_cells), used + cells), dtype=np.int64)
+            grown[:used] = self.route_cells[:used]
+            self.route_cells = grown

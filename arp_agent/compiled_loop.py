@@ -2,12 +2,15 @@
 or the random policy deciding, as one numba function.
 
 The loop does what every step does (decide, follow a route, learn an obstacle in the way,
-drain, recharge, learn from the reward) and stops to ask Python for what it meets the first
-time: a route (the :class:`~arp_agent.planner.Planner`), the obstacle map after a discovery,
-a state's inputs (the rules firing, eq 12, QL's integer state), and more uniform draws. The
-answers are Python's own numbers, kept in tables, and the arithmetic here is the Python
-learners', operation for operation and in the same order (without ``fastmath`` numba neither
-reassociates nor fuses multiply-adds), so every float is the same, bit for bit.
+drain, recharge, learn from the reward), works out a state's rules firing, eq 12 and QL's
+integer state the first time it meets it, and stops to ask Python for the rest of what it
+meets the first time: the number of the obstacle map after a discovery, more uniform draws,
+more room in its tables. It plans its routes with :mod:`arp_agent.compiled_planner`, and asks
+Python (the :class:`~arp_agent.planner.Planner`) for the rare one that needs Python's
+rounding. The arithmetic is the Python
+code's, operation for operation and in the same order (without ``fastmath`` numba neither
+reassociates nor fuses multiply-adds; numpy's sum of the 27 strengths is written out as numpy
+adds them), so every float is the same, bit for bit.
 :mod:`arp_agent.compiled_episodes` drives it.
 
 A state is a cell and a battery level. A linear battery charged full has a level set by the
@@ -21,12 +24,19 @@ kept in ``state``, and the driver calls it again once it has answered.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
+from arp_agent.compiled_planner import APF, NEAR_TIE, SHORTEST, plan
+from arp_agent.compiled_planner import UNREACHABLE as NO_PLAN
+
+__all__ = ["APF", "SHORTEST", "plan", "run_steps"]
+
 # What run_steps returns: the episode ended (the outcome in state[OUTCOME]), or what it needs
 # (the state, cell or count in state[WANTED]).
-ENDED, NEEDS_STATE, NEEDS_MAP, NEEDS_ROUTE, NEEDS_DRAWS, NO_RULE_FIRES = range(6)
+ENDED, NEEDS_ROOM, NEEDS_MAP, NEEDS_ROUTE, NEEDS_DRAWS, NO_RULE_FIRES, NEEDS_ROUTE_ROOM = range(7)
 
 # Slots of ``state`` (int64). The first five are set once per run.
 MAX_STEPS, DESTINATION, STATION, CHARGE_ON_ARRIVAL, POLICY = range(5)
@@ -34,11 +44,12 @@ POSITION, MOVES, STEP, PHASE, ACTION, STEP_BUMPS, CHARGED, REACHED, DEPLETED = r
 BUMPS, CHARGES, DECISIONS, NEXT_DRAW, MAP, OUTCOME, WANTED, LAST_INDEX = range(14, 22)
 ROUTE_KIND, ROUTE_AT, ROUTE_END = 22, 24, 26
 """Two slots each: the route to D, then the route to the station."""
-STATE_SLOTS = 28
+ROWS_USED, ROUTES_USED, SIZE, PLANNER = 28, 29, 30, 31
+STATE_SLOTS = 32
 
 # Slots of ``real`` (float64): the learning parameters, then the episode's running floats.
-DECAY, ALPHA, GAMMA, SCALE, PENALTY, BONUS, TOTAL_REWARD, LAST_Q = range(8)
-REAL_SLOTS = 8
+DECAY, ALPHA, GAMMA, SCALE, PENALTY, BONUS, MINUS_XI, TOTAL_REWARD, LAST_Q = range(9)
+REAL_SLOTS = 9
 
 # Policies.
 FQL, QL, RANDOM = range(3)
@@ -50,6 +61,139 @@ SUCCESS, DEPLETION, TRUNCATED = range(3)
 UNPLANNED, UNREACHABLE, PLANNED = range(3)
 # Table entries not filled yet; a state where no rule fires; a route that does not exist.
 UNKNOWN, NO_RULE, NO_ROUTE = -1, -1, -2
+# The fuzzy sets in ``sets``: eq 12's (the run's rule base), then the learner's.
+REWARD_BATTERY, REWARD_DISTANCE, RULES_BATTERY, RULES_DISTANCE = range(4)
+N_RULES = 27
+QL_LEVELS = 101
+"""Integer values of each of QL's inputs (:data:`arp_agent.policies.ql.LEVELS`)."""
+
+
+@numba.njit(cache=True)
+def trapezoid(x: float, points: np.ndarray) -> float:
+    """:func:`arp_agent.fuzzy.trapezoid`."""
+    a, b, c, d = points[0], points[1], points[2], points[3]
+    if b <= x <= c:
+        return 1.0
+    if a < x < b:
+        return (x - a) / (b - a)
+    if c < x < d:
+        return (d - x) / (d - c)
+    return 0.0
+
+
+@numba.njit(cache=True)
+def strongest(x: float, sets: np.ndarray) -> int:
+    """The strongest of three sets, ties to the earlier (:meth:`FuzzyRuleBase.strongest`)."""
+    best, top = 0, trapezoid(x, sets[0])
+    for i in range(1, 3):
+        membership = trapezoid(x, sets[i])
+        if membership > top:
+            best, top = i, membership
+    return best
+
+
+@numba.njit(cache=True)
+def paper_reward(
+    bl: float, drd: float, drc: float, battery: np.ndarray, distance: np.ndarray
+) -> float:
+    """Eq 12: :func:`arp_agent.reward.paper_reward` (set 0 is VLB and C, set 2 is F)."""
+    if strongest(drd, distance) == 0:
+        return 1.0
+    to_station = strongest(drc, distance)
+    if to_station == 0:
+        return 0.1
+    if to_station == 2 and strongest(bl, battery) == 0:
+        return -1.0
+    return 0.0
+
+
+@numba.njit(cache=True)
+def numpy_sum(values: np.ndarray) -> float:
+    """``values.sum()`` of 27 floats, as numpy adds them: eight running sums over the first 24
+    (its pairwise sum), added in pairs, then the last three in turn."""
+    r = values[:8].copy()
+    for i in range(8, 24, 8):
+        for j in range(8):
+            r[j] += values[i + j]
+    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for i in range(24, 27):
+        total += values[i]
+    return total
+
+
+@numba.njit(cache=True)
+def fire(
+    bl: float,
+    drd: float,
+    drc: float,
+    battery: np.ndarray,
+    distance: np.ndarray,
+    keys: np.ndarray,
+    weights: np.ndarray,
+) -> int:
+    """:meth:`FuzzyRuleBase.firing`: how many rules fire (0: none), their ``2 i`` in ``keys``
+    and their strengths over the sum of all 27 in ``weights``, as many as those hold."""
+    strengths = np.empty(N_RULES)
+    for b in range(3):
+        m_b = trapezoid(bl, battery[b])
+        for d in range(3):
+            m_bd = m_b * trapezoid(drd, distance[d])  # numpy's outer of outer: (b d) c
+            for c in range(3):
+                strengths[9 * b + 3 * d + c] = m_bd * trapezoid(drc, distance[c])
+    total = numpy_sum(strengths)
+    n = 0
+    for i in range(N_RULES):
+        if strengths[i] != 0.0:
+            if n < keys.size:
+                keys[n] = 2 * i
+                weights[n] = strengths[i] / total
+            n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def ql_level(value: float) -> int:
+    """:func:`arp_agent.policies.ql.to_level`."""
+    level = math.floor(value + 0.5)
+    return 0 if level < 0 else QL_LEVELS - 1 if level >= QL_LEVELS else level
+
+
+@numba.njit(cache=True)
+def state_row(
+    index: int,
+    bl: float,
+    drd: float,
+    drc: float,
+    state: np.ndarray,
+    row_of: np.ndarray,
+    counts: np.ndarray,
+    keys: np.ndarray,
+    weights: np.ndarray,
+    rewards: np.ndarray,
+    sets: np.ndarray,
+) -> int:
+    """The row of state ``index`` (BL, DRD, DRC), filled the first time it is met:
+    eq 12, and the rules firing (FQL) or the integer state (QL). :data:`UNKNOWN` if the
+    tables need more room first."""
+    row = row_of[index]
+    if row != UNKNOWN:
+        return row
+    row = state[ROWS_USED]
+    if row == counts.size:
+        return UNKNOWN
+    policy = state[POLICY]
+    if policy == FQL:
+        n = fire(bl, drd, drc, sets[RULES_BATTERY], sets[RULES_DISTANCE], keys[row], weights[row])
+        if n > keys.shape[1]:
+            return UNKNOWN
+        counts[row] = n if n > 0 else NO_RULE
+    elif policy == QL:
+        counts[row] = 1
+        keys[row, 0] = (ql_level(bl) * QL_LEVELS + ql_level(drd)) * QL_LEVELS + ql_level(drc)
+    rewards[row] = paper_reward(bl, drd, drc, sets[REWARD_BATTERY], sets[REWARD_DISTANCE])
+    row_of[index] = row
+    state[ROWS_USED] = row + 1
+    return row
 
 
 @numba.njit(cache=True)
@@ -60,6 +204,8 @@ def run_steps(
     traces: np.ndarray,
     touched: np.ndarray,
     levels: np.ndarray,
+    ratios: np.ndarray,
+    sets: np.ndarray,
     row_of: np.ndarray,
     counts: np.ndarray,
     keys: np.ndarray,
@@ -71,6 +217,10 @@ def run_steps(
     route_start: np.ndarray,
     route_stop: np.ndarray,
     route_cells: np.ndarray,
+    moves_of: np.ndarray,
+    adjacency: np.ndarray,
+    distance: np.ndarray,
+    repulsion: np.ndarray,
     draws: np.ndarray,
     actions: np.ndarray,
     cells: np.ndarray,
@@ -98,10 +248,21 @@ def run_steps(
                 state[ACTION] = 1 if draws[at] < 0.5 else 0
                 state[NEXT_DRAW] = at + 1
             else:
-                row = row_of[position * n_levels + k]
+                row = state_row(
+                    position * n_levels + k,
+                    levels[k],
+                    ratios[position, 0],
+                    ratios[position, 1],
+                    state,
+                    row_of,
+                    counts,
+                    keys,
+                    weights,
+                    rewards,
+                    sets,
+                )
                 if row == UNKNOWN:
-                    state[WANTED] = position * n_levels + k
-                    return NEEDS_STATE
+                    return NEEDS_ROOM
                 n = counts[row]
                 if n == NO_RULE:
                     state[WANTED] = position * n_levels + k
@@ -151,9 +312,33 @@ def run_steps(
                 kind = state[ROUTE_KIND + slot]
                 if kind == UNPLANNED:
                     start = route_start[state[MAP], position, slot]
-                    if start == UNKNOWN:
-                        state[WANTED] = slot
-                        return NEEDS_ROUTE
+                    if start == UNKNOWN:  # plan it, as Navigator.route does
+                        used = state[ROUTES_USED]
+                        if route_cells.size - used < known.size:
+                            return NEEDS_ROUTE_ROOM
+                        length = plan(
+                            position,
+                            target,
+                            state[PLANNER],
+                            state[SIZE],
+                            known,
+                            moves_of,
+                            adjacency,
+                            real[MINUS_XI],
+                            distance,
+                            repulsion,
+                            route_cells[used:],
+                        )
+                        if length == NEAR_TIE:  # Python's rounding decides
+                            state[WANTED] = slot
+                            return NEEDS_ROUTE
+                        if length == NO_PLAN:
+                            start = NO_ROUTE
+                        else:
+                            start = used
+                            route_stop[state[MAP], position, slot] = used + length
+                            state[ROUTES_USED] = used + length
+                        route_start[state[MAP], position, slot] = start
                     if start == NO_ROUTE:
                         kind = UNREACHABLE
                     else:
@@ -191,10 +376,21 @@ def run_steps(
             state[PHASE] = LEARN
         else:
             # Eq 12 after the step (with the outcome's penalty or bonus), then learn.
-            row = row_of[position * n_levels + k]
+            row = state_row(
+                position * n_levels + k,
+                levels[k],
+                ratios[position, 0],
+                ratios[position, 1],
+                state,
+                row_of,
+                counts,
+                keys,
+                weights,
+                rewards,
+                sets,
+            )
             if row == UNKNOWN:
-                state[WANTED] = position * n_levels + k
-                return NEEDS_STATE
+                return NEEDS_ROOM
             ended = state[REACHED] or state[DEPLETED]
             reward = rewards[row]
             if state[DEPLETED]:

@@ -56,6 +56,17 @@ class FieldMaker:
         if size * size * len(self._push) < TABLE_LIMIT:
             self._repelled = self._rows(*np.divmod(np.arange(size * size), size))
 
+    @property
+    def distance_table(self) -> np.ndarray:
+        """hypot(dx, dy) at ``[dx + size - 1, dy + size - 1]`` for every offset on the grid."""
+        return self._distance
+
+    @property
+    def repulsion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The offsets (dx, dy) of the cells an obstacle repels and what it takes off each,
+        in the order a field subtracts them."""
+        return self._dx, self._dy, self._push
+
     def scores(self, goal: Cell, obstacles: np.ndarray) -> np.ndarray:
         """The field towards ``goal`` with the known obstacles ``obstacles`` (cell numbers on
         the grid, ascending): ``-xi * rho(q, goal)`` minus each obstacle's repulsion, the

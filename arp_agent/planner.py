@@ -19,7 +19,7 @@ import networkx as nx
 import numpy as np
 
 from arp_agent.config import ApfConfig
-from arp_agent.fields import field_maker
+from arp_agent.fields import FieldMaker, field_maker
 from arp_agent.grid_paths import FREE, GridPaths, Mask
 from arp_agent.world import Cell
 
@@ -98,6 +98,16 @@ class Planner:
         self._masks: dict[frozenset[Cell], Mask] = {}
         self._rests: dict[tuple[frozenset[Cell], int, int], list[int] | None] = {}
         self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
+
+    @property
+    def paths(self) -> GridPaths:
+        """The grid's cell numbers, neighbours and shortest paths."""
+        return self._paths
+
+    @property
+    def fields(self) -> FieldMaker:
+        """The maker of this planner's APF fields."""
+        return self._maker
 
     def __getstate__(self) -> dict[str, object]:
         # Memoryviews do not pickle (nor deep-copy): a copy made fresh fields when it needs

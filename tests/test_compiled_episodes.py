@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from arp_agent import compiled_episodes as compiled
 from arp_agent.config import (
     AgentConfig,
+    ApfConfig,
     BatteryConfig,
     FuzzyConfig,
     LearningConfig,
@@ -154,6 +155,25 @@ def test_random_worlds_are_the_same_through_both_loops(case, method, seed):
     world, agent = case
     fast, slow = episodes_both_ways(world, method, seed, agent, 40, 6)
     assert fast == slow
+
+
+def test_a_route_with_a_near_tie_is_planned_by_python(monkeypatch):
+    """The compiled planner leaves a walk with two scores within float noise to the Python
+    planner (tests/test_compiled_planner.py): the loop asks for it, and the runs agree."""
+    asked = []
+    plan = compiled.CompiledEpisodes._plan
+    monkeypatch.setattr(
+        compiled.CompiledEpisodes,
+        "_plan",
+        lambda self, slot: asked.append(slot) or plan(self, slot),
+    )
+    world = World(3, frozenset({(0, 1), (2, 1)}), (1, 0), (1, 2), (0, 0))
+    agent = AgentConfig(sensing="full", apf=ApfConfig(rho0=4.0))
+    training = TrainingConfig(max_steps=20)
+    for method in COMPILED:
+        fast = run_method(world, method, 0, agent, training)
+        assert fast == run_method(world, method, 0, agent, training, compiled=False)
+    assert 0 in asked
 
 
 def test_runs_it_cannot_match_take_the_python_loop(monkeypatch):

@@ -1,0 +1,64 @@
+"""The compiled planner against :class:`~arp_agent.planner.Planner`, route for route."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from arp_agent import compiled_episodes
+from arp_agent.config import ApfConfig
+from arp_agent.planner import Planner
+
+pytestmark = pytest.mark.skipif(
+    compiled_episodes.compiled_loop() is None, reason="numba is not installed"
+)
+from arp_agent import compiled_loop  # noqa: E402
+from arp_agent import compiled_planner as compiled  # noqa: E402
+
+
+def both(planner: Planner, start, goal, known: frozenset):
+    size = planner.size
+    mask = np.zeros(size * size, dtype=np.bool_)
+    for x, y in known:
+        mask[x * size + y] = True
+    out = np.empty(size * size, dtype=np.int64)
+    arrays = compiled_episodes.PlannerArrays.of(planner, compiled_loop)
+    length = arrays.plan(start[0] * size + start[1], goal[0] * size + goal[1], mask, out)
+    expected = planner.plan(start, goal, known)
+    return length, out[: max(length, 0)].tolist(), expected
+
+
+@st.composite
+def maps(draw):
+    size = draw(st.integers(2, 9))
+    cell = st.tuples(st.integers(0, size - 1), st.integers(0, size - 1))
+    known = draw(st.frozensets(cell, max_size=size * size // 2))
+    return size, draw(cell), draw(cell), known
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    case=maps(), method=st.sampled_from(["apf", "shortest"]), rho0=st.sampled_from([0.5, 2.0, 3.5])
+)
+def test_routes_are_the_planners(case, method, rho0):
+    size, start, goal, known = case
+    planner = Planner(size, ApfConfig(rho0=rho0), method)
+    length, route, expected = both(planner, start, goal, known)
+    if length == compiled.NEAR_TIE:  # the loop asks Python for these
+        return
+    if expected is None:
+        assert length == compiled.UNREACHABLE
+    else:
+        assert route == [x * size + y for x, y in expected]
+
+
+def test_a_near_tie_is_left_to_python():
+    """(1, 0) towards (1, 2) between obstacles at (0, 1) and (2, 1), with a reach of 4: the
+    walk's neighbours (0, 0) and (2, 0) score the same but for float noise (their repulsions
+    are subtracted in other orders), where the Python walk compares them rounded."""
+    planner = Planner(3, ApfConfig(rho0=4.0), "apf")
+    length, _, expected = both(planner, (1, 0), (1, 2), frozenset({(0, 1), (2, 1)}))
+    assert length == compiled.NEAR_TIE
+    assert expected == [(1, 1), (1, 2)]
