@@ -18,6 +18,7 @@ would draw; and room in its tables. Eq 10-11 by cell and the fuzzy sets it is gi
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -153,6 +154,18 @@ def _padded(rows: tuple[tuple[int, ...], ...]) -> np.ndarray:
     return table
 
 
+_ARRAYS: weakref.WeakKeyDictionary[Planner, PlannerArrays] = weakref.WeakKeyDictionary()
+
+
+def planner_arrays(planner: Planner, loop: ModuleType) -> PlannerArrays:
+    """:meth:`PlannerArrays.of` ``planner``, made once per planner (a reproduction's runs on
+    one grid share one)."""
+    found = _ARRAYS.get(planner)
+    if found is None:
+        found = _ARRAYS[planner] = PlannerArrays.of(planner, loop)
+    return found
+
+
 class CompiledEpisodes:
     """Episodes of one robot, one navigator and one policy, as
     :func:`~arp_agent.runner.run_episode` runs them.
@@ -165,7 +178,7 @@ class CompiledEpisodes:
     """States the tables start with room for (they double when full)."""
     WIDTH = 8
     """Rules firing at a state the tables start with room for (two sets of each input)."""
-    MAPS = 64
+    MAPS = 16
     """Obstacle maps the route tables start with room for (they double when full)."""
 
     def __init__(
@@ -207,7 +220,7 @@ class CompiledEpisodes:
             )
         reward = navigator.config.reward
         self.real[[loop.PENALTY, loop.BONUS]] = reward.depleted, reward.reached
-        self.plans = PlannerArrays.of(navigator.planner, loop)
+        self.plans = planner_arrays(navigator.planner, loop)
         self.real[loop.MINUS_XI] = self.plans.minus_xi
         self.state[[loop.SIZE, loop.PLANNER]] = size, self.plans.method
         if isinstance(policy, TabularQLearning):
@@ -279,11 +292,11 @@ class CompiledEpisodes:
             self.known[[self._number(c) for c in navigator.known]] = True
         self.cell_log[0] = start
         self.move_log[0] = 0
-        self.draws = np.array(uniforms.detach())
+        self.draws = np.asarray(uniforms.detach(), dtype=np.float64)
         try:
             self._run(uniforms)
         finally:
-            uniforms.attach(self.draws[state[loop.NEXT_DRAW] :].tolist())
+            uniforms.attach(self.draws[state[loop.NEXT_DRAW] :])
         if table is not None:
             table.steps = int(state[loop.DECISIONS])
         if self.kind == loop.FQL:
@@ -303,9 +316,8 @@ class CompiledEpisodes:
         navigator.position = trajectory[-1]
         navigator.known = self._maps[int(state[loop.MAP])]
         battery = navigator.battery
-        battery.charge_to(battery.capacity)
-        for _ in range(moves[-1]):
-            battery.drain()
+        battery.charge_to(battery.capacity)  # then the moves since, as drain() counts them
+        battery.moves, battery.level = moves[-1], levels[moves[-1]]
         return EpisodeRecord(
             episode=index,
             outcome=OUTCOMES[state[loop.OUTCOME]],

@@ -142,3 +142,25 @@ def _after_decisions(method: str, decisions: int) -> dict:
     per_decision = 2 * len(learner.rules.firing(55.0, 40.0, 70.0).slots) if method == "fql" else 2
     rng.random(decisions * per_decision)
     return rng.bit_generator.state
+
+
+@pytest.mark.parametrize("then", ["take", "one", "sync", "detach", "pickle"])
+def test_a_block_detached_and_attached_as_an_array_draws_on_the_same(then):
+    """The compiled loop takes the block out (:meth:`Uniforms.detach`), uses some and hands
+    the rest back as an array (:meth:`Uniforms.attach`): the stream goes on unchanged."""
+    seen, expected = Uniforms(np.random.default_rng(5)), np.random.default_rng(5).random(2048)
+    assert seen.take(3) == expected[:3].tolist()
+    block = np.asarray(seen.detach())
+    assert block.tolist() == expected[3 : 3 + len(block)].tolist()
+    seen.attach(block[4:])  # four taken by the caller
+    if then == "take":
+        assert seen.take(2) == expected[7:9].tolist()
+    elif then == "one":
+        assert seen.one() == expected[7]
+    elif then == "sync":
+        seen.sync()
+        assert seen.rng.random(2).tolist() == expected[7:9].tolist()
+    elif then == "detach":
+        assert np.asarray(seen.detach()).tolist() == block[4:].tolist()
+    else:
+        assert pickle.loads(pickle.dumps(seen)).take(2) == expected[7:9].tolist()

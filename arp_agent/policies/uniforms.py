@@ -35,7 +35,7 @@ class Uniforms:
     BLOCK = 1024
     """Doubles drawn at once: about 60 FQL decisions, 500 of QL."""
 
-    __slots__ = ("_ahead", "_block", "_next", "rng")
+    __slots__ = ("_ahead", "_array", "_block", "_next", "rng")
 
     def __init__(self, rng: np.random.Generator) -> None:
         self.rng = rng
@@ -46,6 +46,9 @@ class Uniforms:
         self._ahead = type(getattr(rng, "bit_generator", None)) in _REWINDABLE
         """Whether blocks are drawn ahead (otherwise every take is its own call, which also
         serves generators without a bit generator, such as a legacy ``RandomState``)."""
+        self._array: np.ndarray | None = None
+        """A block given back as an array (:meth:`attach`), made a list when next drawn
+        from: the compiled loop hands its block back after every episode."""
 
     def one(self) -> float:
         """The next uniform in [0, 1): what ``rng.random()`` would give."""
@@ -60,6 +63,9 @@ class Uniforms:
         start = self._next
         end = start + k
         if end > len(self._block):
+            if self._array is not None:
+                self._settle()
+                return self.take(k)
             if not self._ahead:
                 return self.rng.random(k).tolist()
             # The rest of the block first: those are the next numbers of the stream.
@@ -73,20 +79,29 @@ class Uniforms:
         """Whether blocks are drawn ahead (PCG64 and PCG64DXSM, which can be wound back)."""
         return self._ahead
 
-    def detach(self) -> list[float]:
+    def detach(self) -> list[float] | np.ndarray:
         """The doubles drawn ahead and not yet taken, handed to a caller that takes them
-        itself (the compiled FQL loop); this object holds none until :meth:`attach`."""
+        itself (the compiled loop); this object holds none until :meth:`attach`."""
+        if self._array is not None:
+            block, self._array = self._array, None
+            return block
         block = self._block[self._next :]
         self._block, self._next = [], 0
         return block
 
-    def attach(self, block: list[float]) -> None:
+    def attach(self, block: np.ndarray) -> None:
         """Take back ``block``: the doubles drawn from :attr:`rng` and not yet taken, the next
         of the stream first (what a caller of :meth:`detach` leaves)."""
-        self._block, self._next = block, 0
+        self._array, self._block, self._next = block, [], 0
+
+    def _settle(self) -> None:
+        """Make an attached array the block drawn from."""
+        if self._array is not None:
+            self._block, self._next, self._array = self._array.tolist(), 0, None
 
     def sync(self) -> None:
         """Wind the generator back by the doubles drawn ahead and not taken, and drop them."""
+        self._settle()
         unused = len(self._block) - self._next
         self._block, self._next = [], 0
         if unused:
