@@ -64,6 +64,18 @@ def compiled_loop() -> ModuleType | None:
     return loop
 
 
+def start_compiled_loop() -> bool:
+    """Import the compiled loop and run it once on a 2 x 2 grid, so that numba's start (its
+    import and loading the machine code) is paid now; ``False`` without numba."""
+    if compiled_loop() is None:
+        return False
+    from arp_agent.runner import run_method
+    from arp_agent.world import World
+
+    run_method(World(2, frozenset(), (0, 0), (1, 1), (0, 1)), "fql", 0)
+    return True
+
+
 def battery_levels(battery: LinearBattery) -> list[float]:
     """The levels of ``battery`` charged full after 0, 1, ... moves, to the first at or below
     0: the floats :class:`~arp_agent.battery.LinearBattery` gives."""

@@ -240,7 +240,11 @@ def main(argv: list[str] | None = None) -> int:
             ],
             "numpy": results.numpy,
             "decisions": [{**asdict(d), "per_second": d.per_second} for d in results.decisions],
-            "reproduce": asdict(results.reproduce) if results.reproduce else None,
+            "reproduce": (
+                {**asdict(results.reproduce), "seconds": results.reproduce.seconds}
+                if results.reproduce
+                else None
+            ),
             "memory": results.memory,
             "sweep_line": results.sweep_line,
             "peers_quoted": {k: {str(n): v for n, v in f.items()} for k, f in PEERS.items()},

@@ -196,8 +196,10 @@ def reproduce_rows(results: Results) -> list[Row]:
             "s",
             f"< {REPRODUCE_TARGET:g}",
             met,
-            note=f"{r.runs} runs: {len(r.methods)} methods x seed 0, no figures; "
-            f"loading the YAML {r.load_seconds:.2f} s not included",
+            note=f"{r.runs} runs: {len(r.methods)} methods x seed 0, no figures, in a fresh "
+            f"process: the runs {r.run_seconds:.2f} s + the compiled loop's start (numba's import "
+            f"and first call) {r.start_seconds:.2f} s; loading the YAML {r.load_seconds:.2f} s "
+            "not included",
         )
     ]
     if r.parallel is not None:

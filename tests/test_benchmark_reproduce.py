@@ -8,9 +8,9 @@ from benchmarks.suite import FULL, Results
 from benchmarks.suite_rows import reproduce_rows
 
 
-def rows_for(seconds: float, parallel: tuple[int, float] | None) -> list:
+def rows_for(seconds: float, parallel: tuple[int, float] | None, start: float = 0.0) -> list:
     results = Results(seed=0, budget=FULL)
-    results.reproduce = ReproduceTime(15, 15, ("fql",), 15, seconds, 0.1, parallel)
+    results.reproduce = ReproduceTime(15, 15, ("fql",), 15, seconds, 0.1, parallel, start)
     return reproduce_rows(results)
 
 
@@ -24,9 +24,17 @@ def test_the_target_is_compute_and_the_workers_row_judges_nothing() -> None:
     assert rows_for(0.8, None)[0].met is True and len(rows_for(0.8, None)) == 1
 
 
+def test_the_compiled_loops_start_counts_in_the_figure() -> None:
+    """Numba's import and first call are paid once by every fleet reproduce: they count."""
+    (row,) = rows_for(0.6, None, start=0.5)
+    assert (row.value, row.met) == (1.1, False)
+    assert "0.60 s" in row.note and "0.50 s" in row.note
+
+
 def test_measure_times_the_runs_on_one_process_and_on_workers() -> None:
     measured = reproduce_time.measure(limit=1, workers=2)
     assert (measured.scenarios, measured.of, measured.runs) == (1, 15, 7)
-    assert measured.seconds > 0 and measured.parallel is not None
+    assert measured.run_seconds > 0 and measured.parallel is not None
+    assert measured.start_seconds > 0  # a fresh process starts the compiled loop
     workers, wall = measured.parallel
     assert workers == 2 and wall > 0
