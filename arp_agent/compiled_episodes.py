@@ -18,16 +18,14 @@ would draw; and room in its tables. Eq 10-11 by cell and the fuzzy sets it is gi
 
 from __future__ import annotations
 
-import weakref
-from dataclasses import dataclass
 from types import ModuleType
 
 import numpy as np
 
 from arp_agent.battery import LinearBattery
+from arp_agent.compiled_routes import load_compiled
 from arp_agent.fuzzy import N_RULES, FuzzyRuleBase
 from arp_agent.navigation import Navigator
-from arp_agent.planner import Planner
 from arp_agent.policies.fql import FuzzyQLearning
 from arp_agent.policies.ql import TabularQLearning
 from arp_agent.policies.rules import RandomChoice
@@ -54,14 +52,9 @@ Policy = FuzzyQLearning | TabularQLearning | RandomChoice
 
 
 def compiled_loop() -> ModuleType | None:
-    """:mod:`arp_agent.compiled_loop`, or ``None`` without numba. Imported when first asked
-    for: numba takes about 0.3 s to import and 0.25 s more to load its first function, which
-    commands that run no episode need not pay."""
-    try:
-        from arp_agent import compiled_loop as loop
-    except ImportError:
-        return None
-    return loop
+    """:mod:`arp_agent.compiled_loop`, or ``None`` without numba (see
+    :func:`~arp_agent.compiled_routes.load_compiled`)."""
+    return load_compiled()
 
 
 def start_compiled_loop() -> bool:
@@ -107,75 +100,6 @@ def compiled_episodes(
     if loop is None:
         return None
     return CompiledEpisodes(loop, navigator, policy, rewards, max_steps)  # type: ignore[arg-type]
-
-
-@dataclass(frozen=True)
-class PlannerArrays:
-    """What :func:`arp_agent.compiled_planner.plan` needs of a
-    :class:`~arp_agent.planner.Planner`, as arrays."""
-
-    method: int
-    size: int
-    moves: np.ndarray
-    """Each cell's neighbours in MOVES order (the walk's), padded with -1."""
-    adjacency: np.ndarray
-    """Each cell's neighbours in networkx's order (the search's), padded with -1."""
-    minus_xi: float
-    distance: np.ndarray
-    repulsion: np.ndarray
-    """dx, dy and push of :attr:`FieldMaker.repulsion`, one row each."""
-
-    loop: ModuleType
-    """:mod:`arp_agent.compiled_loop`, whose :func:`plan` these are for."""
-
-    @classmethod
-    def of(cls, planner: Planner, loop: ModuleType) -> PlannerArrays:
-        paths, maker = planner.paths, planner.fields
-        return cls(
-            method=loop.SHORTEST if planner.method == "shortest" else loop.APF,
-            size=planner.size,
-            moves=_padded(paths.moves),
-            adjacency=_padded(paths.adjacency),
-            minus_xi=-maker.xi,
-            distance=np.ascontiguousarray(maker.distance_table, dtype=np.float64),
-            repulsion=np.array(maker.repulsion, dtype=np.float64).reshape(3, -1),
-            loop=loop,
-        )
-
-    def plan(self, start: int, goal: int, known: np.ndarray, out: np.ndarray) -> int:
-        """:func:`arp_agent.compiled_planner.plan` with these arrays."""
-        return self.loop.plan(
-            start,
-            goal,
-            self.method,
-            self.size,
-            known,
-            self.moves,
-            self.adjacency,
-            self.minus_xi,
-            self.distance,
-            self.repulsion,
-            out,
-        )
-
-
-def _padded(rows: tuple[tuple[int, ...], ...]) -> np.ndarray:
-    table = np.full((len(rows), 4), -1, dtype=np.int64)
-    for i, row in enumerate(rows):
-        table[i, : len(row)] = row
-    return table
-
-
-_ARRAYS: weakref.WeakKeyDictionary[Planner, PlannerArrays] = weakref.WeakKeyDictionary()
-
-
-def planner_arrays(planner: Planner, loop: ModuleType) -> PlannerArrays:
-    """:meth:`PlannerArrays.of` ``planner``, made once per planner (a reproduction's runs on
-    one grid share one)."""
-    found = _ARRAYS.get(planner)
-    if found is None:
-        found = _ARRAYS[planner] = PlannerArrays.of(planner, loop)
-    return found
 
 
 class CompiledEpisodes:
@@ -232,7 +156,7 @@ class CompiledEpisodes:
             )
         reward = navigator.config.reward
         self.real[[loop.PENALTY, loop.BONUS]] = reward.depleted, reward.reached
-        self.plans = planner_arrays(navigator.planner, loop)
+        self.plans = navigator.planner.compiled_arrays(loop)
         self.real[loop.MINUS_XI] = self.plans.minus_xi
         self.state[[loop.SIZE, loop.PLANNER]] = size, self.plans.method
         if isinstance(policy, TabularQLearning):

@@ -29,10 +29,9 @@ import math
 import numba
 import numpy as np
 
-from arp_agent.compiled_planner import APF, NEAR_TIE, SHORTEST, plan
-from arp_agent.compiled_planner import UNREACHABLE as NO_PLAN
+from arp_agent.compiled_planner import APF, NEAR_TIE, SHORTEST, UNREACHABLE, plan
 
-__all__ = ["APF", "SHORTEST", "plan", "run_steps"]
+__all__ = ["APF", "NEAR_TIE", "SHORTEST", "UNREACHABLE", "plan", "run_steps"]
 
 # What run_steps returns: the episode ended (the outcome in state[OUTCOME]), or what it needs
 # (the state, cell or count in state[WANTED]).
@@ -58,7 +57,7 @@ DECIDE, MOVE, LEARN = range(3)
 # Outcomes.
 SUCCESS, DEPLETION, TRUNCATED = range(3)
 # A route the robot holds: none since it last moved or learnt an obstacle, none to be had, one.
-UNPLANNED, UNREACHABLE, PLANNED = range(3)
+UNPLANNED, NO_WAY, PLANNED = range(3)
 # Table entries not filled yet; a state where no rule fires; a route that does not exist.
 UNKNOWN, NO_RULE, NO_ROUTE = -1, -1, -2
 # The fuzzy sets in ``sets``: eq 12's (the run's rule base), then the learner's.
@@ -332,7 +331,7 @@ def run_steps(
                         if length == NEAR_TIE:  # Python's rounding decides
                             state[WANTED] = slot
                             return NEEDS_ROUTE
-                        if length == NO_PLAN:
+                        if length == UNREACHABLE:
                             start = NO_ROUTE
                         else:
                             start = used
@@ -340,14 +339,14 @@ def run_steps(
                             state[ROUTES_USED] = used + length
                         route_start[state[MAP], position, slot] = start
                     if start == NO_ROUTE:
-                        kind = UNREACHABLE
+                        kind = NO_WAY
                     else:
                         kind = PLANNED
                         state[ROUTE_AT + slot] = start
                         state[ROUTE_END + slot] = route_stop[state[MAP], position, slot]
                     state[ROUTE_KIND + slot] = kind
                 at, end = state[ROUTE_AT + slot], state[ROUTE_END + slot]
-                if kind == UNREACHABLE or at == end:
+                if kind == NO_WAY or at == end:
                     break  # stuck
                 ahead = route_cells[at]
                 if obstacles[ahead] and not known[ahead]:

@@ -14,10 +14,12 @@ from :mod:`arp_agent.fields`: routes are the same, cell for cell, only cheaper t
 from __future__ import annotations
 
 from collections.abc import Iterable
+from types import ModuleType
 
 import networkx as nx
 import numpy as np
 
+from arp_agent.compiled_routes import ASK_PYTHON, CompiledRoutes, PlannerArrays, load_compiled
 from arp_agent.config import ApfConfig
 from arp_agent.fields import FieldMaker, field_maker
 from arp_agent.grid_paths import FREE, GridPaths, Mask
@@ -82,7 +84,9 @@ class Planner:
     quick to build again, so 64 are kept there, but 2,621 on 10x10, where robots learning
     obstacles in random orders make many maps."""
 
-    def __init__(self, size: int, config: ApfConfig, method: str = "apf") -> None:
+    def __init__(
+        self, size: int, config: ApfConfig, method: str = "apf", compiled: bool = True
+    ) -> None:
         if method not in ("apf", "shortest"):
             raise ValueError(f'"method" must be "apf" or "shortest", got {method!r}.')
         self.size = size
@@ -98,6 +102,11 @@ class Planner:
         self._masks: dict[frozenset[Cell], Mask] = {}
         self._rests: dict[tuple[frozenset[Cell], int, int], list[int] | None] = {}
         self._routes: dict[tuple[frozenset[Cell], Cell, Cell], Route | None] = {}
+        self.use_compiled = compiled
+        """Plan through the compiled planner where numba is installed (the same routes);
+        ``False``: the Python walk only, the reference."""
+        self._compiled: CompiledRoutes | bool | None = False
+        """The compiled planner once looked for (``False``: not yet; ``None``: none)."""
 
     @property
     def paths(self) -> GridPaths:
@@ -109,10 +118,29 @@ class Planner:
         """The maker of this planner's APF fields."""
         return self._maker
 
+    @property
+    def compiled(self) -> CompiledRoutes | None:
+        """The compiled planner this planner plans through, or ``None`` (no numba, or
+        ``use_compiled`` off). Loaded when first asked for."""
+        if self._compiled is False:
+            loop = load_compiled() if self.use_compiled else None
+            self._compiled = None if loop is None else CompiledRoutes(self.compiled_arrays(loop))
+        return self._compiled  # type: ignore[return-value]
+
+    def compiled_arrays(self, loop: ModuleType) -> PlannerArrays:
+        """This planner as the arrays of :mod:`arp_agent.compiled_planner`."""
+        found = self.__dict__.get("_arrays")
+        if found is None:
+            found = self._arrays = PlannerArrays.of(self._paths, self._maker, self.method, loop)
+        return found
+
     def __getstate__(self) -> dict[str, object]:
-        # Memoryviews do not pickle (nor deep-copy): a copy made fresh fields when it needs
-        # them, the same floats, as every cache here holds pure results.
-        return {**self.__dict__, "_fields": {}}
+        # Memoryviews do not pickle (nor deep-copy), nor do modules: a copy makes fresh fields
+        # and finds the compiled planner again when it needs them, as every cache here holds
+        # pure results.
+        state = {**self.__dict__, "_fields": {}, "_compiled": False}
+        state.pop("_arrays", None)
+        return state
 
     def plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
         """The route from ``start`` to ``goal`` avoiding ``obstacles``, or ``None``."""
@@ -131,6 +159,11 @@ class Planner:
             return None  # (a robot's cells are on its grid: a World checks that)
         if start == goal:
             return []
+        compiled = self.compiled
+        if compiled is not None:
+            found = compiled.route(paths.number(start), paths.number(goal), obstacles)
+            if found is not ASK_PYTHON:
+                return None if found is None else [paths.cells[i] for i in found]  # type: ignore[union-attr]
         blocked = self._mask(obstacles)
         if self.method == "shortest":
             found = paths.route_numbers(paths.number(start), paths.number(goal), blocked)

@@ -26,10 +26,11 @@ def robot_generators(seed: int, n: int) -> list[np.random.Generator]:
     return [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(n)]
 
 
-def planner_for(size: int, method: str, agent: AgentConfig) -> Planner:
-    """The planner a run of ``method`` with ``agent`` on a ``size`` grid uses."""
+def planner_for(size: int, method: str, agent: AgentConfig, compiled: bool = True) -> Planner:
+    """The planner a run of ``method`` with ``agent`` on a ``size`` grid uses (``compiled``:
+    see :class:`~arp_agent.planner.Planner`)."""
     config = agent_for(method, agent)
-    return Planner(size, config.apf, config.planner)
+    return Planner(size, config.apf, config.planner, compiled)
 
 
 def run_episode(
@@ -109,12 +110,15 @@ def run_method(
     grid (plans are pure, so sharing only saves time); it must be the one the method's agent
     config would build (see :func:`planner_for`). ``compiled``: run FQL, QL and the random
     policy through the compiled loop where it gives the same results
-    (:func:`~arp_agent.compiled_episodes.compiled_episodes`); ``False`` runs the Python loop,
-    the reference.
+    (:func:`~arp_agent.compiled_episodes.compiled_episodes`), and plan with the compiled
+    planner; ``False`` runs the Python loop and, unless ``planner`` is given, the Python
+    planner: the reference.
     """
     agent = agent or AgentConfig()
     training = training or TrainingConfig()
     policy = make_policy(method, agent, robot_generators(seed, 1)[0])
+    if planner is None and not compiled:  # the reference: no compiled planner either
+        planner = planner_for(world.size, method, agent, compiled=False)
     navigator = Navigator(world, agent_for(method, agent), planner)
     rewards = PaperRewards(FuzzyRuleBase(agent.fuzzy))
     episodes: list[EpisodeRecord] = []

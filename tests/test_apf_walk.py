@@ -70,6 +70,8 @@ def plans(draw: st.DrawFn):
 def test_the_walk_is_algorithm_2_written_out(case):
     size, start, goal, obstacles, config = case
     expected = plain_apf_route(size, start, goal, obstacles, config)
+    # The Python walk, and the compiled planner where numba is installed.
+    assert Planner(size, config, compiled=False).plan(start, goal, obstacles) == expected
     assert Planner(size, config).plan(start, goal, obstacles) == expected
 
 

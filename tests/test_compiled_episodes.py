@@ -29,7 +29,7 @@ from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import Navigator
 from arp_agent.policies.factory import agent_for, make_policy
 from arp_agent.reward import PaperRewards
-from arp_agent.runner import robot_generators, run_episode, run_method
+from arp_agent.runner import planner_for, robot_generators, run_episode, run_method
 from arp_agent.world import World
 from fleet.loader import load_scenarios
 
@@ -63,7 +63,8 @@ def episodes_both_ways(world, method, seed, agent, max_steps, episodes):
     ways = []
     for fast in (True, False):
         policy = make_policy(method, agent, robot_generators(seed, 1)[0])
-        navigator = Navigator(world, agent_for(method, agent))
+        planner = planner_for(world.size, method, agent, compiled=fast)
+        navigator = Navigator(world, agent_for(method, agent), planner)
         rewards = PaperRewards(FuzzyRuleBase(agent.fuzzy))
         loop = compiled.compiled_episodes(navigator, policy, rewards, max_steps) if fast else None
         assert (loop is not None) == fast

@@ -24,7 +24,7 @@ def both(planner: Planner, start, goal, known: frozenset):
     for x, y in known:
         mask[x * size + y] = True
     out = np.empty(size * size, dtype=np.int64)
-    arrays = compiled_episodes.PlannerArrays.of(planner, compiled_loop)
+    arrays = planner.compiled_arrays(compiled_loop)
     length = arrays.plan(start[0] * size + start[1], goal[0] * size + goal[1], mask, out)
     expected = planner.plan(start, goal, known)
     return length, out[: max(length, 0)].tolist(), expected
@@ -44,7 +44,7 @@ def maps(draw):
 )
 def test_routes_are_the_planners(case, method, rho0):
     size, start, goal, known = case
-    planner = Planner(size, ApfConfig(rho0=rho0), method)
+    planner = Planner(size, ApfConfig(rho0=rho0), method, compiled=False)
     length, route, expected = both(planner, start, goal, known)
     if length == compiled.NEAR_TIE:  # the loop asks Python for these
         return
@@ -58,7 +58,7 @@ def test_a_near_tie_is_left_to_python():
     """(1, 0) towards (1, 2) between obstacles at (0, 1) and (2, 1), with a reach of 4: the
     walk's neighbours (0, 0) and (2, 0) score the same but for float noise (their repulsions
     are subtracted in other orders), where the Python walk compares them rounded."""
-    planner = Planner(3, ApfConfig(rho0=4.0), "apf")
+    planner = Planner(3, ApfConfig(rho0=4.0), "apf", compiled=False)
     length, _, expected = both(planner, (1, 0), (1, 2), frozenset({(0, 1), (2, 1)}))
     assert length == compiled.NEAR_TIE
     assert expected == [(1, 1), (1, 2)]

@@ -1,0 +1,132 @@
+"""The compiled planner (:mod:`arp_agent.compiled_planner`) as a :class:`~arp_agent.planner.Planner`
+uses it: its arrays, the known maps as masks, and numba imported only when first needed.
+
+A :class:`~arp_agent.planner.Planner` plans through :class:`CompiledRoutes` where numba is
+installed: the same routes, cell for cell (``tests/test_compiled_planner.py``), at a fraction
+of the Python walk's cost; a walk the compiled planner leaves to Python (two scores within
+float noise, which Python compares rounded) and every plan without numba take the Python
+walk. This module imports no numba itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+
+import numpy as np
+
+from arp_agent.fields import FieldMaker
+from arp_agent.grid_paths import GridPaths
+from arp_agent.world import Cell
+
+
+def load_compiled() -> ModuleType | None:
+    """:mod:`arp_agent.compiled_loop` (the compiled episode loop and planner), or ``None``
+    without numba, or with a numba that does not load (too old for the numpy installed).
+    Imported when first asked for: numba takes about 0.2 s to import and 0.3 s more to load
+    its first function, which commands that plan nothing need not pay."""
+    try:
+        from arp_agent import compiled_loop
+    except ImportError:
+        return None
+    return compiled_loop
+
+
+@dataclass(frozen=True)
+class PlannerArrays:
+    """What :func:`arp_agent.compiled_planner.plan` needs of a planner, as arrays."""
+
+    method: int
+    size: int
+    moves: np.ndarray
+    """Each cell's neighbours in MOVES order (the walk's), padded with -1."""
+    adjacency: np.ndarray
+    """Each cell's neighbours in networkx's order (the search's), padded with -1."""
+    minus_xi: float
+    distance: np.ndarray
+    repulsion: np.ndarray
+    """dx, dy and push of :attr:`FieldMaker.repulsion`, one row each."""
+    loop: ModuleType
+    """:mod:`arp_agent.compiled_loop`, whose ``plan`` these are for."""
+
+    @classmethod
+    def of(
+        cls, paths: GridPaths, maker: FieldMaker, method: str, loop: ModuleType
+    ) -> PlannerArrays:
+        return cls(
+            method=loop.SHORTEST if method == "shortest" else loop.APF,
+            size=paths.size,
+            moves=_padded(paths.moves),
+            adjacency=_padded(paths.adjacency),
+            minus_xi=-maker.xi,
+            distance=np.ascontiguousarray(maker.distance_table, dtype=np.float64),
+            repulsion=np.array(maker.repulsion, dtype=np.float64).reshape(3, -1),
+            loop=loop,
+        )
+
+    def plan(self, start: int, goal: int, known: np.ndarray, out: np.ndarray) -> int:
+        """:func:`arp_agent.compiled_planner.plan` with these arrays."""
+        return self.loop.plan(
+            start,
+            goal,
+            self.method,
+            self.size,
+            known,
+            self.moves,
+            self.adjacency,
+            self.minus_xi,
+            self.distance,
+            self.repulsion,
+            out,
+        )
+
+
+def _padded(rows: tuple[tuple[int, ...], ...]) -> np.ndarray:
+    table = np.full((len(rows), 4), -1, dtype=np.int64)
+    for i, row in enumerate(rows):
+        table[i, : len(row)] = row
+    return table
+
+
+ASK_PYTHON = object()
+"""What :meth:`CompiledRoutes.route` gives for a route only the Python walk can settle."""
+
+
+class CompiledRoutes:
+    """Plans of one planner through the compiled planner."""
+
+    MASK_BYTES = 2 << 20
+    """Memory for the known maps kept as masks (one byte a cell)."""
+
+    def __init__(self, arrays: PlannerArrays) -> None:
+        self.arrays = arrays
+        n_cells = arrays.size * arrays.size
+        self._out = np.empty(n_cells, dtype=np.int64)
+        self._masks: dict[frozenset[Cell], np.ndarray] = {}
+        self._mask_limit = max(16, self.MASK_BYTES // n_cells)
+
+    def route(self, start: int, goal: int, obstacles: frozenset[Cell]) -> list[int] | object | None:
+        """The route from cell ``start`` to ``goal`` avoiding ``obstacles`` as cell numbers,
+        ``None`` if there is none, or :data:`ASK_PYTHON`."""
+        known = self._masks.get(obstacles)
+        if known is None:
+            if len(self._masks) >= self._mask_limit:
+                self._masks.clear()
+            known = self._masks[obstacles] = self._mask(obstacles)
+        if not known.size:  # obstacles off the grid, which still repel: Python's field
+            return ASK_PYTHON
+        length = self.arrays.plan(start, goal, known, self._out)
+        if length >= 0:
+            return self._out[:length].tolist()
+        return None if length == self.arrays.loop.UNREACHABLE else ASK_PYTHON
+
+    def _mask(self, obstacles: frozenset[Cell]) -> np.ndarray:
+        """``obstacles`` as a mask; empty if one is off the grid (a bare planner takes any
+        cells; a robot's are on its grid)."""
+        size = self.arrays.size
+        known = np.zeros(size * size, dtype=np.bool_)
+        for x, y in obstacles:
+            if not (0 <= x < size and 0 <= y < size):
+                return known[:0]
+            known[x * size + y] = True
+        return known
