@@ -10,6 +10,7 @@ walk. This module imports no numba itself.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -19,12 +20,19 @@ from arp_agent.fields import FieldMaker
 from arp_agent.grid_paths import GridPaths
 from arp_agent.world import Cell
 
+PURE_PYTHON = "ARP_FLEET_PURE_PYTHON"
+"""Set (to anything but ``""`` or ``0``), this environment variable keeps numba out: the Python
+loop and walk run, the same results, slower, and without numba's 100 MiB or so."""
+
 
 def load_compiled() -> ModuleType | None:
     """:mod:`arp_agent.compiled_loop` (the compiled episode loop and planner), or ``None``
-    without numba, or with a numba that does not load (too old for the numpy installed).
-    Imported when first asked for: numba takes about 0.2 s to import and 0.3 s more to load
-    its first function, which commands that plan nothing need not pay."""
+    without numba, with a numba that does not load (too old for the numpy installed), or with
+    :data:`PURE_PYTHON` set. Imported when first asked for: numba takes about 0.2 s to import
+    and 0.3 s more to load its first function, which commands that plan nothing need not
+    pay."""
+    if os.environ.get(PURE_PYTHON, "") not in ("", "0"):
+        return None
     try:
         from arp_agent import compiled_loop
     except ImportError:

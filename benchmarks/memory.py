@@ -4,7 +4,8 @@ Each is measured in a fresh subprocess of its own (``python -m benchmarks.memory
 so nothing the suite loaded before counts. The peak is the process's peak resident set,
 ``VmHWM`` of ``/proc/self/status`` (what ``getrusage(RUSAGE_SELF).ru_maxrss`` gives too,
 except that ``ru_maxrss`` inherits the parent's peak: see :func:`peak_kib`), read after the
-imports, after building the env and after stepping it: the differences are what each added.
+imports (then after loading numba and the compiled planner, which the env's first plan would
+load), after building the env and after stepping it: the differences are what each added.
 The QL table is ``QTable().q.nbytes`` (what it reserves) and, from ``/proc/self/pagemap``,
 the memory its pages hold when new and after a QL training run on the paper's first scenario
 (``np.zeros`` maps pages lazily: only the pages of states written are ever backed by memory)."""
@@ -61,9 +62,12 @@ def resident_kib(array: np.ndarray) -> int | None:
 def fleet_peak(robots: int, env_steps: int, seed: int) -> dict[str, Any]:
     """In this process: the peak after the imports, after building a ``robots``-robot 64x64
     env and after ``env_steps`` steps of it with random actions."""
+    from arp_agent.compiled_episodes import start_compiled_loop
     from benchmarks.fleet_step import Case, make_scenario, run
     from fleet.env import FleetEnv
 
+    python = peak_kib()
+    start_compiled_loop()  # numba and the compiled planner, which the env's first plan loads
     before = peak_kib()
     rng = np.random.default_rng(seed)
     case = Case(64, robots, obstacles=round(0.2 * 64 * 64), stations=4, chargers=4)
@@ -74,6 +78,7 @@ def fleet_peak(robots: int, env_steps: int, seed: int) -> dict[str, Any]:
     return {
         "robots": robots,
         "robot_steps": robot_steps,
+        "peak_kib_after_python_imports": python,
         "peak_kib_after_imports": before,
         "peak_kib_after_build": built,
         "peak_kib_after_run": peak_kib(),

@@ -232,8 +232,9 @@ def memory_rows(memory: dict) -> list[Row]:
             memory["peak_kib_after_run"] / kib,
             "MiB peak RSS",
             note=f"VmHWM of a fresh process; {memory['robot_steps']:,} robot-steps; after imports "
-            f"{memory['peak_kib_after_imports'] / kib:.0f} MiB, after building the env "
-            f"{memory['peak_kib_after_build'] / kib:.0f} MiB",
+            f"{memory.get('peak_kib_after_python_imports', 0) / kib:.0f} MiB, with numba and the "
+            f"compiled planner {memory['peak_kib_after_imports'] / kib:.0f} MiB, after building "
+            f"the env {memory['peak_kib_after_build'] / kib:.0f} MiB",
         ),
         Row("memory_added_64x64_n1024", "  of which env + run", added / kib, "MiB peak RSS"),
         Row("ql_table_nbytes", "QL table, QTable().q.nbytes", memory["ql_nbytes"] / MIB, "MiB"),

@@ -16,6 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from arp_agent import compiled_episodes as compiled
+from arp_agent import compiled_routes
 from arp_agent.config import (
     AgentConfig,
     ApfConfig,
@@ -203,6 +204,35 @@ def test_without_numba_the_python_loop_runs(monkeypatch):
     rewards = PaperRewards(FuzzyRuleBase(scenario.agent.fuzzy))
     assert compiled.compiled_episodes(navigator, policy, rewards, 100) is None
     assert run_method(world, "fql", 0, scenario.agent, scenario.training) == expected
+
+
+def test_the_pure_python_switch_keeps_numba_out(tmp_path):
+    """ARP_FLEET_PURE_PYTHON=1: a reproduction runs the Python loop and walk, numba never
+    imported, and writes the same results."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import sys\n"
+        "from pathlib import Path\n"
+        "from fleet.loader import load_scenarios\n"
+        "from fleet.reproduce import run_robot\n"
+        "scenario = load_scenarios(Path('scenarios/paper.yaml'))[1]\n"
+        "runs = [run_robot(scenario, m, 0) for m in ('fql', 'ql', 'random', 'oracle')]\n"
+        "print('numba' in sys.modules, repr([r.episodes[-1] for r in runs]))\n"
+    )
+    root = Path(__file__).resolve().parents[1]
+    outputs = {}
+    for value in ("1", "0"):
+        env = {**os.environ, compiled_routes.PURE_PYTHON: value}
+        done = subprocess.run(
+            [sys.executable, "-c", script], cwd=root, env=env, capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr
+        outputs[value] = done.stdout.split(" ", 1)
+    assert outputs["1"][0] == "False" and outputs["0"][0] == "True"
+    assert outputs["1"][1] == outputs["0"][1]
 
 
 def test_a_state_where_no_rule_fires_raises_the_rule_base_error():
