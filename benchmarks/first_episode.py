@@ -59,7 +59,8 @@ def to_the_end(case: Case, env: FleetEnv, rng: np.random.Generator) -> Figure:
 def measure(case: Case, budget: FirstEpisodes, seed: int) -> Figure:
     """Fresh fleets of ``case`` (map k from ``seed + k``), one episode each under random
     actions, until ``budget.robot_steps``; only the steps are timed (not building or the
-    first reset)."""
+    first reset, nor numba's start, which a process pays once: see :func:`warm`)."""
+    warm()
     runs: list[Figure] = []
     while sum(f.robot_steps for f in runs) < budget.robot_steps:
         rng = np.random.default_rng(seed + len(runs))
@@ -77,9 +78,19 @@ def measure(case: Case, budget: FirstEpisodes, seed: int) -> Figure:
     )
 
 
+def warm() -> None:
+    """Load numba and the compiled planner before any timing (0.5 s once per process; the
+    first plan would load them): a fresh fleet in a process that has planned before does not
+    pay it, whichever sections of the suite ran first."""
+    from arp_agent.compiled_episodes import start_compiled_loop
+
+    start_compiled_loop()
+
+
 def episodes(case: Case, count: int, seed: int) -> list[Figure]:
     """One fleet of ``case`` run for ``count`` episodes in a row (reset between them, the
     planner's caches kept), one figure per episode."""
+    warm()
     rng = np.random.default_rng(seed)
     env = FleetEnv(make_scenario(case, rng))
     env.reset(seed=seed)
@@ -94,6 +105,7 @@ def cost_split(case: Case, fleets: int, seed: int) -> tuple[float, float, float]
     """Seconds a move and seconds any other robot-step cost, fitted over every step of
     ``fleets`` fresh fleets' first episodes (each step's time against its two counts, no
     intercept), and the share of robot-steps that moved."""
+    warm()
     rows = []
     for k in range(fleets):
         rng = np.random.default_rng(seed + k)
