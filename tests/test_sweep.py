@@ -255,7 +255,7 @@ def test_workers_end_when_their_parent_is_killed_alone(tmp_path: Path) -> None:
     sweep = load_sweep(path)
     report = run_sweep(sweep, out, workers=1, resume=True)  # the lock went with them
     assert run_ids(out / RESULTS) == [run.run_id for run in sweep.runs]
-    assert report.skipped > 20
+    assert report.skipped >= 20  # the rows seen before the kill (it may come right after)
 
 
 def test_torn_last_line_is_dropped_on_resume(tmp_path: Path) -> None:
