@@ -90,6 +90,10 @@ def compiled_episodes(
         return None
     if type(battery) is not LinearBattery or not policy.uniforms.draws_ahead:  # type: ignore[attr-defined]
         return None
+    if isinstance(policy, TabularQLearning):  # learnt in place: its Q must be a plain array
+        q = policy.table.q
+        if q.dtype != np.float64 or not (q.flags.c_contiguous and q.flags.writeable):
+            return None
     rules = getattr(policy, "rules", rewards.rules)
     if type(rewards) is not PaperRewards or {type(rewards.rules), type(rules)} != {FuzzyRuleBase}:
         return None

@@ -109,7 +109,7 @@ class CompiledRoutes:
     def __init__(self, arrays: PlannerArrays) -> None:
         self.arrays = arrays
         n_cells = arrays.size * arrays.size
-        self._out = np.empty(n_cells, dtype=np.int64)
+        self._cells = n_cells
         self._masks: dict[frozenset[Cell], np.ndarray] = {}
         self._mask_limit = max(16, self.MASK_BYTES // n_cells)
 
@@ -123,9 +123,10 @@ class CompiledRoutes:
             known = self._masks[obstacles] = self._mask(obstacles)
         if not known.size:  # obstacles off the grid, which still repel: Python's field
             return ASK_PYTHON
-        length = self.arrays.plan(start, goal, known, self._out)
+        out = np.empty(self._cells, dtype=np.int64)  # (its own: planners may be shared)
+        length = self.arrays.plan(start, goal, known, out)
         if length >= 0:
-            return self._out[:length].tolist()
+            return out[:length].tolist()
         return None if length == self.arrays.loop.UNREACHABLE else ASK_PYTHON
 
     def _mask(self, obstacles: frozenset[Cell]) -> np.ndarray:

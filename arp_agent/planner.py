@@ -122,10 +122,13 @@ class Planner:
     def compiled(self) -> CompiledRoutes | None:
         """The compiled planner this planner plans through, or ``None`` (no numba, or
         ``use_compiled`` off). Loaded when first asked for."""
-        if self._compiled is False:
-            loop = load_compiled() if self.use_compiled else None
-            self._compiled = None if loop is None else CompiledRoutes(self.compiled_arrays(loop))
-        return self._compiled  # type: ignore[return-value]
+        found = self.__dict__.get("_compiled", False)  # (a planner pickled before it had one)
+        if found is False:
+            loop = load_compiled() if self.__dict__.get("use_compiled", True) else None
+            found = self._compiled = (
+                None if loop is None else CompiledRoutes(self.compiled_arrays(loop))
+            )
+        return found  # type: ignore[return-value]
 
     def compiled_arrays(self, loop: ModuleType) -> PlannerArrays:
         """This planner as the arrays of :mod:`arp_agent.compiled_planner`."""

@@ -190,6 +190,10 @@ def test_runs_it_cannot_match_take_the_python_loop(monkeypatch):
     assert compiled.compiled_episodes(navigator, legacy, rewards, 100) is None
     fql = make_policy("fql", agent, robot_generators(0, 1)[0])
     assert compiled.compiled_episodes(navigator, fql, rewards, 100) is not None
+    ql = make_policy("ql", agent, robot_generators(0, 1)[0])
+    assert compiled.compiled_episodes(navigator, ql, rewards, 100) is not None
+    ql.table.q = np.asfortranarray(ql.table.q)  # Q is learnt in place: a copy would lose it
+    assert compiled.compiled_episodes(navigator, ql, rewards, 100) is None
     monkeypatch.setattr(compiled, "STATE_LIMIT", 100 * 55)
     assert compiled.compiled_episodes(navigator, fql, rewards, 100) is None
 

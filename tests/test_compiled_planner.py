@@ -62,3 +62,21 @@ def test_a_near_tie_is_left_to_python():
     length, _, expected = both(planner, (1, 0), (1, 2), frozenset({(0, 1), (2, 1)}))
     assert length == compiled.NEAR_TIE
     assert expected == [(1, 1), (1, 2)]
+
+
+def test_a_planner_pickled_before_the_compiled_planner_plans_on():
+    """A planner whose state has neither ``use_compiled`` nor ``_compiled`` (pickled before
+    they were added) finds the compiled planner when it first plans."""
+    import pickle
+
+    planner = Planner(5, ApfConfig())
+    state = planner.__getstate__()
+    del state["use_compiled"], state["_compiled"]
+    old = Planner.__new__(Planner)
+    old.__dict__.update(state)
+    assert old.plan((0, 0), (4, 4), frozenset({(1, 1)})) == planner.plan(
+        (0, 0), (4, 4), frozenset({(1, 1)})
+    )
+    assert old.compiled is not None
+    copy = pickle.loads(pickle.dumps(old))
+    assert copy.plan((0, 4), (4, 0), frozenset()) == planner.plan((0, 4), (4, 0), frozenset())
