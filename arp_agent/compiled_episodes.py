@@ -162,7 +162,11 @@ class CompiledEpisodes:
         self.real[[loop.PENALTY, loop.BONUS]] = reward.depleted, reward.reached
         self.plans = navigator.planner.compiled_arrays(loop)
         self.real[loop.MINUS_XI] = self.plans.minus_xi
-        self.state[[loop.SIZE, loop.PLANNER]] = size, self.plans.method
+        self.state[[loop.SIZE, loop.PLANNER, loop.FIELD_WORK]] = (
+            size,
+            self.plans.method,
+            self.plans.field_work,
+        )
         if isinstance(policy, TabularQLearning):
             self.q = policy.table.q.reshape(-1)  # a view: Q is learnt in place
         elif isinstance(policy, FuzzyQLearning):

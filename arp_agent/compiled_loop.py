@@ -29,9 +29,11 @@ import math
 import numba
 import numpy as np
 
-from arp_agent.compiled_planner import APF, NEAR_TIE, SHORTEST, UNREACHABLE, plan
+from arp_agent.compiled_planner import APF, DEAR_FIELD, NEAR_TIE, SHORTEST, UNREACHABLE, plan
 
-__all__ = ["APF", "NEAR_TIE", "SHORTEST", "UNREACHABLE", "plan", "run_steps"]
+__all__ = ["APF", "DEAR_FIELD", "NEAR_TIE", "SHORTEST", "UNREACHABLE", "plan", "run_steps"]
+
+_NO_FIELD = np.zeros(0)
 
 # What run_steps returns: the episode ended (the outcome in state[OUTCOME]), or what it needs
 # (the state, cell or count in state[WANTED]).
@@ -43,8 +45,8 @@ POSITION, MOVES, STEP, PHASE, ACTION, STEP_BUMPS, CHARGED, REACHED, DEPLETED = r
 BUMPS, CHARGES, DECISIONS, NEXT_DRAW, MAP, OUTCOME, WANTED, LAST_INDEX = range(14, 22)
 ROUTE_KIND, ROUTE_AT, ROUTE_END = 22, 24, 26
 """Two slots each: the route to D, then the route to the station."""
-ROWS_USED, ROUTES_USED, SIZE, PLANNER = 28, 29, 30, 31
-STATE_SLOTS = 32
+ROWS_USED, ROUTES_USED, SIZE, PLANNER, FIELD_WORK = 28, 29, 30, 31, 32
+STATE_SLOTS = 33
 
 # Slots of ``real`` (float64): the learning parameters, then the episode's running floats.
 DECAY, ALPHA, GAMMA, SCALE, PENALTY, BONUS, MINUS_XI, TOTAL_REWARD, LAST_Q = range(9)
@@ -326,9 +328,12 @@ def run_steps(
                             real[MINUS_XI],
                             distance,
                             repulsion,
+                            _NO_FIELD,
+                            state[FIELD_WORK],
                             route_cells[used:],
                         )
-                        if length == NEAR_TIE:  # Python's rounding decides
+                        if length == NEAR_TIE or length == DEAR_FIELD:
+                            # Python's rounding decides, or its kept field serves
                             state[WANTED] = slot
                             return NEEDS_ROUTE
                         if length == UNREACHABLE:

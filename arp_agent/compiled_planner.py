@@ -17,8 +17,9 @@ import numpy as np
 
 from arp_agent.planner import TIE
 
-UNREACHABLE, NEAR_TIE = -1, -2
-"""What :func:`plan` returns instead of a route's length: no route, or ask Python."""
+UNREACHABLE, NEAR_TIE, DEAR_FIELD = -1, -2, -3
+"""What :func:`plan` returns instead of a route's length: no route; ask Python (a near tie);
+pass the field in (one too dear to work out afresh, see ``field_work``)."""
 APF, SHORTEST = 0, 1
 """Planner methods (:class:`~arp_agent.planner.Planner`'s ``method``)."""
 FREE, BLOCKED = -1, -2
@@ -132,10 +133,10 @@ def shortest(
 
 
 @numba.njit(cache=True)
-def loop_erased(start: int, walk: np.ndarray, n_walk: int, out: np.ndarray) -> int:
-    """:func:`arp_agent.planner.loop_erased`: ``walk[:n_walk]`` with its cycles cut out, into
-    ``out``; returns the length."""
-    index = np.full(out.size + 1, -2, dtype=np.int64)  # -2: not on the route; the start: -1
+def loop_erased(start: int, walk: np.ndarray, n_walk: int, n_cells: int, out: np.ndarray) -> int:
+    """:func:`arp_agent.planner.loop_erased`: ``walk[:n_walk]`` (cells below ``n_cells``) with
+    its cycles cut out, into ``out``; returns the length."""
+    index = np.full(n_cells, -2, dtype=np.int64)  # -2: not on the route; the start: -1
     index[start] = -1
     length = 0
     for i in range(n_walk):
@@ -164,11 +165,16 @@ def plan(
     minus_xi: float,
     distance: np.ndarray,
     repulsion: np.ndarray,
+    scores: np.ndarray,
+    field_work: int,
     out: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
     """:meth:`Planner.plan` from ``start`` to ``goal`` avoiding ``known``: the route's
-    length, written into ``out`` (at least ``size**2`` long), or :data:`UNREACHABLE` or
-    :data:`NEAR_TIE`."""
+    length, written into ``out`` (at least ``size**2`` long), or :data:`UNREACHABLE`,
+    :data:`NEAR_TIE` or :data:`DEAR_FIELD`. ``scores``: the field towards ``goal`` (the
+    Python planner keeps its fields), or empty to work it out here, unless that takes more
+    than ``field_work`` subtractions (obstacles x the cells each repels): then
+    :data:`DEAR_FIELD`, and the caller passes the field in."""
     if known[goal] or known[start]:
         return UNREACHABLE
     if start == goal:
@@ -176,7 +182,10 @@ def plan(
     if method == SHORTEST:
         return shortest(start, goal, known, adjacency, out)
     n = known.size
-    scores = field(goal, size, known, minus_xi, distance, repulsion)
+    if scores.size == 0:
+        if np.count_nonzero(known) * repulsion.shape[1] > field_work:
+            return DEAR_FIELD
+        scores = field(goal, size, known, minus_xi, distance, repulsion)
     walk = np.empty(2 * n, dtype=np.int64)
     visited = np.zeros(n, dtype=np.bool_)
     visited[start] = True
@@ -201,7 +210,7 @@ def plan(
             rest = shortest(here, goal, known, adjacency, walk[n_walk:])
             if rest == UNREACHABLE:
                 return UNREACHABLE
-            return loop_erased(start, walk, n_walk + rest, out)
+            return loop_erased(start, walk, n_walk + rest, n, out)
         walk[n_walk] = best
         n_walk += 1
         visited[best] = True

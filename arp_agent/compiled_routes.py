@@ -11,8 +11,10 @@ walk. This module imports no numba itself.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -38,6 +40,16 @@ def load_compiled() -> ModuleType | None:
     except ImportError:
         return None
     return compiled_loop
+
+
+FIELD_WORK = 16
+"""Repulsions (obstacles x the cells each repels) a cell that the compiled planner works a
+field out with; a field that takes more (a long reach over many obstacles) is the Python
+planner's, which keeps its fields: worked out afresh for every plan, a 256x256 field with a
+reach of 16 costs ten times the Python planner's plan."""
+
+NO_FIELD = np.zeros(0)
+"""An empty field: the compiled planner works it out."""
 
 
 @dataclass(frozen=True)
@@ -72,8 +84,16 @@ class PlannerArrays:
             loop=loop,
         )
 
-    def plan(self, start: int, goal: int, known: np.ndarray, out: np.ndarray) -> int:
-        """:func:`arp_agent.compiled_planner.plan` with these arrays."""
+    def plan(
+        self,
+        start: int,
+        goal: int,
+        known: np.ndarray,
+        out: np.ndarray,
+        scores: np.ndarray = NO_FIELD,
+    ) -> int:
+        """:func:`arp_agent.compiled_planner.plan` with these arrays (the field worked out
+        there unless ``scores`` is given, and unless dear: see :data:`FIELD_WORK`)."""
         return self.loop.plan(
             start,
             goal,
@@ -85,8 +105,15 @@ class PlannerArrays:
             self.minus_xi,
             self.distance,
             self.repulsion,
+            scores,
+            self.field_work,
             out,
         )
+
+    @property
+    def field_work(self) -> int:
+        """Subtractions a field may take to be worked out afresh: :data:`FIELD_WORK` a cell."""
+        return FIELD_WORK * self.size * self.size
 
 
 def _padded(rows: tuple[tuple[int, ...], ...]) -> np.ndarray:
@@ -101,13 +128,17 @@ ASK_PYTHON = object()
 
 
 class CompiledRoutes:
-    """Plans of one planner through the compiled planner."""
+    """Plans of one planner through the compiled planner. ``fields`` gives the Python
+    planner's field (its scores by cell number) for the plans whose field is dear."""
 
     MASK_BYTES = 2 << 20
     """Memory for the known maps kept as masks (one byte a cell)."""
 
-    def __init__(self, arrays: PlannerArrays) -> None:
+    def __init__(
+        self, arrays: PlannerArrays, fields: Callable[[frozenset[Cell], int], Any]
+    ) -> None:
         self.arrays = arrays
+        self.fields = fields
         n_cells = arrays.size * arrays.size
         self._cells = n_cells
         self._masks: dict[frozenset[Cell], np.ndarray] = {}
@@ -125,6 +156,9 @@ class CompiledRoutes:
             return ASK_PYTHON
         out = np.empty(self._cells, dtype=np.int64)  # (its own: planners may be shared)
         length = self.arrays.plan(start, goal, known, out)
+        if length == self.arrays.loop.DEAR_FIELD:
+            scores = np.asarray(self.fields(obstacles, goal))
+            length = self.arrays.plan(start, goal, known, out, scores)
         if length >= 0:
             return out[:length].tolist()
         return None if length == self.arrays.loop.UNREACHABLE else ASK_PYTHON

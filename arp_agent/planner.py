@@ -126,9 +126,15 @@ class Planner:
         if found is False:
             loop = load_compiled() if self.__dict__.get("use_compiled", True) else None
             found = self._compiled = (
-                None if loop is None else CompiledRoutes(self.compiled_arrays(loop))
+                None
+                if loop is None
+                else CompiledRoutes(self.compiled_arrays(loop), self._cell_field)
             )
         return found  # type: ignore[return-value]
+
+    def _cell_field(self, obstacles: frozenset[Cell], goal: int) -> memoryview:
+        """The kept field towards cell number ``goal``: the compiled planner's dear ones."""
+        return self._field(obstacles, self._paths.cells[goal])
 
     def compiled_arrays(self, loop: ModuleType) -> PlannerArrays:
         """This planner as the arrays of :mod:`arp_agent.compiled_planner`."""

@@ -178,6 +178,26 @@ def test_a_route_with_a_near_tie_is_planned_by_python(monkeypatch):
     assert 0 in asked
 
 
+def test_dear_fields_are_planned_by_python_with_its_kept_fields(monkeypatch):
+    """A reach of 6 on a paper map, all 20 obstacles known: fields too dear to work out
+    afresh; the loop asks the planner, which passes its kept field to the compiled walk. The
+    same runs."""
+    asked = []
+    plan = compiled.CompiledEpisodes._plan
+    monkeypatch.setattr(
+        compiled.CompiledEpisodes,
+        "_plan",
+        lambda self, slot: asked.append(slot) or plan(self, slot),
+    )
+    scenario = next(s for s in PAPER if s.name == "paper-03")
+    agent = scenario.agent.model_copy(update={"apf": ApfConfig(rho0=6.0), "sensing": "full"})
+    training = TrainingConfig(max_episodes=20)
+    for method in COMPILED:
+        fast = run_method(scenario.to_world(), method, 0, agent, training)
+        assert fast == run_method(scenario.to_world(), method, 0, agent, training, compiled=False)
+    assert asked
+
+
 def test_runs_it_cannot_match_take_the_python_loop(monkeypatch):
     scenario = PAPER[0]
     world, agent = scenario.to_world(), scenario.agent

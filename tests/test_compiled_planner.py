@@ -25,7 +25,10 @@ def both(planner: Planner, start, goal, known: frozenset):
         mask[x * size + y] = True
     out = np.empty(size * size, dtype=np.int64)
     arrays = planner.compiled_arrays(compiled_loop)
-    length = arrays.plan(start[0] * size + start[1], goal[0] * size + goal[1], mask, out)
+    first, last = start[0] * size + start[1], goal[0] * size + goal[1]
+    length = arrays.plan(first, last, mask, out)
+    if length == compiled.DEAR_FIELD:  # the Python planner's kept field, passed in
+        length = arrays.plan(first, last, mask, out, np.asarray(planner._field(known, goal)))
     expected = planner.plan(start, goal, known)
     return length, out[: max(length, 0)].tolist(), expected
 
@@ -80,3 +83,21 @@ def test_a_planner_pickled_before_the_compiled_planner_plans_on():
     assert old.compiled is not None
     copy = pickle.loads(pickle.dumps(old))
     assert copy.plan((0, 4), (4, 0), frozenset()) == planner.plan((0, 4), (4, 0), frozenset())
+
+
+def test_a_dear_field_is_the_python_planners():
+    """A long reach over many obstacles: the compiled planner asks for the field instead of
+    working it out, and plans with the one the Python planner keeps."""
+    planner = Planner(12, ApfConfig(rho0=6.0), "apf", compiled=False)
+    known = frozenset((x, y) for x in range(1, 11) for y in range(1, 11, 3))  # 40 obstacles
+    size = 12
+    mask = np.zeros(size * size, dtype=np.bool_)
+    for x, y in known:
+        mask[x * size + y] = True
+    arrays = planner.compiled_arrays(compiled_loop)
+    out = np.empty(size * size, dtype=np.int64)
+    assert arrays.plan(0, size * size - 1, mask, out) == compiled.DEAR_FIELD
+    length, route, expected = both(planner, (0, 0), (11, 11), known)
+    assert length == len(expected)
+    assert route == [x * size + y for x, y in expected]
+    assert Planner(12, ApfConfig(rho0=6.0)).plan((0, 0), (11, 11), known) == expected
