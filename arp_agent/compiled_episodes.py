@@ -27,6 +27,7 @@ from arp_agent.compiled_routes import load_compiled
 from arp_agent.fuzzy import N_RULES, FuzzyRuleBase
 from arp_agent.navigation import Navigator
 from arp_agent.policies.fql import FuzzyQLearning
+from arp_agent.policies.ql import LEVELS as QL_LEVELS
 from arp_agent.policies.ql import TabularQLearning
 from arp_agent.policies.rules import RandomChoice
 from arp_agent.policies.uniforms import Uniforms
@@ -58,14 +59,18 @@ def compiled_loop() -> ModuleType | None:
 
 
 def start_compiled_loop() -> bool:
-    """Import the compiled loop and run it once on a 2 x 2 grid, so that numba's start (its
-    import and loading the machine code) is paid now; ``False`` without numba."""
+    """Import the compiled loop and run it once on a 2 x 2 grid, and plan one route with
+    the compiled planner, so that numba's start (its import and loading the machine code of
+    both) is paid now; ``False`` without numba."""
     if compiled_loop() is None:
         return False
+    from arp_agent.config import ApfConfig
+    from arp_agent.planner import Planner
     from arp_agent.runner import run_method
     from arp_agent.world import World
 
     run_method(World(2, frozenset(), (0, 0), (1, 1), (0, 1)), "fql", 0)
+    Planner(2, ApfConfig()).plan((0, 0), (1, 1), frozenset())
     return True
 
 
@@ -97,9 +102,12 @@ def compiled_episodes(
     rules = getattr(policy, "rules", rewards.rules)
     if type(rewards) is not PaperRewards or {type(rewards.rules), type(rules)} != {FuzzyRuleBase}:
         return None
-    size = navigator.world.size
+    world = navigator.world
+    size = world.size
     if size * size * (battery.capacity / battery.drain_per_step + 2) > STATE_LIMIT:
         return None
+    if any(not world.inside(cell) for cell in world.obstacles):
+        return None  # (a World built by hand may hold them; they repel, and block nothing)
     loop = compiled_loop()
     if loop is None:
         return None
@@ -120,6 +128,9 @@ class CompiledEpisodes:
     """Rules firing at a state the tables start with room for (two sets of each input)."""
     MAPS = 16
     """Obstacle maps the route tables start with room for (they double when full)."""
+    STEPS = 1024
+    """Steps the episode's logs start with room for (they double when full, up to
+    ``max_steps``)."""
 
     def __init__(
         self,
@@ -143,7 +154,7 @@ class CompiledEpisodes:
         )
         self.state = np.zeros(loop.STATE_SLOTS, dtype=np.int64)
         self.state[[loop.MAX_STEPS, loop.DESTINATION, loop.STATION]] = (
-            max_steps,
+            min(max_steps, 1 << 62),  # (more than any episode can run; int64 holds it)
             self._number(world.destination),
             self._number(world.station),
         )
@@ -199,9 +210,18 @@ class CompiledEpisodes:
         self.known = np.zeros(n_cells, dtype=np.bool_)
         self._new_maps()
         self.draws = np.zeros(0)
-        self.actions = np.zeros(max_steps, dtype=np.int64)
-        self.cell_log = np.zeros(max_steps + 1, dtype=np.int64)
-        self.move_log = np.zeros(max_steps + 1, dtype=np.int64)
+        self._new_logs(min(max_steps, self.STEPS))
+
+    def _new_logs(self, steps: int) -> None:
+        """Logs of an episode's actions, cells and moves for ``steps`` steps, what the logs
+        held so far kept."""
+        logs = (np.zeros(steps, dtype=np.int64), np.zeros(steps + 1, dtype=np.int64))
+        actions, cells, moves = logs[0], logs[1], logs[1].copy()
+        if hasattr(self, "actions"):
+            actions[: len(self.actions)] = self.actions
+            cells[: len(self.cell_log)] = self.cell_log
+            moves[: len(self.move_log)] = self.move_log
+        self.actions, self.cell_log, self.move_log = actions, cells, moves
 
     def _number(self, cell: Cell) -> int:
         return cell[0] * self.navigator.world.size + cell[1]
@@ -210,8 +230,7 @@ class CompiledEpisodes:
 
     def run_episode(self, index: int) -> EpisodeRecord:
         """Episode ``index``: what :func:`~arp_agent.runner.run_episode` gives, with the
-        policy and navigator left as it leaves them (the navigator's routes aside, which it
-        plans again when asked for: the same routes)."""
+        policy and navigator left as it leaves them."""
         loop, navigator, policy = self.loop, self.navigator, self.policy
         navigator.reset()
         policy.begin_episode()
@@ -239,29 +258,57 @@ class CompiledEpisodes:
         self.draws = np.asarray(uniforms.detach(), dtype=np.float64)
         try:
             self._run(uniforms)
-        finally:
+        finally:  # (also when a step raised: the state it raised in, as the Python loop's)
             uniforms.attach(self.draws[state[loop.NEXT_DRAW] :])
-        if table is not None:
-            table.steps = int(state[loop.DECISIONS])
-        if self.kind == loop.FQL:
-            table.q[:] = self.q.tolist()
-            policy.traces = self.traces.reshape(-1, 2)  # type: ignore[union-attr]
-            policy.last_q = float(real[loop.LAST_Q])  # type: ignore[union-attr]
+            self._leave_learner(table)
+            self._leave_navigator()
         return self._record(index)
 
-    def _record(self, index: int) -> EpisodeRecord:
-        """The episode just run, as the Python loop records it; the navigator where it ended."""
+    def _leave_learner(self, table: object) -> None:
+        """The learner as the Python loop leaves it: T, and FQL's q, traces (the entries
+        touched this episode) and fuzzy Q, or QL's last state and action."""
+        loop, state, policy = self.loop, self.state, self.policy
+        if table is not None:
+            table.steps = int(state[loop.DECISIONS])  # type: ignore[attr-defined]
+        if self.kind == loop.FQL:
+            table.q[:] = self.q.tolist()  # type: ignore[attr-defined]
+            touched = np.flatnonzero(self.touched).tolist()
+            policy._traces = dict(zip(touched, self.traces[touched].tolist(), strict=True))  # type: ignore[union-attr]
+            policy.last_q = float(self.real[loop.LAST_Q])  # type: ignore[union-attr]
+        elif self.kind == loop.QL and state[loop.STEP] + (state[loop.PHASE] != loop.DECIDE):
+            cell, action = divmod(int(state[loop.LAST_INDEX]), 2)
+            rest, drc = divmod(cell, QL_LEVELS)
+            policy._last = ((*divmod(rest, QL_LEVELS), drc), action)  # type: ignore[union-attr]
+
+    def _leave_navigator(self) -> None:
+        """The navigator where the episode left it: its cell, battery, known obstacles and the
+        routes it holds (the rest of the one it follows, and one planned since it moved)."""
         loop, navigator, state = self.loop, self.navigator, self.state
+        navigator.position = self.cells[int(state[loop.POSITION])]
+        navigator.known = self._maps[int(state[loop.MAP])]
+        battery = navigator.battery
+        moves = int(state[loop.MOVES])
+        battery.charge_to(battery.capacity)  # then the moves since, as drain() counts them
+        battery.moves, battery.level = moves, self.levels[moves]
+        world = navigator.world
+        routes: dict[Cell, list[Cell] | None] = {}
+        for slot, target in enumerate((world.destination, world.station)):
+            kind = state[loop.ROUTE_KIND + slot]
+            if kind == loop.PLANNED:
+                at, end = state[loop.ROUTE_AT + slot], state[loop.ROUTE_END + slot]
+                routes[target] = [self.cells[c] for c in self.route_cells[at:end].tolist()]
+            elif kind == loop.NO_WAY:
+                routes[target] = None
+        navigator._routes = routes  # (the navigator's own cache of the routes it follows)
+
+    def _record(self, index: int) -> EpisodeRecord:
+        """The episode just run, as the Python loop records it."""
+        loop, state = self.loop, self.state
         steps = int(state[loop.STEP])
         levels = self.levels
         moves = self.move_log[: steps + 1].tolist()
         actions = self.actions[:steps].tolist()
         trajectory = [self.cells[c] for c in self.cell_log[: steps + 1].tolist()]
-        navigator.position = trajectory[-1]
-        navigator.known = self._maps[int(state[loop.MAP])]
-        battery = navigator.battery
-        battery.charge_to(battery.capacity)  # then the moves since, as drain() counts them
-        battery.moves, battery.level = moves[-1], levels[moves[-1]]
         return EpisodeRecord(
             episode=index,
             outcome=OUTCOMES[state[loop.OUTCOME]],
@@ -319,6 +366,8 @@ class CompiledEpisodes:
                 self._make_room()
             elif code == loop.NEEDS_ROUTE_ROOM:
                 self._route_room(len(self.cells))
+            elif code == loop.NEEDS_LOG_ROOM:
+                self._new_logs(min(2 * len(self.actions), int(state[loop.MAX_STEPS])))
             elif code == loop.NEEDS_MAP:
                 self._learn_obstacle(wanted)
             elif code == loop.NEEDS_DRAWS:

@@ -37,7 +37,16 @@ _NO_FIELD = np.zeros(0)
 
 # What run_steps returns: the episode ended (the outcome in state[OUTCOME]), or what it needs
 # (the state, cell or count in state[WANTED]).
-ENDED, NEEDS_ROOM, NEEDS_MAP, NEEDS_ROUTE, NEEDS_DRAWS, NO_RULE_FIRES, NEEDS_ROUTE_ROOM = range(7)
+(
+    ENDED,
+    NEEDS_ROOM,
+    NEEDS_MAP,
+    NEEDS_ROUTE,
+    NEEDS_DRAWS,
+    NO_RULE_FIRES,
+    NEEDS_ROUTE_ROOM,
+    NEEDS_LOG_ROOM,
+) = range(8)
 
 # Slots of ``state`` (int64). The first five are set once per run.
 MAX_STEPS, DESTINATION, STATION, CHARGE_ON_ARRIVAL, POLICY = range(5)
@@ -241,6 +250,8 @@ def run_steps(
         phase = state[PHASE]
         position, k = state[POSITION], state[MOVES]
         if phase == DECIDE:
+            if state[STEP] == actions.size:  # the logs are full: longer ones first
+                return NEEDS_LOG_ROOM
             at = state[NEXT_DRAW]
             if policy == RANDOM:  # RandomChoice.act
                 if at + 1 > draws.size:

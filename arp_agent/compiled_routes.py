@@ -10,7 +10,9 @@ walk. This module imports no numba itself.
 
 from __future__ import annotations
 
+import importlib
 import os
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
@@ -36,10 +38,24 @@ def load_compiled() -> ModuleType | None:
     if os.environ.get(PURE_PYTHON, "") not in ("", "0"):
         return None
     try:
-        from arp_agent import compiled_loop
+        return importlib.import_module("arp_agent.compiled_loop")
     except ImportError:
         return None
-    return compiled_loop
+    except Exception as error:  # numba found but failing (one with nowhere to cache raises)
+        if not _FAILED:
+            _FAILED.append(error)
+            warnings.warn(
+                f"numba did not load ({type(error).__name__}: {error}); the Python episode loop "
+                f"and planner run instead, the same results, slower. {PURE_PYTHON}=1 says so "
+                "without trying.",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        return None
+
+
+_FAILED: list[Exception] = []
+"""The error numba failed to load with, once it has (it is said once)."""
 
 
 FIELD_WORK = 16

@@ -65,7 +65,9 @@ def measure(
     command = [sys.executable, "-m", "benchmarks.reproduce_time", str(path)]
     command += ["--limit", str(limit)] if limit is not None else []
     command += ["--workers", str(workers)] if workers is not None else []
-    done = subprocess.run(command, capture_output=True, text=True, check=True)
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed:\n{done.stderr}")
     fields = json.loads(done.stdout)
     fields["methods"] = tuple(fields["methods"])
     fields["parallel"] = tuple(fields["parallel"]) if fields["parallel"] else None

@@ -45,9 +45,9 @@ def snapshot(policy, navigator: Navigator) -> tuple:
     table = getattr(policy, "table", None)
     learned: tuple = ()
     if policy.name == "fql":
-        learned = (list(table.q), policy.traces.tolist(), policy.last_q)
+        learned = (list(table.q), dict(policy._traces), policy.last_q)
     elif policy.name == "ql":
-        learned = (np.flatnonzero(table.q).tolist(), table.q[table.q != 0].tolist())
+        learned = (np.flatnonzero(table.q).tolist(), table.q[table.q != 0].tolist(), policy._last)
     battery = navigator.battery
     return (
         learned,
@@ -56,6 +56,7 @@ def snapshot(policy, navigator: Navigator) -> tuple:
         navigator.position,
         (battery.level, battery.moves, battery.charged),
         navigator.known,
+        navigator._routes,  # the rest of the route followed, and any planned since
     )
 
 
@@ -196,6 +197,48 @@ def test_dear_fields_are_planned_by_python_with_its_kept_fields(monkeypatch):
         fast = run_method(scenario.to_world(), method, 0, agent, training)
         assert fast == run_method(scenario.to_world(), method, 0, agent, training, compiled=False)
     assert asked
+
+
+def test_episodes_longer_than_the_first_logs_and_a_huge_step_cap():
+    """The logs grow past their first 1,024 steps (D walled in: the robot is stuck or stands
+    by until the cap); a cap of 10**12 steps where every episode ends allocates nothing of its
+    size."""
+    walled = World(6, frozenset({(4, 5), (5, 4), (4, 4)}), (0, 0), (5, 5), (0, 0))
+    training = TrainingConfig(max_steps=3000, max_episodes=2)
+    fast = run_method(walled, "random", 1, AgentConfig(), training)
+    assert fast == run_method(walled, "random", 1, AgentConfig(), training, compiled=False)
+    assert fast.episodes[0].steps == 3000
+    open_map = World(6, frozenset(), (0, 0), (5, 5), (0, 0))
+    training = TrainingConfig(max_steps=10**12, max_episodes=3)
+    fast = run_method(open_map, "random", 1, AgentConfig(), training)
+    assert fast == run_method(open_map, "random", 1, AgentConfig(), training, compiled=False)
+
+
+def test_obstacles_off_the_grid_take_the_python_loop():
+    """A World built by hand may hold obstacles off its grid (they repel, block nothing)."""
+    world = World(4, frozenset({(0, 4), (-1, 2), (4, 0), (1, 2)}), (0, 0), (3, 0), (0, 3))
+    agent = AgentConfig()
+    navigator = Navigator(world, agent)
+    policy = make_policy("fql", agent, robot_generators(0, 1)[0])
+    rewards = PaperRewards(FuzzyRuleBase(agent.fuzzy))
+    assert compiled.compiled_episodes(navigator, policy, rewards, 100) is None
+    training = TrainingConfig(max_episodes=20)
+    fast = run_method(world, "fql", 0, agent, training)
+    assert fast == run_method(world, "fql", 0, agent, training, compiled=False)
+
+
+def test_numba_that_fails_to_load_leaves_the_python_loop(monkeypatch):
+    """numba raising on import (one that cannot write its cache anywhere raises a
+    RuntimeError at the first decorated function): a warning, then the Python loop."""
+
+    def broken(name: str):
+        raise RuntimeError("cannot cache function 'field': no locator available")
+
+    monkeypatch.setattr(compiled_routes.importlib, "import_module", broken)
+    monkeypatch.setattr(compiled_routes, "_FAILED", [])
+    with pytest.warns(RuntimeWarning, match="no locator available"):
+        assert compiled_routes.load_compiled() is None
+    assert compiled_routes.load_compiled() is None  # (warned once)
 
 
 def test_runs_it_cannot_match_take_the_python_loop(monkeypatch):

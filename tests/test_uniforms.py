@@ -164,3 +164,17 @@ def test_a_block_detached_and_attached_as_an_array_draws_on_the_same(then):
         assert np.asarray(seen.detach()).tolist() == block[4:].tolist()
     else:
         assert pickle.loads(pickle.dumps(seen)).take(2) == expected[7:9].tolist()
+
+
+def test_a_uniforms_pickled_before_it_had_an_array_slot_draws_on():
+    """Pickled by the code before the compiled loop: no ``_array`` in its state."""
+    seen = Uniforms(np.random.default_rng(9))
+    first = seen.take(3)
+    _, slots = seen.__reduce_ex__(2)[2]
+    del slots["_array"]
+    old = Uniforms.__new__(Uniforms)
+    old.__setstate__((None, slots))
+    expected = np.random.default_rng(9).random(8).tolist()
+    assert first + old.take(5) == expected
+    old.sync()
+    assert old.rng.random() == np.random.default_rng(9).random(9)[8]

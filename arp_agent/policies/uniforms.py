@@ -50,6 +50,14 @@ class Uniforms:
         """A block given back as an array (:meth:`attach`), made a list when next drawn
         from: the compiled loop hands its block back after every episode."""
 
+    def __setstate__(self, state: tuple[dict | None, dict] | dict) -> None:
+        # Slots pickle as (None, {slot: value}); a Uniforms pickled before the compiled loop
+        # gave it ``_array`` has none.
+        self._array = None
+        for part in state if isinstance(state, tuple) else (state,):
+            for name, value in (part or {}).items():
+                setattr(self, name, value)
+
     def one(self) -> float:
         """The next uniform in [0, 1): what ``rng.random()`` would give."""
         i = self._next
