@@ -249,6 +249,23 @@ def run_steps(
     while True:
         phase = state[PHASE]
         position, k = state[POSITION], state[MOVES]
+        row = UNKNOWN
+        if phase != MOVE:  # the state deciding, or the one after the move (the same numbers)
+            row = state_row(
+                position * n_levels + k,
+                levels[k],
+                ratios[position, 0],
+                ratios[position, 1],
+                state,
+                row_of,
+                counts,
+                keys,
+                weights,
+                rewards,
+                sets,
+            )
+            if row == UNKNOWN:
+                return NEEDS_ROOM
         if phase == DECIDE:
             if state[STEP] == actions.size:  # the logs are full: longer ones first
                 return NEEDS_LOG_ROOM
@@ -260,21 +277,6 @@ def run_steps(
                 state[ACTION] = 1 if draws[at] < 0.5 else 0
                 state[NEXT_DRAW] = at + 1
             else:
-                row = state_row(
-                    position * n_levels + k,
-                    levels[k],
-                    ratios[position, 0],
-                    ratios[position, 1],
-                    state,
-                    row_of,
-                    counts,
-                    keys,
-                    weights,
-                    rewards,
-                    sets,
-                )
-                if row == UNKNOWN:
-                    return NEEDS_ROOM
                 n = counts[row]
                 if n == NO_RULE:
                     state[WANTED] = position * n_levels + k
@@ -391,21 +393,6 @@ def run_steps(
             state[PHASE] = LEARN
         else:
             # Eq 12 after the step (with the outcome's penalty or bonus), then learn.
-            row = state_row(
-                position * n_levels + k,
-                levels[k],
-                ratios[position, 0],
-                ratios[position, 1],
-                state,
-                row_of,
-                counts,
-                keys,
-                weights,
-                rewards,
-                sets,
-            )
-            if row == UNKNOWN:
-                return NEEDS_ROOM
             ended = state[REACHED] or state[DEPLETED]
             reward = rewards[row]
             if state[DEPLETED]:

@@ -160,16 +160,22 @@ def test_random_worlds_are_the_same_through_both_loops(case, method, seed):
     assert fast == slow
 
 
-def test_a_route_with_a_near_tie_is_planned_by_python(monkeypatch):
-    """The compiled planner leaves a walk with two scores within float noise to the Python
-    planner (tests/test_compiled_planner.py): the loop asks for it, and the runs agree."""
-    asked = []
+def routes_asked_of_python(monkeypatch) -> list[int]:
+    """The routes the loop asks the Python planner for, as they are asked (their slots)."""
+    asked: list[int] = []
     plan = compiled.CompiledEpisodes._plan
     monkeypatch.setattr(
         compiled.CompiledEpisodes,
         "_plan",
         lambda self, slot: asked.append(slot) or plan(self, slot),
     )
+    return asked
+
+
+def test_a_route_with_a_near_tie_is_planned_by_python(monkeypatch):
+    """The compiled planner leaves a walk with two scores within float noise to the Python
+    planner (tests/test_compiled_planner.py): the loop asks for it, and the runs agree."""
+    asked = routes_asked_of_python(monkeypatch)
     world = World(3, frozenset({(0, 1), (2, 1)}), (1, 0), (1, 2), (0, 0))
     agent = AgentConfig(sensing="full", apf=ApfConfig(rho0=4.0))
     training = TrainingConfig(max_steps=20)
@@ -183,13 +189,7 @@ def test_dear_fields_are_planned_by_python_with_its_kept_fields(monkeypatch):
     """A reach of 6 on a paper map, all 20 obstacles known: fields too dear to work out
     afresh; the loop asks the planner, which passes its kept field to the compiled walk. The
     same runs."""
-    asked = []
-    plan = compiled.CompiledEpisodes._plan
-    monkeypatch.setattr(
-        compiled.CompiledEpisodes,
-        "_plan",
-        lambda self, slot: asked.append(slot) or plan(self, slot),
-    )
+    asked = routes_asked_of_python(monkeypatch)
     scenario = next(s for s in PAPER if s.name == "paper-03")
     agent = scenario.agent.model_copy(update={"apf": ApfConfig(rho0=6.0), "sensing": "full"})
     training = TrainingConfig(max_episodes=20)
