@@ -1,17 +1,20 @@
-"""The compiled planner (:mod:`arp_agent.compiled_planner`) as a :class:`~arp_agent.planner.Planner`
-uses it: its arrays, the known maps as masks, and numba imported only when first needed.
+"""The compiled planner (:mod:`arp_agent.compiled_planner`) as a
+:class:`~arp_agent.planner.Planner` uses it: its arrays, the known maps as masks, and numba
+imported only when it is worth it.
 
 A :class:`~arp_agent.planner.Planner` plans through :class:`CompiledRoutes` where numba is
-installed: the same routes, cell for cell (``tests/test_compiled_planner.py``), at a fraction
-of the Python walk's cost; a walk the compiled planner leaves to Python (two scores within
-float noise, which Python compares rounded) and every plan without numba take the Python
-walk. This module imports no numba itself.
+installed and once it is worth loading (:data:`START_SECONDS`): the same routes, cell for
+cell (``tests/test_compiled_planner.py``), at a fraction of the Python walk's cost. A walk
+the compiled planner leaves to Python (two scores within float noise, which Python compares
+rounded) and every plan without numba take the Python walk. This module imports no numba
+itself.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
+import sys
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -56,6 +59,27 @@ def load_compiled() -> ModuleType | None:
 
 _FAILED: list[Exception] = []
 """The error numba failed to load with, once it has (it is said once)."""
+
+START_SECONDS = 0.5
+"""About what numba's start costs a process (its import and loading the planner's machine
+code from its cache). A process loads the compiled planner once its Python planning has
+taken this long, or at once if numba is loaded already: a short command on a small map
+(where Python plans in microseconds) never pays it, and a long run pays at most twice what
+loading it at the start would have cost."""
+
+_PYTHON_PLANNING = [0.0]
+"""Seconds this process has spent in Python plans since it began (while undecided)."""
+
+
+def worth_compiling() -> bool:
+    """Whether a planner should plan through the compiled planner now (see
+    :data:`START_SECONDS`)."""
+    return _PYTHON_PLANNING[0] >= START_SECONDS or "arp_agent.compiled_loop" in sys.modules
+
+
+def planned_in_python(seconds: float) -> None:
+    """Count ``seconds`` of Python planning towards :data:`START_SECONDS`."""
+    _PYTHON_PLANNING[0] += seconds
 
 
 FIELD_WORK = 16

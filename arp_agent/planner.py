@@ -13,13 +13,21 @@ from :mod:`arp_agent.fields`: routes are the same, cell for cell, only cheaper t
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable
 from types import ModuleType
 
 import networkx as nx
 import numpy as np
 
-from arp_agent.compiled_routes import ASK_PYTHON, CompiledRoutes, PlannerArrays, load_compiled
+from arp_agent.compiled_routes import (
+    ASK_PYTHON,
+    CompiledRoutes,
+    PlannerArrays,
+    load_compiled,
+    planned_in_python,
+    worth_compiling,
+)
 from arp_agent.config import ApfConfig
 from arp_agent.fields import FieldMaker, field_maker
 from arp_agent.grid_paths import FREE, GridPaths, Mask
@@ -120,10 +128,13 @@ class Planner:
 
     @property
     def compiled(self) -> CompiledRoutes | None:
-        """The compiled planner this planner plans through, or ``None`` (no numba, or
-        ``use_compiled`` off). Loaded when first asked for."""
+        """The compiled planner this planner plans through, or ``None``: no numba,
+        ``use_compiled`` off, or not yet worth loading (asked again at the next plan: see
+        :data:`~arp_agent.compiled_routes.START_SECONDS`)."""
         found = self.__dict__.get("_compiled", False)  # (a planner pickled before it had one)
         if found is False:
+            if self.__dict__.get("use_compiled", True) and not worth_compiling():
+                return None
             loop = load_compiled() if self.__dict__.get("use_compiled", True) else None
             found = self._compiled = (
                 None
@@ -173,6 +184,16 @@ class Planner:
             found = compiled.route(paths.number(start), paths.number(goal), obstacles)
             if found is not ASK_PYTHON:
                 return None if found is None else [paths.cells[i] for i in found]  # type: ignore[union-attr]
+        elif self.__dict__.get("_compiled", False) is False:  # undecided: Python's plans count
+            began = time.perf_counter()
+            route = self._python_plan(start, goal, obstacles)
+            planned_in_python(time.perf_counter() - began)
+            return route
+        return self._python_plan(start, goal, obstacles)
+
+    def _python_plan(self, start: Cell, goal: Cell, obstacles: frozenset[Cell]) -> Route | None:
+        """:meth:`_plan` by the Python walk (or search), the reference."""
+        paths = self._paths
         blocked = self._mask(obstacles)
         if self.method == "shortest":
             found = paths.route_numbers(paths.number(start), paths.number(goal), blocked)

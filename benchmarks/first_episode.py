@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from benchmarks.fleet_step import Case, Figure, make_scenario, random_step
+from benchmarks.fleet_step import Case, Figure, make_scenario, random_step, warm
 from fleet.env import FleetEnv
 
 
@@ -76,15 +76,6 @@ def measure(case: Case, budget: FirstEpisodes, seed: int) -> Figure:
         sum(f.moves for f in runs),
         sum(f.seconds for f in runs),
     )
-
-
-def warm() -> None:
-    """Load numba and the compiled planner before any timing (0.5 s once per process; the
-    first plan would load them): a fresh fleet in a process that has planned before does not
-    pay it, whichever sections of the suite ran first."""
-    from arp_agent.compiled_episodes import start_compiled_loop
-
-    start_compiled_loop()
 
 
 def episodes(case: Case, count: int, seed: int) -> list[Figure]:

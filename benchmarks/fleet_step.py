@@ -137,8 +137,20 @@ def draw_grid(
     return obstacles, sorted(largest)
 
 
+def warm() -> None:
+    """Load numba and the compiled planner before any timing (0.5 s once per process). A long
+    run loads them within its first half second of planning
+    (:data:`arp_agent.compiled_routes.START_SECONDS`); the figures here are of that run, not
+    of its first half second, whichever sections of the suite ran before."""
+    from arp_agent.compiled_episodes import start_compiled_loop
+
+    start_compiled_loop()
+
+
 def measure(case: Case, budget: Budget, seed: int) -> Figure:
-    """Step a fleet with random actions; time ``budget.measured`` robot-steps after a warm-up."""
+    """Step a fleet with random actions; time ``budget.measured`` robot-steps after a warm-up
+    (and :func:`warm`)."""
+    warm()
     rng = np.random.default_rng(seed)
     env = FleetEnv(make_scenario(case, rng))
     env.reset(seed=seed)

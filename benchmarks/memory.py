@@ -67,7 +67,7 @@ def fleet_peak(robots: int, env_steps: int, seed: int) -> dict[str, Any]:
     from fleet.env import FleetEnv
 
     python = peak_kib()
-    start_compiled_loop()  # numba and the compiled planner, which the env's first plan loads
+    start_compiled_loop()  # numba and the compiled planner, which a long run loads early
     before = peak_kib()
     rng = np.random.default_rng(seed)
     case = Case(64, robots, obstacles=round(0.2 * 64 * 64), stations=4, chargers=4)

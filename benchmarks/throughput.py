@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from benchmarks.fleet_step import Case, DrawnAhead, Figure, make_scenario, run
+from benchmarks.fleet_step import Case, DrawnAhead, Figure, make_scenario, run, warm
 from benchmarks.floor_env import FloorEnv
 from fleet.env import FleetEnv
 
@@ -68,7 +68,8 @@ def drive(
 def measure_fleet(case: Case, limits: Limits, seed: int, ahead: bool = False) -> Rate:
     """The fleet env on ``case``'s generated scenario, as :func:`benchmarks.fleet_step.measure`
     builds it (same scenario and generator for the same seed), within ``limits``; ``ahead``:
-    the actions drawn before the timed window."""
+    the actions drawn before the timed window. After :func:`~benchmarks.fleet_step.warm`."""
+    warm()
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     env = FleetEnv(make_scenario(case, rng))
@@ -83,7 +84,8 @@ def measure_floor(
 ) -> Rate:
     """The dict floor with ``case``'s fleet size and grid side (it ignores the rest), truncated
     after ``max_cycles`` as the fleet env's default episode is, within ``limits``; ``ahead``:
-    the actions drawn before the timed window."""
+    the actions drawn before the timed window. After :func:`~benchmarks.fleet_step.warm`."""
+    warm()
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     env = FloorEnv(case.robots, case.size, max_cycles)

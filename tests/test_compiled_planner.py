@@ -101,3 +101,31 @@ def test_a_dear_field_is_the_python_planners():
     assert length == len(expected)
     assert route == [x * size + y for x, y in expected]
     assert Planner(12, ApfConfig(rho0=6.0)).plan((0, 0), (11, 11), known) == expected
+
+
+def test_numba_is_loaded_once_python_planning_has_cost_as_much():
+    """In a fresh process: a few plans stay in Python and import no numba; once Python's
+    plans have taken START_SECONDS, the next plan loads the compiled planner."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "import sys\n"
+        "from arp_agent.config import ApfConfig\n"
+        "from arp_agent.planner import Planner\n"
+        "from arp_agent import compiled_routes\n"
+        "planner = Planner(10, ApfConfig())\n"
+        "first = planner.plan((0, 0), (9, 9), frozenset({(5, 5)}))\n"
+        "before = 'numba' in sys.modules\n"
+        "compiled_routes.planned_in_python(compiled_routes.START_SECONDS)\n"
+        "second = planner.plan((0, 1), (9, 9), frozenset({(5, 5)}))\n"
+        "print(before, 'numba' in sys.modules, planner.compiled is not None)\n"
+        "reference = Planner(10, ApfConfig(), compiled=False)\n"
+        "assert first == reference.plan((0, 0), (9, 9), frozenset({(5, 5)}))\n"
+        "assert second == reference.plan((0, 1), (9, 9), frozenset({(5, 5)}))\n"
+    )
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "True"]
