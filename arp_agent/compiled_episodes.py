@@ -119,7 +119,10 @@ class CompiledEpisodes:
     :func:`~arp_agent.runner.run_episode` runs them.
 
     Its tables (states, obstacle maps, routes) last as long as it does: a run's episodes meet
-    the same states, maps and routes again and again.
+    the same states, maps and routes again and again. It reads the learning and reward
+    settings, ``max_steps``, the world and the battery once, when it is built (the Python
+    loop reads them at every step): build a new one to run with others, as
+    :func:`~arp_agent.runner.run_method` does for every run.
     """
 
     ROWS = 256
