@@ -52,17 +52,11 @@ OUTCOMES: tuple[Outcome, ...] = ("success", "depleted", "truncated")
 Policy = FuzzyQLearning | TabularQLearning | RandomChoice
 
 
-def compiled_loop() -> ModuleType | None:
-    """:mod:`arp_agent.compiled_loop`, or ``None`` without numba (see
-    :func:`~arp_agent.compiled_routes.load_compiled`)."""
-    return load_compiled()
-
-
 def start_compiled_loop() -> bool:
     """Import the compiled loop and run it once on a 2 x 2 grid, and plan one route with
     the compiled planner, so that numba's start (its import and loading the machine code of
     both) is paid now; ``False`` without numba."""
-    if compiled_loop() is None:
+    if load_compiled() is None:
         return False
     from arp_agent.config import ApfConfig
     from arp_agent.planner import Planner
@@ -108,7 +102,7 @@ def compiled_episodes(
         return None
     if any(not world.inside(cell) for cell in world.obstacles):
         return None  # (a World built by hand may hold them; they repel, and block nothing)
-    loop = compiled_loop()
+    loop = load_compiled()
     if loop is None:
         return None
     return CompiledEpisodes(loop, navigator, policy, rewards, max_steps)  # type: ignore[arg-type]
@@ -213,18 +207,15 @@ class CompiledEpisodes:
         self.known = np.zeros(n_cells, dtype=np.bool_)
         self._new_maps()
         self.draws = np.zeros(0)
+        self.actions = self.cell_log = self.move_log = np.zeros(0, dtype=np.int64)
         self._new_logs(min(max_steps, self.STEPS))
 
     def _new_logs(self, steps: int) -> None:
         """Logs of an episode's actions, cells and moves for ``steps`` steps, what the logs
         held so far kept."""
-        logs = (np.zeros(steps, dtype=np.int64), np.zeros(steps + 1, dtype=np.int64))
-        actions, cells, moves = logs[0], logs[1], logs[1].copy()
-        if hasattr(self, "actions"):
-            actions[: len(self.actions)] = self.actions
-            cells[: len(self.cell_log)] = self.cell_log
-            moves[: len(self.move_log)] = self.move_log
-        self.actions, self.cell_log, self.move_log = actions, cells, moves
+        self.actions = _enlarged(self.actions, (steps,), len(self.actions))
+        self.cell_log = _enlarged(self.cell_log, (steps + 1,), len(self.cell_log))
+        self.move_log = _enlarged(self.move_log, (steps + 1,), len(self.move_log))
 
     def _number(self, cell: Cell) -> int:
         return cell[0] * self.navigator.world.size + cell[1]
@@ -401,15 +392,10 @@ class CompiledEpisodes:
 
     def _grow(self, rows: int, width: int) -> None:
         used = int(self.state[self.loop.ROWS_USED])
-        counts, keys, weights, reward_of = self.counts, self.keys, self.weights, self.reward_of
-        self.counts = np.zeros(rows, dtype=np.int64)
-        self.keys = np.zeros((rows, width), dtype=np.int64)
-        self.weights = np.zeros((rows, width))
-        self.reward_of = np.zeros(rows)
-        self.counts[:used] = counts[:used]
-        self.keys[:used, : keys.shape[1]] = keys[:used]
-        self.weights[:used, : weights.shape[1]] = weights[:used]
-        self.reward_of[:used] = reward_of[:used]
+        self.counts = _enlarged(self.counts, (rows,), used)
+        self.keys = _enlarged(self.keys, (rows, width), used)
+        self.weights = _enlarged(self.weights, (rows, width), used)
+        self.reward_of = _enlarged(self.reward_of, (rows,), used)
 
     # --- obstacle maps and routes ----------------------------------------------------------
 
@@ -444,14 +430,10 @@ class CompiledEpisodes:
         return number
 
     def _grow_maps(self, maps: int) -> None:
-        loop, used = self.loop, len(self._maps)
-        next_map, start, stop = self.next_map, self.route_start, self.route_stop
-        self.next_map = np.full((maps, len(self.cells)), loop.UNKNOWN, dtype=np.int32)
-        self.route_start = np.full((maps, len(self.cells), 2), loop.UNKNOWN, dtype=np.int64)
-        self.route_stop = np.zeros((maps, len(self.cells), 2), dtype=np.int64)
-        self.next_map[:used] = next_map[:used]
-        self.route_start[:used] = start[:used]
-        self.route_stop[:used] = stop[:used]
+        loop, used, cells = self.loop, len(self._maps), len(self.cells)
+        self.next_map = _enlarged(self.next_map, (maps, cells), used, loop.UNKNOWN)
+        self.route_start = _enlarged(self.route_start, (maps, cells, 2), used, loop.UNKNOWN)
+        self.route_stop = _enlarged(self.route_stop, (maps, cells, 2), used)
 
     def _learn_obstacle(self, cell: int) -> None:
         """Number the map the robot knows after it learns the obstacle at ``cell``."""
@@ -481,6 +463,13 @@ class CompiledEpisodes:
         """Room in the route store for ``cells`` more."""
         used = int(self.state[self.loop.ROUTES_USED])
         if used + cells > len(self.route_cells):
-            grown = np.zeros(max(2 * len(self.route_cells), used + cells), dtype=np.int64)
-            grown[:used] = self.route_cells[:used]
-            self.route_cells = grown
+            size = max(2 * len(self.route_cells), used + cells)
+            self.route_cells = _enlarged(self.route_cells, (size,), used)
+
+
+def _enlarged(array: np.ndarray, shape: tuple[int, ...], used: int, fill: float = 0) -> np.ndarray:
+    """A ``shape`` array of ``array``'s type, filled with ``fill``, with ``array``'s first
+    ``used`` rows (all their columns) copied into its corner: a table grown."""
+    grown = np.full(shape, fill, dtype=array.dtype)
+    grown[(slice(0, used), *(slice(0, n) for n in array.shape[1:]))] = array[:used]
+    return grown

@@ -56,6 +56,34 @@ def field(
 
 
 @numba.njit(cache=True)
+def _grow_front(
+    front: np.ndarray,
+    n_front: int,
+    level: np.ndarray,
+    mine: np.ndarray,
+    other: np.ndarray,
+    adjacency: np.ndarray,
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """One level of one side of :func:`shortest` (``mine`` its predecessors, ``other`` the
+    other side's): ``front`` becomes the next level; (its size, the cell where the two sides
+    met or -1). The search stops at the first cell the other side has seen, as networkx's."""
+    level[:n_front] = front[:n_front]
+    grown = 0
+    for i in range(n_front):
+        v = level[i]
+        for w in adjacency[v]:
+            if w < 0:
+                break
+            if mine[w] == FREE:
+                mine[w] = v
+                if other[w] >= 0:
+                    return grown, w
+                front[grown] = w
+                grown += 1
+    return grown, -1
+
+
+@numba.njit(cache=True)
 def shortest(
     start: int, goal: int, known: np.ndarray, adjacency: np.ndarray, out: np.ndarray
 ) -> int:  # pragma: no cover - compiled
@@ -78,39 +106,9 @@ def shortest(
     meeting = -1
     while n_forward and n_reverse and meeting < 0:
         if n_forward <= n_reverse:
-            level[:n_forward] = forward[:n_forward]
-            n_level, n_forward = n_forward, 0
-            for i in range(n_level):
-                v = level[i]
-                for w in adjacency[v]:
-                    if w < 0:
-                        break
-                    if pred[w] == FREE:
-                        pred[w] = v
-                        if succ[w] >= 0:
-                            meeting = w
-                            break
-                        forward[n_forward] = w
-                        n_forward += 1
-                if meeting >= 0:
-                    break
+            n_forward, meeting = _grow_front(forward, n_forward, level, pred, succ, adjacency)
         else:
-            level[:n_reverse] = reverse[:n_reverse]
-            n_level, n_reverse = n_reverse, 0
-            for i in range(n_level):
-                v = level[i]
-                for w in adjacency[v]:
-                    if w < 0:
-                        break
-                    if succ[w] == FREE:
-                        succ[w] = v
-                        if pred[w] >= 0:
-                            meeting = w
-                            break
-                        reverse[n_reverse] = w
-                        n_reverse += 1
-                if meeting >= 0:
-                    break
+            n_reverse, meeting = _grow_front(reverse, n_reverse, level, succ, pred, adjacency)
     if meeting < 0:
         return UNREACHABLE
     # From the meeting cell back to the start, then on to the goal.

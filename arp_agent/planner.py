@@ -132,16 +132,18 @@ class Planner:
         ``use_compiled`` off, or not yet worth loading (asked again at the next plan: see
         :data:`~arp_agent.compiled_routes.START_SECONDS`)."""
         found = self.__dict__.get("_compiled", False)  # (a planner pickled before it had one)
-        if found is False:
-            if self.__dict__.get("use_compiled", True) and not worth_compiling():
-                return None
-            loop = load_compiled() if self.__dict__.get("use_compiled", True) else None
-            found = self._compiled = (
-                None
-                if loop is None
-                else CompiledRoutes(self.compiled_arrays(loop), self._cell_field)
-            )
-        return found  # type: ignore[return-value]
+        if found is not False:
+            return found  # type: ignore[return-value]
+        if not self.__dict__.get("use_compiled", True):
+            self._compiled = None
+            return None
+        if not worth_compiling():
+            return None  # undecided
+        loop = load_compiled()
+        found = self._compiled = (
+            None if loop is None else CompiledRoutes(self.compiled_arrays(loop), self._cell_field)
+        )
+        return found
 
     def _cell_field(self, obstacles: frozenset[Cell], goal: int) -> memoryview:
         """The kept field towards cell number ``goal``: the compiled planner's dear ones."""

@@ -62,12 +62,11 @@ def resident_kib(array: np.ndarray) -> int | None:
 def fleet_peak(robots: int, env_steps: int, seed: int) -> dict[str, Any]:
     """In this process: the peak after the imports, after building a ``robots``-robot 64x64
     env and after ``env_steps`` steps of it with random actions."""
-    from arp_agent.compiled_episodes import start_compiled_loop
-    from benchmarks.fleet_step import Case, make_scenario, run
+    from benchmarks.fleet_step import Case, make_scenario, run, warm
     from fleet.env import FleetEnv
 
     python = peak_kib()
-    start_compiled_loop()  # numba and the compiled planner, which a long run loads early
+    warm()  # numba and the compiled planner, which a long run loads early
     before = peak_kib()
     rng = np.random.default_rng(seed)
     case = Case(64, robots, obstacles=round(0.2 * 64 * 64), stations=4, chargers=4)

@@ -37,7 +37,7 @@ from fleet.loader import load_scenarios
 PAPER = load_scenarios(Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml")
 COMPILED = ("fql", "ql", "random")
 
-pytestmark = pytest.mark.skipif(compiled.compiled_loop() is None, reason="numba is not installed")
+pytestmark = pytest.mark.skipif(compiled.load_compiled() is None, reason="numba is not installed")
 
 
 def snapshot(policy, navigator: Navigator) -> tuple:
@@ -265,7 +265,7 @@ def test_without_numba_the_python_loop_runs(monkeypatch):
     scenario = PAPER[1]
     world = scenario.to_world()
     expected = run_method(world, "fql", 0, scenario.agent, scenario.training)
-    monkeypatch.setattr(compiled, "compiled_loop", lambda: None)
+    monkeypatch.setattr(compiled, "load_compiled", lambda: None)
     navigator = Navigator(world, scenario.agent)
     policy = make_policy("fql", scenario.agent, robot_generators(0, 1)[0])
     rewards = PaperRewards(FuzzyRuleBase(scenario.agent.fuzzy))

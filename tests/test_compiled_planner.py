@@ -12,7 +12,7 @@ from arp_agent.config import ApfConfig
 from arp_agent.planner import Planner
 
 pytestmark = pytest.mark.skipif(
-    compiled_episodes.compiled_loop() is None, reason="numba is not installed"
+    compiled_episodes.load_compiled() is None, reason="numba is not installed"
 )
 from arp_agent import compiled_loop  # noqa: E402
 from arp_agent import compiled_planner as compiled  # noqa: E402
