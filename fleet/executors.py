@@ -178,13 +178,21 @@ def _ray_results(
 
 
 PROBE_SECONDS = 5.0
-"""How long to wait for a cluster's address to take a connection before saying it does not."""
+"""How long to wait for a cluster's address to take a connection, and then to answer as Ray
+does, before saying it does not."""
+
+HTTP2_HELLO = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes((0, 0, 0, 4, 0, 0, 0, 0, 0))
+"""An HTTP/2 client's opening (its preface and an empty SETTINGS frame): Ray's GCS and its
+client server speak gRPC, over HTTP/2, and answer it with a SETTINGS frame of their own."""
 
 
 def unreachable(address: str) -> str | None:
-    """Why nothing takes a connection at ``address`` (``host:port`` or ``ray://host:port``),
-    or None if something does, or if ``address`` is another of Ray's forms (``auto``, another
-    scheme, no port): those are left to Ray. Something listening need not be Ray."""
+    """Why ``address`` (``host:port`` or ``ray://host:port``) is no Ray to join: nothing takes
+    a connection there, or what does is not gRPC, as Ray's GCS and client server are (the
+    dashboard's HTTP port, say, where ``ray.init`` would wait for minutes). None if it
+    answers as gRPC does, or if ``address`` is another of Ray's forms (``auto``, another
+    scheme, no port): those are left to Ray. With ``RAY_USE_TLS`` set, the answer is Ray's
+    TLS handshake, not checked here: only the connection is."""
     where = address.removeprefix("ray://")
     host, colon, port = where.rpartition(":")
     if "://" in where or not (colon and host and port.isdigit()):
@@ -193,13 +201,39 @@ def unreachable(address: str) -> str | None:
     if not 0 < int(port) < 1 << 16:
         return f"{port} is no port (ports are 1 to 65535)"
     try:
-        with socket.create_connection((host, int(port)), timeout=PROBE_SECONDS):
-            return None
+        with socket.create_connection((host, int(port)), timeout=PROBE_SECONDS) as connection:
+            if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
+                return None
+            return (
+                None
+                if _answers_http2(connection)
+                else (
+                    "something takes connections there, but it does not answer as Ray does (gRPC): "
+                    "a cluster's address is its head's GCS port (ray start --port, 6379 unless "
+                    "set) or ray://head:10001, not its dashboard's (8265)"
+                )
+            )
     except TimeoutError:
         return f"no answer there within {PROBE_SECONDS:g} s"
     except OSError as exc:  # refused, unknown host, no route
         reason = exc.strerror or exc
         return f"nothing takes a connection there ({reason})"
+
+
+def _answers_http2(connection: socket.socket) -> bool:
+    """Whether the other end answers :data:`HTTP2_HELLO` with an HTTP/2 SETTINGS frame (type 4,
+    stream 0) within :data:`PROBE_SECONDS`."""
+    try:
+        connection.sendall(HTTP2_HELLO)
+        answer = b""
+        while len(answer) < 9:  # a frame's header: length (3), type, flags, stream (4)
+            part = connection.recv(9 - len(answer))
+            if not part:
+                return False  # closed on us
+            answer += part
+    except OSError:  # reset, or silent until the timeout
+        return False
+    return answer[3] == 4 and answer[5:9] == bytes(4)
 
 
 def import_ray() -> Any:

@@ -3,15 +3,18 @@ whatever the start method or the number of workers."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import sys
 import threading
 import time
+from collections.abc import Callable, Iterator
 
 import pytest
 
-from fleet import task_chunks
+from fleet import executors, task_chunks
 from fleet.executors import (
+    HTTP2_HELLO,
     PROBE_SECONDS,
     ExecutorUnavailable,
     _start_ray,
@@ -94,13 +97,80 @@ def closed_port() -> int:
         return probe.getsockname()[1]
 
 
-def test_an_address_that_takes_connections_passes_the_probe() -> None:
-    with socket.socket() as server:
-        server.bind(("127.0.0.1", 0))
-        server.listen()
-        port = server.getsockname()[1]
+SETTINGS = bytes((0, 0, 6, 4, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 100))
+"""What a gRPC server answers an HTTP/2 client's opening with: a SETTINGS frame (as Ray's GCS
+does: ``ray start --head`` answered 00 00 18 04 00 00 00 00 00, checked by hand)."""
+
+
+@contextlib.contextmanager
+def listening(
+    answer: Callable[[socket.socket], None], family: int = socket.AF_INET
+) -> Iterator[int]:
+    """A server on the loopback address that hands each connection to ``answer``; its port."""
+    server = socket.socket(family)
+    server.bind(("::1" if family == socket.AF_INET6 else "127.0.0.1", 0))
+    server.listen()
+
+    def serve() -> None:
+        while True:
+            try:
+                connection, _ = server.accept()
+            except OSError:  # closed: the test is over
+                return
+            with connection, contextlib.suppress(OSError):  # (a client hanging up resets)
+                answer(connection)
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        yield server.getsockname()[1]
+    finally:
+        server.close()
+
+
+def grpc_like(connection: socket.socket) -> None:
+    """Read the client's opening, answer with SETTINGS, as an HTTP/2 server does."""
+    got = b""
+    while len(got) < len(HTTP2_HELLO) and (part := connection.recv(64)):
+        got += part
+    if got.startswith(HTTP2_HELLO[:24]):
+        connection.sendall(SETTINGS)
+        connection.recv(64)  # wait for the client to hang up
+
+
+def http1_like(connection: socket.socket) -> None:
+    """An HTTP/1 server (Ray's dashboard, say): it refuses the opening as a bad request."""
+    connection.recv(64)
+    connection.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+
+
+def silent(connection: socket.socket) -> None:
+    """Takes the connection and never says a word."""
+    connection.recv(64)
+    time.sleep(1.0)
+
+
+def test_an_address_that_answers_as_grpc_does_passes_the_probe() -> None:
+    with listening(grpc_like) as port:
         assert unreachable(f"127.0.0.1:{port}") is None
         assert unreachable(f"ray://127.0.0.1:{port}") is None
+
+
+@pytest.mark.parametrize("answer", [http1_like, silent])
+def test_an_address_that_answers_but_not_as_ray_does_says_so(
+    answer: Callable[[socket.socket], None], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(executors, "PROBE_SECONDS", 0.3)
+    with listening(answer) as port:
+        problem = unreachable(f"127.0.0.1:{port}")
+    assert problem is not None
+    assert problem.startswith("something takes connections there, but it does not answer as")
+    assert "6379" in problem and "8265" in problem
+
+
+def test_with_tls_only_the_connection_is_probed(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("RAY_USE_TLS", "1")  # Ray's own switch: the answer would be TLS's
+    with listening(silent) as port:
+        assert unreachable(f"127.0.0.1:{port}") is None
 
 
 @pytest.mark.parametrize(
@@ -150,10 +220,7 @@ def test_ray_is_not_asked_to_join_an_address_that_refuses(
 
 def test_an_ipv6_address_in_brackets_is_probed_without_them() -> None:
     try:
-        server = socket.socket(socket.AF_INET6)
-        server.bind(("::1", 0))
+        with listening(grpc_like, socket.AF_INET6) as port:
+            assert unreachable(f"[::1]:{port}") is None
     except OSError:
         pytest.skip("no IPv6 loopback here")
-    with server:
-        server.listen()
-        assert unreachable(f"[::1]:{server.getsockname()[1]}") is None

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import http.server
 import os
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -529,5 +531,29 @@ def test_an_unreachable_ray_address_writes_nothing(
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"fleet sweep: cannot start Ray at {address}: nothing takes a connection there "
         "(Connection refused)"
+    )
+    assert not out.exists()
+
+
+def test_an_address_that_is_not_rays_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An HTTP server (a cluster's dashboard, the port a user may paste by mistake) takes
+    connections; ``ray.init`` would wait on it for minutes."""
+    pytest.importorskip("ray", reason="Ray is not installed (the [ray] extra)")
+    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    address = f"127.0.0.1:{server.server_address[1]}"
+    out = tmp_path / "out"
+    argv = ["sweep", str(SMOKE), "--out", str(out), "--executor", "ray", "--address", address]
+    try:
+        assert main(argv) == 2
+    finally:
+        server.shutdown()
+        server.server_close()
+    last = capsys.readouterr().err.splitlines()[-1]  # (after the server's own log lines)
+    assert last.startswith(
+        f"fleet sweep: cannot start Ray at {address}: something takes connections there, but "
+        "it does not answer as Ray does (gRPC)"
     )
     assert not out.exists()
