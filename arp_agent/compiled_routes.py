@@ -62,13 +62,14 @@ _FAILED: list[Exception] = []
 
 START_SECONDS = 0.5
 """About what numba's start costs a process (its import and loading the planner's machine
-code from its cache). A process loads the compiled planner once its Python planning has
-taken this long, or at once if numba is loaded already: a short command on a small map
-(where Python plans in microseconds) never pays it, and a long run pays at most twice what
-loading it at the start would have cost."""
+code from its cache). A process loads the compiled planner (and a fleet env its compiled
+step) once its Python planning and fleet steps have taken this long, or at once if numba is
+loaded already: a short command on a small map (where Python plans in microseconds) never
+pays it, and a long run pays at most twice what loading it at the start would have cost."""
 
 _PYTHON_PLANNING = [0.0]
-"""Seconds this process has spent in Python plans since it began (while undecided)."""
+"""Seconds this process has spent in Python plans and fleet steps since it began (while
+undecided)."""
 
 
 def worth_compiling() -> bool:
@@ -78,7 +79,8 @@ def worth_compiling() -> bool:
 
 
 def planned_in_python(seconds: float) -> None:
-    """Count ``seconds`` of Python planning towards :data:`START_SECONDS`."""
+    """Count ``seconds`` of Python planning (or of a fleet's Python step) towards
+    :data:`START_SECONDS`."""
     _PYTHON_PLANNING[0] += seconds
 
 

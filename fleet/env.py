@@ -10,9 +10,10 @@ from __future__ import annotations
 import functools
 import math
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import gymnasium
 import networkx as nx
@@ -20,6 +21,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
+from arp_agent.compiled_routes import load_compiled, planned_in_python, worth_compiling
 from arp_agent.config import AgentConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import A1, Intent, Navigator, Percept, StepResult, plain_result
@@ -32,6 +34,9 @@ from fleet.scenario import Scenario
 from fleet.schema_draw import next_task
 from stations import ChargingSession, ChargingStation
 from stations.clock import TickClock
+
+if TYPE_CHECKING:
+    from fleet.fleet_core import FleetCore
 
 Status = Literal["moving", "queued", "charging", "charged", "done", "depleted"]
 STATUSES: tuple[Status, ...] = ("moving", "queued", "charging", "charged", "done", "depleted")
@@ -93,6 +98,12 @@ class Robot:
 def _checked_actions(live: list[Robot], actions: dict[str, Any]) -> list[int]:
     """Each live robot's action as the int 0 or 1, every one checked before any robot acts:
     a step refused for a bad action changes nothing."""
+    try:
+        chosen = [actions[robot.name] for robot in live]
+        if {*map(type, chosen)} <= {int} and {*chosen} <= {0, 1}:
+            return chosen  # (most steps: plain ints, all valid; any other is looked at below)
+    except (KeyError, TypeError):  # (TypeError: an action that cannot be hashed)
+        pass
     chosen = []
     for robot in live:
         name = robot.name
@@ -169,7 +180,10 @@ class FleetEnv(ParallelEnv):
     (default: a four-robot demo). ``max_cycles``: steps before truncation (default: the
     scenario's ``training.max_steps``). ``render_mode``: ``"ansi"``, ``"rgb_array"`` or
     ``"human"`` (the ansi text on stdout). ``route_info``: add route lengths to the infos, for
-    policies that need them (``reserve``, ``oracle``).
+    policies that need them (``reserve``, ``oracle``). ``compiled``: step through the
+    compiled core (:mod:`fleet.fleet_core`) once numba is loaded, or once this process's
+    Python plans and steps have taken :data:`~arp_agent.compiled_routes.START_SECONDS`,
+    where the core covers the scenario: the same results, faster; ``False``: the Python step.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -186,6 +200,7 @@ class FleetEnv(ParallelEnv):
         render_mode: str | None = None,
         route_info: bool = False,
         agents: list[AgentConfig] | None = None,
+        compiled: bool = True,
     ) -> None:
         self.scenario = load_scenario(scenario)
         n = len(self.scenario.robots)
@@ -222,11 +237,15 @@ class FleetEnv(ParallelEnv):
         }
         self._distances = station_distances(self.scenario.free_graph(), self.station_cells)
         self._task_cells = self.scenario.task_cells() if self.lifelong else ()
-        self.robots = self._build_robots()
+        self._robots = self._build_robots()
         self._rng = np.random.default_rng()
         self.cycles = 0
         self.sim = TickClock()
         self.stations: list[ChargingStation] = []
+        self.compiled = compiled
+        """Step through the compiled core where numba is loaded and the core covers the
+        scenario (:mod:`fleet.fleet_core`: the same results); ``False``: the Python step."""
+        self._core: FleetCore | None = None
 
     def _build_robots(self) -> dict[str, Robot]:
         # Plans and fuzzy answers are pure: robots with the same settings share them.
@@ -251,6 +270,24 @@ class FleetEnv(ParallelEnv):
             navigator = Navigator(world, agent, planner, charge_on_arrival=False)
             robots[name] = Robot(name, navigator, k, rewards, tasks=spec.tasks)
         return robots
+
+    @property
+    def robots(self) -> dict[str, Robot]:
+        """The robots by name, their navigators as they are now (a compiled step brings them
+        up to date when asked for; the env reads them back before its next step)."""
+        if self._core is not None:
+            self._core.sync()
+        return self._robots
+
+    def _compiled_core(self) -> FleetCore | None:
+        """The compiled core of the step, where numba is loaded and the core covers this
+        env; None where not (the Python step then runs, the same results)."""
+        from fleet.fleet_core import FleetCore, covers
+
+        if load_compiled() is None or not covers(self):
+            self.compiled = False  # (asked once)
+            return None
+        return FleetCore(self)
 
     # --- spaces ----------------------------------------------------------------------------
 
@@ -294,7 +331,7 @@ class FleetEnv(ParallelEnv):
             )
             for spec in self.scenario.stations
         ]
-        for robot in self.robots.values():
+        for robot in self._robots.values():
             robot.navigator.reset()
             robot.status, robot.session, robot.waited, robot.arrivals = "moving", None, 0.0, 0
             robot.done_tasks, robot.heading, robot.blocked = 0, False, 0
@@ -303,8 +340,10 @@ class FleetEnv(ParallelEnv):
         self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
         self.agents = list(self.possible_agents)
         self.cycles = 0
+        if self._core is not None:
+            self._core.pull()
         self._snapshot_stations()
-        robots = [self.robots[a] for a in self.agents]
+        robots = [self._robots[a] for a in self.agents]
         seen = [r.navigator.inputs() for r in robots]
         infos = {r.name: self._info(r, None, i) for r, i in zip(robots, seen, strict=True)}
         view = self._station_view
@@ -314,7 +353,22 @@ class FleetEnv(ParallelEnv):
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
         if not self.stations:  # a scenario has one at least: they are built by reset
             raise RuntimeError("call reset() before step(): the episode has not begun")
-        robots = self.robots
+        core = self._core
+        if core is None and self.compiled:
+            if worth_compiling():
+                core = self._core = self._compiled_core()
+            else:  # Python's steps count towards loading numba, as its plans do
+                began = time.perf_counter()
+                stepped = self._python_step(actions)
+                planned_in_python(time.perf_counter() - began)
+                return stepped
+        if core is not None:
+            return core.step(actions)
+        return self._python_step(actions)
+
+    def _python_step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
+        """:meth:`step` in Python, the reference."""
+        robots = self._robots
         live = [robots[a] for a in self.agents]
         results = self._act(live, actions)
         self.sim.tick()  # exactly one tick of SimPy per step: run(until=now + 1)
@@ -324,7 +378,10 @@ class FleetEnv(ParallelEnv):
             # Nothing to settle for a robot on its way that did not finish (most of them).
             busy = robot.session is not None or robot.status != "moving"
             if busy or result.reached or result.depleted:
-                self._settle(robot, result)
+                battery = robot.navigator.battery
+                charge = self._settle(robot, result.reached, result.depleted, battery.level)
+                if charge is not None:
+                    battery.charge_to(charge)
         self._snapshot_stations()  # after every robot settled: some may have left a station
         rewards, terminations, truncations, infos = {}, {}, {}, {}
         view = self._station_view
@@ -397,7 +454,7 @@ class FleetEnv(ParallelEnv):
             for name, cell in positions.items():
                 holders.setdefault(cell, []).append(name)
         results = []
-        arriving: list[Robot] = []
+        arriving: list[tuple[Robot, float, float]] = []
         for robot, intent in zip(live, intents, strict=True):
             if intent is None:
                 results.append(_STANDING)
@@ -411,7 +468,7 @@ class FleetEnv(ParallelEnv):
             result = nav.commit(intent)
             results.append(result)
             if result.kind == "move" and not result.depleted and nav.position == nav.world.station:
-                arriving.append(robot)
+                arriving.append((robot, nav.battery.level, nav.battery.capacity))
         if arriving:
             self._arrive(arriving)
         return results
@@ -434,47 +491,44 @@ class FleetEnv(ParallelEnv):
             robot.blocked = 0
 
     def _choose_station(self, robot: Robot) -> None:
-        """The station for this trip: the nearest by route from here, or with
+        """The station for this trip (:meth:`_station_for`), which the robot heads for."""
+        k = self._station_for(robot.navigator.position)
+        robot.station, robot.heading = k, True
+        robot.navigator.use_station(self.station_cells[k])
+
+    def _station_for(self, here: Cell) -> int:
+        """The station for a trip from ``here``: the nearest by route, or with
         ``least_queued`` the one with the fewest robots charging or waiting (ties: nearest)."""
-        here = robot.navigator.position
 
         def distance(k: int) -> float:
             return self._distances[k].get(here, math.inf)
 
         if len(self.stations) == 1:
-            k = 0  # the only choice (the keys below have no side effects)
-        elif self.least_queued:
+            return 0  # the only choice (the keys below have no side effects)
+        if self.least_queued:
 
             def load(k: int) -> tuple[float, float]:
                 station = self.stations[k]
                 return (station.queue_length + station.chargers_in_use, distance(k))
 
-            k = min(range(len(self.stations)), key=load)
-        else:
-            k = min(range(len(self.stations)), key=distance)
-        robot.station, robot.heading = k, True
-        robot.navigator.use_station(self.station_cells[k])
+            return min(range(len(self.stations)), key=load)
+        return min(range(len(self.stations)), key=distance)
 
-    def _arrive(self, robots: list[Robot]) -> None:
-        """Robots that moved into their station's cell with charge left join its queue, a
-        station's arrivals together: its discipline, not the robots' order, says which of
-        them a free charger serves first."""
-        if len(robots) == 1:  # most steps with an arrival: nobody to order it against
-            robot = robots[0]
-            battery = robot.navigator.battery
-            session = self.stations[robot.station].arrive(
-                robot.name, battery.level, battery.capacity
-            )
-            self._queued(robot, session)
+    def _arrive(self, arrivals: list[tuple[Robot, float, float]]) -> None:
+        """Robots that moved into their station's cell with charge left, each with its level
+        and capacity, join its queue, a station's arrivals together: its discipline, not the
+        robots' order, says which of them a free charger serves first."""
+        if len(arrivals) == 1:  # most steps with an arrival: nobody to order it against
+            robot, level, capacity = arrivals[0]
+            self._queued(robot, self.stations[robot.station].arrive(robot.name, level, capacity))
             return
-        groups: dict[int, list[Robot]] = {}
-        for robot in robots:
-            groups.setdefault(robot.station, []).append(robot)
+        groups: dict[int, list[tuple[Robot, float, float]]] = {}
+        for arrival in arrivals:
+            groups.setdefault(arrival[0].station, []).append(arrival)
         for k, group in groups.items():
-            arrivals = [
-                (r.name, r.navigator.battery.level, r.navigator.battery.capacity) for r in group
-            ]
-            for robot, session in zip(group, self.stations[k].arrive_all(arrivals), strict=True):
+            named = [(robot.name, level, capacity) for robot, level, capacity in group]
+            sessions = self.stations[k].arrive_all(named)
+            for (robot, _, _), session in zip(group, sessions, strict=True):
                 self._queued(robot, session)
 
     @staticmethod
@@ -491,25 +545,27 @@ class FleetEnv(ParallelEnv):
             robot.session = None
         robot.status = "moving"
 
-    def _settle(self, robot: Robot, result: StepResult) -> None:
-        """After the tick: the charge a station gave, and the robot's status."""
+    def _settle(self, robot: Robot, reached: bool, depleted: bool, level: float) -> float | None:
+        """After the tick: the robot's status, and the level a station charged its battery
+        (at ``level`` now) to, if it did (None if not)."""
+        charge = None
         if robot.session is not None:
-            level = robot.session.level
-            if level > robot.navigator.battery.level:
-                robot.navigator.battery.charge_to(level)
+            if robot.session.level > level:
+                charge = robot.session.level
             robot.status = {"queued": "queued", "charging": "charging"}.get(
                 robot.session.state, "charged"
             )
         elif robot.status != "moving":
             robot.status = "moving"
-        if result.reached:
+        if reached:
             robot.done_tasks += 1
             robot.status = "done"
-        elif result.depleted:
+        elif depleted:
             robot.status = "depleted"
-        if self._ends(result) and robot.session is not None:
+        if (depleted or (reached and not self.lifelong)) and robot.session is not None:
             self._leave_station(robot)
-            robot.status = "done" if result.reached else "depleted"
+            robot.status = "done" if reached else "depleted"
+        return charge
 
     def _ends(self, result: StepResult) -> bool:
         """Whether a step ends the robot's episode: out of charge, or at D (but in lifelong
@@ -574,7 +630,9 @@ class FleetEnv(ParallelEnv):
     def __getstate__(self) -> dict[str, Any]:
         for station in self.stations:  # first: SimPy's queue would fail with no reason given
             station.check_copyable()
-        return self.__dict__
+        if self._core is not None:
+            self._core.sync()
+        return {**self.__dict__, "_core": None}  # (made again from the robots when next needed)
 
     def percept(self, info: dict[str, Any]) -> Percept:
         """The single robot's percept from a robot's info: how our policies read a step.
@@ -598,7 +656,7 @@ class FleetEnv(ParallelEnv):
             raise RuntimeError("call reset() before state(): the episode has not begun")
         values: list[float] = []
         for name in self.possible_agents:
-            robot = self.robots[name]
+            robot = self.robots[name]  # (the navigators as they are now)
             x, y = robot.navigator.position
             alive = float(name in self.agents)
             status = float(STATUSES.index(robot.status))

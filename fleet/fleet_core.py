@@ -1,0 +1,494 @@
+"""The fleet env's step on arrays of every robot, its rules compiled (:mod:`fleet.step_kernel`).
+
+While it runs, the arrays are the robots' truth: positions, batteries, headings, standoff
+counts, the obstacles each has found and the routes it holds. The stations stay SimPy's, the
+plans the planner's (a route is asked of it the first time a robot needs it from where it
+stands on the map it knows, then kept in a cache by the compiled step), and the visits, waits
+and statuses the :class:`~fleet.env.Robot` objects'. A robot's navigator is brought up to date
+when someone asks for the env's robots (:meth:`FleetCore.sync`), and read back before the
+next step, so a caller may look at it or change it between steps as with the Python step.
+
+The step is the Python step's, rule for rule, in the same order, with the same draws from the
+env's generator: the same observations, rewards, infos and trajectories, bit for bit
+(``tests/test_fleet_core.py`` runs both).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from arp_agent.battery import LinearBattery
+from arp_agent.world import World
+from fleet import step_kernel as kernel
+from fleet.env import ACTION_MASK, OBSERVATION_SIZE, _checked_actions
+
+if TYPE_CHECKING:
+    from fleet.env import FleetEnv, Robot
+
+STEP_NAMES = ("move", "standby", "stuck", "blocked")
+"""The navigator's step kinds by the kernel's number."""
+MAX_SIZE = 300
+"""Grids up to this side: ``math.dist`` of two cells is checked there to be the correctly
+rounded square root the kernel computes (``tests/test_fleet_core.py``)."""
+POOL_LIMIT = 1 << 22
+"""Route cells the cache keeps before it starts afresh (the robots keep their own copies)."""
+TABLE_SLOTS, POOL_CELLS, ROUTE_WIDTH = 1 << 12, 1 << 12, 64
+"""What the hash table, the route pool and each robot's route rows start with (they grow)."""
+
+_MISSING = object()
+
+
+def covers(env: FleetEnv) -> bool:
+    """Whether the compiled step covers ``env``: two robots or more (one steps quicker in
+    Python: the arrays cost a step more than they save it), episodic, no route lengths in
+    the infos, linear batteries, a grid of at most :data:`MAX_SIZE` a side."""
+    if len(env.possible_agents) < 2 or env.lifelong or env.route_info or env.size > MAX_SIZE:
+        return False
+    return all(type(r.navigator.battery) is LinearBattery for r in env._robots.values())
+
+
+class FleetCore:
+    """Every robot's rows (:mod:`fleet.step_kernel`'s columns), the maps they know, the routes
+    they hold and the cache of planned routes, and the step on them."""
+
+    def __init__(self, env: FleetEnv) -> None:
+        self.env = env
+        self.size = size = env.size
+        self.n_cells = cells = size * size
+        self.names = list(env.possible_agents)
+        self.index = {name: i for i, name in enumerate(self.names)}
+        n = len(self.names)
+        self.cells = [(x, y) for x in range(size) for y in range(size)]
+        self.drains = [env._robots[name].navigator.drain_per_step for name in self.names]
+        """Each robot's drain a move (fixed by its config)."""
+        self.ints = np.zeros((n, kernel.COLUMNS), np.int64)
+        self.floats = np.zeros((n, kernel.FLOAT_COLUMNS), np.float64)
+        self.routes = np.zeros((2 * n, ROUTE_WIDTH), np.int64)
+        self.known = np.zeros((n, cells), np.bool_)
+        self.flags = np.zeros(cells, np.int8)
+        """Each cell's :data:`~fleet.step_kernel.OBSTACLE` and ``SHARED`` bits."""
+        for x, y in env.obstacles:
+            self.flags[x * size + y] |= kernel.OBSTACLE
+        for x, y in env.shared_cells:
+            self.flags[x * size + y] |= kernel.SHARED
+        robots = [env._robots[name] for name in self.names]
+        self.planners = list(
+            {id(r.navigator.planner): r.navigator.planner for r in robots}.values()
+        )
+        self._planner_of = {id(p): k for k, p in enumerate(self.planners)}
+        rule_bases = list({id(r.rewards): r.rewards for r in robots}.values())
+        self._rules_of = {id(r): k for k, r in enumerate(rule_bases)}
+        self.sets = np.array(
+            [[r.rules.battery_sets, r.rules.distance_sets] for r in rule_bases], np.float64
+        )
+        self.maps: list[frozenset] = []
+        """The known obstacle sets by number."""
+        self._map_of: dict[frozenset, int] = {}
+        self.keys = np.full(TABLE_SLOTS, kernel.EMPTY, np.int64)
+        self.values = np.zeros(TABLE_SLOTS, np.int64)
+        """A hash table (:func:`~fleet.step_kernel.lookup`): planned routes by
+        :func:`~fleet.step_kernel.route_key`, maps grown by one cell by ``map_key``."""
+        self.meta = np.zeros(kernel.META_SLOTS, np.int64)
+        """The pool's cells used, the table's keys, and how the kernel may plan."""
+        self._planner_arrays(robots)
+        self.pool = np.zeros(POOL_CELLS, np.int64)
+        self.stale = False
+        """Whether the navigators are behind the arrays (a step ran since :meth:`sync`)."""
+        self.asked = False
+        """Whether someone was handed the robots since :meth:`pull` (and may have changed
+        them): the next step reads them back first."""
+        self._step = np.zeros((n, kernel.STEP_COLUMNS), np.int64)
+        self._ids = np.arange(n, dtype=np.int64)
+        """The live robots' rows, in the env's order."""
+        self._ids_set: np.ndarray | None = None
+        """The rows the step table's ``LIVE`` column holds."""
+        self.pull()
+
+    # --- between the arrays and the robots -----------------------------------------------
+
+    def map_number(self, known: frozenset) -> int:
+        """The number of a known obstacle set."""
+        number = self._map_of.get(known)
+        if number is None:
+            number = self._map_of[known] = len(self.maps)
+            self.maps.append(known)
+        return number
+
+    def _planner_arrays(self, robots: list[Robot]) -> None:
+        """The compiled planner's arrays, where every robot plans with one planner that plans
+        through it: the kernel then plans the routes its table has not got."""
+        planner = self.planners[0]
+        compiled = planner.compiled if len(self.planners) == 1 else None
+        cells = self.n_cells
+        self.grid = np.full((2, cells, 4), -1, np.int64)
+        self.distance = np.zeros((1, 1), np.float64)
+        self.repulsion = np.zeros((3, 1), np.float64)
+        self.minus_xi = 0.0
+        if compiled is None:
+            return
+        arrays = compiled.arrays
+        self.grid[0], self.grid[1] = arrays.moves, arrays.adjacency
+        self.distance, self.repulsion = arrays.distance, arrays.repulsion
+        self.minus_xi = arrays.minus_xi
+        self.meta[kernel.CAN_PLAN] = 1
+        self.meta[kernel.METHOD] = arrays.method
+        self.meta[kernel.FIELD_WORK] = arrays.field_work
+        self.meta[kernel.SIZE] = self.size
+
+    def pull(self) -> None:
+        """Read every robot's rows from it and its navigator."""
+        size, robots = self.size, self.env._robots
+        index = self.index
+        self._ids = np.array([index[a] for a in self.env.agents], np.int64)
+        for i, name in enumerate(self.names):
+            robot = robots[name]
+            nav = robot.navigator
+            world, battery = nav.world, nav.battery
+            row, real = self.ints[i], self.floats[i]
+            row[: kernel.HELD] = (
+                self._number(nav.position),
+                self._number(world.destination),
+                self._number(world.station),
+                self._number(world.start),
+                robot.station,
+                robot.heading,
+                robot.blocked,
+                robot.session is not None,
+                self.map_number(nav.known),
+                battery.moves,
+                self._planner_of[id(nav.planner)],
+                self._rules_of[id(robot.rewards)],
+            )
+            reward = nav.config.reward
+            self.drains[i] = nav.drain_per_step
+            real[:] = (
+                battery.level,
+                battery.charged,
+                battery.drain_per_step,
+                battery.capacity,
+                nav.initial_to_destination,
+                nav.initial_to_station,
+                reward.depleted,
+                reward.reached,
+            )
+            for slot, target in enumerate((world.destination, world.station)):
+                self._hold(i, slot, nav._routes.get(target, _MISSING))
+            self.known[i] = False
+            for x, y in nav.known:
+                if 0 <= x < size and 0 <= y < size:
+                    self.known[i, x * size + y] = True
+        self.asked = False
+
+    def _number(self, cell: tuple[int, int]) -> int:
+        return cell[0] * self.size + cell[1]
+
+    def _hold(self, i: int, slot: int, route: Any) -> None:
+        """Robot ``i`` holds ``route`` (a list of cells, None, or :data:`_MISSING`)."""
+        row = self.ints[i]
+        if route is _MISSING:
+            row[kernel.HELD + slot] = kernel.NOT_HELD
+        elif route is None:
+            row[kernel.HELD + slot] = kernel.NO_ROUTE
+        else:
+            self._room(len(route))
+            self.routes[2 * i + slot, : len(route)] = [self._number(c) for c in route]
+            row[kernel.HELD + slot], row[kernel.AT + slot] = kernel.ROUTE, 0
+            row[kernel.END + slot] = len(route)
+
+    def _room(self, length: int) -> None:
+        """Room for a route of ``length`` cells in every robot's rows of the route table."""
+        if length > self.routes.shape[1]:
+            grown = np.zeros((self.routes.shape[0], 2 * length), np.int64)
+            grown[:, : self.routes.shape[1]] = self.routes
+            self.routes = grown
+
+    def sync(self) -> None:
+        """Bring every navigator (and robot's heading, standoff count and station) up to
+        date with the arrays; they are read back before the next step."""
+        self.asked = True
+        if not self.stale:
+            return
+        robots, cells = self.env._robots, self.cells
+        for i, name in enumerate(self.names):
+            robot = robots[name]
+            nav = robot.navigator
+            row, real = self.ints[i].tolist(), self.floats[i].tolist()
+            robot.station, robot.heading = row[kernel.STATION_K], bool(row[kernel.HEADING])
+            robot.blocked = row[kernel.BLOCKED]
+            world = nav.world
+            station = cells[row[kernel.STATION]]
+            if station != world.station:
+                nav._set_world(
+                    World(world.size, world.obstacles, world.start, world.destination, station)
+                )
+            nav.position = cells[row[kernel.POS]]
+            battery = nav.battery
+            battery.moves, battery.charged, battery.level = (
+                row[kernel.MOVES],
+                real[kernel.CHARGED],
+                real[kernel.LEVEL],
+            )
+            nav.known = self.maps[row[kernel.MAP]]
+            routes = {}
+            for slot, target in enumerate((nav.world.destination, station)):
+                held = row[kernel.HELD + slot]
+                if held == kernel.NO_ROUTE:
+                    routes[target] = None
+                elif held == kernel.ROUTE:
+                    at, end = row[kernel.AT + slot], row[kernel.END + slot]
+                    routes[target] = [cells[c] for c in self.routes[2 * i + slot, at:end].tolist()]
+            nav._routes = routes
+        self.stale = False
+
+    # --- the step --------------------------------------------------------------------------
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """``FleetEnv.step`` on the arrays."""
+        env = self.env
+        if self.asked:
+            self.pull()  # (a caller may have changed a robot since the arrays were read)
+        self.stale = True
+        robots = env._robots
+        agents = env.agents
+        live = [robots[a] for a in agents]
+        chosen = _checked_actions(live, actions)
+        m = len(live)
+        ids = self._ids
+        if ids.size != m:  # robots left: the live ones keep their order
+            index = self.index
+            ids = self._ids = np.array([index[a] for a in agents], np.int64)
+        step = self._step[:m]
+        if ids is not self._ids_set:
+            step[:, kernel.LIVE] = self._ids_set = ids
+        step[:, kernel.ACTION] = chosen
+        order = list(range(m))
+        if m > 1:
+            env._rng.shuffle(order)  # the same draws as the Python step's shuffle of the names
+        step[:, kernel.ORDER] = order
+        self._act(live, step)
+        columns = step.T.tolist()
+        leaves, granted = columns[kernel.LEAVES], columns[kernel.GRANTED]
+        if any(leaves):
+            for j in range(m):
+                if leaves[j] and granted[j]:  # before any arrival: a charger it frees serves
+                    env._leave_station(live[j])  # them too
+                    self.ints[ids[j], kernel.SESSION] = 0
+        endings = columns[kernel.ENDING]
+        arriving = [j for j, ending in enumerate(endings) if ending & kernel.ARRIVES]
+        if arriving:
+            real = self.floats
+            env._arrive(
+                [
+                    (live[j], real[ids[j], kernel.LEVEL], real[ids[j], kernel.CAPACITY])
+                    for j in arriving
+                ]
+            )
+            for j in arriving:
+                self.ints[ids[j], kernel.SESSION] = 1
+        env.sim.tick()
+        env.cycles += 1
+        truncate = env.cycles >= env.max_cycles
+        busy = columns[kernel.BUSY]
+        settling = [j for j, b in enumerate(busy) if b]
+        if arriving:
+            settling = sorted({*arriving, *settling})  # (in the env's order)
+        for j in settling:  # a visit, or an ending: the rest have nothing to settle
+            robot, ending, i = live[j], endings[j], ids[j]
+            reached, depleted = bool(ending & kernel.REACHED), bool(ending & kernel.DEPLETED)
+            charge = env._settle(robot, reached, depleted, float(self.floats[i, kernel.LEVEL]))
+            if charge is not None:
+                self._charge_to(i, charge)
+            if robot.session is None:
+                self.ints[i, kernel.SESSION] = 0
+        env._snapshot_stations()
+        view = np.array(env._station_view, np.float64).reshape(-1, 2)
+        seen = np.empty((m, 4), np.float64)
+        rows = np.empty((m, OBSERVATION_SIZE), np.float32)
+        kernel.outputs(self.ints, self.floats, self.sets, view, self.size, step, seen, rows)
+        return self._dicts(live, columns, seen.tolist(), rows, truncate)
+
+    def _act(self, live: list[Robot], step: np.ndarray) -> None:
+        """Every live robot's intent and move (:func:`~fleet.step_kernel.act`), Python
+        answering what the kernel asks."""
+        planners = len(self.planners)
+        stations = len(self.env.station_cells)
+        first = True
+        while True:
+            needs = kernel.act(
+                self.ints,
+                self.floats,
+                self.routes,
+                self.flags,
+                self.known,
+                (self.keys, self.values, self.pool, self.meta),
+                (self.grid, self.distance, self.repulsion, self.minus_xi),
+                planners,
+                stations,
+                step,
+                first,
+            )
+            self._make_room()
+            first = False
+            if needs == 0:
+                return
+            column = kernel.NEED if needs > 0 else kernel.DETOUR
+            for j in np.flatnonzero(step[:, column] > 0).tolist():
+                i, robot = int(step[j, kernel.LIVE]), live[j]
+                row = self.ints[i]
+                if needs < 0:
+                    self._detour(j, i, step)
+                    continue
+                need = int(step[j, kernel.NEED])
+                if need == kernel.CHOOSE:
+                    self._choose_station(i, robot)
+                elif need == kernel.DISCOVER:  # a map the table has not got (the kernel learns it)
+                    cell = int(step[j, kernel.CELL])
+                    self._grown(int(row[kernel.MAP]), cell)
+                else:  # a route the table has not got
+                    target = int(row[kernel.STATION if step[j, kernel.SLOT] else kernel.DEST])
+                    self._plan(i, target, int(row[kernel.MAP]))
+                step[j, kernel.NEED] = kernel.PENDING
+            if needs < 0:
+                return
+
+    def _grown(self, known: int, cell: int) -> int:
+        """The number of map ``known`` with ``cell`` added, kept in the table."""
+        grown = self.map_number(self.maps[known] | {self.cells[cell]})
+        self._store(int(kernel.map_key(known, cell, self.n_cells)), grown)
+        return grown
+
+    def _plan(self, i: int, target: int, known: int) -> list[tuple[int, int]] | None:
+        """Robot ``i``'s route from where it stands to ``target`` on map ``known`` (its
+        planner's), kept in the table."""
+        cells, row = self.n_cells, self.ints[i]
+        planner = self.planners[row[kernel.PLANNER]]
+        route = planner.plan(self.cells[row[kernel.POS]], self.cells[target], self.maps[known])
+        mine = row[kernel.MAP]
+        row[kernel.MAP] = known  # (for the key)
+        key = int(kernel.route_key(self.ints, i, target, len(self.planners), cells))
+        row[kernel.MAP] = mine
+        found = -1 if route is None else self._pooled_at(route) * (cells + 1) + len(route)
+        self._store(key, found)
+        return route
+
+    def _store(self, key: int, value: int) -> None:
+        """Set ``key`` in the hash table."""
+        self.meta[kernel.TAKEN] += kernel.store(self.keys, self.values, key, value)
+        self._make_room()
+
+    def _make_room(self) -> None:
+        """Double the hash table once a quarter full, and the pool once half full (the kernel
+        plans no more once either is half full)."""
+        meta = self.meta
+        if 4 * meta[kernel.TAKEN] > self.keys.size:
+            self.keys, self.values = kernel.regrown(self.keys, self.values, 2 * self.keys.size)
+        pooled = meta[kernel.POOLED]
+        if 2 * pooled > self.pool.size:
+            if pooled > POOL_LIMIT:  # start afresh (the robots hold their own copies)
+                self.keys[:] = kernel.EMPTY
+                meta[kernel.TAKEN] = meta[kernel.POOLED] = 0
+            else:
+                grown = np.zeros(2 * self.pool.size, np.int64)
+                grown[:pooled] = self.pool[:pooled]
+                self.pool = grown
+
+    def _pooled_at(self, route: list[tuple[int, int]]) -> int:
+        """Where ``route`` starts in the pool, added there."""
+        at = int(self.meta[kernel.POOLED])
+        end = at + len(route)
+        while end > self.pool.size:
+            grown = np.zeros(2 * self.pool.size, np.int64)
+            grown[:at] = self.pool[:at]
+            self.pool = grown
+        self.pool[at:end] = [self._number(c) for c in route]
+        self.meta[kernel.POOLED] = end
+        self._room(len(route))  # (the kernel copies it into a robot's row)
+        return at
+
+    def _choose_station(self, i: int, robot: Robot) -> None:
+        """``FleetEnv._choose_station`` on the arrays."""
+        env, row = self.env, self.ints[i]
+        here = self.cells[row[kernel.POS]]
+        k = env._station_for(here)
+        robot.station, robot.heading = k, True
+        row[kernel.STATION_K], row[kernel.HEADING] = k, 1
+        station = env.station_cells[k]
+        if self._number(station) != row[kernel.STATION]:  # use_station: eq 11 from the start
+            row[kernel.STATION] = self._number(station)
+            start = self.cells[row[kernel.START]]
+            self.floats[i, kernel.IDC] = math.dist(start, station)
+            row[kernel.HELD + 1] = kernel.NOT_HELD
+
+    def _detour(self, j: int, i: int, step: np.ndarray) -> None:
+        """``Navigator.detour`` of a refused robot around the cell it wants, where the
+        kernel's table has not got its map or route."""
+        row = self.ints[i]
+        slot, avoid = int(step[j, kernel.SLOT]), int(step[j, kernel.CELL])
+        target = int(row[kernel.STATION if slot else kernel.DEST])
+        around = kernel.lookup(
+            self.keys, self.values, kernel.map_key(row[kernel.MAP], avoid, self.n_cells)
+        )
+        if around == kernel.MISSING:
+            around = self._grown(int(row[kernel.MAP]), avoid)
+        route = self._plan(i, target, int(around))
+        if route:
+            self._hold(i, slot, route)
+
+    def _charge_to(self, i: int, level: float) -> None:
+        """``LinearBattery.charge_to`` on the arrays."""
+        capacity = self.floats[i, kernel.CAPACITY]
+        if not 0.0 <= level <= capacity:
+            raise ValueError(f'"level" must be in [0, {capacity}], got {level}.')
+        self.ints[i, kernel.MOVES] = 0
+        self.floats[i, kernel.CHARGED] = self.floats[i, kernel.LEVEL] = level
+
+    def _dicts(
+        self,
+        live: list[Robot],
+        columns: list[list[int]],
+        seen: list[list[float]],
+        rows: np.ndarray,
+        truncate: bool,
+    ) -> tuple[dict, dict, dict, dict, dict]:
+        """The step's five dicts, as the Python step builds them."""
+        env, cells = self.env, self.cells
+        rewards, terminations, truncations, infos = {}, {}, {}, {}
+        still = []
+        results, bumps = columns[kernel.RESULT], columns[kernel.BUMPS]
+        endings = columns[kernel.ENDING]
+        positions, at_station = columns[kernel.WHERE], columns[kernel.AT_STATION]
+        index, drains = self.index, self.drains
+        for j, robot in enumerate(live):
+            name = robot.name
+            i = index[name]
+            bl, drd, drc, reward = seen[j]
+            ending = endings[j]
+            ended = bool(ending & (kernel.REACHED | kernel.DEPLETED))
+            rewards[name] = reward
+            terminations[name] = ended
+            truncations[name] = truncate and not ended
+            infos[name] = {
+                "position": cells[positions[j]],
+                "status": robot.status,
+                "battery": bl,
+                "drain_per_step": drains[i],
+                "inputs": (bl, drd, drc),
+                "wait": robot.wait,
+                "arrivals": robot.arrivals,
+                "tasks_done": robot.done_tasks,
+                "station": robot.station,
+                "at_station": at_station[j] == 1,
+                "action_mask": ACTION_MASK,
+                "step": STEP_NAMES[results[j]],
+                "bumps": bumps[j],
+            }
+            if not (ended or truncate):
+                still.append(name)
+        observations = dict(zip(env.agents, rows, strict=False))
+        env.agents = still
+        if env.render_mode == "human":
+            env.render()
+        return observations, rewards, terminations, truncations, infos

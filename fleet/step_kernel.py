@@ -1,0 +1,514 @@
+"""The fleet env's step, compiled, over arrays of every robot (:class:`fleet.fleet_core.FleetCore`
+keeps them): each robot's next cell, who may move where, the moves, and what each robot sees.
+
+:func:`intents` is ``Navigator.intend`` for every live robot, its routes from a hash table of
+planned routes, or planned here by :func:`arp_agent.compiled_planner.plan` when the table has
+not got them; it stops for Python at what it cannot do alone (a station to choose among
+several, an obstacle map not numbered yet, a route the compiled walk leaves to Python).
+:func:`conflicts` is :func:`fleet.conflicts.grant_moves`, the standoff rule and detours of
+``FleetEnv._wait_or_detour`` and ``Navigator._advance`` on cell numbers; :func:`act` runs the
+two. :func:`outputs` is eq 10-12 and the observation rows.
+Each gives the Python code's answers, robot for robot and bit for bit: the floats are the
+same operations in the same order (without ``fastmath``, numba neither reassociates nor fuses
+them), and ``math.dist`` of two cells is the correctly rounded square root computed here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from arp_agent.compiled_loop import paper_reward
+from arp_agent.compiled_planner import DEAR_FIELD, NEAR_TIE, UNREACHABLE, plan
+
+Table = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""The hash table's keys and values, the route pool, and ``meta``."""
+Plans = tuple[np.ndarray, np.ndarray, np.ndarray, float]
+"""The compiled planner's arrays: the neighbours (walk's, search's), distances, repulsion, -xi."""
+
+# Columns of the robots' table (int64, one row per robot of the fleet).
+POS, DEST, STATION, START, STATION_K, HEADING, BLOCKED, SESSION, MAP, MOVES, PLANNER, RULES = range(
+    12
+)
+HELD, AT, END = 12, 14, 16
+"""Two columns each, the route to D then the route to the station: whether the robot holds
+one (:data:`NOT_HELD`, :data:`NO_ROUTE` for None, :data:`ROUTE`), and where its rest starts
+and ends in the robot's row of the route table (``2 * robot + slot``)."""
+COLUMNS = 18
+NOT_HELD, NO_ROUTE, ROUTE = 0, 1, 2
+
+# Columns of the robots' floats (float64).
+LEVEL, CHARGED, DRAIN, CAPACITY, IDD, IDC, PENALTY, BONUS = range(8)
+FLOAT_COLUMNS = 8
+
+# Columns of a step's table (int64, one row per live robot, in the env's order).
+ACTION, NEED, KIND, CELL, SLOT, BUMPS, LEAVES, GRANTED, DETOUR, RESULT, ENDING = range(11)
+LIVE, ORDER, BUSY, WHERE, AT_STATION = 11, 12, 13, 14, 15
+"""The robot's row; the step's order of the requests (a permutation of the step's rows);
+whether it has anything to settle after the tick (a visit, or its episode ended); and where
+it stands after the moves, and whether that is its station."""
+STEP_COLUMNS = 16
+
+# Bits of a cell's flags.
+OBSTACLE, SHARED = 1, 2
+
+# Slots of ``meta`` (int64): the cells used in the route pool, the keys in the hash table,
+# and the planner's settings (where the kernel plans: one planner for every robot).
+POOLED, TAKEN, CAN_PLAN, METHOD, FIELD_WORK, SIZE = range(6)
+META_SLOTS = 6
+
+# What a robot needs of Python in ``NEED`` (0: nothing, its intent is there).
+PENDING, CHOOSE, DISCOVER, ROUTE_MISSING = -1, 1, 2, 3
+# Intents (``KIND``) and results (``RESULT``), as the navigator's kinds.
+MOVE, STANDBY, STUCK, BLOCKED_STEP, STANDING = range(5)
+"""``STANDING``: at its station choosing a2, no intent (it stays, a standby step)."""
+# ``ENDING`` bits.
+REACHED, DEPLETED, ARRIVES = 1, 2, 4
+
+A1 = 0
+PATIENCE = 2
+"""As :data:`fleet.env.PATIENCE` (the tests check them equal)."""
+
+
+EMPTY = -1
+"""A free slot of a hash table (keys are >= 0)."""
+MISSING = -2
+"""What :func:`lookup` gives for a key not in the table."""
+
+
+@numba.njit(cache=True)
+def _slot(keys: np.ndarray, key: int) -> int:
+    """Where ``key`` is in ``keys`` (a power of two long), or the free slot it would take."""
+    mask = keys.size - 1
+    at = (np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)) >> np.uint64(40)
+    at = np.int64(at) & mask
+    while keys[at] != key and keys[at] != EMPTY:
+        at = (at + 1) & mask
+    return at
+
+
+@numba.njit(cache=True)
+def lookup(keys: np.ndarray, values: np.ndarray, key: int) -> int:
+    """The value of ``key`` in the hash table (``keys``, ``values``), or :data:`MISSING`."""
+    at = _slot(keys, key)
+    return values[at] if keys[at] == key else MISSING
+
+
+@numba.njit(cache=True)
+def store(keys: np.ndarray, values: np.ndarray, key: int, value: int) -> bool:
+    """Set ``key`` to ``value``; whether it was new (the caller grows a table half full:
+    :func:`regrown`)."""
+    at = _slot(keys, key)
+    new = keys[at] == EMPTY
+    keys[at], values[at] = key, value
+    return new
+
+
+@numba.njit(cache=True)
+def regrown(keys: np.ndarray, values: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The table's entries in a table of ``size`` slots (a power of two)."""
+    grown_keys = np.full(size, EMPTY, np.int64)
+    grown_values = np.zeros(size, np.int64)
+    for k in range(keys.size):
+        if keys[k] != EMPTY:
+            at = _slot(grown_keys, keys[k])
+            grown_keys[at], grown_values[at] = keys[k], values[k]
+    return grown_keys, grown_values
+
+
+@numba.njit(cache=True)
+def route_key(robots: np.ndarray, i: int, target: int, planners: int, cells: int) -> int:
+    """The hash table's key of robot ``i``'s plan from where it stands to ``target`` on the
+    map it knows, with its planner (even)."""
+    row = robots[i]
+    return 2 * ((((row[MAP] * planners + row[PLANNER]) * cells + row[POS]) * cells) + target)
+
+
+@numba.njit(cache=True)
+def map_key(known: int, cell: int, cells: int) -> int:
+    """The hash table's key of map ``known`` with one more obstacle, ``cell`` (odd: the route
+    keys are even)."""
+    return 2 * (known * cells + cell) + 1
+
+
+@numba.njit(cache=True)
+def _planned(
+    start: int,
+    target: int,
+    key: int,
+    obstacles: np.ndarray,
+    table: Table,
+    planner: Plans,
+    width: int,
+) -> int:
+    """The planner's route from ``start`` to ``target`` avoiding ``obstacles``
+    (:func:`arp_agent.compiled_planner.plan`), kept in the pool and the hash table under
+    ``key``, as the table keeps it; :data:`MISSING` where Python must plan it (several
+    planners, a near tie, a dear field, a route wider than ``width``, or no room left)."""
+    keys, values, pool, meta = table
+    if not meta[CAN_PLAN]:
+        return MISSING
+    grid, distance, repulsion, minus_xi = planner
+    cells = obstacles.size
+    out = np.empty(cells, np.int64)
+    length = plan(
+        start,
+        target,
+        meta[METHOD],
+        meta[SIZE],
+        obstacles,
+        grid[0],
+        grid[1],
+        minus_xi,
+        distance,
+        repulsion,
+        np.zeros(0),
+        meta[FIELD_WORK],
+        out,
+    )
+    if length == UNREACHABLE:
+        found = -1
+    elif length == NEAR_TIE or length == DEAR_FIELD or length > width:
+        return MISSING
+    else:
+        at = meta[POOLED]
+        if at + length > pool.size or 2 * (meta[TAKEN] + 1) > keys.size:
+            return MISSING  # (Python makes room)
+        pool[at : at + length] = out[:length]
+        meta[POOLED] = at + length
+        found = at * (cells + 1) + length
+    meta[TAKEN] += store(keys, values, key, found)
+    return found
+
+
+@numba.njit(cache=True)
+def _hold(
+    routes: np.ndarray, row: np.ndarray, i: int, slot: int, pool: np.ndarray, found: int, cells: int
+) -> None:
+    """Robot ``i`` (its ``row``) holds the route the table gives as ``found`` (not None)."""
+    at, length = found // (cells + 1), found % (cells + 1)
+    routes[2 * i + slot, :length] = pool[at : at + length]
+    row[HELD + slot], row[AT + slot], row[END + slot] = ROUTE, 0, length
+
+
+@numba.njit(cache=True)
+def intents(
+    robots: np.ndarray,
+    routes: np.ndarray,
+    flags: np.ndarray,
+    known: np.ndarray,
+    table: Table,
+    planner: Plans,
+    planners: int,
+    stations: int,
+    step: np.ndarray,
+) -> int:
+    """Each live robot's intent from its ``ACTION``, for the rows whose ``NEED`` is not 0;
+    how many rows now need Python (their ``NEED`` says what, ``CELL`` the cell for
+    :data:`DISCOVER`). A robot choosing a1 stops heading for a station, one at its station
+    choosing a1 ``LEAVES`` once it moves. The hash table (:func:`lookup`) holds routes by
+    :func:`route_key` (``at * (cells + 1) + length`` in ``pool``, or -1 for None) and each
+    map's number with one more obstacle by :func:`map_key`."""
+    keys, values, pool, _ = table
+    cells = flags.size
+    needs = 0
+    for j in range(step.shape[0]):
+        if step[j, NEED] == 0:
+            continue
+        i = step[j, LIVE]
+        row = robots[i]
+        action = step[j, ACTION]
+        step[j, NEED] = 0
+        step[j, CELL] = -1
+        if row[SESSION]:
+            if action != A1:
+                step[j, KIND] = STANDING
+                continue
+            step[j, LEAVES] = 1
+        if action == A1:
+            row[HEADING] = 0
+            slot, target = 0, row[DEST]
+        else:
+            if not row[HEADING]:
+                if stations > 1:
+                    step[j, NEED] = CHOOSE
+                    needs += 1
+                    continue
+                row[HEADING], row[STATION_K] = 1, 0  # the only station: its own already
+            slot, target = 1, row[STATION]
+        step[j, SLOT] = slot
+        if row[POS] == target:
+            step[j, KIND] = STANDBY
+            continue
+        while True:
+            held = row[HELD + slot]
+            if held == NOT_HELD:
+                key = route_key(robots, i, target, planners, cells)
+                found = lookup(keys, values, key)
+                if found == MISSING:
+                    found = _planned(
+                        row[POS], target, key, known[i], table, planner, routes.shape[1]
+                    )
+                if found == MISSING:  # (a route the walk leaves to Python, or no room)
+                    step[j, NEED] = ROUTE_MISSING
+                    needs += 1
+                    break
+                if found == -1:
+                    row[HELD + slot] = NO_ROUTE
+                else:
+                    _hold(routes, row, i, slot, pool, found, cells)
+                continue
+            if held == NO_ROUTE or row[AT + slot] == row[END + slot]:
+                step[j, KIND] = STUCK
+                break
+            cell = routes[2 * i + slot, row[AT + slot]]
+            if flags[cell] & OBSTACLE and not known[i, cell]:  # Algorithm 1: record, plan again
+                grown = lookup(keys, values, map_key(row[MAP], cell, cells))
+                if grown == MISSING:
+                    step[j, NEED] = DISCOVER
+                    step[j, CELL] = cell
+                    needs += 1
+                    break
+                row[MAP] = grown
+                known[i, cell] = True
+                row[HELD], row[HELD + 1] = NOT_HELD, NOT_HELD
+                step[j, BUMPS] += 1
+                continue
+            step[j, KIND] = MOVE
+            step[j, CELL] = cell
+            break
+    return needs
+
+
+@numba.njit(cache=True)
+def conflicts(
+    robots: np.ndarray,
+    floats: np.ndarray,
+    routes: np.ndarray,
+    flags: np.ndarray,
+    known: np.ndarray,
+    table: Table,
+    planner: Plans,
+    planners: int,
+    step: np.ndarray,
+) -> int:
+    """Grant the moves in ``order`` as :func:`fleet.conflicts.grant_moves` does; count each
+    refused robot's standoff ticks and mark ``DETOUR`` at :data:`PATIENCE`, as
+    ``FleetEnv._wait_or_detour`` does; make the granted moves as ``Navigator._advance``
+    does (the route's next cell, one drain); fill ``RESULT``, ``ENDING`` and ``BUSY``. A
+    detour whose map or route the hash table has not got is left to Python: how many."""
+    m = step.shape[0]
+    cells = flags.size
+    live = step[:, LIVE]
+    occupant = np.full(cells, -1, np.int64)
+    for j in range(m):
+        here = robots[live[j], POS]
+        if not flags[here] & SHARED:
+            occupant[here] = j
+    waiting = np.empty(m, np.int64)
+    count = 0
+    for k in range(m):
+        j = step[k, ORDER]
+        step[j, GRANTED] = 0
+        if step[j, KIND] == MOVE:
+            waiting[count] = j
+            count += 1
+    crossings = set()
+    crossings.add(np.int64(-1))  # (types the set)
+    progress = True
+    while progress and count:
+        progress = False
+        still = 0
+        for k in range(count):
+            j = waiting[k]
+            cell, here = step[j, CELL], robots[live[j], POS]
+            into_shared = flags[cell] & SHARED
+            if into_shared or occupant[cell] < 0:
+                holds = occupant[here] == j
+                if not holds and cell * cells + here in crossings:
+                    waiting[still] = j
+                    still += 1
+                    continue
+                step[j, GRANTED] = 1
+                crossings.add(here * cells + cell)
+                progress = True
+                if holds:
+                    occupant[here] = -1
+                if not into_shared:
+                    occupant[cell] = j
+            else:
+                waiting[still] = j
+                still += 1
+        count = still
+    # Who stands where (every live robot, several on a shared cell), for the standoffs.
+    first = np.full(cells, -1, np.int64)
+    after = np.full(m, -1, np.int64)
+    for j in range(m - 1, -1, -1):
+        here = robots[live[j], POS]
+        after[j] = first[here]
+        first[here] = j
+    detours = 0
+    for j in range(m):
+        i = live[j]
+        row = robots[i]
+        kind = step[j, KIND]
+        step[j, DETOUR] = 0
+        step[j, ENDING] = 0
+        step[j, RESULT] = kind
+        if kind == STANDING:
+            step[j, RESULT] = STANDBY
+        elif kind != MOVE or step[j, GRANTED]:
+            row[BLOCKED] = 0
+            if kind == MOVE:
+                _advance(i, row, floats[i], step[j])
+        else:
+            step[j, RESULT] = BLOCKED_STEP
+            cell, facing = step[j, CELL], False
+            k = first[cell]
+            while k >= 0:
+                if step[k, KIND] == MOVE and step[k, CELL] == row[POS]:
+                    facing = True
+                    break
+                k = after[k]
+            row[BLOCKED] = row[BLOCKED] + 1 if facing else 0
+            if row[BLOCKED] >= PATIENCE:
+                row[BLOCKED] = 0
+                if not _detour(robots, i, step[j], routes, known, table, planner, planners):
+                    step[j, DETOUR] = 1
+                    detours += 1
+        step[j, BUSY] = row[SESSION] or step[j, ENDING] & (REACHED | DEPLETED) != 0
+        step[j, WHERE], step[j, AT_STATION] = row[POS], row[POS] == row[STATION]
+    return detours
+
+
+@numba.njit(cache=True)
+def _detour(
+    robots: np.ndarray,
+    i: int,
+    step: np.ndarray,
+    routes: np.ndarray,
+    known: np.ndarray,
+    table: Table,
+    planner: Plans,
+    planners: int,
+) -> bool:
+    """``Navigator.detour`` of robot ``i`` around the cell it wants: the route on its map
+    with that cell added, from the hash table or planned here; False if that map has no
+    number yet, or the route is Python's to plan."""
+    keys, values, pool, _ = table
+    row = robots[i]
+    cells = known.shape[1]
+    slot, avoid = step[SLOT], step[CELL]
+    target = row[STATION] if slot else row[DEST]
+    if avoid == target:
+        return True  # (no detour into the cell it goes to)
+    around = lookup(keys, values, map_key(row[MAP], avoid, cells))
+    if around == MISSING:
+        return False
+    mine = row[MAP]
+    row[MAP] = around  # (for the key only: the robot does not learn the cell)
+    key = route_key(robots, i, target, planners, cells)
+    row[MAP] = mine
+    found = lookup(keys, values, key)
+    if found == MISSING:
+        was = known[i, avoid]
+        known[i, avoid] = True
+        found = _planned(row[POS], target, key, known[i], table, planner, routes.shape[1])
+        known[i, avoid] = was
+        if found == MISSING:
+            return False
+    if found >= 0 and found % (cells + 1):  # (None, or empty: the route stays)
+        _hold(routes, row, i, slot, pool, found, cells)
+    return True
+
+
+@numba.njit(cache=True)
+def act(
+    robots: np.ndarray,
+    floats: np.ndarray,
+    routes: np.ndarray,
+    flags: np.ndarray,
+    known: np.ndarray,
+    table: Table,
+    planner: Plans,
+    planners: int,
+    stations: int,
+    step: np.ndarray,
+    first: bool,
+) -> int:
+    """:func:`intents`, then, once no robot needs Python, :func:`conflicts`: how many rows
+    need Python, for an intent (``NEED``) or, after the moves, a detour (``DETOUR``, as a
+    negative count); 0 once all is done. ``first``: the step's first call (its rows start
+    afresh). ``table``: the hash table's keys and values, the route pool and ``meta``;
+    ``planner``: each cell's neighbours in the walk's order then in the search's, and the
+    field's distance table, repulsion and ``-xi`` (``PlannerArrays``')."""
+    if first:
+        for j in range(step.shape[0]):
+            step[j, NEED], step[j, BUMPS], step[j, LEAVES] = PENDING, 0, 0
+    needs = intents(robots, routes, flags, known, table, planner, planners, stations, step)
+    if needs:
+        return needs
+    return -conflicts(robots, floats, routes, flags, known, table, planner, planners, step)
+
+
+@numba.njit(cache=True)
+def _advance(i: int, row: np.ndarray, real: np.ndarray, step: np.ndarray) -> None:
+    """``Navigator._advance`` with a linear battery and no charge on arrival (a fleet's)."""
+    slot = step[SLOT]
+    row[POS] = step[CELL]
+    row[AT + slot] += 1
+    row[HELD + 1 - slot] = NOT_HELD  # only the route followed stays
+    row[MOVES] += 1
+    level = real[CHARGED] - real[DRAIN] * row[MOVES]
+    real[LEVEL] = 0.0 if level < 0.0 else level
+    if real[LEVEL] <= 0.0:
+        step[ENDING] = DEPLETED
+        return
+    if row[POS] == row[DEST]:
+        step[ENDING] |= REACHED
+    if row[POS] == row[STATION]:
+        step[ENDING] |= ARRIVES
+
+
+@numba.njit(cache=True)
+def _ratio(cell: int, goal: int, initial: float, size: int) -> float:
+    """Eq 10-11: ``distance_ratio(math.dist(cell, goal), initial)``."""
+    if initial == 0:
+        return 0.0
+    dx, dy = cell // size - goal // size, cell % size - goal % size
+    ratio = 100.0 * math.sqrt(float(dx * dx + dy * dy)) / initial
+    return 100.0 if 100.0 < ratio else ratio
+
+
+@numba.njit(cache=True)
+def outputs(
+    robots: np.ndarray,
+    floats: np.ndarray,
+    sets: np.ndarray,
+    view: np.ndarray,
+    size: int,
+    step: np.ndarray,
+    seen: np.ndarray,
+    rows: np.ndarray,
+) -> None:
+    """Each live robot's (BL, DRD, DRC) and reward (eq 12 and the step's outcome) into
+    ``seen``, and its observation into ``rows``: its inputs and its station's ``view``."""
+    for j in range(step.shape[0]):
+        i = step[j, LIVE]
+        row, real = robots[i], floats[i]
+        bl = real[LEVEL]
+        drd = _ratio(row[POS], row[DEST], real[IDD], size)
+        drc = _ratio(row[POS], row[STATION], real[IDC], size)
+        rules = sets[row[RULES]]
+        reward = paper_reward(bl, drd, drc, rules[0], rules[1])
+        ending = step[j, ENDING]
+        if ending & DEPLETED:
+            reward = reward + real[PENALTY]
+        elif ending & REACHED:
+            reward = reward + real[BONUS]
+        seen[j, 0], seen[j, 1], seen[j, 2], seen[j, 3] = bl, drd, drc, reward
+        k = row[STATION_K]
+        rows[j, 0], rows[j, 1], rows[j, 2] = bl, drd, drc
+        rows[j, 3], rows[j, 4] = view[k, 0], view[k, 1]

@@ -1,0 +1,283 @@
+"""The compiled step (fleet/fleet_core.py, fleet/step_kernel.py) against the Python step: the
+same observations, rewards, flags, infos and robots, bit for bit, step by step."""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from typing import Any
+
+import numpy as np
+import pytest
+from fleet_scenarios import DISCIPLINES, fleet_scenario
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_env_determinism import assert_same
+
+from arp_agent.compiled_episodes import start_compiled_loop
+from benchmarks.fleet_step import Case, make_scenario
+from fleet import env as env_module
+from fleet import fleet_core
+from fleet import step_kernel as kernel
+from fleet.env import FleetEnv
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _numba() -> None:
+    start_compiled_loop()  # the compiled step runs once numba is loaded
+
+
+def robots_now(env: FleetEnv) -> list[Any]:
+    """What a caller reads off the env's robots (after a compiled step, made up to date)."""
+    out = []
+    for name, robot in env.robots.items():
+        nav, battery = robot.navigator, robot.navigator.battery
+        out.append(
+            (
+                name,
+                robot.status,
+                robot.station,
+                robot.heading,
+                robot.blocked,
+                robot.arrivals,
+                robot.done_tasks,
+                robot.wait,
+                nav.position,
+                nav.world,
+                nav.known,
+                sorted(nav._routes.items()),  # (the order they were planned in aside)
+                (battery.level, battery.charged, battery.moves),
+            )
+        )
+    return out
+
+
+def random_actions(env: FleetEnv, rng: np.random.Generator) -> dict[str, int]:
+    return dict(zip(env.agents, rng.integers(0, 2, len(env.agents)).tolist(), strict=True))
+
+
+def twins(scenario: dict[str, Any], **kwargs: Any) -> tuple[FleetEnv, FleetEnv]:
+    """The scenario's env stepped in Python, and stepped compiled."""
+    return FleetEnv(scenario, compiled=False, **kwargs), FleetEnv(scenario, **kwargs)
+
+
+def run_both(
+    python: FleetEnv,
+    compiled: FleetEnv,
+    steps: int,
+    seed: int,
+    look_every: int = 0,
+    expect_core: bool = True,
+) -> None:
+    """Step both envs with the same random actions, resetting when all are done; every
+    output the same, and the robots the same every ``look_every`` steps and at the end."""
+    rng = np.random.default_rng(seed)
+    assert_same(python.reset(seed=seed), compiled.reset(seed=seed), "reset")
+    for t in range(steps):
+        if not python.agents:
+            assert_same(python.reset(), compiled.reset(), f"reset at {t}")
+        actions = random_actions(python, rng)
+        assert_same(python.step(actions), compiled.step(actions), f"step {t}")
+        assert python.agents == compiled.agents
+        if look_every and t % look_every == 0:
+            assert_same(robots_now(python), robots_now(compiled), f"robots at {t}")
+    assert (compiled._core is not None) == expect_core
+    assert python._core is None
+    assert_same(robots_now(python), robots_now(compiled), "robots at the end")
+    assert_same(python.state(), compiled.state(), "state")
+    assert python.rng.bit_generator.state == compiled.rng.bit_generator.state
+
+
+@pytest.mark.parametrize("discipline", DISCIPLINES)
+@pytest.mark.parametrize("n", [2, 6, 16])
+def test_the_compiled_step_is_the_python_step(n: int, discipline: str) -> None:
+    scenario = fleet_scenario(n, chargers=2, discipline=discipline, seed=n, max_steps=80)
+    scenario["agent"]["reward"] = {"depleted": -10.0, "reached": 5.0}
+    run_both(*twins(scenario), steps=600, seed=n, look_every=37)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 12),
+    size=st.integers(5, 14),
+    stations=st.integers(1, 3),
+    chargers=st.integers(1, 3),
+    discipline=st.sampled_from(DISCIPLINES),
+    charge_model=st.sampled_from(["instant", "linear", "cccv"]),
+    least_queued=st.booleans(),
+    full_sensing=st.booleans(),
+)
+def test_random_fleets_step_the_same(
+    seed: int,
+    n: int,
+    size: int,
+    stations: int,
+    chargers: int,
+    discipline: str,
+    charge_model: str,
+    least_queued: bool,
+    full_sensing: bool,
+) -> None:
+    try:
+        scenario = fleet_scenario(
+            n,
+            chargers=chargers,
+            discipline=discipline,
+            charge_model=charge_model,
+            size=size,
+            seed=seed,
+            n_stations=stations,
+            drain=float(1 + seed % 9),
+        )
+    except ValueError:  # too few free cells for this many robots
+        return
+    if least_queued:
+        scenario["station_choice"] = "least_queued"
+    if full_sensing:
+        scenario["agent"]["sensing"] = "full"
+    scenario["agent"]["reward"] = {"depleted": -5.0 - seed % 3, "reached": 2.0 + seed % 5}
+    run_both(*twins(scenario), steps=150, seed=seed, look_every=29)
+
+
+def test_robots_with_their_own_planners_plan_in_python_the_same() -> None:
+    """Robots whose APF settings differ share no planner: the kernel leaves their plans to
+    Python (its table still keeps them)."""
+    scenario = fleet_scenario(6, chargers=1, seed=3, size=9)
+    scenario["robots"][0]["agent"] = {"apf": {"rho0": 3.0}}
+    scenario["robots"][1]["agent"] = {"planner": "shortest"}
+    python, compiled = twins(scenario)
+    run_both(python, compiled, steps=300, seed=3)
+    assert compiled._core.meta[kernel.CAN_PLAN] == 0
+
+
+def test_a_large_grid_with_many_robots_steps_the_same() -> None:
+    """64x64: routes longer than the route table's first width, fields the kernel leaves to
+    Python (dear ones), and four stations."""
+    rng = np.random.default_rng(5)
+    case = Case(64, 48, obstacles=round(0.2 * 64 * 64), stations=4, chargers=2)
+    python, compiled = twins(make_scenario(case, rng))
+    run_both(python, compiled, steps=120, seed=5)
+
+
+def test_tables_that_start_small_grow(monkeypatch: pytest.MonkeyPatch) -> None:
+    for name, small in (("TABLE_SLOTS", 8), ("POOL_CELLS", 4), ("ROUTE_WIDTH", 1)):
+        monkeypatch.setattr(fleet_core, name, small)
+    python, compiled = twins(fleet_scenario(8, chargers=1, seed=12, size=12))
+    run_both(python, compiled, steps=300, seed=12)
+    core = compiled._core
+    assert core.keys.size > 8 and core.pool.size > 4 and core.routes.shape[1] > 1
+
+
+def test_a_full_route_pool_starts_afresh(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(fleet_core, "POOL_LIMIT", 64)
+    python, compiled = twins(fleet_scenario(8, chargers=1, seed=11))
+    run_both(python, compiled, steps=300, seed=11)
+
+
+def test_a_caller_may_read_and_change_the_robots_between_steps() -> None:
+    python, compiled = twins(fleet_scenario(5, chargers=1, seed=2, max_steps=200))
+    rng = np.random.default_rng(2)
+    python.reset(seed=2), compiled.reset(seed=2)
+    for t in range(120):
+        if not python.agents:
+            break
+        if t % 10 == 5:  # both robots drained by hand, through the navigators
+            for env in (python, compiled):
+                robot = env.robots[env.agents[0]]
+                if robot.session is None:
+                    robot.navigator.battery.charge_to(robot.navigator.battery.level / 2)
+        actions = random_actions(python, rng)
+        assert_same(python.step(actions), compiled.step(actions), f"step {t}")
+
+
+@pytest.mark.parametrize("how", ["pickle", "deepcopy"])
+def test_a_copy_goes_on_as_the_original(how: str) -> None:
+    scenario = fleet_scenario(6, chargers=2, charge_model="instant", seed=4, max_steps=300)
+    python, compiled = twins(scenario)
+    rng = np.random.default_rng(4)
+    python.reset(seed=4), compiled.reset(seed=4)
+    for _ in range(25):
+        actions = random_actions(python, rng)
+        python.step(actions), compiled.step(actions)
+    copied = pickle.loads(pickle.dumps(compiled)) if how == "pickle" else copy.deepcopy(compiled)
+    for t in range(60):
+        if not python.agents:
+            break
+        actions = random_actions(python, rng)
+        expected = python.step(actions)
+        assert_same(expected, copied.step(actions), f"copy, step {t}")
+        assert_same(expected, compiled.step(actions), f"original, step {t}")
+
+
+def test_what_the_core_does_not_cover_steps_in_python() -> None:
+    lifelong = fleet_scenario(4, seed=1)
+    lifelong["episode"] = {"mode": "lifelong", "horizon": 50}
+    run_both(*twins(lifelong), steps=60, seed=1, expect_core=False)
+    run_both(*twins(fleet_scenario(4, seed=1), route_info=True), 60, 1, expect_core=False)
+    run_both(*twins(fleet_scenario(1, seed=1)), steps=60, seed=1, expect_core=False)
+
+
+def test_bad_actions_are_refused_as_by_the_python_step() -> None:
+    python, compiled = twins(fleet_scenario(3, seed=6))
+    python.reset(seed=6), compiled.reset(seed=6)
+    good = dict.fromkeys(python.agents, 0)
+    for bad in ({**good, python.agents[0]: 2}, {python.agents[0]: 0}, {**good, "robot_0": 0.5}):
+        errors = []
+        for env in (python, compiled):
+            with pytest.raises((KeyError, ValueError)) as error:
+                env.step(bad)
+            errors.append((error.type, str(error.value)))
+        assert errors[0] == errors[1]
+    mixed = {**good, python.agents[0]: np.int64(1), python.agents[1]: True}
+    assert_same(python.step(mixed), compiled.step(mixed))
+
+
+def test_the_kernels_square_root_is_math_dist_on_the_grids_it_covers() -> None:
+    """Eq 10-11's distances: ``math.dist`` of two cells, the correctly rounded root the
+    kernel takes, for every offset on a grid of :data:`fleet_core.MAX_SIZE` a side."""
+    offsets = range(fleet_core.MAX_SIZE)
+    assert all(
+        math.dist((0, 0), (x, y)) == math.sqrt(x * x + y * y) for x in offsets for y in offsets
+    )
+
+
+def test_the_kernels_patience_is_the_envs() -> None:
+    assert kernel.PATIENCE == env_module.PATIENCE
+
+
+def test_a_fresh_process_steps_in_python_until_it_is_worth_loading_numba() -> None:
+    """As the planner: a short run never loads numba; once this process's Python has worked
+    for START_SECONDS, the next step loads it and steps compiled, with the same results."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "import sys\n"
+        "sys.path.insert(0, 'tests')\n"
+        "import numpy as np\n"
+        "from fleet_scenarios import fleet_scenario\n"
+        "from arp_agent import compiled_routes\n"
+        "from fleet.env import FleetEnv\n"
+        "scenario = fleet_scenario(4, seed=8, max_steps=100)\n"
+        "envs = FleetEnv(scenario), FleetEnv(scenario, compiled=False)\n"
+        "outs = [[], []]\n"
+        "for env, out in zip(envs, outs):\n"
+        "    rng = np.random.default_rng(8)\n"
+        "    env.reset(seed=8)\n"
+        "    for t in range(40):\n"
+        "        if t == 20 and env.compiled:\n"
+        "            print('numba' in sys.modules, env._core is None)\n"
+        "            compiled_routes.planned_in_python(compiled_routes.START_SECONDS)\n"
+        "        if not env.agents:\n"
+        "            break\n"
+        "        acts = rng.integers(0, 2, len(env.agents)).tolist()\n"
+        "        out.append(repr(env.step(dict(zip(env.agents, acts)))[1:]))\n"
+        "print('numba' in sys.modules, envs[0]._core is not None, outs[0] == outs[1])\n"
+    )
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "True", "True", "True"]
