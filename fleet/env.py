@@ -274,7 +274,8 @@ class FleetEnv(ParallelEnv):
     @property
     def robots(self) -> dict[str, Robot]:
         """The robots by name, their navigators as they are now (a compiled step brings them
-        up to date when asked for; the env reads them back before its next step)."""
+        up to date when asked for; the env reads them back before its next step). Ask again
+        after a step: what was handed out before a compiled step is not brought up to date."""
         if self._core is not None:
             self._core.sync()
         return self._robots
