@@ -233,7 +233,8 @@ class FleetCore:
             )
             nav.known = self.maps[row[kernel.MAP]]
             routes = {}
-            for slot, target in enumerate((nav.world.destination, station)):
+            targets = (nav.world.destination, station)
+            for slot, target in enumerate(targets[: 1 if station == targets[0] else 2]):
                 held = row[kernel.HELD + slot]
                 if held == kernel.NO_ROUTE:
                     routes[target] = None
@@ -282,7 +283,11 @@ class FleetCore:
             real = self.floats
             env._arrive(
                 [
-                    (live[j], real[ids[j], kernel.LEVEL], real[ids[j], kernel.CAPACITY])
+                    (
+                        live[j],
+                        float(real[ids[j], kernel.LEVEL]),
+                        float(real[ids[j], kernel.CAPACITY]),
+                    )
                     for j in arriving
                 ]
             )
@@ -292,7 +297,11 @@ class FleetCore:
         env.cycles += 1
         truncate = env.cycles >= env.max_cycles
         busy = columns[kernel.BUSY]
-        settling = [j for j, b in enumerate(busy) if b]
+        settling = [  # the Python step's condition: a visit, a status to settle, an ending
+            j
+            for j, robot in enumerate(live)
+            if busy[j] or robot.session is not None or robot.status != "moving"
+        ]
         if arriving:
             settling = sorted({*arriving, *settling})  # (in the env's order)
         for j in settling:  # a visit, or an ending: the rest have nothing to settle

@@ -35,7 +35,8 @@ POS, DEST, STATION, START, STATION_K, HEADING, BLOCKED, SESSION, MAP, MOVES, PLA
 HELD, AT, END = 12, 14, 16
 """Two columns each, the route to D then the route to the station: whether the robot holds
 one (:data:`NOT_HELD`, :data:`NO_ROUTE` for None, :data:`ROUTE`), and where its rest starts
-and ends in the robot's row of the route table (``2 * robot + slot``)."""
+and ends in the robot's row of the route table (``2 * robot + slot``). Routes are a
+navigator's by cell: with D on the station cell both actions follow the first slot's."""
 COLUMNS = 18
 NOT_HELD, NO_ROUTE, ROUTE = 0, 1, 2
 
@@ -237,7 +238,8 @@ def intents(
                     needs += 1
                     continue
                 row[HEADING], row[STATION_K] = 1, 0  # the only station: its own already
-            slot, target = 1, row[STATION]
+            target = row[STATION]
+            slot = 0 if target == row[DEST] else 1  # (D on the station: one route, as a dict)
         step[j, SLOT] = slot
         if row[POS] == target:
             step[j, KIND] = STANDBY
@@ -317,7 +319,10 @@ def conflicts(
             count += 1
     crossings = set()
     crossings.add(np.int64(-1))  # (types the set)
-    progress = True
+    progress = m > 1  # (a lone robot has nobody to run into: its move is granted)
+    if not progress:
+        for k in range(count):
+            step[waiting[k], GRANTED] = 1
     while progress and count:
         progress = False
         still = 0

@@ -281,3 +281,71 @@ def test_a_fresh_process_steps_in_python_until_it_is_worth_loading_numba() -> No
     done = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["False", "True", "True", "True", "True"]
+
+
+def shared_cells_scenario(seed: int) -> dict[str, Any]:
+    """Destinations on station cells (the robots' own and others'), the rest random."""
+    scenario = fleet_scenario(6, chargers=1, seed=seed, size=7, n_stations=2, drain=3.0)
+    stations = [s["position"] for s in scenario["stations"]]
+    for k, robot in enumerate(scenario["robots"][:4]):
+        robot["destination"] = stations[k % 2]
+    return scenario
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("choice", ["nearest", "least_queued"])
+def test_destinations_on_station_cells_step_the_same(seed: int, choice: str) -> None:
+    """With D on the station's cell a navigator holds one route for both actions (its routes
+    are by cell): the compiled step keeps that one route too, read or not in between."""
+    scenario = shared_cells_scenario(seed)
+    scenario["station_choice"] = choice
+    run_both(*twins(scenario), steps=200, seed=seed, look_every=1)  # (reads the robots often)
+    run_both(*twins(scenario), steps=200, seed=seed)
+
+
+def test_a_lone_live_robot_is_granted_its_move() -> None:
+    """One robot left: the Python step grants whatever it wants (nobody to run into), even a
+    next cell that is where it stands (a caller's route)."""
+    scenario = {
+        "name": "lone",
+        "grid": {"size": 5, "obstacles": []},
+        "robots": [
+            {"start": [0, 0], "destination": [4, 4]},
+            {"start": [2, 2], "destination": [2, 3]},
+        ],
+        "stations": [{"position": [4, 0], "chargers": 1, "charge_model": {"model": "instant"}}],
+        "training": {"max_steps": 80},
+    }
+    outs = []
+    for env in twins(scenario):
+        env.reset(seed=0)
+        env.step({"robot_0": 0, "robot_1": 0})  # robot_1 reaches D
+        nav = env.robots["robot_0"].navigator
+        nav._routes = {(4, 4): [nav.position, *nav.route((4, 4))]}
+        outs.append(env.step({"robot_0": 0}))
+    assert_same(*outs)
+    assert outs[1][4]["robot_0"]["step"] == "move"
+
+
+def test_the_stations_see_the_same_visits() -> None:
+    """What a station keeps of a visit (its levels as plain floats), and a status a caller
+    set by hand, settled as the Python step settles it."""
+    python, compiled = twins(fleet_scenario(6, chargers=1, seed=9, max_steps=200))
+    rng = np.random.default_rng(9)
+    python.reset(seed=9), compiled.reset(seed=9)
+    for t in range(150):
+        if not python.agents:
+            break
+        if t == 7:
+            for env in (python, compiled):
+                robot = env.robots[env.agents[0]]
+                if robot.session is None:
+                    robot.status = "charged"
+        actions = random_actions(python, rng)
+        assert_same(python.step(actions), compiled.step(actions), f"step {t}")
+    visits = [
+        [(s.robot, s.initial_level, s.capacity, s.level, s.state) for s in st.stats.sessions]
+        for env in (python, compiled)
+        for st in env.stations
+    ]
+    assert_same(visits[: len(visits) // 2], visits[len(visits) // 2 :])
