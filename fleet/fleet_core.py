@@ -1,12 +1,14 @@
 """The fleet env's step on arrays of every robot, its rules compiled (:mod:`fleet.step_kernel`).
 
 While it runs, the arrays are the robots' truth: positions, batteries, headings, standoff
-counts, the obstacles each has found and the routes it holds. The stations stay SimPy's, the
-plans the planner's (a route is asked of it the first time a robot needs it from where it
-stands on the map it knows, then kept in a cache by the compiled step), and the visits, waits
-and statuses the :class:`~fleet.env.Robot` objects'. A robot's navigator is brought up to date
-when someone asks for the env's robots (:meth:`FleetCore.sync`), and read back before the
-next step, so a caller may look at it or change it between steps as with the Python step.
+counts, the obstacles each has found and the routes it holds. The stations stay SimPy's, and
+the visits, waits and statuses the :class:`~fleet.env.Robot` objects'. A route is planned the
+first time a robot needs it from where it stands on the map it knows (in the kernel, by the
+compiled planner; by the :class:`~arp_agent.planner.Planner` for the few it leaves to Python)
+and kept in a hash table. A robot's navigator is brought up to date when someone asks for the
+env's robots (:meth:`FleetCore.sync`), and read back before the next step, so a caller may
+look at it or change it between steps as with the Python step, through what ``env.robots``
+hands out after the step (what was handed out before it is not brought up to date).
 
 The step is the Python step's, rule for rule, in the same order, with the same draws from the
 env's generator: the same observations, rewards, infos and trajectories, bit for bit
@@ -93,7 +95,7 @@ class FleetCore:
         :func:`~fleet.step_kernel.route_key`, maps grown by one cell by ``map_key``."""
         self.meta = np.zeros(kernel.META_SLOTS, np.int64)
         """The pool's cells used, the table's keys, and how the kernel may plan."""
-        self._planner_arrays(robots)
+        self._planner_arrays()
         self.pool = np.zeros(POOL_CELLS, np.int64)
         self.stale = False
         """Whether the navigators are behind the arrays (a step ran since :meth:`sync`)."""
@@ -117,7 +119,7 @@ class FleetCore:
             self.maps.append(known)
         return number
 
-    def _planner_arrays(self, robots: list[Robot]) -> None:
+    def _planner_arrays(self) -> None:
         """The compiled planner's arrays, where every robot plans with one planner that plans
         through it: the kernel then plans the routes its table has not got."""
         planner = self.planners[0]
