@@ -23,7 +23,7 @@ from types import ModuleType
 import numpy as np
 
 from arp_agent.battery import LinearBattery
-from arp_agent.compiled_routes import load_compiled
+from arp_agent.compiled_routes import enlarged, load_compiled
 from arp_agent.fuzzy import N_RULES, FuzzyRuleBase
 from arp_agent.navigation import Navigator
 from arp_agent.policies.fql import FuzzyQLearning
@@ -213,9 +213,9 @@ class CompiledEpisodes:
     def _new_logs(self, steps: int) -> None:
         """Logs of an episode's actions, cells and moves for ``steps`` steps, what the logs
         held so far kept."""
-        self.actions = _enlarged(self.actions, (steps,), len(self.actions))
-        self.cell_log = _enlarged(self.cell_log, (steps + 1,), len(self.cell_log))
-        self.move_log = _enlarged(self.move_log, (steps + 1,), len(self.move_log))
+        self.actions = enlarged(self.actions, (steps,), len(self.actions))
+        self.cell_log = enlarged(self.cell_log, (steps + 1,), len(self.cell_log))
+        self.move_log = enlarged(self.move_log, (steps + 1,), len(self.move_log))
 
     def _number(self, cell: Cell) -> int:
         return cell[0] * self.navigator.world.size + cell[1]
@@ -392,10 +392,10 @@ class CompiledEpisodes:
 
     def _grow(self, rows: int, width: int) -> None:
         used = int(self.state[self.loop.ROWS_USED])
-        self.counts = _enlarged(self.counts, (rows,), used)
-        self.keys = _enlarged(self.keys, (rows, width), used)
-        self.weights = _enlarged(self.weights, (rows, width), used)
-        self.reward_of = _enlarged(self.reward_of, (rows,), used)
+        self.counts = enlarged(self.counts, (rows,), used)
+        self.keys = enlarged(self.keys, (rows, width), used)
+        self.weights = enlarged(self.weights, (rows, width), used)
+        self.reward_of = enlarged(self.reward_of, (rows,), used)
 
     # --- obstacle maps and routes ----------------------------------------------------------
 
@@ -431,9 +431,9 @@ class CompiledEpisodes:
 
     def _grow_maps(self, maps: int) -> None:
         loop, used, cells = self.loop, len(self._maps), len(self.cells)
-        self.next_map = _enlarged(self.next_map, (maps, cells), used, loop.UNKNOWN)
-        self.route_start = _enlarged(self.route_start, (maps, cells, 2), used, loop.UNKNOWN)
-        self.route_stop = _enlarged(self.route_stop, (maps, cells, 2), used)
+        self.next_map = enlarged(self.next_map, (maps, cells), used, loop.UNKNOWN)
+        self.route_start = enlarged(self.route_start, (maps, cells, 2), used, loop.UNKNOWN)
+        self.route_stop = enlarged(self.route_stop, (maps, cells, 2), used)
 
     def _learn_obstacle(self, cell: int) -> None:
         """Number the map the robot knows after it learns the obstacle at ``cell``."""
@@ -464,12 +464,4 @@ class CompiledEpisodes:
         used = int(self.state[self.loop.ROUTES_USED])
         if used + cells > len(self.route_cells):
             size = max(2 * len(self.route_cells), used + cells)
-            self.route_cells = _enlarged(self.route_cells, (size,), used)
-
-
-def _enlarged(array: np.ndarray, shape: tuple[int, ...], used: int, fill: float = 0) -> np.ndarray:
-    """A ``shape`` array of ``array``'s type, filled with ``fill``, with ``array``'s first
-    ``used`` rows (all their columns) copied into its corner: a table grown."""
-    grown = np.full(shape, fill, dtype=array.dtype)
-    grown[(slice(0, used), *(slice(0, n) for n in array.shape[1:]))] = array[:used]
-    return grown
+            self.route_cells = enlarged(self.route_cells, (size,), used)

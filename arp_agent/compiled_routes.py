@@ -84,6 +84,14 @@ def planned_in_python(seconds: float) -> None:
     _PYTHON_PLANNING[0] += seconds
 
 
+def enlarged(array: np.ndarray, shape: tuple[int, ...], used: int, fill: float = 0) -> np.ndarray:
+    """A ``shape`` array of ``array``'s type, filled with ``fill``, with ``array``'s first
+    ``used`` rows (all their columns) copied into its corner: a table grown."""
+    grown = np.full(shape, fill, dtype=array.dtype)
+    grown[(slice(0, used), *(slice(0, n) for n in array.shape[1:]))] = array[:used]
+    return grown
+
+
 FIELD_WORK = 16
 """Repulsions (obstacles x the cells each repels) a cell that the compiled planner works a
 field out with; a field that takes more (a long reach over many obstacles) is the Python

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from arp_agent.battery import LinearBattery
+from arp_agent.compiled_routes import enlarged
 from arp_agent.world import World
 from fleet import step_kernel as kernel
 from fleet.env import ACTION_MASK, OBSERVATION_SIZE, _checked_actions
@@ -63,7 +64,11 @@ class FleetCore:
         self.names = list(env.possible_agents)
         self.index = {name: i for i, name in enumerate(self.names)}
         n = len(self.names)
-        self.cells = [(x, y) for x in range(size) for y in range(size)]
+        robots = [env._robots[name] for name in self.names]
+        paths = robots[0].navigator.planner.paths  # (every planner of the env numbers one grid)
+        self.cells = paths.cells
+        """The cells by number (the planners' numbering)."""
+        self._number, self._inside = paths.number, paths.inside
         self.drains = [env._robots[name].navigator.drain_per_step for name in self.names]
         """Each robot's drain a move (fixed by its config)."""
         self.ints = np.zeros((n, kernel.COLUMNS), np.int64)
@@ -72,11 +77,8 @@ class FleetCore:
         self.known = np.zeros((n, cells), np.bool_)
         self.flags = np.zeros(cells, np.int8)
         """Each cell's :data:`~fleet.step_kernel.OBSTACLE` and ``SHARED`` bits."""
-        for x, y in env.obstacles:
-            self.flags[x * size + y] |= kernel.OBSTACLE
-        for x, y in env.shared_cells:
-            self.flags[x * size + y] |= kernel.SHARED
-        robots = [env._robots[name] for name in self.names]
+        self.flags[[paths.number(c) for c in env.obstacles]] |= kernel.OBSTACLE
+        self.flags[[paths.number(c) for c in env.shared_cells]] |= kernel.SHARED
         self.planners = list(
             {id(r.navigator.planner): r.navigator.planner for r in robots}.values()
         )
@@ -142,8 +144,7 @@ class FleetCore:
 
     def pull(self) -> None:
         """Read every robot's rows from it and its navigator."""
-        size, robots = self.size, self.env._robots
-        index = self.index
+        robots, index = self.env._robots, self.index
         self._ids = np.array([index[a] for a in self.env.agents], np.int64)
         for i, name in enumerate(self.names):
             robot = robots[name]
@@ -179,13 +180,8 @@ class FleetCore:
             for slot, target in enumerate((world.destination, world.station)):
                 self._hold(i, slot, nav._routes.get(target, _MISSING))
             self.known[i] = False
-            for x, y in nav.known:
-                if 0 <= x < size and 0 <= y < size:
-                    self.known[i, x * size + y] = True
+            self.known[i, [self._number(c) for c in nav.known if self._inside(c)]] = True
         self.asked = False
-
-    def _number(self, cell: tuple[int, int]) -> int:
-        return cell[0] * self.size + cell[1]
 
     def _hold(self, i: int, slot: int, route: Any) -> None:
         """Robot ``i`` holds ``route`` (a list of cells, None, or :data:`_MISSING`)."""
@@ -202,10 +198,17 @@ class FleetCore:
 
     def _room(self, length: int) -> None:
         """Room for a route of ``length`` cells in every robot's rows of the route table."""
-        if length > self.routes.shape[1]:
-            grown = np.zeros((self.routes.shape[0], 2 * length), np.int64)
-            grown[:, : self.routes.shape[1]] = self.routes
-            self.routes = grown
+        rows, width = self.routes.shape
+        if length > width:
+            self.routes = enlarged(self.routes, (rows, 2 * length), rows)
+
+    def _pool_room(self, cells: int) -> None:
+        """Room for ``cells`` in the route pool (it doubles until they fit)."""
+        size = self.pool.size
+        while size < cells:
+            size *= 2
+        if size > self.pool.size:
+            self.pool = enlarged(self.pool, (size,), int(self.meta[kernel.POOLED]))
 
     def sync(self) -> None:
         """Bring every navigator (and robot's heading, standoff count and station) up to
@@ -359,8 +362,7 @@ class FleetCore:
                     cell = int(step[j, kernel.CELL])
                     self._grown(int(row[kernel.MAP]), cell)
                 else:  # a route the table has not got
-                    target = int(row[kernel.STATION if step[j, kernel.SLOT] else kernel.DEST])
-                    self._plan(i, target, int(row[kernel.MAP]))
+                    self._plan(i, _target(row, int(step[j, kernel.SLOT])), int(row[kernel.MAP]))
                 step[j, kernel.NEED] = kernel.PENDING
             if needs < 0:
                 return
@@ -402,18 +404,13 @@ class FleetCore:
                 self.keys[:] = kernel.EMPTY
                 meta[kernel.TAKEN] = meta[kernel.POOLED] = 0
             else:
-                grown = np.zeros(2 * self.pool.size, np.int64)
-                grown[:pooled] = self.pool[:pooled]
-                self.pool = grown
+                self._pool_room(2 * self.pool.size)
 
     def _pooled_at(self, route: list[tuple[int, int]]) -> int:
         """Where ``route`` starts in the pool, added there."""
         at = int(self.meta[kernel.POOLED])
         end = at + len(route)
-        while end > self.pool.size:
-            grown = np.zeros(2 * self.pool.size, np.int64)
-            grown[:at] = self.pool[:at]
-            self.pool = grown
+        self._pool_room(end)
         self.pool[at:end] = [self._number(c) for c in route]
         self.meta[kernel.POOLED] = end
         self._room(len(route))  # (the kernel copies it into a robot's row)
@@ -438,7 +435,7 @@ class FleetCore:
         kernel's table has not got its map or route."""
         row = self.ints[i]
         slot, avoid = int(step[j, kernel.SLOT]), int(step[j, kernel.CELL])
-        target = int(row[kernel.STATION if slot else kernel.DEST])
+        target = _target(row, slot)
         around = kernel.lookup(
             self.keys, self.values, kernel.map_key(row[kernel.MAP], avoid, self.n_cells)
         )
@@ -481,6 +478,8 @@ class FleetCore:
             rewards[name] = reward
             terminations[name] = ended
             truncations[name] = truncate and not ended
+            # FleetEnv._info's dict, written out here too: a call a robot-step costs about 1 %
+            # of this step (tests/test_fleet_core.py keeps the two equal, key for key).
             infos[name] = {
                 "position": cells[positions[j]],
                 "status": robot.status,
@@ -503,3 +502,8 @@ class FleetCore:
         if env.render_mode == "human":
             env.render()
         return observations, rewards, terminations, truncations, infos
+
+
+def _target(row: np.ndarray, slot: int) -> int:
+    """The cell a robot's route in ``slot`` goes to (its row's D, or its station)."""
+    return int(row[kernel.STATION if slot else kernel.DEST])
