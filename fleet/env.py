@@ -398,7 +398,7 @@ class FleetEnv(ParallelEnv):
                 if result.reached and self.lifelong:
                     self._next_task(robot)  # after the reward: +1 is for the destination reached
                     inputs = nav.inputs()  # eq 10-11 now measure towards the new D
-                ended = self._ends(result)
+                ended = self._ends(result.reached, result.depleted)
             rewards[name] = reward
             terminations[name] = ended
             truncations[name] = truncate and not ended
@@ -563,15 +563,15 @@ class FleetEnv(ParallelEnv):
             robot.status = "done"
         elif depleted:
             robot.status = "depleted"
-        if (depleted or (reached and not self.lifelong)) and robot.session is not None:
+        if self._ends(reached, depleted) and robot.session is not None:
             self._leave_station(robot)
             robot.status = "done" if reached else "depleted"
         return charge
 
-    def _ends(self, result: StepResult) -> bool:
+    def _ends(self, reached: bool, depleted: bool) -> bool:
         """Whether a step ends the robot's episode: out of charge, or at D (but in lifelong
         mode, where D is only the end of one task)."""
-        return result.depleted or (result.reached and not self.lifelong)
+        return depleted or (reached and not self.lifelong)
 
     def _next_task(self, robot: Robot) -> None:
         """Lifelong mode: the robot's next destination, from its list, then from the seeded
@@ -609,7 +609,7 @@ class FleetEnv(ParallelEnv):
     ) -> dict[str, Any]:
         nav = robot.navigator
         position = nav.position
-        info: dict[str, Any] = {
+        info: dict[str, Any] = {  # (the compiled step's FleetCore._dicts builds the same)
             "position": position,
             "status": robot.status,
             "battery": inputs[0],
