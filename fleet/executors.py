@@ -202,16 +202,13 @@ def unreachable(address: str) -> str | None:
         return f"{port} is no port (ports are 1 to 65535)"
     try:
         with socket.create_connection((host, int(port)), timeout=PROBE_SECONDS) as connection:
-            if os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true"):
+            tls = os.environ.get("RAY_USE_TLS", "0").lower() in ("1", "true")  # (Ray's switch)
+            if tls or _answers_http2(connection):
                 return None
             return (
-                None
-                if _answers_http2(connection)
-                else (
-                    "something takes connections there, but it does not answer as Ray does (gRPC): "
-                    "a cluster's address is its head's GCS port (ray start --port, 6379 unless "
-                    "set) or ray://head:10001, not its dashboard's (8265)"
-                )
+                "something takes connections there, but it does not answer as Ray does (gRPC): "
+                "a cluster's address is its head's GCS port (ray start --port, 6379 unless "
+                "set) or ray://head:10001, not its dashboard's (8265)"
             )
     except TimeoutError:
         return f"no answer there within {PROBE_SECONDS:g} s"
