@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from benchmarks.peers import LABELS, PeerRate
 from benchmarks.throughput import Rate
 
 PEERS: dict[str, dict[int, float]] = {
@@ -18,7 +19,8 @@ PEERS: dict[str, dict[int, float]] = {
     "bare-API floor": {1: 430_000, 16: 1_100_000},
     "numpy step": {1: 150_000, 16: 2_300_000, 1024: 54_000_000},
 }
-"""Robot-steps per second by fleet size, as the issue quotes them (another machine)."""
+"""Robot-steps per second by fleet size, as the issue quotes them (another machine);
+:mod:`benchmarks.peers` measures the peers themselves, here."""
 
 PEER_SIZES = (1, 16, 1024)
 
@@ -85,19 +87,26 @@ def details(rates: list[Rate]) -> str:
     return "\n".join(lines)
 
 
-def peers(ours: dict[str, dict[int, float]]) -> str:
-    """The issue's quoted figures beside ours (robot-steps/s by n), clearly apart."""
+def peer_block(ours: dict[str, dict[int, float]], measured: list[PeerRate]) -> str:
+    """The issue's quoted figures beside ours (robot-steps/s by n), clearly apart, and the
+    peers measured in this run where they were (``--peers``)."""
     lines = [
         "peers (quoted in the issue, from another machine; NOT measured here), robot-steps/s:",
-        f"  {'':<34}" + "".join(f"{'n=' + str(n):>13}" for n in PEER_SIZES),
+        f"  {'':<48}" + "".join(f"{'n=' + str(n):>13}" for n in PEER_SIZES),
     ]
     for name, figures in PEERS.items():
-        lines.append(f"  {name + ' (quoted)':<34}" + _cells(figures))
+        lines.append(f"  {name + ' (quoted)':<48}" + _cells(figures))
+    if measured:
+        lines.append("peers measured in this run, same driver, robot-steps/s:")
+        for peer, label in LABELS.items():
+            rates = [p for p in measured if p.peer == peer]
+            lines.append(f"  {label:<48}" + _cells({p.n: p.per_second or None for p in rates}))
+        lines.extend(f"    ({LABELS[p.peer]} n={p.n}: {p.error})" for p in measured if p.error)
     lines.append("ours, measured in this run, robot-steps/s:")
     for name, figures in ours.items():
-        lines.append(f"  {name:<34}" + _cells(figures))
+        lines.append(f"  {name:<48}" + _cells(figures))
     return "\n".join(lines)
 
 
-def _cells(figures: dict[int, float]) -> str:
+def _cells(figures: dict[int, float | None]) -> str:
     return "".join(f"{number(figures.get(n)):>13}" for n in PEER_SIZES)

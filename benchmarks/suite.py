@@ -9,7 +9,8 @@ and, in the same run, the references: the bare-API floor env (:mod:`benchmarks.f
 the same sizes and one numpy step over all agents (:mod:`benchmarks.numpy_floor`). It prints
 one table (figure, ours, unit, target, met, x floor), the details of the dict-API cases, the
 peers' figures quoted in the issue beside ours, the command and the machine; ``--json``
-writes it all.
+writes it all. With ``--peers PYTHON`` it also measures the peers themselves (POGEMA, rware)
+in that interpreter, with the same driver (:mod:`benchmarks.peers`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ import numpy as np
 
 from benchmarks import decisions, first_episode, memory, numpy_floor, reproduce_time
 from benchmarks.fleet_step import Case, Figure, machine
-from benchmarks.report import PEERS, Row, details, peers, table
+from benchmarks.peers import PeerRate, run_in
+from benchmarks.report import PEERS, Row, details, peer_block, table
 from benchmarks.suite_rows import ours_by_n, rows_of
 from benchmarks.sweep_hook import sweep_rows
 from benchmarks.throughput import Limits, Rate, measure_fleet, measure_floor
@@ -55,6 +57,7 @@ NUMPY_CASES: tuple[tuple[int, int], ...] = ((1, 10), (16, 10), (1024, 64))
 """(robots, grid side) of the numpy floor."""
 
 SECTIONS = ("fleet", "first", "floor", "numpy", "decisions", "reproduce", "sweep", "memory")
+"""What ``python -m benchmarks`` runs; ``peers`` too, last, with ``--peers PYTHON``."""
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,10 @@ class Results:
     sweep_line: str = ""
     ahead: list[Rate] = field(default_factory=list)
     """:data:`AHEAD_CASE` on the fleet env and on the floor, the actions drawn ahead."""
+    peers_python: str = ""
+    """The interpreter the peers are measured in (``--peers``)."""
+    peers: list[PeerRate] = field(default_factory=list)
+    """The peers measured in that interpreter (:mod:`benchmarks.peers`)."""
 
 
 def run_fleet(results: Results) -> None:
@@ -168,6 +175,11 @@ def run_memory(results: Results) -> None:
     results.memory = {**fleet, **memory.measure("ql", results.seed)}
 
 
+def run_peers(results: Results) -> None:
+    quick = results.budget is QUICK
+    results.peers = run_in(results.peers_python, quick, results.seed)
+
+
 RUNNERS: dict[str, Callable[[Results], None]] = {
     "fleet": run_fleet,
     "first": run_first,
@@ -177,6 +189,7 @@ RUNNERS: dict[str, Callable[[Results], None]] = {
     "reproduce": run_reproduce,
     "sweep": run_sweep,
     "memory": run_memory,
+    "peers": run_peers,
 }
 
 
@@ -188,17 +201,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="a smoke run of a few seconds")
     parser.add_argument("--json", metavar="PATH", help="also write everything as JSON")
     parser.add_argument(
-        "--only", action="append", choices=SECTIONS, help="run this section only (repeatable)"
+        "--only", action="append", choices=RUNNERS, help="run this section only (repeatable)"
     )
     parser.add_argument("--seed", type=int, default=0, help="scenarios, actions, envs (0)")
+    parser.add_argument(
+        "--peers",
+        metavar="PYTHON",
+        help="also measure POGEMA and rware, installed in this interpreter "
+        "(python -m benchmarks.peers --setup FOLDER makes one)",
+    )
     args = parser.parse_args(argv)
+    if args.only and "peers" in args.only and not args.peers:
+        parser.error("--only peers needs --peers PYTHON")
+    sections = args.only or [*SECTIONS, *(["peers"] if args.peers else [])]
     given = sys.argv[1:] if argv is None else argv
     command = shlex.join(["python", "-m", "benchmarks", *given])
-    results = Results(args.seed, QUICK if args.quick else FULL)
+    results = Results(args.seed, QUICK if args.quick else FULL, peers_python=args.peers or "")
     load_before = load_average()
     timings: dict[str, float] = {}
     begin = time.perf_counter()
-    for name in args.only or SECTIONS:
+    for name in sections:
         start = time.perf_counter()
         RUNNERS[name](results)
         timings[name] = time.perf_counter() - start
@@ -215,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
         print("the same driver with the actions drawn before the timed window:")
         print(details(results.ahead))
     print()
-    print(peers(ours_by_n(results)))
+    print(peer_block(ours_by_n(results), results.peers))
     if results.sweep_line:
         print(f"\n{results.sweep_line}")
     print(f"\ncommand: {command}")
@@ -248,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
             "memory": results.memory,
             "sweep_line": results.sweep_line,
             "peers_quoted": {k: {str(n): v for n, v in f.items()} for k, f in PEERS.items()},
+            "peers_measured": [{**asdict(p), "per_second": p.per_second} for p in results.peers],
+            "peers_python": results.peers_python,
         }
         with open(args.json, "w", encoding="utf-8") as out:
             json.dump(payload, out, indent=2)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from benchmarks.fleet_step import Figure
+from benchmarks.peers import LABELS, PeerRate
 from benchmarks.report import Row
 from benchmarks.throughput import Rate
 
@@ -46,6 +47,7 @@ def rows_of(results: Results) -> list[Row]:
         *results.sweep,
         *memory_rows(results.memory),
         *floor_rows(results.floor, results.numpy),
+        *peer_rows(results.peers, results.fleet, results.floor),
     ]
 
 
@@ -274,6 +276,45 @@ def floor_rows(floor: list[Rate], numpy: list[dict]) -> list[Row]:
                 floor=us / base.us_per_robot_step if base else None,
             )
         )
+    return rows
+
+
+def peer_rows(peers: list[PeerRate], fleet: list[Rate], floor: list[Rate]) -> list[Row]:
+    """The peers measured in this run (:mod:`benchmarks.peers`), each against our floor at
+    its fleet size on 10x10, and our env's rate over POGEMA's at n = 16: the target's
+    "ahead of POGEMA", measured on one machine. Judged on nothing (the target is the rate)."""
+    floors, ours = by_case(floor), by_case(fleet)
+    rows = []
+    for p in peers:
+        label = f"peer: {LABELS[p.peer]} n={p.n}"
+        if p.error:
+            rows.append(Row(f"peer_{p.peer}_n{p.n}", label, None, "robot-steps/s", note=p.error))
+            continue
+        base = floors.get(("10x10", p.n))
+        ratio = 1e6 * p.seconds / p.robot_steps / base.us_per_robot_step if base else None
+        active = p.active_robot_steps / p.seconds
+        note = f"{p.version}, measured here; of agents on their way {active:,.0f}/s"
+        rows.append(
+            Row(
+                f"peer_{p.peer}_n{p.n}",
+                label,
+                p.per_second,
+                "robot-steps/s",
+                floor=ratio,
+                note=note if p.active_robot_steps != p.robot_steps else "",
+            )
+        )
+        mine = ours.get(("10x10", p.n))
+        if p.peer == "pogema" and mine is not None:
+            rows.append(
+                Row(
+                    f"fleet_10x10_n{p.n}_over_pogema",
+                    f"  FleetEnv.step 10x10 n={p.n} / this",
+                    mine.per_second / p.per_second,
+                    "x its rate",
+                    note="both measured in this run, the same driver",
+                )
+            )
     return rows
 
 
