@@ -231,7 +231,13 @@ def run_in(python: str, quick: bool, seed: int, timeout: float = 600.0) -> list[
     if done.returncode != 0:
         last = (done.stderr.strip().splitlines() or ["no output"])[-1]
         return [PeerRate(c.peer, c.n, error=f"{python}: {last}") for c in CASES]
-    return [PeerRate(**row) for row in json.loads(done.stdout)]
+    try:  # the last line: a peer may print on its own before it
+        return [PeerRate(**row) for row in json.loads(done.stdout.strip().splitlines()[-1])]
+    except (IndexError, ValueError, TypeError) as error:
+        return [
+            PeerRate(c.peer, c.n, error=f"{python}: no rates in its output ({error})")
+            for c in CASES
+        ]
 
 
 def setup(folder: str) -> int:

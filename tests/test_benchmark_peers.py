@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 
 import numpy as np
@@ -107,3 +108,19 @@ def test_only_peers_without_an_interpreter_is_refused(capsys) -> None:
         main(["--only", "peers"])
     assert exit_.value.code == 2
     assert "--only peers needs --peers PYTHON" in capsys.readouterr().err
+
+
+def test_run_in_reads_the_rates_after_what_a_peer_printed_and_refuses_other_output(
+    tmp_path,
+) -> None:
+    rate = PeerRate("rware", 1, "2.0.0", 10, 10, 10, 0, 0.5)
+    chatty = tmp_path / "chatty"
+    rows = [{**vars(rate), "peer": c.peer, "n": c.n} for c in CASES]
+    chatty.write_text(f"#!/bin/sh\necho 'a peer says hello'\necho '{json.dumps(rows)}'\n")
+    chatty.chmod(0o755)
+    rates = run_in(str(chatty), quick=True, seed=0)
+    assert [r.per_second for r in rates] == [20.0] * len(CASES)
+    mute = tmp_path / "mute"
+    mute.write_text("#!/bin/sh\necho 'no json here'\n")
+    mute.chmod(0o755)
+    assert all("no rates in its output" in r.error for r in run_in(str(mute), True, 0))
