@@ -6,7 +6,8 @@ actions and the full rules: the fleet env's robot-steps/s through the PettingZoo
 tables and one shared table), the compute time of ``fleet reproduce``, the sweep-scaling
 figures (not with ``--quick``), the peak memory of a 1,024-robot run and the QL table's size;
 and, in the same run, the references: the bare-API floor env (:mod:`benchmarks.floor_env`) at
-the same sizes and one numpy step over all agents (:mod:`benchmarks.numpy_floor`). It prints
+the same sizes and one numpy step over all agents (:mod:`benchmarks.numpy_floor`); and the
+target's ratio again from windows of both envs in turn, to show its spread. It prints
 one table (figure, ours, unit, target, met, x floor), the details of the dict-API cases, the
 peers' figures quoted in the issue beside ours, the command and the machine; ``--json``
 writes it all. With ``--peers PYTHON`` it also measures the peers themselves (POGEMA, rware)
@@ -33,7 +34,7 @@ from benchmarks.peers import PeerRate, run_in
 from benchmarks.report import PEERS, Row, details, peer_block, table
 from benchmarks.suite_rows import ours_by_n, rows_of
 from benchmarks.sweep_hook import sweep_rows
-from benchmarks.throughput import Limits, Rate, measure_fleet, measure_floor
+from benchmarks.throughput import Limits, Rate, measure_fleet, measure_floor, measure_pairs
 
 BIG = round(0.2 * 64 * 64)
 """Obstacles of the 64x64 grid: 20 %."""
@@ -56,7 +57,17 @@ FIRST_EPISODE_CASES: tuple[Case, ...] = tuple(
 NUMPY_CASES: tuple[tuple[int, int], ...] = ((1, 10), (16, 10), (1024, 64))
 """(robots, grid side) of the numpy floor."""
 
-SECTIONS = ("fleet", "first", "floor", "numpy", "decisions", "reproduce", "sweep", "memory")
+SECTIONS = (
+    "fleet",
+    "first",
+    "floor",
+    "pairs",
+    "numpy",
+    "decisions",
+    "reproduce",
+    "sweep",
+    "memory",
+)
 """What ``python -m benchmarks`` runs; ``peers`` too, last, with ``--peers PYTHON``."""
 
 
@@ -67,6 +78,8 @@ class Budget:
     fleet: Limits
     first: first_episode.FirstEpisodes
     floor: Limits
+    pairs: tuple[Limits, Limits, int]
+    """The target's case, fleet env and floor in turn: each one's window, and how many pairs."""
     numpy: tuple[int, float]
     """Robot-steps and seconds, at most."""
     record_steps: int
@@ -83,6 +96,11 @@ FULL = Budget(
     fleet=Limits(warmup=5_000, measured=60_000, seconds=10.0),
     first=first_episode.FULL,
     floor=Limits(warmup=1_000, measured=200_000, seconds=2.5),
+    pairs=(
+        Limits(warmup=5_000, measured=20_000, seconds=4.0),
+        Limits(warmup=1_000, measured=60_000, seconds=1.0),
+        5,
+    ),
     numpy=(10_000_000, 2.0),
     record_steps=1_000,
     decisions=(200_000, 4.0),
@@ -93,6 +111,11 @@ QUICK = Budget(
     fleet=Limits(warmup=200, measured=3_000, seconds=0.8),
     first=first_episode.QUICK,
     floor=Limits(warmup=100, measured=20_000, seconds=0.3),
+    pairs=(
+        Limits(warmup=200, measured=1_000, seconds=0.3),
+        Limits(warmup=100, measured=5_000, seconds=0.1),
+        3,
+    ),
     numpy=(1_000_000, 0.3),
     record_steps=100,
     decisions=(10_000, 0.4),
@@ -118,6 +141,8 @@ class Results:
     sweep_line: str = ""
     ahead: list[Rate] = field(default_factory=list)
     """:data:`AHEAD_CASE` on the fleet env and on the floor, the actions drawn ahead."""
+    pairs: list[tuple[Rate, Rate]] = field(default_factory=list)
+    """:data:`AHEAD_CASE` on the fleet env then the floor, in turn (:func:`measure_pairs`)."""
     peers_python: str = ""
     """The interpreter the peers are measured in (``--peers``)."""
     peers: list[PeerRate] = field(default_factory=list)
@@ -137,6 +162,11 @@ def run_first(results: Results) -> None:
 def run_floor(results: Results) -> None:
     results.floor = [measure_floor(c, results.budget.floor, results.seed) for c in CASES]
     results.ahead.append(measure_floor(AHEAD_CASE, results.budget.floor, results.seed, ahead=True))
+
+
+def run_pairs(results: Results) -> None:
+    fleet, floor, pairs = results.budget.pairs
+    results.pairs = measure_pairs(AHEAD_CASE, fleet, floor, results.seed, pairs)
 
 
 def run_numpy(results: Results) -> None:
@@ -184,6 +214,7 @@ RUNNERS: dict[str, Callable[[Results], None]] = {
     "fleet": run_fleet,
     "first": run_first,
     "floor": run_floor,
+    "pairs": run_pairs,
     "numpy": run_numpy,
     "decisions": run_decisions,
     "reproduce": run_reproduce,
@@ -257,6 +288,7 @@ def main(argv: list[str] | None = None) -> int:
             "rows": [asdict(r) for r in rows],
             "rates": [rate_json(r) for r in results.fleet + results.floor],
             "rates_drawn_ahead": [rate_json(r) for r in results.ahead],
+            "rates_in_pairs": [[rate_json(r) for r in pair] for pair in results.pairs],
             "first_episodes": [
                 {**asdict(f), "us_per_robot_step": f.us_per_robot_step} for f in results.first
             ],

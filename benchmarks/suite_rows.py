@@ -7,6 +7,7 @@ the part it measured is over the target, and otherwise nothing.
 
 from __future__ import annotations
 
+import statistics
 from typing import TYPE_CHECKING
 
 from benchmarks.fleet_step import Figure
@@ -39,6 +40,7 @@ def rows_of(results: Results) -> list[Row]:
     after = ours[-1] if ours else len(fleet)
     return [
         *fleet[:after],
+        *pair_rows(results.pairs),
         *ahead_rows(results.ahead),
         *fleet[after:],
         *first_episode_rows(results.first),
@@ -48,6 +50,24 @@ def rows_of(results: Results) -> list[Row]:
         *memory_rows(results.memory),
         *floor_rows(results.floor, results.numpy),
         *peer_rows(results.peers, results.fleet, results.floor),
+    ]
+
+
+def pair_rows(pairs: list[tuple[Rate, Rate]]) -> list[Row]:
+    """The target's ratio again from windows of the fleet env and the floor in turn: the
+    median pair, and the spread of all, which is how far one ratio can move with the load.
+    Shown beside the judged ratio, not judged (the rounds compare on that one)."""
+    if not pairs:
+        return []
+    ratios = sorted(fleet.us_per_robot_step / floor.us_per_robot_step for fleet, floor in pairs)
+    return [
+        Row(
+            "fleet_10x10_n16_vs_floor_pairs",
+            f"  the same, {len(pairs)} pairs of windows in turn",
+            statistics.median(ratios),
+            "x floor (median)",
+            note=f"each pair's ratio, lowest to highest: {', '.join(f'{r:.2f}' for r in ratios)}",
+        )
     ]
 
 

@@ -12,7 +12,7 @@ that a slow env bounds the suite's run time instead of stretching it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pettingzoo import ParallelEnv
@@ -69,14 +69,8 @@ def measure_fleet(case: Case, limits: Limits, seed: int, ahead: bool = False) ->
     """The fleet env on ``case``'s generated scenario, as :func:`benchmarks.fleet_step.measure`
     builds it (same scenario and generator for the same seed), within ``limits``; ``ahead``:
     the actions drawn before the timed window. After :func:`~benchmarks.fleet_step.warm`."""
-    warm()
-    rng = np.random.default_rng(seed)
-    start = time.perf_counter()
-    env = FleetEnv(make_scenario(case, rng))
-    env.reset(seed=seed)
-    built = time.perf_counter() - start
-    steps, env_steps, resets, moves, seconds = drive(env, rng, limits, ahead)
-    return Rate(case.grid, case.robots, steps, env_steps, resets, moves, seconds, "fleet", built)
+    env, rng, built = built_fleet(case, seed)
+    return timed("fleet", case, env, rng, limits, built, ahead)
 
 
 def measure_floor(
@@ -85,11 +79,63 @@ def measure_floor(
     """The dict floor with ``case``'s fleet size and grid side (it ignores the rest), truncated
     after ``max_cycles`` as the fleet env's default episode is, within ``limits``; ``ahead``:
     the actions drawn before the timed window. After :func:`~benchmarks.fleet_step.warm`."""
+    env, rng, built = built_floor(case, seed, max_cycles)
+    return timed("floor", case, env, rng, limits, built, ahead)
+
+
+def measure_pairs(
+    case: Case, fleet: Limits, floor: Limits, seed: int, pairs: int
+) -> list[tuple[Rate, Rate]]:
+    """``pairs`` windows of the fleet env, each followed at once by one of the floor, both
+    envs built once as :func:`measure_fleet` and :func:`measure_floor` build them and warmed
+    up before the first pair only: the ratio of each pair is measured under the same load,
+    and their spread shows how much of a single ratio is the machine's noise."""
+    fleet_env, fleet_rng, fleet_built = built_fleet(case, seed)
+    floor_env, floor_rng, floor_built = built_floor(case, seed)
+    measured = []
+    for k in range(pairs):
+        if k:
+            fleet, floor = (replace(limits, warmup=0) for limits in (fleet, floor))
+        measured.append(
+            (
+                timed("fleet", case, fleet_env, fleet_rng, fleet, fleet_built),
+                timed("floor", case, floor_env, floor_rng, floor, floor_built),
+            )
+        )
+    return measured
+
+
+def built_fleet(case: Case, seed: int) -> tuple[FleetEnv, np.random.Generator, float]:
+    """The fleet env of :func:`measure_fleet`, reset, its generator and its build time."""
+    warm()
+    rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    env = FleetEnv(make_scenario(case, rng))
+    env.reset(seed=seed)
+    return env, rng, time.perf_counter() - start
+
+
+def built_floor(
+    case: Case, seed: int, max_cycles: int = 100
+) -> tuple[FloorEnv, np.random.Generator, float]:
+    """The floor env of :func:`measure_floor`, reset, its generator and its build time."""
     warm()
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     env = FloorEnv(case.robots, case.size, max_cycles)
     env.reset(seed=seed)
-    built = time.perf_counter() - start
+    return env, rng, time.perf_counter() - start
+
+
+def timed(
+    name: str,
+    case: Case,
+    env: ParallelEnv,
+    rng: np.random.Generator,
+    limits: Limits,
+    built: float,
+    ahead: bool = False,
+) -> Rate:
+    """:func:`drive` ``env`` within ``limits``, as the rate of env ``name`` on ``case``."""
     steps, env_steps, resets, moves, seconds = drive(env, rng, limits, ahead)
-    return Rate(case.grid, case.robots, steps, env_steps, resets, moves, seconds, "floor", built)
+    return Rate(case.grid, case.robots, steps, env_steps, resets, moves, seconds, name, built)

@@ -60,3 +60,52 @@ def test_the_drawn_ahead_rows_follow_the_case_they_repeat_even_without_a_floor()
         "fleet_10x10_n16_drawn_ahead",
         "fleet_10x10_n16_drawn_ahead_vs_floor",
     ]
+
+
+def test_the_pair_rows_give_the_median_pair_and_every_pair_in_order() -> None:
+    from benchmarks.suite_rows import pair_rows
+
+    pairs = [(rate("fleet", s), rate("floor", 0.004)) for s in (0.020, 0.018, 0.024)]
+    (row,) = pair_rows(pairs)
+    assert abs(row.value - 5.0) < 1e-9  # 4.5, 5.0, 6.0
+    assert row.note.endswith("4.50, 5.00, 6.00") and row.met is None and row.target == ""
+    assert pair_rows([]) == []
+
+
+def test_the_pair_rows_follow_the_judged_ratio() -> None:
+    from benchmarks.suite import FULL, Results
+    from benchmarks.suite_rows import rows_of
+
+    results = Results(seed=0, budget=FULL)
+    results.fleet, results.floor = [rate("fleet", 0.025)], [rate("floor", 0.004)]
+    results.pairs = [(rate("fleet", 0.024), rate("floor", 0.004))]
+    keys = [r.key for r in rows_of(results)]
+    assert (
+        keys.index("fleet_10x10_n16_vs_floor_pairs") == keys.index("fleet_10x10_n16_vs_floor") + 1
+    )
+
+
+def test_pairs_step_both_envs_in_turn_and_warm_up_once(monkeypatch) -> None:
+    from benchmarks import throughput
+    from benchmarks.fleet_step import Case
+    from benchmarks.throughput import Limits, measure_pairs
+
+    driven = []
+
+    def recorded(env, rng, limits, ahead=False):
+        driven.append((type(env).__name__, id(env), limits.warmup))
+        return drive(env, rng, limits, ahead)
+
+    drive = throughput.drive
+    monkeypatch.setattr(throughput, "drive", recorded)
+    pairs = measure_pairs(
+        Case(10, 4, obstacles=20), Limits(40, 100, 60.0), Limits(40, 200, 60.0), 0, 3
+    )
+    assert [(a.env, b.env) for a, b in pairs] == [("fleet", "floor")] * 3
+    assert all(a.robot_steps >= 100 and b.robot_steps >= 200 for a, b in pairs)
+    assert [(kind, warmup) for kind, _, warmup in driven] == [
+        ("FleetEnv", 40),
+        ("FloorEnv", 40),
+        *[("FleetEnv", 0), ("FloorEnv", 0)] * 2,
+    ]
+    assert len({env for _, env, _ in driven}) == 2  # one env each, carried on
