@@ -9,12 +9,14 @@ that interpreter, in the same run as our figures, and reads its JSON.
     python -m benchmarks.peers --setup .peers       # once: a venv with the pinned peers
     python -m benchmarks --peers .peers/bin/python  # the suite, the peers measured beside it
 
-Each peer steps under the driver of :func:`benchmarks.fleet_step.run`: one ``rng.integers`` a
-step for the actions of the agents it steps, the env reset when its episode is over, the
-warm-up thrown away, then whole steps until the robot-step budget or the time limit. A
-robot-step is one agent in one step's lists (what the API steps: POGEMA's native lists keep
-the agents that reached their targets, so its ``active`` count is given too, the robot-steps
-of agents still on their way).
+Each peer steps under a driver written after :func:`benchmarks.fleet_step.run`, with our
+fleet env's budget: one ``rng.integers`` a step for the actions of the agents it steps, the
+env reset when its episode is over (at the end of that step; ours resets at the start of the
+next: the same work in the timed window), the warm-up thrown away, then whole steps until the
+robot-step budget or the time limit. A robot-step is one agent in one step's lists (what the
+API steps: POGEMA's native lists keep the agents that reached their targets, so its
+``active`` count is given too, the robot-steps of agents still on their way, which is how
+ours are counted).
 """
 
 from __future__ import annotations
@@ -25,15 +27,19 @@ import os
 import subprocess
 import sys
 import time
-import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from importlib import metadata
+from typing import Any
 
 import numpy as np
 
-PINNED = ("pogema==1.4.0", "rware==2.0.0", "pettingzoo==1.23.1")
-"""What ``--setup`` installs: the issue's versions, and the PettingZoo its POGEMA supports."""
+PINNED = ("pogema==1.4.0", "rware==2.0.0")
+"""What ``--setup`` installs: the issue's versions (POGEMA's PettingZoo class needs no
+PettingZoo installed)."""
+
+SEEDS = 1 << 31
+"""POGEMA's map seeds are drawn below this, one an episode, from the driver's generator."""
 
 SIZES = (1, 16)
 """The fleet sizes the issue quotes the peers at."""
@@ -88,7 +94,8 @@ class Limits:
     seconds: float
 
 
-FULL = Limits(warmup=2_000, measured=60_000, seconds=5.0)
+FULL = Limits(warmup=5_000, measured=60_000, seconds=10.0)
+"""The suite's budget of our fleet env's cases (``benchmarks.suite.FULL.fleet``)."""
 QUICK = Limits(warmup=100, measured=2_000, seconds=0.5)
 
 
@@ -102,45 +109,58 @@ class Stepper:
     resets = 0
 
 
+def pogema_config(n: int, seed: int, integration: str | None = None) -> Any:
+    """The issue's POGEMA grid: 10x10, density 0.2, ``n`` agents, POGEMA's default 64-step
+    episodes and metric wrappers (what a user of ``pogema_v0`` gets)."""
+    from pogema import GridConfig
+
+    return GridConfig(
+        size=10,
+        density=0.2,
+        num_agents=n,
+        max_episode_steps=64,
+        seed=seed,
+        integration=integration,
+    )
+
+
 class PogemaNative(Stepper):
-    """POGEMA's own API: a list of actions in, lists out, every agent every step."""
+    """POGEMA's own API: a list of actions in, lists out, every agent every step. Each
+    episode is on a new map: POGEMA rebuilds its config's seed's map on every reset, and on
+    one map the episodes' lengths, and so the share of resets in a step, are that map's."""
 
     def __init__(self, n: int, seed: int) -> None:
-        from pogema import GridConfig, pogema_v0
+        from pogema import pogema_v0
 
-        config = GridConfig(size=10, density=0.2, num_agents=n, max_episode_steps=64, seed=seed)
-        self.env = pogema_v0(config)
+        self.env = pogema_v0(pogema_config(n, seed))
+        self.base = self.env.unwrapped  # (its grid, rebuilt by each reset)
         self.env.reset()
         self.n = n
 
     def step(self, rng: np.random.Generator) -> tuple[int, int]:
-        active = sum(self.env.unwrapped.grid.is_active.values())
+        active = sum(self.base.grid.is_active.values())
         _, _, terminated, truncated, _ = self.env.step(rng.integers(0, 5, size=self.n).tolist())
         if all(terminated) or all(truncated):
+            self.base.grid_config.seed = int(rng.integers(SEEDS))
             self.env.reset()
             self.resets += 1
         return self.n, active
 
 
 class PogemaParallel(Stepper):
-    """POGEMA's PettingZoo integration: our env's API, dicts by agent name."""
+    """POGEMA's PettingZoo integration: our env's API, dicts by agent name; a new map each
+    episode, as :class:`PogemaNative`."""
 
     def __init__(self, n: int, seed: int) -> None:
-        from pogema import GridConfig, pogema_v0
+        from pogema import pogema_v0
 
-        config = GridConfig(
-            size=10,
-            density=0.2,
-            num_agents=n,
-            max_episode_steps=64,
-            seed=seed,
-            integration="PettingZoo",
-        )
-        self.env = pogema_v0(config)
+        self.env = pogema_v0(pogema_config(n, seed, "PettingZoo"))
+        self.base = self.env.pogema.unwrapped
         self.env.reset()
 
     def step(self, rng: np.random.Generator) -> tuple[int, int]:
         if not self.env.agents:
+            self.base.grid_config.seed = int(rng.integers(SEEDS))
             self.env.reset()
             self.resets += 1
         agents = self.env.agents
@@ -150,14 +170,15 @@ class PogemaParallel(Stepper):
 
 
 class Rware(Stepper):
-    """rware through gymnasium (its env checker off, as one trains with it): a tuple of
-    actions in, every agent every step."""
+    """rware's registered tiny layout for ``n`` agents through gymnasium (its env checker
+    off, as one trains with it; on, it costs under 2 %): a tuple of actions in, every agent
+    every step."""
 
     def __init__(self, n: int, seed: int) -> None:
         import gymnasium
         import rware  # noqa: F401  (registers the rware envs)
 
-        self.env = gymnasium.make("rware-tiny-2ag-v2", n_agents=n, disable_env_checker=True)
+        self.env = gymnasium.make(f"rware-tiny-{n}ag-v2", disable_env_checker=True)
         self.env.reset(seed=seed)
         self.n = n
 
@@ -180,10 +201,11 @@ STEPPERS: dict[str, tuple[Callable[[int, int], Stepper], str]] = {
 
 
 def drive(stepper: Stepper, rng: np.random.Generator, limits: Limits) -> tuple[int, ...]:
-    """Warm ``stepper`` up, then step it until either limit; (robot-steps, active
-    robot-steps, env steps, resets, seconds timed)."""
+    """Warm ``stepper`` up (for at most ``limits.seconds`` too), then step it until either
+    limit; (robot-steps, active robot-steps, env steps, resets, seconds timed)."""
     done = 0
-    while done < limits.warmup:
+    end = time.perf_counter() + limits.seconds
+    while done < limits.warmup and time.perf_counter() < end:
         done += stepper.step(rng)[0]
     resets_before = stepper.resets
     done = active = steps = 0
@@ -209,10 +231,8 @@ def measure(case: PeerCase, limits: Limits, seed: int) -> PeerRate:
             case.peer, case.n, error=f"{distribution} is not installed in {sys.executable}"
         )
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # (the peers warn about their own API use)
-            stepper = make(case.n, seed)
-            totals = drive(stepper, np.random.default_rng(seed), limits)
+        stepper = make(case.n, seed)
+        totals = drive(stepper, np.random.default_rng(seed), limits)
     except Exception as error:  # a peer's failure is reported, not raised: the rest still run
         return PeerRate(case.peer, case.n, error=f"{type(error).__name__}: {error}")
     return PeerRate(case.peer, case.n, installed, *totals)
@@ -232,12 +252,20 @@ def run_in(python: str, quick: bool, seed: int, timeout: float = 600.0) -> list[
         last = (done.stderr.strip().splitlines() or ["no output"])[-1]
         return [PeerRate(c.peer, c.n, error=f"{python}: {last}") for c in CASES]
     try:  # the last line: a peer may print on its own before it
-        return [PeerRate(**row) for row in json.loads(done.stdout.strip().splitlines()[-1])]
+        rates = [PeerRate(**row) for row in json.loads(done.stdout.strip().splitlines()[-1])]
     except (IndexError, ValueError, TypeError) as error:
         return [
             PeerRate(c.peer, c.n, error=f"{python}: no rates in its output ({error})")
             for c in CASES
         ]
+    return [checked(rate) for rate in rates]
+
+
+def checked(rate: PeerRate) -> PeerRate:
+    """``rate``, or, if it measured nothing without saying why, that as its error."""
+    if rate.error or (rate.robot_steps > 0 and rate.seconds > 0):
+        return rate
+    return replace(rate, error=f"measured nothing ({rate.robot_steps} robot-steps)")
 
 
 def setup(folder: str) -> int:
@@ -263,8 +291,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return setup(args.setup)
     limits = QUICK if args.quick else FULL
     rates = [measure(case, limits, args.seed) for case in CASES]
-    json.dump([asdict(r) for r in rates], sys.stdout)
-    print()
+    print()  # (the rates on a line of their own, whatever a peer printed before them)
+    print(json.dumps([asdict(r) for r in rates]))
     return 0
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 import numpy as np
@@ -124,3 +125,38 @@ def test_run_in_reads_the_rates_after_what_a_peer_printed_and_refuses_other_outp
     mute.write_text("#!/bin/sh\necho 'no json here'\n")
     mute.chmod(0o755)
     assert all("no rates in its output" in r.error for r in run_in(str(mute), True, 0))
+
+
+def test_the_peers_budget_is_our_fleet_envs() -> None:
+    from benchmarks.suite import FULL
+
+    assert vars(peers.FULL) == vars(FULL.fleet)
+
+
+@pytest.fixture(scope="module")
+def peers_python(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """An interpreter with the pinned peers: ``PEERS_PYTHON``, or a venv made as
+    ``python -m benchmarks.peers --setup`` makes it (skipped where pip cannot install)."""
+    if given := os.environ.get("PEERS_PYTHON"):
+        return given
+    folder = tmp_path_factory.mktemp("peers") / "venv"
+    if peers.setup(str(folder)) != 0:
+        pytest.skip("the pinned peers could not be installed (no package registry?)")
+    return str(folder / "bin" / "python")
+
+
+@pytest.mark.slow
+def test_the_peers_themselves_step_and_are_counted_as_their_apis_step(peers_python) -> None:
+    rates = {(r.peer, r.n): r for r in run_in(peers_python, quick=True, seed=0)}
+    assert set(rates) == {(c.peer, c.n) for c in CASES}
+    assert all(not r.error and r.robot_steps > 0 for r in rates.values()), rates
+    for (peer, n), r in rates.items():
+        assert r.version == ("2.0.0" if peer == "rware" else "1.4.0")
+        if peer == "pogema_pettingzoo":  # finished agents leave its dicts
+            assert r.active_robot_steps == r.robot_steps <= n * r.env_steps
+        else:  # every agent every step; POGEMA's native lists keep the finished ones
+            assert r.robot_steps == n * r.env_steps
+            assert r.active_robot_steps <= r.robot_steps
+        if peer != "rware":  # 64-step episodes: several in the quick budget
+            assert r.resets > 0
+    assert rates[("pogema", 16)].active_robot_steps < rates[("pogema", 16)].robot_steps
