@@ -54,15 +54,14 @@ class PeerCase:
     n: int
 
 
-CASES: tuple[PeerCase, ...] = tuple(
-    PeerCase(peer, n) for peer in ("pogema", "pogema_pettingzoo", "rware") for n in SIZES
-)
-
 LABELS = {
     "pogema": "POGEMA 1.4.0 (native API, 10x10, density 0.2)",
+    "pogema_core": "POGEMA 1.4.0 (the same, no metric wrappers)",
     "pogema_pettingzoo": "POGEMA 1.4.0 (PettingZoo API, same grids)",
     "rware": "rware 2.0.0 (tiny layout)",
 }
+
+CASES: tuple[PeerCase, ...] = tuple(PeerCase(peer, n) for peer in LABELS for n in SIZES)
 
 
 @dataclass(frozen=True)
@@ -147,6 +146,21 @@ class PogemaNative(Stepper):
         return self.n, active
 
 
+class PogemaCore(PogemaNative):
+    """:class:`PogemaNative` without the three metric wrappers ``pogema_v0`` adds (ISR, CSR,
+    episode length): POGEMA's env and its time limit only, what its own rules cost."""
+
+    def __init__(self, n: int, seed: int) -> None:
+        from pogema.envs import Pogema
+        from pogema.wrappers.multi_time_limit import MultiTimeLimit
+
+        config = pogema_config(n, seed)
+        self.env = MultiTimeLimit(Pogema(grid_config=config), config.max_episode_steps)
+        self.base = self.env.unwrapped
+        self.env.reset()
+        self.n = n
+
+
 class PogemaParallel(Stepper):
     """POGEMA's PettingZoo integration: our env's API, dicts by agent name; a new map each
     episode, as :class:`PogemaNative`."""
@@ -194,6 +208,7 @@ class Rware(Stepper):
 
 STEPPERS: dict[str, tuple[Callable[[int, int], Stepper], str]] = {
     "pogema": (PogemaNative, "pogema"),
+    "pogema_core": (PogemaCore, "pogema"),
     "pogema_pettingzoo": (PogemaParallel, "pogema"),
     "rware": (Rware, "rware"),
 }

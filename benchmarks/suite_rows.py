@@ -325,7 +325,7 @@ def peer_rows(peers: list[PeerRate], fleet: list[Rate], floor: list[Rate]) -> li
             )
         )
         mine = ours.get(("10x10", p.n))
-        if p.peer == "pogema" and mine is not None:
+        if p.peer in ("pogema", "pogema_core") and mine is not None:
             rows.append(
                 Row(
                     f"fleet_10x10_n{p.n}_over_pogema",
