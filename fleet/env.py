@@ -95,6 +95,10 @@ class Robot:
         return self.waited + (self.session.wait if self.session else 0.0)
 
 
+_STATUS_OF_VISIT: dict[str, Status] = {"queued": "queued", "charging": "charging"}
+"""A robot's status by its visit's state (else, done or left: ``"charged"``)."""
+
+
 def _checked_actions(live: list[Robot], actions: dict[str, Any]) -> list[int]:
     """Each live robot's action as the int 0 or 1, every one checked before any robot acts:
     a step refused for a bad action changes nothing."""
@@ -550,22 +554,21 @@ class FleetEnv(ParallelEnv):
         """After the tick: the robot's status, and the level a station charged its battery
         (at ``level`` now) to, if it did (None if not)."""
         charge = None
-        if robot.session is not None:
-            if robot.session.level > level:
-                charge = robot.session.level
-            robot.status = {"queued": "queued", "charging": "charging"}.get(
-                robot.session.state, "charged"
-            )
+        session = robot.session
+        if session is not None:
+            charged = session.level
+            if charged > level:
+                charge = charged
+            robot.status = _STATUS_OF_VISIT.get(session.state, "charged")
         elif robot.status != "moving":
             robot.status = "moving"
-        if reached:
-            robot.done_tasks += 1
-            robot.status = "done"
-        elif depleted:
-            robot.status = "depleted"
-        if self._ends(reached, depleted) and robot.session is not None:
-            self._leave_station(robot)
+        if reached or depleted:  # (rare: the step's outcome)
+            if reached:
+                robot.done_tasks += 1
             robot.status = "done" if reached else "depleted"
+            if self._ends(reached, depleted) and session is not None:
+                self._leave_station(robot)
+                robot.status = "done" if reached else "depleted"
         return charge
 
     def _ends(self, reached: bool, depleted: bool) -> bool:
@@ -588,7 +591,8 @@ class FleetEnv(ParallelEnv):
 
     def _snapshot_stations(self) -> None:
         """Each station's (queue, free chargers) part of the observation, once per step: the
-        robots at one station all see the same, so the cost stays per station, not per robot."""
+        robots at one station all see the same, so the cost stays per station, not per robot.
+        (The compiled step writes the same into its own array: ``FleetCore.step``.)"""
         n = len(self.possible_agents)
         self._station_view = [
             (min(s.queue_length / n, 1.0), s.free_chargers / s.capacity) for s in self.stations

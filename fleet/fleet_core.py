@@ -109,6 +109,8 @@ class FleetCore:
         """The live robots' rows, in the env's order."""
         self._ids_set: np.ndarray | None = None
         """The rows the step table's ``LIVE`` column holds."""
+        self._view = np.zeros((len(env.station_cells), 2), np.float64)
+        """Each station's (queue, free chargers) part of the observation, after a step."""
         self.pull()
 
     # --- between the arrays and the robots -----------------------------------------------
@@ -309,16 +311,19 @@ class FleetCore:
         ]
         if arriving:
             settling = sorted({*arriving, *settling})  # (in the env's order)
+        robot_rows, levels = columns[kernel.LIVE], self.floats[:, kernel.LEVEL].tolist()
         for j in settling:  # a visit, or an ending: the rest have nothing to settle
-            robot, ending, i = live[j], endings[j], ids[j]
-            reached, depleted = bool(ending & kernel.REACHED), bool(ending & kernel.DEPLETED)
-            charge = env._settle(robot, reached, depleted, float(self.floats[i, kernel.LEVEL]))
+            robot, ending, i = live[j], endings[j], robot_rows[j]
+            reached, depleted = ending & kernel.REACHED != 0, ending & kernel.DEPLETED != 0
+            charge = env._settle(robot, reached, depleted, levels[i])
             if charge is not None:
                 self._charge_to(i, charge)
             if robot.session is None:
                 self.ints[i, kernel.SESSION] = 0
-        env._snapshot_stations()
-        view = np.array(env._station_view, np.float64).reshape(-1, 2)
+        view, n = self._view, len(self.names)
+        for k, station in enumerate(env.stations):  # FleetEnv._snapshot_stations, into arrays
+            view[k, 0] = min(station.queue_length / n, 1.0)
+            view[k, 1] = station.free_chargers / station.capacity
         seen = np.empty((m, 4), np.float64)
         rows = np.empty((m, OBSERVATION_SIZE), np.float32)
         kernel.outputs(self.ints, self.floats, self.sets, view, self.size, step, seen, rows)
@@ -396,9 +401,9 @@ class FleetCore:
         """Double the hash table once a quarter full, and the pool once half full (the kernel
         plans no more once either is half full)."""
         meta = self.meta
-        if 4 * meta[kernel.TAKEN] > self.keys.size:
+        if 4 * meta.item(kernel.TAKEN) > self.keys.size:  # (item: a Python int, quicker)
             self.keys, self.values = kernel.regrown(self.keys, self.values, 2 * self.keys.size)
-        pooled = meta[kernel.POOLED]
+        pooled = meta.item(kernel.POOLED)
         if 2 * pooled > self.pool.size:
             if pooled > POOL_LIMIT:  # start afresh (the robots hold their own copies)
                 self.keys[:] = kernel.EMPTY
@@ -468,13 +473,11 @@ class FleetCore:
         results, bumps = columns[kernel.RESULT], columns[kernel.BUMPS]
         endings = columns[kernel.ENDING]
         positions, at_station = columns[kernel.WHERE], columns[kernel.AT_STATION]
-        index, drains = self.index, self.drains
+        robot_rows, drains = columns[kernel.LIVE], self.drains
         for j, robot in enumerate(live):
             name = robot.name
-            i = index[name]
             bl, drd, drc, reward = seen[j]
-            ending = endings[j]
-            ended = bool(ending & (kernel.REACHED | kernel.DEPLETED))
+            ended = endings[j] & (kernel.REACHED | kernel.DEPLETED) != 0
             rewards[name] = reward
             terminations[name] = ended
             truncations[name] = truncate and not ended
@@ -484,7 +487,7 @@ class FleetCore:
                 "position": cells[positions[j]],
                 "status": robot.status,
                 "battery": bl,
-                "drain_per_step": drains[i],
+                "drain_per_step": drains[robot_rows[j]],
                 "inputs": (bl, drd, drc),
                 "wait": robot.wait,
                 "arrivals": robot.arrivals,

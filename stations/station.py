@@ -285,7 +285,8 @@ class ChargingStation:
         self._sample()
 
     def _sample(self) -> None:
-        self.stats.series.record(self.env.now, self.queue_length, self.chargers_in_use)
+        counts = self._counts  # (queue_length and chargers_in_use, read without their calls)
+        self.stats.series.record(self.env.now, counts["queued"], counts["charging"])
 
     def _count(self, state: SessionState) -> int:
         return self._counts[state]
