@@ -5,10 +5,12 @@ counts, the obstacles each has found and the routes it holds. The stations stay 
 the visits, waits and statuses the :class:`~fleet.env.Robot` objects'. A route is planned the
 first time a robot needs it from where it stands on the map it knows (in the kernel, by the
 compiled planner; by the :class:`~arp_agent.planner.Planner` for the few it leaves to Python)
-and kept in a hash table. A robot's navigator is brought up to date when someone asks for the
-env's robots (:meth:`FleetCore.sync`), and read back before the next step, so a caller may
-look at it or change it between steps as with the Python step, through what ``env.robots``
-hands out after the step (what was handed out before it is not brought up to date).
+and kept in a hash table, keyed by the number of the obstacle map it was planned on (the
+kernel numbers the maps robots find, and Python makes a map's set only when it needs it). A
+robot's navigator is brought up to date when someone asks for the env's robots
+(:meth:`FleetCore.sync`), and read back before the next step, so a caller may look at it or
+change it between steps as with the Python step, through what ``env.robots`` hands out after
+the step (what was handed out before it is not brought up to date).
 
 The step is the Python step's, rule for rule, in the same order, with the same draws from the
 env's generator: the same observations, rewards, infos and trajectories, bit for bit
@@ -38,8 +40,9 @@ MAX_SIZE = 300
 rounded square root the kernel computes (``tests/test_fleet_core.py``)."""
 POOL_LIMIT = 1 << 22
 """Route cells the cache keeps before it starts afresh (the robots keep their own copies)."""
-TABLE_SLOTS, POOL_CELLS, ROUTE_WIDTH = 1 << 12, 1 << 12, 64
-"""What the hash table, the route pool and each robot's route rows start with (they grow)."""
+TABLE_SLOTS, POOL_CELLS, ROUTE_WIDTH, MAP_ROWS = 1 << 12, 1 << 12, 64, 1 << 10
+"""What the hash table, the route pool, each robot's route rows and the maps' lineage start
+with (they grow)."""
 
 _MISSING = object()
 
@@ -88,9 +91,12 @@ class FleetCore:
         self.sets = np.array(
             [[r.rules.battery_sets, r.rules.distance_sets] for r in rule_bases], np.float64
         )
-        self.maps: list[frozenset] = []
-        """The known obstacle sets by number."""
+        self.maps: dict[int, frozenset] = {}
+        """The known obstacle sets by number, those Python has made (the kernel numbers maps
+        too: :meth:`map_of` makes their sets when they are needed)."""
         self._map_of: dict[frozenset, int] = {}
+        self.lineage = np.full((MAP_ROWS, 2), -1, np.int64)
+        """The map each map the kernel numbered grew from, and the obstacle it added."""
         self.keys = np.full(TABLE_SLOTS, kernel.EMPTY, np.int64)
         self.values = np.zeros(TABLE_SLOTS, np.int64)
         """A hash table (:func:`~fleet.step_kernel.lookup`): planned routes by
@@ -119,9 +125,24 @@ class FleetCore:
         """The number of a known obstacle set."""
         number = self._map_of.get(known)
         if number is None:
-            number = self._map_of[known] = len(self.maps)
-            self.maps.append(known)
+            number = self._map_of[known] = self.meta.item(kernel.MAPS)
+            self.maps[number] = known
+            self.meta[kernel.MAPS] = number + 1
+            self._make_room()
         return number
+
+    def map_of(self, number: int) -> frozenset:
+        """The obstacle set of map ``number``: made, where the kernel numbered it, from the
+        sets of the maps it grew from (kept, as it is)."""
+        maps, lineage = self.maps, self.lineage
+        grown = []
+        while number not in maps:
+            grown.append(number)
+            number = lineage.item(number, 0)
+        known = maps[number]
+        for number in reversed(grown):
+            known = maps[number] = known | {self.cells[lineage.item(number, 1)]}
+        return known
 
     def _planner_arrays(self) -> None:
         """The compiled planner's arrays, where every robot plans with one planner that plans
@@ -238,7 +259,7 @@ class FleetCore:
                 real[kernel.CHARGED],
                 real[kernel.LEVEL],
             )
-            nav.known = self.maps[row[kernel.MAP]]
+            nav.known = self.map_of(row[kernel.MAP])
             routes = {}
             targets = (nav.world.destination, station)
             for slot, target in enumerate(targets[: 1 if station == targets[0] else 2]):
@@ -342,7 +363,7 @@ class FleetCore:
                 self.routes,
                 self.flags,
                 self.known,
-                (self.keys, self.values, self.pool, self.meta),
+                (self.keys, self.values, self.pool, self.meta, self.lineage),
                 (self.grid, self.distance, self.repulsion, self.minus_xi),
                 planners,
                 stations,
@@ -363,7 +384,7 @@ class FleetCore:
                 need = int(step[j, kernel.NEED])
                 if need == kernel.CHOOSE:
                     self._choose_station(i, robot)
-                elif need == kernel.DISCOVER:  # a map the table has not got (the kernel learns it)
+                elif need == kernel.DISCOVER:  # a map the kernel had no room to number
                     cell = int(step[j, kernel.CELL])
                     self._grown(int(row[kernel.MAP]), cell)
                 else:  # a route the table has not got
@@ -374,7 +395,7 @@ class FleetCore:
 
     def _grown(self, known: int, cell: int) -> int:
         """The number of map ``known`` with ``cell`` added, kept in the table."""
-        grown = self.map_number(self.maps[known] | {self.cells[cell]})
+        grown = self.map_number(self.map_of(known) | {self.cells[cell]})
         self._store(int(kernel.map_key(known, cell, self.n_cells)), grown)
         return grown
 
@@ -383,7 +404,7 @@ class FleetCore:
         planner's), kept in the table."""
         cells, row = self.n_cells, self.ints[i]
         planner = self.planners[row[kernel.PLANNER]]
-        route = planner.plan(self.cells[row[kernel.POS]], self.cells[target], self.maps[known])
+        route = planner.plan(self.cells[row[kernel.POS]], self.cells[target], self.map_of(known))
         mine = row[kernel.MAP]
         row[kernel.MAP] = known  # (for the key)
         key = int(kernel.route_key(self.ints, i, target, len(self.planners), cells))
@@ -398,9 +419,12 @@ class FleetCore:
         self._make_room()
 
     def _make_room(self) -> None:
-        """Double the hash table once a quarter full, and the pool once half full (the kernel
-        plans no more once either is half full)."""
+        """Double the hash table once a quarter full, and the pool and the maps' lineage once
+        half full (the kernel plans and numbers no more once they are full or half full)."""
         meta = self.meta
+        rows = self.lineage.shape[0]
+        if 2 * meta.item(kernel.MAPS) > rows:
+            self.lineage = enlarged(self.lineage, (2 * rows, 2), rows, -1)
         if 4 * meta.item(kernel.TAKEN) > self.keys.size:  # (item: a Python int, quicker)
             self.keys, self.values = kernel.regrown(self.keys, self.values, 2 * self.keys.size)
         pooled = meta.item(kernel.POOLED)
@@ -437,7 +461,7 @@ class FleetCore:
 
     def _detour(self, j: int, i: int, step: np.ndarray) -> None:
         """``Navigator.detour`` of a refused robot around the cell it wants, where the
-        kernel's table has not got its map or route."""
+        kernel had no room to number its map or left its route to Python."""
         row = self.ints[i]
         slot, avoid = int(step[j, kernel.SLOT]), int(step[j, kernel.CELL])
         target = _target(row, slot)

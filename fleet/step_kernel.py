@@ -3,8 +3,9 @@ keeps them): each robot's next cell, who may move where, the moves, and what eac
 
 :func:`intents` is ``Navigator.intend`` for every live robot, its routes from a hash table of
 planned routes, or planned here by :func:`arp_agent.compiled_planner.plan` when the table has
-not got them; it stops for Python at what it cannot do alone (a station to choose among
-several, an obstacle map not numbered yet, a route the compiled walk leaves to Python).
+not got them, on obstacle maps it numbers itself as robots find obstacles (:func:`_grown`);
+it stops for Python at what it cannot do alone (a station to choose among several, a route
+the compiled walk leaves to Python, a table with no room left).
 :func:`conflicts` is :func:`fleet.conflicts.grant_moves`, the standoff rule and detours of
 ``FleetEnv._wait_or_detour`` and ``Navigator._advance`` on cell numbers; :func:`act` runs the
 two. :func:`outputs` is eq 10-12 and the observation rows.
@@ -23,8 +24,9 @@ import numpy as np
 from arp_agent.compiled_loop import paper_reward
 from arp_agent.compiled_planner import DEAR_FIELD, NEAR_TIE, UNREACHABLE, plan
 
-Table = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-"""The hash table's keys and values, the route pool, and ``meta``."""
+Table = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""The hash table's keys and values, the route pool, ``meta``, and the maps' lineage: each
+map the kernel numbers, the map it grew from and the obstacle added (one row a map)."""
 Plans = tuple[np.ndarray, np.ndarray, np.ndarray, float]
 """The compiled planner's arrays: the neighbours (walk's, search's), distances, repulsion, -xi."""
 
@@ -56,9 +58,10 @@ STEP_COLUMNS = 16
 OBSTACLE, SHARED = 1, 2
 
 # Slots of ``meta`` (int64): the cells used in the route pool, the keys in the hash table,
-# and the planner's settings (where the kernel plans: one planner for every robot).
-POOLED, TAKEN, CAN_PLAN, METHOD, FIELD_WORK, SIZE = range(6)
-META_SLOTS = 6
+# the planner's settings (where the kernel plans: one planner for every robot), and the
+# obstacle maps numbered (by Python or here).
+POOLED, TAKEN, CAN_PLAN, METHOD, FIELD_WORK, SIZE, MAPS = range(7)
+META_SLOTS = 7
 
 # What a robot needs of Python in ``NEED`` (0: nothing, its intent is there).
 PENDING, CHOOSE, DISCOVER, ROUTE_MISSING = -1, 1, 2, 3
@@ -135,6 +138,26 @@ def map_key(known: int, cell: int, cells: int) -> int:
 
 
 @numba.njit(cache=True)
+def _grown(table: Table, known: int, cell: int, cells: int) -> int:
+    """The number of map ``known`` with obstacle ``cell`` added: the hash table's, or a new
+    one, numbered here and kept with its lineage (Python makes its set when it needs it);
+    :data:`MISSING` where there is no room left (Python makes room, then numbers it). A map
+    reached by two ways may have two numbers: the routes planned on them are the same."""
+    keys, values, _, meta, lineage = table
+    key = map_key(known, cell, cells)
+    grown = lookup(keys, values, key)
+    if grown != MISSING:
+        return grown
+    number = meta[MAPS]
+    if number >= lineage.shape[0] or 2 * (meta[TAKEN] + 1) > keys.size:
+        return MISSING
+    lineage[number, 0], lineage[number, 1] = known, cell
+    meta[MAPS] = number + 1
+    meta[TAKEN] += store(keys, values, key, number)
+    return number
+
+
+@numba.njit(cache=True)
 def _planned(
     start: int,
     target: int,
@@ -148,7 +171,7 @@ def _planned(
     (:func:`arp_agent.compiled_planner.plan`), kept in the pool and the hash table under
     ``key``, as the table keeps it; :data:`MISSING` where Python must plan it (several
     planners, a near tie, a dear field, a route wider than ``width``, or no room left)."""
-    keys, values, pool, meta = table
+    keys, values, pool, meta, _ = table
     if not meta[CAN_PLAN]:
         return MISSING
     grid, distance, repulsion, minus_xi = planner
@@ -212,7 +235,7 @@ def intents(
     choosing a1 ``LEAVES`` once it moves. The hash table (:func:`lookup`) holds routes by
     :func:`route_key` (``at * (cells + 1) + length`` in ``pool``, or -1 for None) and each
     map's number with one more obstacle by :func:`map_key`."""
-    keys, values, pool, _ = table
+    keys, values, pool, _, _ = table
     cells = flags.size
     needs = 0
     for j in range(step.shape[0]):
@@ -267,8 +290,8 @@ def intents(
                 break
             cell = routes[2 * i + slot, row[AT + slot]]
             if flags[cell] & OBSTACLE and not known[i, cell]:  # Algorithm 1: record, plan again
-                grown = lookup(keys, values, map_key(row[MAP], cell, cells))
-                if grown == MISSING:
+                grown = _grown(table, row[MAP], cell, cells)
+                if grown == MISSING:  # (no room left: Python makes it)
                     step[j, NEED] = DISCOVER
                     step[j, CELL] = cell
                     needs += 1
@@ -402,14 +425,14 @@ def _detour(
     """``Navigator.detour`` of robot ``i`` around the cell it wants: the route on its map
     with that cell added, from the hash table or planned here; False if that map has no
     number yet, or the route is Python's to plan."""
-    keys, values, pool, _ = table
+    keys, values, pool, _, _ = table
     row = robots[i]
     cells = known.shape[1]
     slot, avoid = step[SLOT], step[CELL]
     target = row[STATION] if slot else row[DEST]
     if avoid == target:
         return True  # (no detour into the cell it goes to)
-    around = lookup(keys, values, map_key(row[MAP], avoid, cells))
+    around = _grown(table, row[MAP], avoid, cells)
     if around == MISSING:
         return False
     mine = row[MAP]

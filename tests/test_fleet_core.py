@@ -162,12 +162,26 @@ def test_a_large_grid_with_many_robots_steps_the_same() -> None:
 
 
 def test_tables_that_start_small_grow(monkeypatch: pytest.MonkeyPatch) -> None:
-    for name, small in (("TABLE_SLOTS", 8), ("POOL_CELLS", 4), ("ROUTE_WIDTH", 1)):
-        monkeypatch.setattr(fleet_core, name, small)
+    small = (("TABLE_SLOTS", 8), ("POOL_CELLS", 4), ("ROUTE_WIDTH", 1), ("MAP_ROWS", 1))
+    for name, size in small:
+        monkeypatch.setattr(fleet_core, name, size)
     python, compiled = twins(fleet_scenario(8, chargers=1, seed=12, size=12))
     run_both(python, compiled, steps=300, seed=12)
     core = compiled._core
     assert core.keys.size > 8 and core.pool.size > 4 and core.routes.shape[1] > 1
+    assert core.lineage.shape[0] > 1  # (with one row, Python numbered the first maps found)
+
+
+def test_the_kernel_numbers_the_maps_robots_find_and_python_makes_their_sets_on_demand() -> None:
+    python, compiled = twins(fleet_scenario(8, chargers=1, seed=3, size=12))
+    run_both(python, compiled, steps=200, seed=3)
+    core = compiled._core
+    numbered = core.meta.item(kernel.MAPS)
+    made_here = [k for k in range(numbered) if core.lineage[k, 0] >= 0]
+    assert made_here  # robots bumped into obstacles or went round each other
+    for k in made_here[:50]:
+        parent, cell = core.lineage[k].tolist()
+        assert core.map_of(k) == core.map_of(parent) | {core.cells[cell]}
 
 
 def test_a_full_route_pool_starts_afresh(monkeypatch: pytest.MonkeyPatch) -> None:
