@@ -6,7 +6,8 @@ actions and the full rules: the fleet env's robot-steps/s through the PettingZoo
 tables and one shared table), the compute time of ``fleet reproduce``, the sweep-scaling
 figures (not with ``--quick``), the peak memory of a 1,024-robot run and the QL table's size;
 and, in the same run, the references: the bare-API floor env (:mod:`benchmarks.floor_env`) at
-the same sizes and one numpy step over all agents (:mod:`benchmarks.numpy_floor`); and the
+the same sizes, one numpy step over all agents (:mod:`benchmarks.numpy_floor`) and one station
+visit against the bare SimPy cycle (:mod:`benchmarks.station_visit`); and the
 target's ratio again from windows of both envs in turn, to show its spread. It prints
 one table (figure, ours, unit, target, met, x floor), the details of the dict-API cases, the
 peers' figures quoted in the issue beside ours, the command and the machine; ``--json``
@@ -28,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import decisions, first_episode, memory, numpy_floor, reproduce_time
+from benchmarks import decisions, first_episode, memory, numpy_floor, reproduce_time, station_visit
 from benchmarks.fleet_step import Case, Figure, machine
 from benchmarks.peers import PeerRate, run_in
 from benchmarks.report import PEERS, Row, details, peer_block, table
@@ -63,6 +64,7 @@ SECTIONS = (
     "floor",
     "pairs",
     "numpy",
+    "visit",
     "decisions",
     "reproduce",
     "sweep",
@@ -82,6 +84,8 @@ class Budget:
     """The target's case, fleet env and floor in turn: each one's window, and how many pairs."""
     numpy: tuple[int, float]
     """Robot-steps and seconds, at most."""
+    visit: tuple[int, int]
+    """Station visits timed, and the repeats of which the best counts."""
     record_steps: int
     """Env steps recorded for the decision percepts."""
     decisions: tuple[int, float]
@@ -102,6 +106,7 @@ FULL = Budget(
         5,
     ),
     numpy=(10_000_000, 2.0),
+    visit=(20_000, 3),
     record_steps=1_000,
     decisions=(200_000, 4.0),
     reproduce=None,
@@ -117,6 +122,7 @@ QUICK = Budget(
         3,
     ),
     numpy=(1_000_000, 0.3),
+    visit=(1_000, 1),
     record_steps=100,
     decisions=(10_000, 0.4),
     reproduce=1,
@@ -134,6 +140,7 @@ class Results:
     first: list[Figure] = field(default_factory=list)
     floor: list[Rate] = field(default_factory=list)
     numpy: list[dict[str, Any]] = field(default_factory=list)
+    visit: station_visit.VisitCost | None = None
     decisions: list[decisions.Decisions] = field(default_factory=list)
     reproduce: reproduce_time.ReproduceTime | None = None
     memory: dict[str, Any] = field(default_factory=dict)
@@ -176,6 +183,10 @@ def run_numpy(results: Results) -> None:
         results.numpy.append({"grid": f"{size}x{size}", "n": robots, **asdict(m)})
 
 
+def run_visit(results: Results) -> None:
+    results.visit = station_visit.measure(*results.budget.visit)
+
+
 def run_decisions(results: Results) -> None:
     budget, seed = results.budget, results.seed
     streams = decisions.record(Case(10, 16, obstacles=20), budget.record_steps, seed)
@@ -216,6 +227,7 @@ RUNNERS: dict[str, Callable[[Results], None]] = {
     "floor": run_floor,
     "pairs": run_pairs,
     "numpy": run_numpy,
+    "visit": run_visit,
     "decisions": run_decisions,
     "reproduce": run_reproduce,
     "sweep": run_sweep,
@@ -293,6 +305,7 @@ def main(argv: list[str] | None = None) -> int:
                 {**asdict(f), "us_per_robot_step": f.us_per_robot_step} for f in results.first
             ],
             "numpy": results.numpy,
+            "station_visit": asdict(results.visit) if results.visit else None,
             "decisions": [{**asdict(d), "per_second": d.per_second} for d in results.decisions],
             "reproduce": (
                 {**asdict(results.reproduce), "seconds": results.reproduce.seconds}

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 from benchmarks.fleet_step import Figure
 from benchmarks.peers import LABELS, PeerRate
 from benchmarks.report import Row
+from benchmarks.station_visit import VisitCost
 from benchmarks.throughput import Rate
 
 if TYPE_CHECKING:
@@ -49,6 +50,7 @@ def rows_of(results: Results) -> list[Row]:
         *results.sweep,
         *memory_rows(results.memory),
         *floor_rows(results.floor, results.numpy),
+        *visit_rows(results.visit),
         *peer_rows(results.peers, results.fleet, results.floor),
     ]
 
@@ -336,6 +338,28 @@ def peer_rows(peers: list[PeerRate], fleet: list[Rate], floor: list[Rate]) -> li
                 )
             )
     return rows
+
+
+def visit_rows(visit: VisitCost | None) -> list[Row]:
+    """One station visit, ours and SimPy's bare cycle: what the stations' bookkeeping costs
+    beyond SimPy (the issue quotes SimPy at about 5 us a cycle on its machine)."""
+    if visit is None:
+        return []
+    return [
+        Row(
+            "station_visit_us",
+            "ref: one station visit (arrive, 6 ticks, leave)",
+            visit.ours_us,
+            "us/visit",
+            note=f"best of the repeats of {visit.visits:,} visits (benchmarks.station_visit)",
+        ),
+        Row(
+            "station_visit_bare_simpy_us",
+            "ref: the bare SimPy cycle on the same ticks",
+            visit.bare_us,
+            "us/visit",
+        ),
+    ]
 
 
 def ours_by_n(results: Results) -> dict[str, dict[int, float]]:

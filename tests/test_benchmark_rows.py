@@ -109,3 +109,23 @@ def test_pairs_step_both_envs_in_turn_and_warm_up_once(monkeypatch) -> None:
         *[("FleetEnv", 0), ("FloorEnv", 0)] * 2,
     ]
     assert len({env for _, env, _ in driven}) == 2  # one env each, carried on
+
+
+def test_a_benchmarked_station_visit_charges_to_full_and_leaves_done() -> None:
+    from benchmarks.station_visit import TICKS, visited
+
+    seconds, station = visited(8)
+    assert seconds > 0 and not station.sessions  # every robot left
+    records = station.stats.records()
+    assert len(records) == 8
+    assert all(r.state == "done" and r.energy == 50.0 and r.wait == 0 for r in records)
+    assert all(r.finished - r.arrived == TICKS - 1 for r in records)  # 50 % at 10 % a tick
+
+
+def test_the_visit_rows_give_ours_and_the_bare_cycle() -> None:
+    from benchmarks.station_visit import VisitCost
+    from benchmarks.suite_rows import visit_rows
+
+    ours, bare = visit_rows(VisitCost(70.0, 22.0, 20_000))
+    assert (ours.value, bare.value) == (70.0, 22.0) and "20,000 visits" in ours.note
+    assert visit_rows(None) == []
