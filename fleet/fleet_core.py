@@ -40,6 +40,9 @@ MAX_SIZE = 300
 rounded square root the kernel computes (``tests/test_fleet_core.py``)."""
 POOL_LIMIT = 1 << 22
 """Route cells the cache keeps before it starts afresh (the robots keep their own copies)."""
+MAP_LIMIT = 1 << 20
+"""Map numbers after which the robots' maps are numbered afresh, at the start of a step
+(the kernel numbers every map a bump or a detour makes, and never reuses a number)."""
 TABLE_SLOTS, POOL_CELLS, ROUTE_WIDTH, MAP_ROWS = 1 << 12, 1 << 12, 64, 1 << 10
 """What the hash table, the route pool, each robot's route rows and the maps' lineage start
 with (they grow)."""
@@ -97,6 +100,8 @@ class FleetCore:
         self._map_of: dict[frozenset, int] = {}
         self.lineage = np.full((MAP_ROWS, 2), -1, np.int64)
         """The map each map the kernel numbered grew from, and the obstacle it added."""
+        self._map_limit = min(MAP_LIMIT, (1 << 61) // (len(self.planners) * cells * cells))
+        """:data:`MAP_LIMIT`, or less where the route keys would overflow int64 first."""
         self.keys = np.full(TABLE_SLOTS, kernel.EMPTY, np.int64)
         self.values = np.zeros(TABLE_SLOTS, np.int64)
         """A hash table (:func:`~fleet.step_kernel.lookup`): planned routes by
@@ -128,8 +133,19 @@ class FleetCore:
             number = self._map_of[known] = self.meta.item(kernel.MAPS)
             self.maps[number] = known
             self.meta[kernel.MAPS] = number + 1
-            self._make_room()
+            self._lineage_room()
         return number
+
+    def _renumber(self) -> None:
+        """Number the robots' maps afresh (the table's routes and the maps' lineage go: they
+        are keyed by the old numbers; the robots hold their own routes)."""
+        known = [self.map_of(number) for number in self.ints[:, kernel.MAP].tolist()]
+        self.maps, self._map_of = {}, {}
+        self.lineage[:] = -1
+        self.keys[:] = kernel.EMPTY
+        self.meta[kernel.MAPS] = self.meta[kernel.TAKEN] = self.meta[kernel.POOLED] = 0
+        for i, sets in enumerate(known):
+            self.ints[i, kernel.MAP] = self.map_number(sets)
 
     def map_of(self, number: int) -> frozenset:
         """The obstacle set of map ``number``: made, where the kernel numbered it, from the
@@ -142,6 +158,7 @@ class FleetCore:
         known = maps[number]
         for number in reversed(grown):
             known = maps[number] = known | {self.cells[lineage.item(number, 1)]}
+            self._map_of.setdefault(known, number)  # (a set's first number is its number)
         return known
 
     def _planner_arrays(self) -> None:
@@ -279,6 +296,8 @@ class FleetCore:
         env = self.env
         if self.asked:
             self.pull()  # (a caller may have changed a robot since the arrays were read)
+        if self.meta.item(kernel.MAPS) > self._map_limit:
+            self._renumber()
         self.stale = True
         robots = env._robots
         agents = env.agents
@@ -342,7 +361,9 @@ class FleetCore:
             if robot.session is None:
                 self.ints[i, kernel.SESSION] = 0
         view, n = self._view, len(self.names)
-        for k, station in enumerate(env.stations):  # FleetEnv._snapshot_stations, into arrays
+        # FleetEnv._snapshot_stations, into an array (env._station_view is the Python step's,
+        # which makes it afresh before reading it).
+        for k, station in enumerate(env.stations):
             view[k, 0] = min(station.queue_length / n, 1.0)
             view[k, 1] = station.free_chargers / station.capacity
         seen = np.empty((m, 4), np.float64)
@@ -422,9 +443,7 @@ class FleetCore:
         """Double the hash table once a quarter full, and the pool and the maps' lineage once
         half full (the kernel plans and numbers no more once they are full or half full)."""
         meta = self.meta
-        rows = self.lineage.shape[0]
-        if 2 * meta.item(kernel.MAPS) > rows:
-            self.lineage = enlarged(self.lineage, (2 * rows, 2), rows, -1)
+        self._lineage_room()
         if 4 * meta.item(kernel.TAKEN) > self.keys.size:  # (item: a Python int, quicker)
             self.keys, self.values = kernel.regrown(self.keys, self.values, 2 * self.keys.size)
         pooled = meta.item(kernel.POOLED)
@@ -434,6 +453,12 @@ class FleetCore:
                 meta[kernel.TAKEN] = meta[kernel.POOLED] = 0
             else:
                 self._pool_room(2 * self.pool.size)
+
+    def _lineage_room(self) -> None:
+        """Double the maps' lineage once half full."""
+        rows = self.lineage.shape[0]
+        if 2 * self.meta.item(kernel.MAPS) > rows:
+            self.lineage = enlarged(self.lineage, (2 * rows, 2), rows, -1)
 
     def _pooled_at(self, route: list[tuple[int, int]]) -> int:
         """Where ``route`` starts in the pool, added there."""

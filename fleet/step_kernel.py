@@ -423,8 +423,9 @@ def _detour(
     planners: int,
 ) -> bool:
     """``Navigator.detour`` of robot ``i`` around the cell it wants: the route on its map
-    with that cell added, from the hash table or planned here; False if that map has no
-    number yet, or the route is Python's to plan."""
+    with that cell added (numbered here if new: :func:`_grown`), from the hash table or
+    planned here; False if there is no room to number that map, or the route is Python's to
+    plan."""
     keys, values, pool, _, _ = table
     row = robots[i]
     cells = known.shape[1]

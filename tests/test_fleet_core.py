@@ -169,7 +169,39 @@ def test_tables_that_start_small_grow(monkeypatch: pytest.MonkeyPatch) -> None:
     run_both(python, compiled, steps=300, seed=12)
     core = compiled._core
     assert core.keys.size > 8 and core.pool.size > 4 and core.routes.shape[1] > 1
-    assert core.lineage.shape[0] > 1  # (with one row, Python numbered the first maps found)
+    assert core.lineage.shape[0] > 1
+
+
+def test_where_the_kernel_has_no_room_to_number_a_map_python_does(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(fleet_core, "MAP_ROWS", 4)
+    monkeypatch.setattr(fleet_core.FleetCore, "_lineage_room", lambda self: None)  # (4 rows)
+    answered = {"_grown": 0, "_detour": 0}
+    for name in answered:
+        method = getattr(fleet_core.FleetCore, name)
+
+        def counted(self, *args, _method=method, _name=name):
+            answered[_name] += 1
+            return _method(self, *args)
+
+        monkeypatch.setattr(fleet_core.FleetCore, name, counted)
+    python, compiled = twins(fleet_scenario(8, chargers=1, seed=12, size=12))
+    run_both(python, compiled, steps=300, seed=12)
+    assert answered["_grown"] > 0 and answered["_detour"] > 0
+
+
+def test_past_the_limit_the_maps_are_numbered_afresh(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(fleet_core, "MAP_LIMIT", 12)
+    renumbered = []
+    renumber = fleet_core.FleetCore._renumber
+    monkeypatch.setattr(
+        fleet_core.FleetCore, "_renumber", lambda self: renumbered.append(renumber(self))
+    )
+    python, compiled = twins(fleet_scenario(8, chargers=1, seed=5, size=12))
+    run_both(python, compiled, steps=300, seed=5)
+    core = compiled._core
+    assert len(renumbered) > 2 and core.meta.item(kernel.MAPS) <= 12 + 8 * 12
 
 
 def test_the_kernel_numbers_the_maps_robots_find_and_python_makes_their_sets_on_demand() -> None:
