@@ -56,7 +56,16 @@ def covers(env: FleetEnv) -> bool:
     the infos, linear batteries, a grid of at most :data:`MAX_SIZE` a side."""
     if len(env.possible_agents) < 2 or env.lifelong or env.route_info or env.size > MAX_SIZE:
         return False
-    return all(type(r.navigator.battery) is LinearBattery for r in env._robots.values())
+    robots = env._robots.values()
+    return all(type(r.navigator.battery) is LinearBattery for r in robots) and all(
+        _on_grid(r.navigator.known, env.size) for r in robots
+    )
+
+
+def _on_grid(known: frozenset, size: int) -> bool:
+    """Whether every cell of ``known`` is on the grid: the arrays hold no other (a caller may
+    put one outside, which the Python planner's fields count)."""
+    return all(0 <= x < size and 0 <= y < size for x, y in known)
 
 
 class FleetCore:
@@ -115,6 +124,9 @@ class FleetCore:
         self.asked = False
         """Whether someone was handed the robots since :meth:`pull` (and may have changed
         them): the next step reads them back first."""
+        self.on_grid = True
+        """Whether every robot's known obstacles are cells of the grid, as :meth:`pull` read
+        them (else the env hands its steps to Python)."""
         self._step = np.zeros((n, kernel.STEP_COLUMNS), np.int64)
         self._ids = np.arange(n, dtype=np.int64)
         """The live robots' rows, in the env's order."""
@@ -221,6 +233,7 @@ class FleetCore:
                 self._hold(i, slot, nav._routes.get(target, _MISSING))
             self.known[i] = False
             self.known[i, [self._number(c) for c in nav.known if self._inside(c)]] = True
+        self.on_grid = all(_on_grid(r.navigator.known, self.size) for r in robots.values())
         self.asked = False
 
     def _hold(self, i: int, slot: int, route: Any) -> None:
@@ -296,6 +309,9 @@ class FleetCore:
         env = self.env
         if self.asked:
             self.pull()  # (a caller may have changed a robot since the arrays were read)
+            if not self.on_grid:  # (the navigators are the truth: they were synced)
+                env._core, env.compiled = None, False
+                return env._python_step(actions)
         if self.meta.item(kernel.MAPS) > self._map_limit:
             self._renumber()
         self.stale = True

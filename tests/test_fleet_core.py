@@ -238,6 +238,29 @@ def test_a_caller_may_read_and_change_the_robots_between_steps() -> None:
         assert_same(python.step(actions), compiled.step(actions), f"step {t}")
 
 
+def test_a_known_obstacle_put_off_the_grid_hands_the_steps_to_python() -> None:
+    # The arrays hold the grid's cells only; the Python planner's fields count one just off
+    # the edge, so the env goes on with the Python step, the same as its twin.
+    scenario = fleet_scenario(9, chargers=1, seed=3, size=10, n_stations=2, max_steps=150)
+    python, compiled = twins(scenario)  # (seed 3: the arrays' step went astray at step 28)
+    rng = np.random.default_rng(3)
+    assert_same(python.reset(seed=3), compiled.reset(seed=3))
+    for t in range(300):
+        if not python.agents:
+            assert_same(python.reset(), compiled.reset(), f"reset {t}")
+        if t >= 20 and t % 4 == 0:  # beside the edge of the robot's row, off the grid
+            k = t % len(python.agents)
+            for env in (python, compiled):
+                nav = env.robots[env.agents[k]].navigator
+                nav.known = nav.known | {(10, nav.position[1])}
+        actions = random_actions(python, rng)
+        assert_same(python.step(actions), compiled.step(actions), f"step {t}")
+        if t == 19:
+            assert compiled._core is not None  # (compiled until then)
+    assert compiled._core is None and not compiled.compiled
+    assert_same(robots_now(python), robots_now(compiled), "robots")
+
+
 @pytest.mark.parametrize("how", ["pickle", "deepcopy"])
 def test_a_copy_goes_on_as_the_original(how: str) -> None:
     scenario = fleet_scenario(6, chargers=2, charge_model="instant", seed=4, max_steps=300)
