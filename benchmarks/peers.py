@@ -129,12 +129,17 @@ class PogemaNative(Stepper):
     one map the episodes' lengths, and so the share of resets in a step, are that map's."""
 
     def __init__(self, n: int, seed: int) -> None:
-        from pogema import pogema_v0
-
-        self.env = pogema_v0(pogema_config(n, seed))
+        self.env = self.made(pogema_config(n, seed))
         self.base = self.env.unwrapped  # (its grid, rebuilt by each reset)
         self.env.reset()
         self.n = n
+
+    @staticmethod
+    def made(config: Any) -> Any:
+        """The env on ``config``, as ``pogema_v0`` makes it."""
+        from pogema import pogema_v0
+
+        return pogema_v0(config)
 
     def step(self, rng: np.random.Generator) -> tuple[int, int]:
         active = sum(self.base.grid.is_active.values())
@@ -150,15 +155,13 @@ class PogemaCore(PogemaNative):
     """:class:`PogemaNative` without the three metric wrappers ``pogema_v0`` adds (ISR, CSR,
     episode length): POGEMA's env and its time limit only, what its own rules cost."""
 
-    def __init__(self, n: int, seed: int) -> None:
+    @staticmethod
+    def made(config: Any) -> Any:
+        """POGEMA's env on ``config`` in its time limit, nothing else."""
         from pogema.envs import Pogema
         from pogema.wrappers.multi_time_limit import MultiTimeLimit
 
-        config = pogema_config(n, seed)
-        self.env = MultiTimeLimit(Pogema(grid_config=config), config.max_episode_steps)
-        self.base = self.env.unwrapped
-        self.env.reset()
-        self.n = n
+        return MultiTimeLimit(Pogema(grid_config=config), config.max_episode_steps)
 
 
 class PogemaParallel(Stepper):

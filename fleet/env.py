@@ -95,6 +95,12 @@ class Robot:
         return self.waited + (self.session.wait if self.session else 0.0)
 
 
+def station_view(station: ChargingStation, robots: int) -> tuple[float, float]:
+    """A station's part of the observation: its queue over the fleet's size (at most 1), and
+    its free chargers over its chargers."""
+    return min(station.queue_length / robots, 1.0), station.free_chargers / station.capacity
+
+
 _STATUS_OF_VISIT: dict[str, Status] = {"queued": "queued", "charging": "charging"}
 """A robot's status by its visit's state (else, done or left: ``"charged"``)."""
 
@@ -594,9 +600,7 @@ class FleetEnv(ParallelEnv):
         robots at one station all see the same, so the cost stays per station, not per robot.
         (The compiled step writes the same into its own array: ``FleetCore.step``.)"""
         n = len(self.possible_agents)
-        self._station_view = [
-            (min(s.queue_length / n, 1.0), s.free_chargers / s.capacity) for s in self.stations
-        ]
+        self._station_view = [station_view(s, n) for s in self.stations]
 
     @staticmethod
     def _observations(names: list[str], flat: list[float]) -> dict[str, np.ndarray]:

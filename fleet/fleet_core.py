@@ -28,7 +28,7 @@ from arp_agent.battery import LinearBattery
 from arp_agent.compiled_routes import enlarged
 from arp_agent.world import World
 from fleet import step_kernel as kernel
-from fleet.env import ACTION_MASK, OBSERVATION_SIZE, _checked_actions
+from fleet.env import ACTION_MASK, OBSERVATION_SIZE, _checked_actions, station_view
 
 if TYPE_CHECKING:
     from fleet.env import FleetEnv, Robot
@@ -53,19 +53,14 @@ _MISSING = object()
 def covers(env: FleetEnv) -> bool:
     """Whether the compiled step covers ``env``: two robots or more (one steps quicker in
     Python: the arrays cost a step more than they save it), episodic, no route lengths in
-    the infos, linear batteries, a grid of at most :data:`MAX_SIZE` a side."""
+    the infos, linear batteries, a grid of at most :data:`MAX_SIZE` a side, known obstacles
+    on it (the arrays hold no other cell; the Python planner's fields count one off it)."""
     if len(env.possible_agents) < 2 or env.lifelong or env.route_info or env.size > MAX_SIZE:
         return False
-    robots = env._robots.values()
-    return all(type(r.navigator.battery) is LinearBattery for r in robots) and all(
-        _on_grid(r.navigator.known, env.size) for r in robots
+    navigators = [r.navigator for r in env._robots.values()]
+    return all(type(nav.battery) is LinearBattery for nav in navigators) and all(
+        all(map(nav.world.inside, nav.known)) for nav in navigators
     )
-
-
-def _on_grid(known: frozenset, size: int) -> bool:
-    """Whether every cell of ``known`` is on the grid: the arrays hold no other (a caller may
-    put one outside, which the Python planner's fields count)."""
-    return all(0 <= x < size and 0 <= y < size for x, y in known)
 
 
 class FleetCore:
@@ -198,6 +193,7 @@ class FleetCore:
         """Read every robot's rows from it and its navigator."""
         robots, index = self.env._robots, self.index
         self._ids = np.array([index[a] for a in self.env.agents], np.int64)
+        self.on_grid = True
         for i, name in enumerate(self.names):
             robot = robots[name]
             nav = robot.navigator
@@ -231,9 +227,10 @@ class FleetCore:
             )
             for slot, target in enumerate((world.destination, world.station)):
                 self._hold(i, slot, nav._routes.get(target, _MISSING))
+            held = [c for c in nav.known if self._inside(c)]
+            self.on_grid &= len(held) == len(nav.known)
             self.known[i] = False
-            self.known[i, [self._number(c) for c in nav.known if self._inside(c)]] = True
-        self.on_grid = all(_on_grid(r.navigator.known, self.size) for r in robots.values())
+            self.known[i, [self._number(c) for c in held]] = True
         self.asked = False
 
     def _hold(self, i: int, slot: int, route: Any) -> None:
@@ -380,8 +377,7 @@ class FleetCore:
         # FleetEnv._snapshot_stations, into an array (env._station_view is the Python step's,
         # which makes it afresh before reading it).
         for k, station in enumerate(env.stations):
-            view[k, 0] = min(station.queue_length / n, 1.0)
-            view[k, 1] = station.free_chargers / station.capacity
+            view[k] = station_view(station, n)
         seen = np.empty((m, 4), np.float64)
         rows = np.empty((m, OBSERVATION_SIZE), np.float32)
         kernel.outputs(self.ints, self.floats, self.sets, view, self.size, step, seen, rows)
