@@ -3,7 +3,8 @@
 
 ``python -m benchmarks fleet-step``: robot-steps per second of the fleet env alone
 (:mod:`benchmarks.fleet_step`). ``python -m benchmarks sweep``: sweep runs per second on 1 and
-2 local workers (:mod:`benchmarks.sweep_scaling`).
+2 local workers (:mod:`benchmarks.sweep_scaling`). ``python -m benchmarks compiled-step``: the
+compiled step against the Python step, episodic and lifelong (:mod:`benchmarks.compiled_step`).
 """
 
 import sys
@@ -12,6 +13,10 @@ if __name__ == "__main__":  # worker processes may import this module: run nothi
     command = sys.argv[1:2]
     if command == ["sweep"]:
         from benchmarks.sweep_scaling import main
+
+        sys.exit(main(sys.argv[2:]))
+    if command == ["compiled-step"]:
+        from benchmarks.compiled_step import main
 
         sys.exit(main(sys.argv[2:]))
     if command == ["fleet-step"]:

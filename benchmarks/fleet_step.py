@@ -44,6 +44,9 @@ class Case:
     """Chargers per station."""
     rate: float = 10.0
     """Linear charge rate, % per tick."""
+    horizon: int | None = None
+    """Lifelong mode with this horizon (a robot at D goes on to a drawn destination); None:
+    episodic, the default episode."""
 
     @property
     def grid(self) -> str:
@@ -110,7 +113,9 @@ def make_scenario(case: Case, rng: np.random.Generator) -> dict[str, Any]:
         if all(d != s for d, s in zip(destinations, starts, strict=True)):
             break
     charge = {"model": "linear", "rate": float(case.rate)}
+    lifelong = {"episode": {"mode": "lifelong", "horizon": case.horizon}} if case.horizon else {}
     return {
+        **lifelong,
         "name": f"bench-{case.grid}-n{case.robots}",
         "grid": {"size": case.size, "obstacles": [list(c) for c in obstacles]},
         "robots": [
@@ -254,7 +259,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="scenarios, actions, env (0)")
     args = parser.parse_args(argv)
     budget = QUICK if args.quick else FULL
-    command = shlex.join(["python", "-m", "benchmarks", *(sys.argv[1:] if argv is None else argv)])
+    given = sys.argv[1:] if argv is None else argv
+    command = shlex.join(["python", "-m", "benchmarks", "fleet-step", *given])
     figures = []
     for case in CASES:
         figures.append(measure(case, budget, args.seed))

@@ -583,15 +583,17 @@ class FleetEnv(ParallelEnv):
         return depleted or (reached and not self.lifelong)
 
     def _next_task(self, robot: Robot) -> None:
-        """Lifelong mode: the robot's next destination, from its list, then from the seeded
-        generator over the task cells; it carries on from where it stands."""
-        here = robot.navigator.position
-        if robot.done_tasks <= len(robot.tasks):
-            destination = robot.tasks[robot.done_tasks - 1]
-        else:
-            destination = next_task(self._task_cells, here, self._task_rng)
-        robot.navigator.assign(destination)
+        """Lifelong mode: the robot's next task (:meth:`_next_destination`); it carries on
+        from where it stands."""
+        robot.navigator.assign(self._next_destination(robot, robot.navigator.position))
         robot.status = "charged" if robot.session is not None else "moving"
+
+    def _next_destination(self, robot: Robot, here: Cell) -> Cell:
+        """Lifelong mode: the destination after the one ``robot`` reached at ``here``, from
+        its list, then from the seeded generator over the task cells."""
+        if robot.done_tasks <= len(robot.tasks):
+            return robot.tasks[robot.done_tasks - 1]
+        return next_task(self._task_cells, here, self._task_rng)
 
     # --- what robots see -------------------------------------------------------------------
 

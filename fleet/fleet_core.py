@@ -52,10 +52,11 @@ _MISSING = object()
 
 def covers(env: FleetEnv) -> bool:
     """Whether the compiled step covers ``env``: two robots or more (one steps quicker in
-    Python: the arrays cost a step more than they save it), episodic, no route lengths in
-    the infos, linear batteries, a grid of at most :data:`MAX_SIZE` a side, known obstacles
-    on it (the arrays hold no other cell; the Python planner's fields count one off it)."""
-    if len(env.possible_agents) < 2 or env.lifelong or env.route_info or env.size > MAX_SIZE:
+    Python: the arrays cost a step more than they save it), episodic or lifelong, no route
+    lengths in the infos, linear batteries, a grid of at most :data:`MAX_SIZE` a side, known
+    obstacles on it (the arrays hold no other cell; the Python planner's fields count one off
+    it)."""
+    if len(env.possible_agents) < 2 or env.route_info or env.size > MAX_SIZE:
         return False
     navigators = [r.navigator for r in env._robots.values()]
     return all(type(nav.battery) is LinearBattery for nav in navigators) and all(
@@ -274,11 +275,10 @@ class FleetCore:
             robot.station, robot.heading = row[kernel.STATION_K], bool(row[kernel.HEADING])
             robot.blocked = row[kernel.BLOCKED]
             world = nav.world
-            station = cells[row[kernel.STATION]]
-            if station != world.station:
-                nav._set_world(
-                    World(world.size, world.obstacles, world.start, world.destination, station)
-                )
+            start, station = cells[row[kernel.START]], cells[row[kernel.STATION]]
+            destination = cells[row[kernel.DEST]]  # (a station chosen, a lifelong task begun)
+            if (start, destination, station) != (world.start, world.destination, world.station):
+                nav._set_world(World(world.size, world.obstacles, start, destination, station))
             nav.position = cells[row[kernel.POS]]
             battery = nav.battery
             battery.moves, battery.charged, battery.level = (
@@ -381,7 +381,42 @@ class FleetCore:
         seen = np.empty((m, 4), np.float64)
         rows = np.empty((m, OBSERVATION_SIZE), np.float32)
         kernel.outputs(self.ints, self.floats, self.sets, view, self.size, step, seen, rows)
-        return self._dicts(live, columns, seen.tolist(), rows, truncate)
+        inputs = seen.tolist()
+        if env.lifelong:
+            reached = [j for j in settling if endings[j] & kernel.REACHED]
+            if reached:
+                self._next_tasks(live, reached, step, inputs, rows)
+        return self._dicts(live, columns, inputs, rows, truncate)
+
+    def _next_tasks(
+        self,
+        live: list[Robot],
+        reached: list[int],
+        step: np.ndarray,
+        inputs: list[list[float]],
+        rows: np.ndarray,
+    ) -> None:
+        """Lifelong mode: the robots of the step's rows ``reached`` (at D, in the env's order)
+        go on to their next tasks from where they stand (``FleetEnv._next_task``), after
+        their rewards; their inputs and observations measure towards the new D."""
+        env, cells = self.env, self.cells
+        for j in reached:
+            robot, i = live[j], step.item(j, kernel.LIVE)
+            row = self.ints[i]
+            here = cells[row[kernel.POS]]
+            destination = env._next_destination(robot, here)
+            row[kernel.START], row[kernel.DEST] = row[kernel.POS], self._number(destination)
+            row[kernel.HELD] = row[kernel.HELD + 1] = kernel.NOT_HELD  # (routes of the old D)
+            self.floats[i, kernel.IDD] = math.dist(here, destination)
+            self.floats[i, kernel.IDC] = math.dist(here, cells[row[kernel.STATION]])
+            robot.status = "charged" if robot.session is not None else "moving"
+        seen = np.empty((len(reached), 4), np.float64)
+        anew = np.empty((len(reached), OBSERVATION_SIZE), np.float32)
+        again = step[reached]
+        kernel.outputs(self.ints, self.floats, self.sets, self._view, self.size, again, seen, anew)
+        rows[reached] = anew
+        for j, (_, drd, drc, _) in zip(reached, seen.tolist(), strict=True):
+            inputs[j][1:3] = drd, drc  # (the reward stays the one for reaching the old D)
 
     def _act(self, live: list[Robot], step: np.ndarray) -> None:
         """Every live robot's intent and move (:func:`~fleet.step_kernel.act`), Python
@@ -535,10 +570,11 @@ class FleetCore:
         endings = columns[kernel.ENDING]
         positions, at_station = columns[kernel.WHERE], columns[kernel.AT_STATION]
         robot_rows, drains = columns[kernel.LIVE], self.drains
+        ends = kernel.DEPLETED if env.lifelong else kernel.REACHED | kernel.DEPLETED
         for j, robot in enumerate(live):
             name = robot.name
             bl, drd, drc, reward = seen[j]
-            ended = endings[j] & (kernel.REACHED | kernel.DEPLETED) != 0
+            ended = endings[j] & ends != 0
             rewards[name] = reward
             terminations[name] = ended
             truncations[name] = truncate and not ended

@@ -69,16 +69,20 @@ def run_both(
     seed: int,
     look_every: int = 0,
     expect_core: bool = True,
-) -> None:
+) -> list[dict[str, dict[str, Any]]]:
     """Step both envs with the same random actions, resetting when all are done; every
-    output the same, and the robots the same every ``look_every`` steps and at the end."""
+    output the same, and the robots the same every ``look_every`` steps and at the end.
+    Returns the infos of every step."""
     rng = np.random.default_rng(seed)
     assert_same(python.reset(seed=seed), compiled.reset(seed=seed), "reset")
+    infos = []
     for t in range(steps):
         if not python.agents:
             assert_same(python.reset(), compiled.reset(), f"reset at {t}")
         actions = random_actions(python, rng)
-        assert_same(python.step(actions), compiled.step(actions), f"step {t}")
+        out = compiled.step(actions)
+        assert_same(python.step(actions), out, f"step {t}")
+        infos.append(out[4])
         assert python.agents == compiled.agents
         if look_every and t % look_every == 0:
             assert_same(robots_now(python), robots_now(compiled), f"robots at {t}")
@@ -87,6 +91,7 @@ def run_both(
     assert_same(robots_now(python), robots_now(compiled), "robots at the end")
     assert_same(python.state(), compiled.state(), "state")
     assert python.rng.bit_generator.state == compiled.rng.bit_generator.state
+    return infos
 
 
 @pytest.mark.parametrize("discipline", DISCIPLINES)
@@ -108,6 +113,7 @@ def test_the_compiled_step_is_the_python_step(n: int, discipline: str) -> None:
     charge_model=st.sampled_from(["instant", "linear", "cccv"]),
     least_queued=st.booleans(),
     full_sensing=st.booleans(),
+    lifelong=st.booleans(),
 )
 def test_random_fleets_step_the_same(
     seed: int,
@@ -119,9 +125,11 @@ def test_random_fleets_step_the_same(
     charge_model: str,
     least_queued: bool,
     full_sensing: bool,
+    lifelong: bool,
 ) -> None:
     try:
-        scenario = fleet_scenario(
+        make = lifelong_scenario if lifelong else fleet_scenario
+        scenario = make(
             n,
             chargers=chargers,
             discipline=discipline,
@@ -280,10 +288,29 @@ def test_a_copy_goes_on_as_the_original(how: str) -> None:
         assert_same(expected, compiled.step(actions), f"original, step {t}")
 
 
+def lifelong_scenario(n: int, seed: int, **kwargs: Any) -> dict[str, Any]:
+    """:func:`fleet_scenario` in lifelong mode, robot 0 with a list of tasks (one of them on
+    a station's cell), the others' drawn."""
+    scenario = fleet_scenario(n, seed=seed, **kwargs)
+    scenario["episode"] = {"mode": "lifelong", "horizon": 300, "task_seed": seed}
+    robots, station = scenario["robots"], scenario["stations"][0]["position"]
+    robots[0]["tasks"] = [robots[-1]["start"], station, robots[0]["start"]]
+    return scenario
+
+
+@pytest.mark.parametrize("discipline", DISCIPLINES)
+@pytest.mark.parametrize("n", [2, 6, 16])
+def test_lifelong_fleets_step_the_same(n: int, discipline: str) -> None:
+    """A robot at D goes on from there to its next task, from its list, then drawn: the same
+    tasks in both steps, its reward for the D reached, its inputs towards the next."""
+    scenario = lifelong_scenario(n, seed=n, chargers=2, discipline=discipline, drain=1.5)
+    scenario["agent"]["reward"] = {"depleted": -10.0, "reached": 5.0}
+    infos = run_both(*twins(scenario), steps=700, seed=n, look_every=23)
+    done = [info["tasks_done"] for step in infos for info in step.values()]
+    assert max(done) >= 2  # (tasks after the first in one episode: the lifelong rule ran)
+
+
 def test_what_the_core_does_not_cover_steps_in_python() -> None:
-    lifelong = fleet_scenario(4, seed=1)
-    lifelong["episode"] = {"mode": "lifelong", "horizon": 50}
-    run_both(*twins(lifelong), steps=60, seed=1, expect_core=False)
     run_both(*twins(fleet_scenario(4, seed=1), route_info=True), 60, 1, expect_core=False)
     run_both(*twins(fleet_scenario(1, seed=1)), steps=60, seed=1, expect_core=False)
 
