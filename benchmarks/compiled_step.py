@@ -1,6 +1,7 @@
 """The fleet env's compiled step (:mod:`fleet.fleet_core`) against its Python step, the
 reference: robot-steps/s of each on the same scenarios, driven the same way, episodic and
-lifelong.
+lifelong, and with the route lengths in the infos (``route_info``, for the ``reserve`` and
+``oracle`` policies).
 
 ``python -m benchmarks compiled-step``: both steps give the same results bit for bit
 (``tests/test_fleet_core.py``); this says what the compiled one buys. Each case is the
@@ -27,9 +28,9 @@ BIG = round(0.2 * 64 * 64)
 LIFELONG_HORIZON = 500
 """Ticks of a lifelong case's episode."""
 
-CASES: tuple[tuple[Case, Budget], ...] = tuple(
-    (case, budget)
-    for horizon in (None, LIFELONG_HORIZON)
+CASES: tuple[tuple[Case, Budget, bool], ...] = tuple(
+    (case, budget, route_info)
+    for horizon, route_info in ((None, False), (LIFELONG_HORIZON, False), (None, True))
     for case, budget in (
         (Case(10, 16, obstacles=20, horizon=horizon), Budget(5_000, 60_000)),
         (
@@ -38,7 +39,8 @@ CASES: tuple[tuple[Case, Budget], ...] = tuple(
         ),
     )
 )
-"""Each case with its budget: the target's fleet and the largest, in both modes."""
+"""Each case with its budget and whether the infos hold route lengths: the target's fleet
+and the largest, episodic, lifelong, and episodic with route lengths."""
 QUICK = Budget(warmup=200, measured=2_000)
 
 
@@ -49,6 +51,7 @@ class Pair:
     grid: str
     n: int
     mode: str
+    route_info: bool
     python: float
     compiled: float
 
@@ -57,12 +60,12 @@ class Pair:
         return self.compiled / self.python
 
 
-def rate(case: Case, budget: Budget, seed: int, compiled: bool) -> float:
+def rate(case: Case, budget: Budget, seed: int, compiled: bool, route_info: bool = False) -> float:
     """Robot-steps/s of the fleet env on ``case`` with the compiled step or the Python one
     (the same scenario, actions and env seed either way)."""
     warm()
     rng = np.random.default_rng(seed)
-    env = FleetEnv(make_scenario(case, rng), compiled=compiled)
+    env = FleetEnv(make_scenario(case, rng), compiled=compiled, route_info=route_info)
     env.reset(seed=seed)
     run(env, rng, budget.warmup)
     if (env._core is not None) != compiled:
@@ -72,19 +75,22 @@ def rate(case: Case, budget: Budget, seed: int, compiled: bool) -> float:
     return done / (time.perf_counter() - start)
 
 
-def measure(case: Case, budget: Budget, seed: int) -> Pair:
+def measure(case: Case, budget: Budget, seed: int, route_info: bool = False) -> Pair:
     """Both steps on ``case``."""
     mode = "lifelong" if case.horizon else "episodic"
-    python, compiled = (rate(case, budget, seed, flag) for flag in (False, True))
-    return Pair(case.grid, case.robots, mode, python, compiled)
+    python, compiled = (rate(case, budget, seed, flag, route_info) for flag in (False, True))
+    return Pair(case.grid, case.robots, mode, route_info, python, compiled)
 
 
 def table(pairs: list[Pair]) -> str:
     """The pairs as a fixed-width table."""
-    lines = [f"{'grid':>6} {'n':>5} {'mode':>9} {'Python step':>12} {'compiled':>10} {'x':>6}"]
+    lines = [
+        f"{'grid':>6} {'n':>5} {'mode':>9} {'routes':>6} {'Python step':>12} {'compiled':>10} "
+        f"{'x':>6}"
+    ]
     lines += [
-        f"{p.grid:>6} {p.n:>5} {p.mode:>9} {p.python:>12,.0f} {p.compiled:>10,.0f} "
-        f"{p.speedup:>5.2f}x"
+        f"{p.grid:>6} {p.n:>5} {p.mode:>9} {'yes' if p.route_info else 'no':>6} "
+        f"{p.python:>12,.0f} {p.compiled:>10,.0f} {p.speedup:>5.2f}x"
         for p in pairs
     ]
     return "\n".join(lines)
@@ -101,11 +107,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     given = sys.argv[1:] if argv is None else argv
     command = shlex.join(["python", "-m", "benchmarks", "compiled-step", *given])
-    pairs = [measure(case, QUICK if args.quick else budget, args.seed) for case, budget in CASES]
+    pairs = [
+        measure(case, QUICK if args.quick else budget, args.seed, route_info)
+        for case, budget, route_info in CASES
+    ]
     info = machine()
     print(table(pairs))
     print(f"\ncommand: {command}")
-    print("robot-steps/s, uniformly random actions; lifelong horizon:", LIFELONG_HORIZON)
+    print(
+        f"robot-steps/s, uniformly random actions; lifelong horizon {LIFELONG_HORIZON}; "
+        "routes: the route lengths in the infos"
+    )
     print("machine: " + ", ".join(f"{k} {v}" for k, v in info.items()))
     if args.json:
         payload = {

@@ -351,12 +351,12 @@ class FleetEnv(ParallelEnv):
         self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
         self.agents = list(self.possible_agents)
         self.cycles = 0
-        if self._core is not None:
-            self._core.pull()
         self._snapshot_stations()
         robots = [self._robots[a] for a in self.agents]
         seen = [r.navigator.inputs() for r in robots]
         infos = {r.name: self._info(r, None, i) for r, i in zip(robots, seen, strict=True)}
+        if self._core is not None:
+            self._core.pull()  # (after the infos: with route_info they hold routes planned)
         view = self._station_view
         flat = [x for r, i in zip(robots, seen, strict=True) for x in (*i, *view[r.station])]
         return self._observations(self.agents, flat), infos

@@ -26,6 +26,7 @@ import numpy as np
 
 from arp_agent.battery import LinearBattery
 from arp_agent.compiled_routes import enlarged
+from arp_agent.navigation import RouteLengths
 from arp_agent.world import World
 from fleet import step_kernel as kernel
 from fleet.env import ACTION_MASK, OBSERVATION_SIZE, _checked_actions, station_view
@@ -52,11 +53,11 @@ _MISSING = object()
 
 def covers(env: FleetEnv) -> bool:
     """Whether the compiled step covers ``env``: two robots or more (one steps quicker in
-    Python: the arrays cost a step more than they save it), episodic or lifelong, no route
-    lengths in the infos, linear batteries, a grid of at most :data:`MAX_SIZE` a side, known
-    obstacles on it (the arrays hold no other cell; the Python planner's fields count one off
-    it)."""
-    if len(env.possible_agents) < 2 or env.route_info or env.size > MAX_SIZE:
+    Python: the arrays cost a step more than they save it), linear batteries, a grid of at
+    most :data:`MAX_SIZE` a side, known obstacles on it (the arrays hold no other cell; the
+    Python planner's fields count one off it). Episodic or lifelong, with route lengths in
+    the infos or not."""
+    if len(env.possible_agents) < 2 or env.size > MAX_SIZE:
         return False
     navigators = [r.navigator for r in env._robots.values()]
     return all(type(nav.battery) is LinearBattery for nav in navigators) and all(
@@ -386,7 +387,8 @@ class FleetCore:
             reached = [j for j in settling if endings[j] & kernel.REACHED]
             if reached:
                 self._next_tasks(live, reached, step, inputs, rows)
-        return self._dicts(live, columns, inputs, rows, truncate)
+        lengths = self._route_lengths(step) if env.route_info else None
+        return self._dicts(live, columns, inputs, rows, truncate, lengths)
 
     def _next_tasks(
         self,
@@ -467,15 +469,18 @@ class FleetCore:
         self._store(int(kernel.map_key(known, cell, self.n_cells)), grown)
         return grown
 
-    def _plan(self, i: int, target: int, known: int) -> list[tuple[int, int]] | None:
-        """Robot ``i``'s route from where it stands to ``target`` on map ``known`` (its
-        planner's), kept in the table."""
+    def _plan(
+        self, i: int, target: int, known: int, start: int | None = None
+    ) -> list[tuple[int, int]] | None:
+        """Robot ``i``'s route from where it stands (or ``start``) to ``target`` on map
+        ``known`` (its planner's), kept in the table."""
         cells, row = self.n_cells, self.ints[i]
+        start = int(row[kernel.POS]) if start is None else start
         planner = self.planners[row[kernel.PLANNER]]
-        route = planner.plan(self.cells[row[kernel.POS]], self.cells[target], self.map_of(known))
+        route = planner.plan(self.cells[start], self.cells[target], self.map_of(known))
         mine = row[kernel.MAP]
         row[kernel.MAP] = known  # (for the key)
-        key = int(kernel.route_key(self.ints, i, target, len(self.planners), cells))
+        key = int(kernel.plan_key(row, start, target, len(self.planners), cells))
         row[kernel.MAP] = mine
         found = -1 if route is None else self._pooled_at(route) * (cells + 1) + len(route)
         self._store(key, found)
@@ -546,6 +551,38 @@ class FleetCore:
         if route:
             self._hold(i, slot, route)
 
+    def _route_lengths(self, step: np.ndarray) -> list[RouteLengths]:
+        """``Navigator.route_lengths`` of every live robot, in the env's order
+        (:func:`~fleet.step_kernel.route_lengths`, Python planning what it leaves)."""
+        lengths = np.empty((step.shape[0], 3), np.int64)
+        needs = kernel.route_lengths(
+            self.ints,
+            self.routes,
+            self.known,
+            (self.keys, self.values, self.pool, self.meta, self.lineage),
+            (self.grid, self.distance, self.repulsion, self.minus_xi),
+            len(self.planners),
+            step,
+            lengths,
+        )
+        self._make_room()
+        if needs:
+            for j, k in np.argwhere(lengths == kernel.MISSING).tolist():
+                i = step.item(j, kernel.LIVE)
+                row = self.ints[i]
+                dest, known = int(row[kernel.DEST]), int(row[kernel.MAP])
+                if k == 2:  # from D on to the station: planned, not held
+                    route = self._plan(i, int(row[kernel.STATION]), known, start=dest)
+                else:
+                    target = _target(row, k)
+                    route = self._plan(i, target, known)
+                    self._hold(i, 0 if target == dest else k, route)
+                lengths[j, k] = -1 if route is None else len(route)
+        return [
+            RouteLengths(*(None if moves < 0 else moves for moves in row))
+            for row in lengths.tolist()
+        ]
+
     def _charge_to(self, i: int, level: float) -> None:
         """``LinearBattery.charge_to`` on the arrays."""
         capacity = self.floats[i, kernel.CAPACITY]
@@ -561,8 +598,10 @@ class FleetCore:
         seen: list[list[float]],
         rows: np.ndarray,
         truncate: bool,
+        lengths: list[RouteLengths] | None,
     ) -> tuple[dict, dict, dict, dict, dict]:
-        """The step's five dicts, as the Python step builds them."""
+        """The step's five dicts, as the Python step builds them (``lengths``: each robot's
+        route lengths, for the infos of an env with ``route_info``)."""
         env, cells = self.env, self.cells
         rewards, terminations, truncations, infos = {}, {}, {}, {}
         still = []
@@ -595,6 +634,8 @@ class FleetCore:
                 "step": STEP_NAMES[results[j]],
                 "bumps": bumps[j],
             }
+            if lengths is not None:
+                infos[name]["routes"] = lengths[j]
             if not (ended or truncate):
                 still.append(name)
         observations = dict(zip(env.agents, rows, strict=False))

@@ -126,8 +126,14 @@ def regrown(keys: np.ndarray, values: np.ndarray, size: int) -> tuple[np.ndarray
 def route_key(robots: np.ndarray, i: int, target: int, planners: int, cells: int) -> int:
     """The hash table's key of robot ``i``'s plan from where it stands to ``target`` on the
     map it knows, with its planner (even)."""
-    row = robots[i]
-    return 2 * ((((row[MAP] * planners + row[PLANNER]) * cells + row[POS]) * cells) + target)
+    return plan_key(robots[i], robots[i, POS], target, planners, cells)
+
+
+@numba.njit(cache=True)
+def plan_key(row: np.ndarray, start: int, target: int, planners: int, cells: int) -> int:
+    """The hash table's key of the plan from ``start`` to ``target`` on the map the robot of
+    ``row`` knows, with its planner (even)."""
+    return 2 * ((((row[MAP] * planners + row[PLANNER]) * cells + start) * cells) + target)
 
 
 @numba.njit(cache=True)
@@ -480,6 +486,80 @@ def act(
     if needs:
         return needs
     return -conflicts(robots, floats, routes, flags, known, table, planner, planners, step)
+
+
+@numba.njit(cache=True)
+def route_lengths(
+    robots: np.ndarray,
+    routes: np.ndarray,
+    known: np.ndarray,
+    table: Table,
+    planner: Plans,
+    planners: int,
+    step: np.ndarray,
+    lengths: np.ndarray,
+) -> int:
+    """``Navigator.route_lengths`` of every live robot into ``lengths`` (to D, to its
+    station, from D to the station; -1 for None): the routes to D and to the station are the
+    ones it holds, or planned and held as ``Navigator.route`` holds them; the one from D is
+    planned and not held. :data:`MISSING` where Python must plan it; how many those are."""
+    pool = table[2]
+    cells = known.shape[1]
+    width = routes.shape[1]
+    needs = 0
+    for j in range(step.shape[0]):
+        i = step[j, LIVE]
+        row = robots[i]
+        for slot in range(2):
+            target = row[STATION] if slot else row[DEST]
+            held_slot = 0 if target == row[DEST] else slot  # (D on the station: one route)
+            held = row[HELD + held_slot]
+            if held == NOT_HELD:
+                key = route_key(robots, i, target, planners, cells)
+                found = _known_plan(row[POS], target, key, known[i], table, planner, width)
+                if found == MISSING:
+                    lengths[j, slot] = MISSING
+                    needs += 1
+                    continue
+                if found == -1:
+                    row[HELD + held_slot] = NO_ROUTE
+                else:
+                    _hold(routes, row, i, held_slot, pool, found, cells)
+                held = row[HELD + held_slot]
+            if held == NO_ROUTE:
+                lengths[j, slot] = -1
+            else:
+                lengths[j, slot] = row[END + held_slot] - row[AT + held_slot]
+        start, target = row[DEST], row[STATION]
+        key = plan_key(row, start, target, planners, cells)
+        found = _known_plan(start, target, key, known[i], table, planner, width)
+        if found == MISSING:
+            needs += 1
+        lengths[j, 2] = found if found < 0 else found % (cells + 1)
+    return needs
+
+
+@numba.njit(cache=True)
+def _known_plan(
+    start: int,
+    target: int,
+    key: int,
+    obstacles: np.ndarray,
+    table: Table,
+    planner: Plans,
+    width: int,
+) -> int:
+    """``Planner.plan`` from ``start`` to ``target`` avoiding ``obstacles``, as the table
+    keeps it (:func:`_planned`): None where either end is an obstacle, an empty route where
+    they are one cell; :data:`MISSING` where Python must plan it."""
+    if obstacles[start] or obstacles[target]:
+        return -1
+    if start == target:
+        return 0
+    found = lookup(table[0], table[1], key)
+    if found == MISSING:
+        found = _planned(start, target, key, obstacles, table, planner, width)
+    return found
 
 
 @numba.njit(cache=True)

@@ -1,5 +1,5 @@
-"""``python -m benchmarks compiled-step``: the compiled step against the Python step, in both
-episodic and lifelong mode."""
+"""``python -m benchmarks compiled-step``: the compiled step against the Python step, episodic,
+lifelong and with route lengths in the infos."""
 
 from __future__ import annotations
 
@@ -29,12 +29,14 @@ def test_the_table_has_both_steps_of_every_case(
     printed = capsys.readouterr().out
     assert "command: python -m benchmarks compiled-step --quick --json" in printed
     payload = json.loads(out.read_text())
-    cases = [(p["grid"], p["n"], p["mode"]) for p in payload["pairs"]]
+    cases = [(p["grid"], p["n"], p["mode"], p["route_info"]) for p in payload["pairs"]]
     assert cases == [
-        ("10x10", 16, "episodic"),
-        ("64x64", 1024, "episodic"),
-        ("10x10", 16, "lifelong"),
-        ("64x64", 1024, "lifelong"),
+        ("10x10", 16, "episodic", False),
+        ("64x64", 1024, "episodic", False),
+        ("10x10", 16, "lifelong", False),
+        ("64x64", 1024, "lifelong", False),
+        ("10x10", 16, "episodic", True),
+        ("64x64", 1024, "episodic", True),
     ]
     for pair in payload["pairs"]:
         assert pair["python"] > 0 and pair["compiled"] > 0

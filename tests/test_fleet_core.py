@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import math
 import pickle
+from dataclasses import astuple
 from typing import Any
 
 import numpy as np
@@ -114,6 +115,7 @@ def test_the_compiled_step_is_the_python_step(n: int, discipline: str) -> None:
     least_queued=st.booleans(),
     full_sensing=st.booleans(),
     lifelong=st.booleans(),
+    route_info=st.booleans(),
 )
 def test_random_fleets_step_the_same(
     seed: int,
@@ -126,6 +128,7 @@ def test_random_fleets_step_the_same(
     least_queued: bool,
     full_sensing: bool,
     lifelong: bool,
+    route_info: bool,
 ) -> None:
     try:
         make = lifelong_scenario if lifelong else fleet_scenario
@@ -146,16 +149,17 @@ def test_random_fleets_step_the_same(
     if full_sensing:
         scenario["agent"]["sensing"] = "full"
     scenario["agent"]["reward"] = {"depleted": -5.0 - seed % 3, "reached": 2.0 + seed % 5}
-    run_both(*twins(scenario), steps=150, seed=seed, look_every=29)
+    run_both(*twins(scenario, route_info=route_info), steps=150, seed=seed, look_every=29)
 
 
-def test_robots_with_their_own_planners_plan_in_python_the_same() -> None:
+@pytest.mark.parametrize("route_info", [False, True])
+def test_robots_with_their_own_planners_plan_in_python_the_same(route_info: bool) -> None:
     """Robots whose APF settings differ share no planner: the kernel leaves their plans to
-    Python (its table still keeps them)."""
+    Python (its table still keeps them), those for the infos' route lengths too."""
     scenario = fleet_scenario(6, chargers=1, seed=3, size=9)
     scenario["robots"][0]["agent"] = {"apf": {"rho0": 3.0}}
     scenario["robots"][1]["agent"] = {"planner": "shortest"}
-    python, compiled = twins(scenario)
+    python, compiled = twins(scenario, route_info=route_info)
     run_both(python, compiled, steps=300, seed=3)
     assert compiled._core.meta[kernel.CAN_PLAN] == 0
 
@@ -310,8 +314,41 @@ def test_lifelong_fleets_step_the_same(n: int, discipline: str) -> None:
     assert max(done) >= 2  # (tasks after the first in one episode: the lifelong rule ran)
 
 
+@pytest.mark.parametrize("lifelong", [False, True])
+@pytest.mark.parametrize("n", [2, 6, 16])
+def test_route_lengths_in_the_infos_are_the_python_steps(n: int, lifelong: bool) -> None:
+    """With ``route_info`` a robot holds its routes to D and to its station every step, as
+    ``Navigator.route`` holds them, and its infos say how long they are, and the one from D
+    on to the station."""
+    make = lifelong_scenario if lifelong else fleet_scenario
+    scenario = make(n, seed=n, chargers=1, n_stations=2, drain=2.0)
+    scenario["station_choice"] = "least_queued"
+    infos = run_both(*twins(scenario, route_info=True), steps=400, seed=n, look_every=17)
+    lengths = [info["routes"] for step in infos for info in step.values()]
+    assert {type(moves) for row in lengths for moves in astuple(row)} == {int}
+    assert max(row.to_destination for row in lengths) > 0
+
+
+def test_a_route_to_a_cell_known_as_an_obstacle_is_none_in_the_infos() -> None:
+    """A caller marking a robot's D (then its station) as a known obstacle: no route to it,
+    nor from D on, in the infos of both steps."""
+    python, compiled = twins(fleet_scenario(4, chargers=1, seed=4, max_steps=200), route_info=True)
+    rng = np.random.default_rng(4)
+    python.reset(seed=4), compiled.reset(seed=4)
+    seen = set()
+    for t in range(60):
+        if t in (3, 30):
+            for env in (python, compiled):
+                nav = env.robots[env.agents[0]].navigator
+                nav.known |= {nav.world.destination if t == 3 else nav.world.station}
+        actions = random_actions(python, rng)
+        out = compiled.step(actions)
+        assert_same(python.step(actions), out, f"step {t}")
+        seen |= {astuple(info["routes"]) for info in out[4].values()}
+    assert (None, None, None) in seen and any(row[1] is not None for row in seen)
+
+
 def test_what_the_core_does_not_cover_steps_in_python() -> None:
-    run_both(*twins(fleet_scenario(4, seed=1), route_info=True), 60, 1, expect_core=False)
     run_both(*twins(fleet_scenario(1, seed=1)), steps=60, seed=1, expect_core=False)
 
 
@@ -397,6 +434,7 @@ def test_destinations_on_station_cells_step_the_same(seed: int, choice: str) -> 
     scenario["station_choice"] = choice
     run_both(*twins(scenario), steps=200, seed=seed, look_every=1)  # (reads the robots often)
     run_both(*twins(scenario), steps=200, seed=seed)
+    run_both(*twins(scenario, route_info=True), steps=200, seed=seed)
 
 
 def test_a_lone_live_robot_is_granted_its_move() -> None:
