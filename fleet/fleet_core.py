@@ -131,6 +131,17 @@ class FleetCore:
         """The rows the step table's ``LIVE`` column holds."""
         self._view = np.zeros((len(env.station_cells), 2), np.float64)
         """Each station's (queue, free chargers) part of the observation, after a step."""
+        distance = np.full((len(env.station_cells), cells), np.inf)
+        for k, by_cell in enumerate(env._distances):
+            distance[k, [paths.number(c) for c in by_cell]] = list(by_cell.values())
+        self.stations = (
+            np.array([paths.number(c) for c in env.station_cells], np.int64),
+            distance,
+            np.zeros(len(env.station_cells), np.int64),
+        )
+        """The kernel's station choice (:data:`~fleet.step_kernel.Stations`): their cells,
+        their distances by route, and their loads as a step begins (``least_queued``; zeros
+        choose the nearest)."""
         self.pull()
 
     # --- between the arrays and the robots -----------------------------------------------
@@ -180,6 +191,7 @@ class FleetCore:
         self.distance = np.zeros((1, 1), np.float64)
         self.repulsion = np.zeros((3, 1), np.float64)
         self.minus_xi = 0.0
+        self.meta[kernel.SIZE] = self.size  # (the kernel's coordinates too)
         if compiled is None:
             return
         arrays = compiled.arrays
@@ -189,7 +201,6 @@ class FleetCore:
         self.meta[kernel.CAN_PLAN] = 1
         self.meta[kernel.METHOD] = arrays.method
         self.meta[kernel.FIELD_WORK] = arrays.field_work
-        self.meta[kernel.SIZE] = self.size
 
     def pull(self) -> None:
         """Read every robot's rows from it and its navigator."""
@@ -330,8 +341,18 @@ class FleetCore:
         if m > 1:
             env._rng.shuffle(order)  # the same draws as the Python step's shuffle of the names
         step[:, kernel.ORDER] = order
-        self._act(live, step)
+        if env.least_queued:  # (the loads the Python step's choices read: as the step began)
+            loads = self.stations[2]
+            for k, station in enumerate(env.stations):
+                loads[k] = station.queue_length + station.chargers_in_use
+        self._act(step)
         columns = step.T.tolist()
+        chose = columns[kernel.CHOSE]
+        if len(env.stations) > 1 and any(chose):  # FleetEnv._choose_station's robots, before
+            for j in range(m):  # their arrivals
+                if chose[j]:
+                    robot = live[j]
+                    robot.station, robot.heading = self.ints.item(ids[j], kernel.STATION_K), True
         leaves, granted = columns[kernel.LEAVES], columns[kernel.GRANTED]
         if any(leaves):
             for j in range(m):
@@ -405,12 +426,14 @@ class FleetCore:
         for j in reached:
             robot, i = live[j], step.item(j, kernel.LIVE)
             row = self.ints[i]
-            here = cells[row[kernel.POS]]
+            here, station = cells[row[kernel.POS]], cells[row[kernel.STATION]]
             destination = env._next_destination(robot, here)
+            world = robot.navigator.world  # (its grid: the task checked as Navigator.assign's)
+            World(world.size, world.obstacles, here, destination, station)
             row[kernel.START], row[kernel.DEST] = row[kernel.POS], self._number(destination)
             row[kernel.HELD] = row[kernel.HELD + 1] = kernel.NOT_HELD  # (routes of the old D)
             self.floats[i, kernel.IDD] = math.dist(here, destination)
-            self.floats[i, kernel.IDC] = math.dist(here, cells[row[kernel.STATION]])
+            self.floats[i, kernel.IDC] = math.dist(here, station)
             robot.status = "charged" if robot.session is not None else "moving"
         seen = np.empty((len(reached), 4), np.float64)
         anew = np.empty((len(reached), OBSERVATION_SIZE), np.float32)
@@ -420,11 +443,11 @@ class FleetCore:
         for j, (_, drd, drc, _) in zip(reached, seen.tolist(), strict=True):
             inputs[j][1:3] = drd, drc  # (the reward stays the one for reaching the old D)
 
-    def _act(self, live: list[Robot], step: np.ndarray) -> None:
+    def _act(self, step: np.ndarray) -> None:
         """Every live robot's intent and move (:func:`~fleet.step_kernel.act`), Python
         answering what the kernel asks."""
         planners = len(self.planners)
-        stations = len(self.env.station_cells)
+        stations = self.stations
         first = True
         while True:
             needs = kernel.act(
@@ -446,15 +469,13 @@ class FleetCore:
                 return
             column = kernel.NEED if needs > 0 else kernel.DETOUR
             for j in np.flatnonzero(step[:, column] > 0).tolist():
-                i, robot = int(step[j, kernel.LIVE]), live[j]
+                i = int(step[j, kernel.LIVE])
                 row = self.ints[i]
                 if needs < 0:
                     self._detour(j, i, step)
                     continue
                 need = int(step[j, kernel.NEED])
-                if need == kernel.CHOOSE:
-                    self._choose_station(i, robot)
-                elif need == kernel.DISCOVER:  # a map the kernel had no room to number
+                if need == kernel.DISCOVER:  # a map the kernel had no room to number
                     cell = int(step[j, kernel.CELL])
                     self._grown(int(row[kernel.MAP]), cell)
                 else:  # a route the table has not got
@@ -521,20 +542,6 @@ class FleetCore:
         self.meta[kernel.POOLED] = end
         self._room(len(route))  # (the kernel copies it into a robot's row)
         return at
-
-    def _choose_station(self, i: int, robot: Robot) -> None:
-        """``FleetEnv._choose_station`` on the arrays."""
-        env, row = self.env, self.ints[i]
-        here = self.cells[row[kernel.POS]]
-        k = env._station_for(here)
-        robot.station, robot.heading = k, True
-        row[kernel.STATION_K], row[kernel.HEADING] = k, 1
-        station = env.station_cells[k]
-        if self._number(station) != row[kernel.STATION]:  # use_station: eq 11 from the start
-            row[kernel.STATION] = self._number(station)
-            start = self.cells[row[kernel.START]]
-            self.floats[i, kernel.IDC] = math.dist(start, station)
-            row[kernel.HELD + 1] = kernel.NOT_HELD
 
     def _detour(self, j: int, i: int, step: np.ndarray) -> None:
         """``Navigator.detour`` of a refused robot around the cell it wants, where the

@@ -29,6 +29,10 @@ Table = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 map the kernel numbers, the map it grew from and the obstacle added (one row a map)."""
 Plans = tuple[np.ndarray, np.ndarray, np.ndarray, float]
 """The compiled planner's arrays: the neighbours (walk's, search's), distances, repulsion, -xi."""
+Stations = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""The stations' cells, each station's distance by route from every cell (``inf`` where it
+cannot be reached), and each station's load for the choice (its robots charging or queued
+with ``least_queued``; zeros for the nearest)."""
 
 # Columns of the robots' table (int64, one row per robot of the fleet).
 POS, DEST, STATION, START, STATION_K, HEADING, BLOCKED, SESSION, MAP, MOVES, PLANNER, RULES = range(
@@ -48,11 +52,11 @@ FLOAT_COLUMNS = 8
 
 # Columns of a step's table (int64, one row per live robot, in the env's order).
 ACTION, NEED, KIND, CELL, SLOT, BUMPS, LEAVES, GRANTED, DETOUR, RESULT, ENDING = range(11)
-LIVE, ORDER, BUSY, WHERE, AT_STATION = 11, 12, 13, 14, 15
+LIVE, ORDER, BUSY, WHERE, AT_STATION, CHOSE = 11, 12, 13, 14, 15, 16
 """The robot's row; the step's order of the requests (a permutation of the step's rows);
-whether it has anything to settle after the tick (a visit, or its episode ended); and where
-it stands after the moves, and whether that is its station."""
-STEP_COLUMNS = 16
+whether it has anything to settle after the tick (a visit, or its episode ended); where it
+stands after the moves, and whether that is its station; whether it chose a station."""
+STEP_COLUMNS = 17
 
 # Bits of a cell's flags.
 OBSTACLE, SHARED = 1, 2
@@ -64,7 +68,7 @@ POOLED, TAKEN, CAN_PLAN, METHOD, FIELD_WORK, SIZE, MAPS = range(7)
 META_SLOTS = 7
 
 # What a robot needs of Python in ``NEED`` (0: nothing, its intent is there).
-PENDING, CHOOSE, DISCOVER, ROUTE_MISSING = -1, 1, 2, 3
+PENDING, DISCOVER, ROUTE_MISSING = -1, 2, 3
 # Intents (``KIND``) and results (``RESULT``), as the navigator's kinds.
 MOVE, STANDBY, STUCK, BLOCKED_STEP, STANDING = range(5)
 """``STANDING``: at its station choosing a2, no intent (it stays, a standby step)."""
@@ -214,6 +218,27 @@ def _planned(
 
 
 @numba.njit(cache=True)
+def _choose_station(row: np.ndarray, real: np.ndarray, stations: Stations, size: int) -> None:
+    """``FleetEnv._choose_station``: the station nearest by route from where the robot
+    stands, or with loads the least loaded (ties: the nearest, then the first), which it
+    heads for; a station other than its own measures eq 11 from the start of the task, and
+    its route there is planned anew (``Navigator.use_station``)."""
+    cells, distance, loads = stations
+    here = row[POS]
+    best = 0
+    for k in range(1, cells.size):
+        if loads[k] < loads[best] or (
+            loads[k] == loads[best] and distance[k, here] < distance[best, here]
+        ):
+            best = k
+    row[HEADING], row[STATION_K] = 1, best
+    if cells[best] != row[STATION]:
+        row[STATION] = cells[best]
+        real[IDC] = _dist(row[START], row[STATION], size)
+        row[HELD + 1] = NOT_HELD
+
+
+@numba.njit(cache=True)
 def _hold(
     routes: np.ndarray, row: np.ndarray, i: int, slot: int, pool: np.ndarray, found: int, cells: int
 ) -> None:
@@ -232,16 +257,18 @@ def intents(
     table: Table,
     planner: Plans,
     planners: int,
-    stations: int,
+    floats: np.ndarray,
+    stations: Stations,
     step: np.ndarray,
 ) -> int:
     """Each live robot's intent from its ``ACTION``, for the rows whose ``NEED`` is not 0;
     how many rows now need Python (their ``NEED`` says what, ``CELL`` the cell for
     :data:`DISCOVER`). A robot choosing a1 stops heading for a station, one at its station
-    choosing a1 ``LEAVES`` once it moves. The hash table (:func:`lookup`) holds routes by
+    choosing a1 ``LEAVES`` once it moves, one choosing a2 while not heading for a station
+    chooses one (:func:`_choose_station`). The hash table (:func:`lookup`) holds routes by
     :func:`route_key` (``at * (cells + 1) + length`` in ``pool``, or -1 for None) and each
     map's number with one more obstacle by :func:`map_key`."""
-    keys, values, pool, _, _ = table
+    keys, values, pool, meta, _ = table
     cells = flags.size
     needs = 0
     for j in range(step.shape[0]):
@@ -262,11 +289,8 @@ def intents(
             slot, target = 0, row[DEST]
         else:
             if not row[HEADING]:
-                if stations > 1:
-                    step[j, NEED] = CHOOSE
-                    needs += 1
-                    continue
-                row[HEADING], row[STATION_K] = 1, 0  # the only station: its own already
+                _choose_station(row, floats[i], stations, meta[SIZE])
+                step[j, CHOSE] = 1
             target = row[STATION]
             slot = 0 if target == row[DEST] else 1  # (D on the station: one route, as a dict)
         step[j, SLOT] = slot
@@ -469,7 +493,7 @@ def act(
     table: Table,
     planner: Plans,
     planners: int,
-    stations: int,
+    stations: Stations,
     step: np.ndarray,
     first: bool,
 ) -> int:
@@ -481,8 +505,8 @@ def act(
     field's distance table, repulsion and ``-xi`` (``PlannerArrays``')."""
     if first:
         for j in range(step.shape[0]):
-            step[j, NEED], step[j, BUMPS], step[j, LEAVES] = PENDING, 0, 0
-    needs = intents(robots, routes, flags, known, table, planner, planners, stations, step)
+            step[j, NEED], step[j, BUMPS], step[j, LEAVES], step[j, CHOSE] = PENDING, 0, 0, 0
+    needs = intents(robots, routes, flags, known, table, planner, planners, floats, stations, step)
     if needs:
         return needs
     return -conflicts(robots, floats, routes, flags, known, table, planner, planners, step)
@@ -582,12 +606,18 @@ def _advance(i: int, row: np.ndarray, real: np.ndarray, step: np.ndarray) -> Non
 
 
 @numba.njit(cache=True)
+def _dist(cell: int, other: int, size: int) -> float:
+    """``math.dist`` of two cells (by number), correctly rounded as it is."""
+    dx, dy = cell // size - other // size, cell % size - other % size
+    return math.sqrt(float(dx * dx + dy * dy))
+
+
+@numba.njit(cache=True)
 def _ratio(cell: int, goal: int, initial: float, size: int) -> float:
     """Eq 10-11: ``distance_ratio(math.dist(cell, goal), initial)``."""
     if initial == 0:
         return 0.0
-    dx, dy = cell // size - goal // size, cell % size - goal % size
-    ratio = 100.0 * math.sqrt(float(dx * dx + dy * dy)) / initial
+    ratio = 100.0 * _dist(cell, goal, size) / initial
     return 100.0 if 100.0 < ratio else ratio
 
 

@@ -348,6 +348,22 @@ def test_a_route_to_a_cell_known_as_an_obstacle_is_none_in_the_infos() -> None:
     assert (None, None, None) in seen and any(row[1] is not None for row in seen)
 
 
+def test_a_next_task_a_caller_made_impossible_is_refused_as_by_the_python_step() -> None:
+    """A task list changed by hand to send a robot to where it stands (which the schema
+    refuses): both steps raise the World's error on reaching D."""
+    scenario = lifelong_scenario(3, seed=1, size=8)
+    errors = []
+    for env in twins(scenario):
+        env.reset(seed=1)
+        robot = env.robots["robot_0"]
+        robot.tasks = (robot.navigator.world.destination,)
+        with pytest.raises(ValueError, match="is the start") as error:
+            for _ in range(60):
+                env.step(dict.fromkeys(env.agents, 0))
+        errors.append((str(error.value), env.cycles))
+    assert errors[0] == errors[1]
+
+
 def test_what_the_core_does_not_cover_steps_in_python() -> None:
     run_both(*twins(fleet_scenario(1, seed=1)), steps=60, seed=1, expect_core=False)
 
