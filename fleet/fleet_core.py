@@ -348,8 +348,8 @@ class FleetCore:
         self._act(step)
         columns = step.T.tolist()
         chose = columns[kernel.CHOSE]
-        if len(env.stations) > 1 and any(chose):  # FleetEnv._choose_station's robots, before
-            for j in range(m):  # their arrivals
+        if any(chose):  # FleetEnv._choose_station's robots (before their arrivals)
+            for j in range(m):
                 if chose[j]:
                     robot = live[j]
                     robot.station, robot.heading = self.ints.item(ids[j], kernel.STATION_K), True

@@ -364,6 +364,19 @@ def test_a_next_task_a_caller_made_impossible_is_refused_as_by_the_python_step()
     assert errors[0] == errors[1]
 
 
+def test_a_station_set_by_hand_is_chosen_afresh_as_by_the_python_step() -> None:
+    """A caller's ``robot.station`` (here -1: the only station, by Python's indexing) is
+    replaced by the station chosen when the robot next heads for one, with one station too."""
+    outs = []
+    for env in twins(fleet_scenario(3, seed=1, max_steps=50)):
+        env.reset(seed=1)
+        env.step(dict.fromkeys(env.agents, 0))
+        env.robots["robot_0"].station = -1
+        outs.append(env.step(dict.fromkeys(env.agents, 1)))
+    assert_same(*outs)
+    assert outs[1][4]["robot_0"]["station"] == 0
+
+
 def test_what_the_core_does_not_cover_steps_in_python() -> None:
     run_both(*twins(fleet_scenario(1, seed=1)), steps=60, seed=1, expect_core=False)
 
