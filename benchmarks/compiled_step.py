@@ -21,10 +21,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from benchmarks.fleet_step import Budget, Case, machine, make_scenario, run, warm
+from benchmarks.suite import BIG
 from fleet.env import FleetEnv
 
-BIG = round(0.2 * 64 * 64)
-"""Obstacles of the 64x64 grid: 20 %."""
 LIFELONG_HORIZON = 500
 """Ticks of a lifelong case's episode."""
 

@@ -181,23 +181,25 @@ class FleetCore:
             self._map_of.setdefault(known, number)  # (a set's first number is its number)
         return known
 
+    def _table(self) -> kernel.Table:
+        """The kernel's hash table, route pool, ``meta`` and maps' lineage, as they are now
+        (each may have been replaced by a larger one)."""
+        return self.keys, self.values, self.pool, self.meta, self.lineage
+
     def _planner_arrays(self) -> None:
         """The compiled planner's arrays, where every robot plans with one planner that plans
         through it: the kernel then plans the routes its table has not got."""
         planner = self.planners[0]
         compiled = planner.compiled if len(self.planners) == 1 else None
-        cells = self.n_cells
-        self.grid = np.full((2, cells, 4), -1, np.int64)
-        self.distance = np.zeros((1, 1), np.float64)
-        self.repulsion = np.zeros((3, 1), np.float64)
-        self.minus_xi = 0.0
+        grid = np.full((2, self.n_cells, 4), -1, np.int64)
+        self.plans: kernel.Plans = (grid, np.zeros((1, 1)), np.zeros((3, 1)), 0.0)
+        """The arrays the kernel plans with (dummies where it does not plan)."""
         self.meta[kernel.SIZE] = self.size  # (the kernel's coordinates too)
         if compiled is None:
             return
         arrays = compiled.arrays
-        self.grid[0], self.grid[1] = arrays.moves, arrays.adjacency
-        self.distance, self.repulsion = arrays.distance, arrays.repulsion
-        self.minus_xi = arrays.minus_xi
+        grid[0], grid[1] = arrays.moves, arrays.adjacency
+        self.plans = (grid, arrays.distance, arrays.repulsion, arrays.minus_xi)
         self.meta[kernel.CAN_PLAN] = 1
         self.meta[kernel.METHOD] = arrays.method
         self.meta[kernel.FIELD_WORK] = arrays.field_work
@@ -456,8 +458,8 @@ class FleetCore:
                 self.routes,
                 self.flags,
                 self.known,
-                (self.keys, self.values, self.pool, self.meta, self.lineage),
-                (self.grid, self.distance, self.repulsion, self.minus_xi),
+                self._table(),
+                self.plans,
                 planners,
                 stations,
                 step,
@@ -566,8 +568,8 @@ class FleetCore:
             self.ints,
             self.routes,
             self.known,
-            (self.keys, self.values, self.pool, self.meta, self.lineage),
-            (self.grid, self.distance, self.repulsion, self.minus_xi),
+            self._table(),
+            self.plans,
             len(self.planners),
             step,
             lengths,

@@ -3,9 +3,10 @@ keeps them): each robot's next cell, who may move where, the moves, and what eac
 
 :func:`intents` is ``Navigator.intend`` for every live robot, its routes from a hash table of
 planned routes, or planned here by :func:`arp_agent.compiled_planner.plan` when the table has
-not got them, on obstacle maps it numbers itself as robots find obstacles (:func:`_grown`);
-it stops for Python at what it cannot do alone (a station to choose among several, a route
-the compiled walk leaves to Python, a table with no room left).
+not got them, on obstacle maps it numbers itself as robots find obstacles (:func:`_grown`),
+and chooses the stations robots head for (:func:`_choose_station`); it stops for Python at
+what it cannot do alone (a route the compiled walk leaves to Python, a table with no room
+left). :func:`route_lengths` is ``Navigator.route_lengths`` for the infos.
 :func:`conflicts` is :func:`fleet.conflicts.grant_moves`, the standoff rule and detours of
 ``FleetEnv._wait_or_detour`` and ``Navigator._advance`` on cell numbers; :func:`act` runs the
 two. :func:`outputs` is eq 10-12 and the observation rows.
@@ -268,7 +269,7 @@ def intents(
     chooses one (:func:`_choose_station`). The hash table (:func:`lookup`) holds routes by
     :func:`route_key` (``at * (cells + 1) + length`` in ``pool``, or -1 for None) and each
     map's number with one more obstacle by :func:`map_key`."""
-    keys, values, pool, meta, _ = table
+    meta = table[3]
     cells = flags.size
     needs = 0
     for j in range(step.shape[0]):
@@ -300,20 +301,12 @@ def intents(
         while True:
             held = row[HELD + slot]
             if held == NOT_HELD:
-                key = route_key(robots, i, target, planners, cells)
-                found = lookup(keys, values, key)
-                if found == MISSING:
-                    found = _planned(
-                        row[POS], target, key, known[i], table, planner, routes.shape[1]
-                    )
-                if found == MISSING:  # (a route the walk leaves to Python, or no room)
-                    step[j, NEED] = ROUTE_MISSING
+                if not _take_route(
+                    robots, i, slot, target, routes, known, table, planner, planners
+                ):
+                    step[j, NEED] = ROUTE_MISSING  # (a route the walk leaves to Python, or no room)
                     needs += 1
                     break
-                if found == -1:
-                    row[HELD + slot] = NO_ROUTE
-                else:
-                    _hold(routes, row, i, slot, pool, found, cells)
                 continue
             if held == NO_ROUTE or row[AT + slot] == row[END + slot]:
                 step[j, KIND] = STUCK
@@ -527,7 +520,6 @@ def route_lengths(
     station, from D to the station; -1 for None): the routes to D and to the station are the
     ones it holds, or planned and held as ``Navigator.route`` holds them; the one from D is
     planned and not held. :data:`MISSING` where Python must plan it; how many those are."""
-    pool = table[2]
     cells = known.shape[1]
     width = routes.shape[1]
     needs = 0
@@ -537,20 +529,13 @@ def route_lengths(
         for slot in range(2):
             target = row[STATION] if slot else row[DEST]
             held_slot = 0 if target == row[DEST] else slot  # (D on the station: one route)
-            held = row[HELD + held_slot]
-            if held == NOT_HELD:
-                key = route_key(robots, i, target, planners, cells)
-                found = _known_plan(row[POS], target, key, known[i], table, planner, width)
-                if found == MISSING:
-                    lengths[j, slot] = MISSING
-                    needs += 1
-                    continue
-                if found == -1:
-                    row[HELD + held_slot] = NO_ROUTE
-                else:
-                    _hold(routes, row, i, held_slot, pool, found, cells)
-                held = row[HELD + held_slot]
-            if held == NO_ROUTE:
+            if row[HELD + held_slot] == NOT_HELD and not _take_route(
+                robots, i, held_slot, target, routes, known, table, planner, planners
+            ):
+                lengths[j, slot] = MISSING
+                needs += 1
+                continue
+            if row[HELD + held_slot] == NO_ROUTE:
                 lengths[j, slot] = -1
             else:
                 lengths[j, slot] = row[END + held_slot] - row[AT + held_slot]
@@ -561,6 +546,34 @@ def route_lengths(
             needs += 1
         lengths[j, 2] = found if found < 0 else found % (cells + 1)
     return needs
+
+
+@numba.njit(cache=True)
+def _take_route(
+    robots: np.ndarray,
+    i: int,
+    slot: int,
+    target: int,
+    routes: np.ndarray,
+    known: np.ndarray,
+    table: Table,
+    planner: Plans,
+    planners: int,
+) -> bool:
+    """Robot ``i`` takes its route from where it stands to ``target`` into ``slot``, or None
+    (``Navigator.route``): the hash table's, or planned here (:func:`_known_plan`); False
+    where Python must plan it."""
+    row = robots[i]
+    cells = known.shape[1]
+    key = route_key(robots, i, target, planners, cells)
+    found = _known_plan(row[POS], target, key, known[i], table, planner, routes.shape[1])
+    if found == MISSING:
+        return False
+    if found == -1:
+        row[HELD + slot] = NO_ROUTE
+    else:
+        _hold(routes, row, i, slot, table[2], found, cells)
+    return True
 
 
 @numba.njit(cache=True)
