@@ -116,15 +116,23 @@ class LinearCharge:
     def __post_init__(self) -> None:
         _positive("rate", self.rate)
 
+    # Both methods are the two-rate taper's with both rates ``rate`` and the knee at the
+    # capacity, written out: a station reads a charging robot's level every tick, and the
+    # general path's calls were half a visit's cost (tests check the two agree bit for bit).
+
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
         """``min(level + rate * ticks, capacity)``."""
         _check(level, capacity, ticks)
-        return _two_rate(level, ticks, capacity, self.rate, self.rate, capacity)
+        t_full = _time_to(level, capacity, self.rate)
+        if t_full == 0 or (ticks > 0 and ticks >= t_full - _EPS):
+            return capacity
+        return min(level + self.rate * ticks, capacity)
 
     def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
         """``ceil((capacity - level) / rate)``."""
         _check(level, capacity)
-        return _two_rate_ticks(level, capacity, self.rate, self.rate, capacity)
+        t_full = _time_to(level, capacity, self.rate)
+        return 0 if t_full == 0 else max(math.ceil(t_full - _EPS), 1)
 
 
 @dataclass(frozen=True, slots=True)

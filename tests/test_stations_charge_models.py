@@ -141,3 +141,23 @@ def test_ticks_to_full_is_exact_and_pieces_add_up(model, level, split):
     assert levels == sorted(levels)
     first = model.charge(level, split)
     assert model.charge(first, n) == pytest.approx(model.charge(level, split + n), abs=1e-6)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    rate=st.one_of(st.floats(1e-3, 1e3), st.just(math.inf)),
+    capacity=st.floats(1e-3, 1e4),
+    share=st.floats(0, 1),
+    ticks=st.one_of(st.integers(0, 400), st.floats(0, 400)),
+)
+def test_linear_is_the_taper_with_one_rate_bit_for_bit(rate, capacity, share, ticks):
+    # LinearCharge writes out the two-rate taper with both rates equal and the knee at the
+    # capacity: every answer must be the taper's, to the last bit.
+    level = capacity * share
+    linear, taper = LinearCharge(rate), CcCvCharge(rate, rate, knee=capacity)
+    assert linear.charge(level, ticks, capacity) == taper.charge(level, ticks, capacity)
+    assert linear.ticks_to_full(level, capacity) == taper.ticks_to_full(level, capacity)
+    full = linear.ticks_to_full(level, capacity)
+    for t in (full - 1, full, full + 1):
+        if t >= 0:
+            assert linear.charge(level, t, capacity) == taper.charge(level, t, capacity)
