@@ -98,7 +98,8 @@ class Robot:
 def station_view(station: ChargingStation, robots: int) -> tuple[float, float]:
     """A station's part of the observation: its queue over the fleet's size (at most 1), and
     its free chargers over its chargers."""
-    return min(station.queue_length / robots, 1.0), station.free_chargers / station.capacity
+    queued, in_use, chargers = station.occupancy()
+    return min(queued / robots, 1.0), (chargers - in_use) / chargers
 
 
 _STATUS_OF_VISIT: dict[str, Status] = {"queued": "queued", "charging": "charging"}

@@ -204,6 +204,12 @@ class ChargingStation:
         """Chargers nobody is using."""
         return self.capacity - self.chargers_in_use
 
+    def occupancy(self) -> tuple[int, int, int]:
+        """``(queue_length, chargers_in_use, capacity)`` in one call: a fleet env reads all
+        three of every station every step, and five calls cost it twice as much as one."""
+        counts = self._counts
+        return counts["queued"], counts["charging"], self.chargers.capacity
+
     def summary(self, until: float | None = None) -> StationSummary:
         """Statistics from the station's creation until now. ``until``, if given, must be
         now: the visits' waits and charges are read at the current time, so a summary of an

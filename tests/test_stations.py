@@ -316,3 +316,23 @@ def test_leaving_when_not_there_is_a_key_error(env):
     station.leave("a")
     with pytest.raises(KeyError, match="robot 'a' is not at the station"):
         station.leave("a")
+
+
+@pytest.mark.parametrize("discipline", ["fifo", "lowest_battery_first", "preemptive"])
+def test_occupancy_reads_the_three_counts_at_every_tick(env, discipline):
+    # occupancy() is what the fleet env reads of every station each step: it must be the
+    # queue, the chargers in use and the chargers, as the three properties give them.
+    station = ChargingStation(
+        env, (0, 0), chargers=2, charge_model=LinearCharge(10), discipline=discipline
+    )
+    for k, (name, level) in enumerate([("a", 20), ("b", 50), ("c", 5), ("d", 90), ("e", 1)]):
+        env.process(visit(env, station, [], name, level, at=k))
+    seen = set()
+    for t in range(1, 25):
+        env.run(until=t)
+        if t == 3:
+            station.leave("b")
+        counts = (station.queue_length, station.chargers_in_use, station.capacity)
+        assert station.occupancy() == counts
+        seen.add(counts)
+    assert (0, 0, 2) in seen and any(queued > 0 for queued, _, _ in seen)
