@@ -111,10 +111,14 @@ def _checked_actions(live: list[Robot], actions: dict[str, Any]) -> list[int]:
     a step refused for a bad action changes nothing."""
     try:
         chosen = [actions[robot.name] for robot in live]
-        if {*map(type, chosen)} <= {int} and {*chosen} <= {0, 1}:
-            return chosen  # (most steps: plain ints, all valid; any other is looked at below)
-    except (KeyError, TypeError):  # (TypeError: an action that cannot be hashed)
+    except (KeyError, TypeError):  # (TypeError: actions that cannot be indexed by name)
         pass
+    else:
+        for action in chosen:  # (a loop: half the cost of sets of the types and the values)
+            if type(action) is not int or not (action == 0 or action == 1):
+                break
+        else:
+            return chosen  # (most steps: plain ints, all valid; any other is looked at below)
     chosen = []
     for robot in live:
         name = robot.name
