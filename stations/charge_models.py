@@ -119,6 +119,8 @@ class LinearCharge:
     # Both methods are the two-rate taper's with both rates ``rate`` and the knee at the
     # capacity, written out: a station reads a charging robot's level every tick, and the
     # general path's calls were about a fifth of a visit (a test checks both agree bit for bit).
+    # They agree for every finite capacity; at an infinite one the taper's ``inf - inf`` made
+    # some answers NaN, which these never are.
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
         """``min(level + rate * ticks, capacity)``."""
