@@ -163,7 +163,7 @@ def _read(path: str | Path, name: str) -> str:
     try:
         return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ScenarioError([f"{name}: file not found"]) from None
+        raise ScenarioError([f"{name}: no such file"]) from None
     except IsADirectoryError:
         raise ScenarioError([f"{name}: is a folder, not a file"]) from None
     except UnicodeDecodeError as exc:

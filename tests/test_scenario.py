@@ -293,7 +293,7 @@ def test_the_message_starts_with_the_file_as_given(tmp_path: Path) -> None:
 
 
 def test_missing_and_unreadable_files(tmp_path: Path) -> None:
-    assert problems_of(tmp_path / "nope.yaml") == ["FILE: file not found"]
+    assert problems_of(tmp_path / "nope.yaml") == ["FILE: no such file"]
     assert problems_of(tmp_path) == ["FILE: is a folder, not a file"]
     binary = tmp_path / "bin.yaml"
     binary.write_bytes(b"\xff\xfe")
