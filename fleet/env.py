@@ -102,6 +102,12 @@ def station_view(station: ChargingStation, robots: int) -> tuple[float, float]:
     return min(queued / robots, 1.0), (chargers - in_use) / chargers
 
 
+def station_load(station: ChargingStation) -> int:
+    """A station's robots charging or queued: what ``least_queued`` compares stations by."""
+    queued, in_use, _ = station.occupancy()
+    return queued + in_use
+
+
 _STATUS_OF_VISIT: dict[str, Status] = {"queued": "queued", "charging": "charging"}
 """A robot's status by its visit's state (else, done or left: ``"charged"``)."""
 
@@ -524,8 +530,7 @@ class FleetEnv(ParallelEnv):
         if self.least_queued:
 
             def load(k: int) -> tuple[float, float]:
-                station = self.stations[k]
-                return (station.queue_length + station.chargers_in_use, distance(k))
+                return station_load(self.stations[k]), distance(k)
 
             return min(range(len(self.stations)), key=load)
         return min(range(len(self.stations)), key=distance)

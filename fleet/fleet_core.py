@@ -29,7 +29,13 @@ from arp_agent.compiled_routes import enlarged
 from arp_agent.navigation import RouteLengths
 from arp_agent.world import World
 from fleet import step_kernel as kernel
-from fleet.env import ACTION_MASK, OBSERVATION_SIZE, _checked_actions, station_view
+from fleet.env import (
+    ACTION_MASK,
+    OBSERVATION_SIZE,
+    _checked_actions,
+    station_load,
+    station_view,
+)
 
 if TYPE_CHECKING:
     from fleet.env import FleetEnv, Robot
@@ -346,7 +352,7 @@ class FleetCore:
         if env.least_queued:  # (the loads the Python step's choices read: as the step began)
             loads = self.stations[2]
             for k, station in enumerate(env.stations):
-                loads[k] = station.queue_length + station.chargers_in_use
+                loads[k] = station_load(station)
         self._act(step)
         columns = step.T.tolist()
         chose = columns[kernel.CHOSE]
