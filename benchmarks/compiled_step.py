@@ -18,11 +18,8 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 
-import numpy as np
-
-from benchmarks.fleet_step import Budget, Case, machine, make_scenario, run, warm
+from benchmarks.fleet_step import Budget, Case, machine, run, warmed_fleet
 from benchmarks.suite import BIG
-from fleet.env import FleetEnv
 
 LIFELONG_HORIZON = 500
 """Ticks of a lifelong case's episode."""
@@ -62,11 +59,7 @@ class Pair:
 def rate(case: Case, budget: Budget, seed: int, compiled: bool, route_info: bool = False) -> float:
     """Robot-steps/s of the fleet env on ``case`` with the compiled step or the Python one
     (the same scenario, actions and env seed either way)."""
-    warm()
-    rng = np.random.default_rng(seed)
-    env = FleetEnv(make_scenario(case, rng), compiled=compiled, route_info=route_info)
-    env.reset(seed=seed)
-    run(env, rng, budget.warmup)
+    env, rng = warmed_fleet(case, budget, seed, compiled=compiled, route_info=route_info)
     if (env._core is not None) != compiled:
         raise RuntimeError(f"{case}: the env did not take the step asked for ({compiled=})")
     start = time.perf_counter()

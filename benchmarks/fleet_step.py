@@ -152,14 +152,24 @@ def warm() -> None:
     start_compiled_loop()
 
 
+def warmed_fleet(
+    case: Case, budget: Budget, seed: int, **options: Any
+) -> tuple[FleetEnv, np.random.Generator]:
+    """``case``'s fleet env (``options``: :class:`FleetEnv`'s keywords), reset with ``seed``
+    and stepped for ``budget.warmup`` robot-steps after :func:`warm`, and the generator of
+    its scenario and actions, which the timed window goes on drawing from."""
+    warm()
+    rng = np.random.default_rng(seed)
+    env = FleetEnv(make_scenario(case, rng), **options)
+    env.reset(seed=seed)
+    run(env, rng, budget.warmup)
+    return env, rng
+
+
 def measure(case: Case, budget: Budget, seed: int) -> Figure:
     """Step a fleet with random actions; time ``budget.measured`` robot-steps after a warm-up
     (and :func:`warm`)."""
-    warm()
-    rng = np.random.default_rng(seed)
-    env = FleetEnv(make_scenario(case, rng))
-    env.reset(seed=seed)
-    run(env, rng, budget.warmup)
+    env, rng = warmed_fleet(case, budget, seed)
     start = time.perf_counter()
     robot_steps, env_steps, resets, moves = run(env, rng, budget.measured)
     seconds = time.perf_counter() - start
