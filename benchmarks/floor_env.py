@@ -10,11 +10,18 @@ It is meant to be the cheapest such env, so that no target is met against a slow
 step goes agent by agent in plain Python for small fleets, where numpy's cost per call would
 dominate, and as whole arrays for large ones, where a Python loop would (both give the same
 observations).
+
+Two options give it the shape of a fleet env's run, still with no rules, to show what the
+dict API alone costs there: ``infos="fleet"`` gives every agent an info with the fleet env's
+keys, and ``episodes`` makes agents leave step by step as a recorded fleet's robots did
+(:func:`benchmarks.throughput.live_robots` records them), instead of all together.
 """
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from collections.abc import Sequence
+from itertools import pairwise
+from typing import Any, ClassVar, Literal
 
 import gymnasium
 import numpy as np
@@ -28,6 +35,13 @@ VECTORISE_FROM = 32
 
 MOVES = np.array([[1, 0], [0, 1]], dtype=np.int64)
 """The cell each action adds: a0 one step in x, a1 one step in y."""
+
+ACTION_MASK = np.ones(2, dtype=np.int8)
+ACTION_MASK.flags.writeable = False  # (as the fleet env's: one shared, read-only array)
+
+InfoKind = Literal["step", "fleet"]
+"""What an agent's info holds: ``"step"`` only what the benchmark driver reads; ``"fleet"``
+every key of :class:`~fleet.env.FleetEnv`'s infos, with values of the same types."""
 
 
 class FloorEnv(ParallelEnv):
@@ -47,12 +61,21 @@ class FloorEnv(ParallelEnv):
     0 every step.
 
     ## Episode End
-    No agent terminates; all are truncated together after ``max_cycles`` steps.
+    No agent terminates; all are truncated together after ``max_cycles`` steps. With
+    ``episodes``, agents leave as a recorded fleet's robots did instead: episode ``e`` (taken
+    in turn, round again after the last) has ``len(episodes[e])`` steps, and step ``t`` of it
+    the first ``episodes[e][t]`` agents (all of them at its first); those not in the next
+    step terminate, and the last step's truncate.
 
     ## Arguments
     ``robots``: fleet size (``robot_0`` ..). ``size``: side of the grid. ``max_cycles``: steps
-    before truncation. ``vectorise``: step on whole arrays (default: from
-    :data:`VECTORISE_FROM` robots on).
+    before truncation (without ``episodes``). ``vectorise``: step on whole arrays (default: from
+    :data:`VECTORISE_FROM` robots on). ``infos``: ``"step"`` (default) gives each agent
+    ``{"step": "move"}``, what the benchmark driver reads; ``"fleet"`` gives it the fleet env's
+    thirteen keys (its cell, and constants of the fleet env's types for the rest), so that the
+    floor pays for the same dicts as the fleet env, still with no rules. ``episodes``: the
+    live agents of each step, by episode (non-increasing from ``robots``; they step agent by
+    agent), or None.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -68,6 +91,8 @@ class FloorEnv(ParallelEnv):
         size: int = 10,
         max_cycles: int = 100,
         vectorise: bool | None = None,
+        infos: InfoKind = "step",
+        episodes: Sequence[Sequence[int]] | None = None,
     ) -> None:
         if robots < 1:
             raise ValueError(f'"robots" must be >= 1, got {robots}.')
@@ -75,6 +100,23 @@ class FloorEnv(ParallelEnv):
             raise ValueError(f'"size" must be >= 2 and hold {robots} robots, got {size}.')
         if max_cycles < 1:
             raise ValueError(f'"max_cycles" must be >= 1, got {max_cycles}.')
+        if infos not in ("step", "fleet"):
+            raise ValueError(f'"infos" must be "step" or "fleet", got {infos!r}.')
+        self.infos: InfoKind = infos
+        if episodes is not None:
+            episodes = [list(e) for e in episodes]
+            if not episodes or not all(_leaving_only(e, robots) for e in episodes):
+                raise ValueError(
+                    '"episodes" must be non-empty lists of live agents a step, each '
+                    f"non-increasing from {robots} down to at least 1."
+                )
+            if vectorise:
+                raise ValueError('"episodes" steps agent by agent: "vectorise" must not be set.')
+            vectorise = False
+        self.episodes: list[list[int]] | None = episodes
+        self._episode: list[int] = []
+        """The live agents of each step of this episode (with ``episodes``)."""
+        self._episodes_begun = 0
         self.size = size
         self.max_cycles = max_cycles
         self.vectorise = robots >= VECTORISE_FROM if vectorise is None else vectorise
@@ -114,11 +156,18 @@ class FloorEnv(ParallelEnv):
         self._cells = dict(zip(self.possible_agents, xy, strict=True))
         self.agents = list(self.possible_agents)
         self.cycles = 0
-        observations = dict(zip(self.agents, self._observe_all(), strict=True))
+        rows = self._observe_all()
+        if self.episodes is not None:  # (every agent is live at the first step)
+            self._episode = self.episodes[self._episodes_begun % len(self.episodes)]
+            self._episodes_begun += 1
+        observations = dict(zip(self.agents, rows, strict=False))
+        if self.infos == "fleet":
+            return observations, self._fleet_infos("reset")
         return observations, {a: {} for a in self.agents}
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
-        # Agents leave only all together (truncation), so the live ones are all or none.
+        # Agents leave all together (truncation), so the live ones are all or none; or as
+        # ``episodes`` says, the first of them live.
         agents = self.agents
         if not agents:
             return {}, {}, {}, {}, {}
@@ -127,15 +176,53 @@ class FloorEnv(ParallelEnv):
         else:
             observations = self._step_agents(actions)
         self.cycles += 1
-        truncate = self.cycles >= self.max_cycles
+        episode = self._episode
+        if self.episodes is None:
+            truncate, stay = self.cycles >= self.max_cycles, len(agents)
+        else:
+            truncate = self.cycles >= len(episode)
+            stay = len(agents) if truncate else episode[self.cycles]
         rewards = dict.fromkeys(agents, 0.0)
         terminations = dict.fromkeys(agents, False)
         truncations = dict.fromkeys(agents, truncate)
-        # What the benchmark driver reads (``benchmarks.fleet_step.run`` counts moves).
-        infos = {a: {"step": "move"} for a in agents}
+        if self.infos == "fleet":
+            infos = self._fleet_infos()
+        else:  # what the benchmark driver reads (``benchmarks.fleet_step.run`` counts moves)
+            infos = {a: {"step": "move"} for a in agents}
         if truncate:
             self.agents = []
+        elif stay < len(agents):
+            for agent in agents[stay:]:
+                terminations[agent] = True
+            self.agents = agents[:stay]
         return observations, rewards, terminations, truncations, infos
+
+    def _fleet_infos(self, step: str = "move") -> dict[str, dict[str, Any]]:
+        """Each agent's info with the fleet env's keys (``FleetEnv._info``'s), written out as
+        that env writes them: its cell, ``step``, and what a fleet robot on its way with a
+        full battery and no visit would show."""
+        if self.vectorise:
+            cells = dict(zip(self.agents, map(tuple, self._positions.tolist()), strict=True))
+        else:
+            cells = self._cells
+        infos = {}
+        for agent in self.agents:
+            infos[agent] = {
+                "position": cells[agent],
+                "status": "moving",
+                "battery": 100.0,
+                "drain_per_step": 1.0,
+                "inputs": (100.0, 0.0, 1.0),
+                "wait": 0.0,
+                "arrivals": 0,
+                "tasks_done": 0,
+                "station": 0,
+                "at_station": False,
+                "action_mask": ACTION_MASK,
+                "step": step,
+                "bumps": 0,
+            }
+        return infos
 
     def _step_agents(self, actions: dict[str, int]) -> dict[str, np.ndarray]:
         """Move and observe agent by agent, in plain Python."""
@@ -175,6 +262,16 @@ class FloorEnv(ParallelEnv):
 
     def close(self) -> None:
         pass
+
+
+def _leaving_only(episode: list[int], robots: int) -> bool:
+    """Whether ``episode``'s live agents a step only fall, from ``robots`` to 1 at least."""
+    return (
+        bool(episode)
+        and episode[0] == robots
+        and all(isinstance(m, int) and 1 <= m <= robots for m in episode)
+        and all(a >= b for a, b in pairwise(episode))
+    )
 
 
 def parallel_env(**kwargs: Any) -> FloorEnv:

@@ -74,13 +74,14 @@ def table(rows: list[Row]) -> str:
 
 def details(rates: list[Rate]) -> str:
     """How each dict-API case ran: budget used, resets, moves, build time."""
+    w = max([6, *(len(r.env) for r in rates)])
     lines = [
-        f"{'env':<6} {'grid':>6} {'n':>5} {'robot-steps':>12} {'env steps':>10} {'resets':>7} "
+        f"{'env':<{w}} {'grid':>6} {'n':>5} {'robot-steps':>12} {'env steps':>10} {'resets':>7} "
         f"{'moved':>6} {'timed s':>8} {'build s':>8} {'us/robot-step':>14}"
     ]
     for r in rates:
         lines.append(
-            f"{r.env:<6} {r.grid:>6} {r.n:>5} {r.robot_steps:>12,} {r.env_steps:>10,} "
+            f"{r.env:<{w}} {r.grid:>6} {r.n:>5} {r.robot_steps:>12,} {r.env_steps:>10,} "
             f"{r.resets:>7} {r.moves / r.robot_steps:>6.0%} {r.seconds:>8.2f} "
             f"{r.build_seconds:>8.2f} {r.us_per_robot_step:>14.2f}"
         )

@@ -33,9 +33,16 @@ from benchmarks import decisions, first_episode, memory, numpy_floor, reproduce_
 from benchmarks.fleet_step import Case, Figure, machine
 from benchmarks.peers import PeerRate, run_in
 from benchmarks.report import PEERS, Row, details, peer_block, table
-from benchmarks.suite_rows import ours_by_n, rows_of
+from benchmarks.suite_rows import SHAPE_VARIANTS, ours_by_n, rows_of
 from benchmarks.sweep_hook import sweep_rows
-from benchmarks.throughput import Limits, Rate, measure_fleet, measure_floor, measure_pairs
+from benchmarks.throughput import (
+    Limits,
+    Rate,
+    live_robots,
+    measure_fleet,
+    measure_floor,
+    measure_pairs,
+)
 
 BIG = round(0.2 * 64 * 64)
 """Obstacles of the 64x64 grid: 20 %."""
@@ -49,6 +56,7 @@ CASES: tuple[Case, ...] = (
 
 AHEAD_CASE = Case(10, 16, obstacles=20)
 """The target's case, run again on both envs with the actions drawn before the timed window."""
+
 
 FIRST_EPISODE_CASES: tuple[Case, ...] = tuple(
     Case(64, n, obstacles=BIG, stations=4, chargers=4) for n in (16, 1024)
@@ -150,6 +158,10 @@ class Results:
     """:data:`AHEAD_CASE` on the fleet env and on the floor, the actions drawn ahead."""
     pairs: list[tuple[Rate, Rate]] = field(default_factory=list)
     """:data:`AHEAD_CASE` on the fleet env then the floor, in turn (:func:`measure_pairs`)."""
+    shaped: list[Rate] = field(default_factory=list)
+    """The floor at the target case's shape (its robots a step replayed:
+    :func:`~benchmarks.throughput.live_robots`), in
+    :data:`~benchmarks.suite_rows.SHAPE_VARIANTS`' order."""
     peers_python: str = ""
     """The interpreter the peers are measured in (``--peers``)."""
     peers: list[PeerRate] = field(default_factory=list)
@@ -167,8 +179,16 @@ def run_first(results: Results) -> None:
 
 
 def run_floor(results: Results) -> None:
-    results.floor = [measure_floor(c, results.budget.floor, results.seed) for c in CASES]
-    results.ahead.append(measure_floor(AHEAD_CASE, results.budget.floor, results.seed, ahead=True))
+    budget, seed = results.budget.floor, results.seed
+    results.floor = [measure_floor(c, budget, seed) for c in CASES]
+    results.ahead.append(measure_floor(AHEAD_CASE, budget, seed, ahead=True))
+    # The dict API alone at the target case's shape: the fleet env's robots a step, replayed
+    # from a recording of its run (they leave at D), no rules.
+    episodes = live_robots(AHEAD_CASE, results.budget.fleet, seed)
+    results.shaped = [
+        measure_floor(AHEAD_CASE, budget, seed, ahead=ahead, infos=infos, episodes=episodes)
+        for infos, ahead in SHAPE_VARIANTS
+    ]
 
 
 def run_pairs(results: Results) -> None:
@@ -279,6 +299,9 @@ def main(argv: list[str] | None = None) -> int:
     if results.ahead:
         print("the same driver with the actions drawn before the timed window:")
         print(details(results.ahead))
+    if results.shaped:
+        print("the floor at the target case's shape (its robots a step, replayed):")
+        print(details(results.shaped))
     print()
     print(peer_block(ours_by_n(results), results.peers))
     if results.sweep_line:
@@ -301,6 +324,7 @@ def main(argv: list[str] | None = None) -> int:
             "rates": [rate_json(r) for r in results.fleet + results.floor],
             "rates_drawn_ahead": [rate_json(r) for r in results.ahead],
             "rates_in_pairs": [[rate_json(r) for r in pair] for pair in results.pairs],
+            "rates_floor_at_target_shape": [rate_json(r) for r in results.shaped],
             "first_episodes": [
                 {**asdict(f), "us_per_robot_step": f.us_per_robot_step} for f in results.first
             ],

@@ -43,6 +43,7 @@ def rows_of(results: Results) -> list[Row]:
         *fleet[:after],
         *pair_rows(results.pairs),
         *ahead_rows(results.ahead),
+        *shape_rows(results.shaped),
         *fleet[after:],
         *first_episode_rows(results.first),
         *decision_rows(results),
@@ -96,6 +97,53 @@ def ahead_rows(ahead: list[Rate]) -> list[Row]:
         rows.append(
             Row("fleet_10x10_n16_drawn_ahead_vs_floor", "  its cost / floor's", ratio, "x floor")
         )
+    return rows
+
+
+SHAPE_VARIANTS: tuple[tuple[str, bool], ...] = (("fleet", False), ("fleet", True), ("step", False))
+"""The floors at the target case's shape, in the suite's order: (the floor's ``infos``,
+actions drawn ahead)."""
+
+
+def shape_rows(shaped: list[Rate]) -> list[Row]:
+    """The floor at the target case's shape (its agents leaving step by step as the fleet
+    env's robots did, replayed), in :data:`SHAPE_VARIANTS`' order: with the fleet env's
+    infos, then also with the actions drawn ahead, then with the floor's own one-key infos.
+    Each is the most an env with those dicts reaches here, and comes with what a robot-step
+    at the target's rate leaves for the rules after them (negative: nothing, even with no
+    rules). Judged on nothing."""
+    budget = 1e6 / FLEET_TARGET
+    rows = []
+    for r, (infos, ahead) in zip(shaped, SHAPE_VARIANTS, strict=False):
+        key = "floor_10x10_n16_shape" + ("_drawn_ahead" if ahead else "")
+        note = ""
+        if ahead:
+            label = "  the same, actions drawn ahead"
+        elif infos == "fleet":
+            label = (
+                f"ref: dict floor, 10x10 n=16's robots a step ({r.robot_steps / r.env_steps:.1f})"
+            )
+            note = (
+                "no rules: the dict API and the driver alone, the agents leaving as the fleet "
+                "env's robots did in a recorded run, with FleetEnv's info keys "
+                "(benchmarks.floor_env, episodes=..., infos='fleet')"
+            )
+        else:
+            key += "_" + infos + "_infos"
+            label = "  the same, the floor's one-key infos"
+        rows += [
+            Row(key, label, r.per_second, "robot-steps/s", note=note),
+            Row(
+                key + "_left_for_rules",
+                f"  {budget:g} us (a robot-step at {FLEET_TARGET:,}/s) less its cost",
+                budget - r.us_per_robot_step,
+                "us/robot-step",
+                note="what the target leaves for every rule (collisions, stations, SimPy, "
+                "routes, observations) after these dicts and this driver"
+                if note
+                else "",
+            ),
+        ]
     return rows
 
 

@@ -17,8 +17,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from benchmarks.fleet_step import Case, DrawnAhead, Figure, make_scenario, run, warm
-from benchmarks.floor_env import FloorEnv
+from benchmarks.fleet_step import Case, DrawnAhead, Figure, make_scenario, random_step, run, warm
+from benchmarks.floor_env import FloorEnv, InfoKind
 from fleet.env import FleetEnv
 
 
@@ -40,7 +40,8 @@ class Rate(Figure):
     env and how long building it took."""
 
     env: str
-    """``fleet`` or ``floor``."""
+    """``fleet``, ``floor``, or the floor replaying a fleet's robots leaving (``floor,
+    replayed``), with the fleet env's infos too (``floor, replayed, fleet infos``)."""
     build_seconds: float
     """Building the env and the first reset (not in ``seconds``)."""
 
@@ -74,13 +75,48 @@ def measure_fleet(case: Case, limits: Limits, seed: int, ahead: bool = False) ->
 
 
 def measure_floor(
-    case: Case, limits: Limits, seed: int, max_cycles: int = 100, ahead: bool = False
+    case: Case,
+    limits: Limits,
+    seed: int,
+    max_cycles: int = 100,
+    ahead: bool = False,
+    infos: InfoKind = "step",
+    episodes: list[list[int]] | None = None,
 ) -> Rate:
     """The dict floor with ``case``'s fleet size and grid side (it ignores the rest), truncated
     after ``max_cycles`` as the fleet env's default episode is, within ``limits``; ``ahead``:
-    the actions drawn before the timed window. After :func:`~benchmarks.fleet_step.warm`."""
-    env, rng, built = built_floor(case, seed, max_cycles)
-    return timed("floor", case, env, rng, limits, built, ahead)
+    the actions drawn before the timed window; ``infos`` and ``episodes`` (agents leaving as
+    a recorded fleet's: :func:`live_robots`): :class:`FloorEnv`'s. After
+    :func:`~benchmarks.fleet_step.warm`."""
+    env, rng, built = built_floor(case, seed, max_cycles, infos, episodes)
+    name = ", ".join(
+        [
+            "floor",
+            *(["replayed"] if episodes else []),
+            *([f"{infos} infos"] if infos != "step" else []),
+        ]
+    )
+    return timed(name, case, env, rng, limits, built, ahead)
+
+
+def live_robots(case: Case, limits: Limits, seed: int) -> list[list[int]]:
+    """The live robots of each step of the fleet env of :func:`measure_fleet`, by episode,
+    over whole episodes after its warm-up until ``limits.measured`` robot-steps (the same
+    robots and actions as its timed window, give or take the episodes cut at its ends)."""
+    env, rng, _ = built_fleet(case, seed)
+    run(env, rng, limits.warmup)
+    while env.agents:  # to the end of the episode the warm-up stopped in
+        random_step(env, rng)
+    episodes: list[list[int]] = []
+    done = 0
+    while done < limits.measured or env.agents:
+        if not env.agents:
+            env.reset()
+            episodes.append([])
+        episodes[-1].append(len(env.agents))
+        done += len(env.agents)
+        random_step(env, rng)
+    return episodes
 
 
 def measure_pairs(
@@ -116,13 +152,17 @@ def built_fleet(case: Case, seed: int) -> tuple[FleetEnv, np.random.Generator, f
 
 
 def built_floor(
-    case: Case, seed: int, max_cycles: int = 100
+    case: Case,
+    seed: int,
+    max_cycles: int = 100,
+    infos: InfoKind = "step",
+    episodes: list[list[int]] | None = None,
 ) -> tuple[FloorEnv, np.random.Generator, float]:
     """The floor env of :func:`measure_floor`, reset, its generator and its build time."""
     warm()
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
-    env = FloorEnv(case.robots, case.size, max_cycles)
+    env = FloorEnv(case.robots, case.size, max_cycles, infos=infos, episodes=episodes)
     env.reset(seed=seed)
     return env, rng, time.perf_counter() - start
 

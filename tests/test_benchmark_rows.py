@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from benchmarks.fleet_step import DrawnAhead, run
 from benchmarks.floor_env import FloorEnv
@@ -129,3 +130,73 @@ def test_the_visit_rows_give_ours_and_the_bare_cycle() -> None:
     ours, bare = visit_rows(VisitCost(70.0, 22.0, 20_000))
     assert (ours.value, bare.value) == (70.0, 22.0) and "20,000 visits" in ours.note
     assert visit_rows(None) == []
+
+
+def test_the_shape_rows_give_the_floors_rate_and_what_the_target_leaves_the_rules() -> None:
+    from benchmarks.suite_rows import shape_rows
+
+    judged = Rate("10x10", 10, 1_000, 100, 1, 1_000, 0.006, "floor, fleet infos", 0.0)
+    ahead = Rate("10x10", 10, 1_000, 100, 1, 1_000, 0.004, "floor, fleet infos", 0.0)
+    bare = Rate("10x10", 10, 1_000, 100, 1, 1_000, 0.005, "floor", 0.0)
+    rows = shape_rows([judged, ahead, bare])
+    assert [r.key for r in rows] == [
+        "floor_10x10_n16_shape",
+        "floor_10x10_n16_shape_left_for_rules",
+        "floor_10x10_n16_shape_drawn_ahead",
+        "floor_10x10_n16_shape_drawn_ahead_left_for_rules",
+        "floor_10x10_n16_shape_step_infos",
+        "floor_10x10_n16_shape_step_infos_left_for_rules",
+    ]
+    assert "robots a step (10.0)" in rows[0].figure and "one-key" in rows[4].figure
+    assert [r.value for r in rows] == pytest.approx(
+        [1e6 / 6, 5.0 - 6.0, 2.5e5, 5.0 - 4.0, 2e5, 0.0]
+    )
+    assert len(shape_rows([judged])) == 2
+    assert all(r.target == "" and r.met is None for r in rows)
+    assert shape_rows([]) == []
+
+
+def test_the_shape_rows_follow_the_drawn_ahead_rows() -> None:
+    from benchmarks.suite import FULL, Results
+    from benchmarks.suite_rows import rows_of
+
+    results = Results(seed=0, budget=FULL)
+    results.fleet, results.ahead = [rate("fleet", 0.025)], [rate("fleet", 0.022)]
+    results.shaped = [Rate("10x10", 16, 1_000, 100, 1, 1_000, 0.006, "floor, fleet infos", 0.0)]
+    keys = [r.key for r in rows_of(results)]
+    assert keys.index("floor_10x10_n16_shape") == keys.index("fleet_10x10_n16_drawn_ahead") + 1
+
+
+def test_the_recorded_robots_are_whole_episodes_of_the_fleets_run() -> None:
+    from benchmarks.fleet_step import Case
+    from benchmarks.throughput import Limits, live_robots
+
+    case = Case(10, 6, obstacles=20)
+    episodes = live_robots(case, Limits(warmup=50, measured=400, seconds=1.0), 0)
+    assert sum(map(sum, episodes)) >= 400
+    FloorEnv(6, episodes=episodes)  # each from all six robots, only falling: or it raises
+    assert any(e[-1] < 6 for e in episodes)  # robots left at D (else the shape is the floor's)
+    assert all(len(e) <= 100 for e in episodes)  # the default episode's 100 steps at most
+    again = live_robots(case, Limits(warmup=50, measured=400, seconds=1.0), 0)
+    assert again == episodes  # one seed, one recording
+
+
+def test_a_quick_floor_section_measures_the_floor_at_the_target_cases_shape(
+    tmp_path, capsys
+) -> None:
+    import json
+
+    from benchmarks.suite import main
+
+    out = tmp_path / "suite.json"
+    assert main(["--quick", "--only", "floor", "--json", str(out)]) == 0
+    payload = json.loads(out.read_text())
+    shaped = payload["rates_floor_at_target_shape"]
+    assert [r["env"] for r in shaped] == ["floor, replayed, fleet infos"] * 2 + ["floor, replayed"]
+    assert all(r["grid"] == "10x10" and r["n"] == 16 for r in shaped)
+    assert all(r["robot_steps"] < 16 * r["env_steps"] for r in shaped)  # robots leave at D
+    keys = {r["key"]: r["value"] for r in payload["rows"]}
+    for ahead in ("", "_drawn_ahead", "_step_infos"):
+        rate = keys[f"floor_10x10_n16_shape{ahead}"]
+        assert keys[f"floor_10x10_n16_shape{ahead}_left_for_rules"] == pytest.approx(5 - 1e6 / rate)
+    assert "the floor at the target case's shape" in capsys.readouterr().out

@@ -106,3 +106,90 @@ def test_rejects_an_action_other_than_0_or_1(vectorise: bool) -> None:
 def test_rejects_bad_arguments(kwargs: dict, name: str) -> None:
     with pytest.raises(ValueError, match=name):
         FloorEnv(**kwargs)
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("vectorise", MODES, ids=["agents", "arrays"])
+def test_parallel_api_with_the_fleet_envs_infos(vectorise: bool) -> None:
+    parallel_api_test(parallel_env(robots=4, size=10, vectorise=vectorise, infos="fleet"), 40)
+
+
+@pytest.mark.parametrize("vectorise", MODES, ids=["agents", "arrays"])
+def test_fleet_infos_have_the_fleet_envs_keys_and_types(vectorise: bool) -> None:
+    fleet = FleetEnv()  # the four-robot demo
+    floor = FloorEnv(robots=4, vectorise=vectorise, infos="fleet")
+    theirs = [fleet.reset(seed=0)[1], fleet.step(dict.fromkeys(fleet.agents, 0))[4]]
+    ours = [floor.reset(seed=0)[1], floor.step(dict.fromkeys(floor.agents, 0))[4]]
+    observations = floor.step(dict.fromkeys(floor.agents, 1))[0]
+    for mine, real in zip(ours, theirs, strict=True):
+        assert mine.keys() == real.keys()
+        for agent, info in mine.items():
+            assert {k: type(v) for k, v in info.items()} == {
+                k: type(v) for k, v in real[agent].items()
+            }
+    assert [i["step"] for i in (ours[0]["robot_0"], ours[1]["robot_0"])] == ["reset", "move"]
+    # Each info holds its agent's own cell, as the observation scales it.
+    scale = 100.0 / (floor.size - 1)
+    after = floor._fleet_infos()
+    for agent, seen in observations.items():
+        assert np.allclose(np.array(after[agent]["position"]) * scale, seen[:2])
+
+
+def test_rejects_an_unknown_kind_of_infos() -> None:
+    with pytest.raises(ValueError, match="infos"):
+        FloorEnv(infos="all")  # type: ignore[arg-type]
+
+
+EPISODES = [[4, 4, 3, 1], [4, 2]]
+"""A recorded fleet's live agents a step: two episodes, the first with robots leaving."""
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("infos", ["step", "fleet"])
+def test_parallel_api_with_agents_leaving_as_recorded(infos: str) -> None:
+    parallel_api_test(parallel_env(robots=4, infos=infos, episodes=EPISODES), 40)
+
+
+def test_agents_leave_as_the_recorded_episodes_say_and_the_episodes_come_round() -> None:
+    env = FloorEnv(robots=4, episodes=EPISODES)
+    seen = []
+    for _ in range(3):  # the two episodes, then the first again
+        observations, _ = env.reset(seed=0)
+        steps = [(len(observations), None, None)]
+        while env.agents:
+            before = list(env.agents)
+            _, rewards, terminations, truncations, _ = env.step(dict.fromkeys(before, 0))
+            assert list(rewards) == before  # this step's dicts: the agents live in it
+            ended = [a for a in before if terminations[a] or truncations[a]]
+            assert env.agents == [a for a in before if a not in ended]
+            steps.append((len(before), sum(terminations.values()), sum(truncations.values())))
+        seen.append(steps)
+    assert seen[0] == [(4, None, None), (4, 0, 0), (4, 1, 0), (3, 2, 0), (1, 0, 1)]
+    assert seen[1] == [(4, None, None), (4, 2, 0), (2, 0, 2)]
+    assert seen[2] == seen[0]
+
+
+def test_the_driver_steps_the_recorded_robot_steps() -> None:
+    from benchmarks.fleet_step import run
+
+    env = FloorEnv(robots=4, episodes=EPISODES)
+    env.reset(seed=0)
+    done, steps, resets, moves = run(env, np.random.default_rng(0), 16)  # 12, then 4
+    assert (done, steps, resets, moves) == (16, 5, 1, 16)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"episodes": []},
+        {"episodes": [[]]},
+        {"episodes": [[5, 4]]},
+        {"episodes": [[3, 3]]},
+        {"episodes": [[4, 3, 4]]},
+        {"episodes": [[4, 0]]},
+        {"episodes": [[4]], "vectorise": True},
+    ],
+)
+def test_rejects_a_schedule_that_is_no_recorded_fleets(kwargs: dict) -> None:
+    with pytest.raises(ValueError, match="episodes"):
+        FloorEnv(robots=4, **kwargs)
