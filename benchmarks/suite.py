@@ -6,9 +6,10 @@ actions and the full rules: the fleet env's robot-steps/s through the PettingZoo
 tables and one shared table), the compute time of ``fleet reproduce``, the sweep-scaling
 figures (not with ``--quick``), the peak memory of a 1,024-robot run and the QL table's size;
 and, in the same run, the references: the bare-API floor env (:mod:`benchmarks.floor_env`) at
-the same sizes, one numpy step over all agents (:mod:`benchmarks.numpy_floor`) and one station
-visit against the bare SimPy cycle (:mod:`benchmarks.station_visit`); and the
-target's ratio again from windows of both envs in turn, to show its spread. It prints
+the same sizes and at the target case's shape (its robots a step replayed, its infos' keys),
+one numpy step over all agents (:mod:`benchmarks.numpy_floor`) and one station visit against
+the bare SimPy cycle (:mod:`benchmarks.station_visit`); and the target's ratio again from
+windows of both envs in turn, to show its spread. It prints
 one table (figure, ours, unit, target, met, x floor), the details of the dict-API cases, the
 peers' figures quoted in the issue beside ours, the command and the machine; ``--json``
 writes it all. With ``--peers PYTHON`` it also measures the peers themselves (POGEMA, rware)
