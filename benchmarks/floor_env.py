@@ -36,8 +36,31 @@ VECTORISE_FROM = 32
 MOVES = np.array([[1, 0], [0, 1]], dtype=np.int64)
 """The cell each action adds: a0 one step in x, a1 one step in y."""
 
+ONE_ARRAY_FROM = 6
+"""Agents a step from which an agent-by-agent step writes their observations as the rows of
+one array (as the fleet env does); below, one small array each, cheaper for so few."""
+
 ACTION_MASK = np.ones(2, dtype=np.int8)
 ACTION_MASK.flags.writeable = False  # (as the fleet env's: one shared, read-only array)
+
+FLEET_INFO: dict[str, Any] = {
+    "position": (0, 0),
+    "status": "moving",
+    "battery": 100.0,
+    "drain_per_step": 1.0,
+    "inputs": (100.0, 0.0, 1.0),
+    "wait": 0.0,
+    "arrivals": 0,
+    "tasks_done": 0,
+    "station": 0,
+    "at_station": False,
+    "action_mask": ACTION_MASK,
+    "step": "move",
+    "bumps": 0,
+}
+"""An info with ``FleetEnv._info``'s keys and value types, as a fleet robot on its way with a
+full battery and no visit shows it: each agent's is a copy with its own cell (a copy of a
+dict costs less than writing its thirteen keys out)."""
 
 InfoKind = Literal["step", "fleet"]
 """What an agent's info holds: ``"step"`` only what the benchmark driver reads; ``"fleet"``
@@ -149,8 +172,10 @@ class FloorEnv(ParallelEnv):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
+            self._episodes_begun = 0  # (one seed, one run: the recorded episodes from the first)
         n, size = len(self.possible_agents), self.size
-        cells = self._rng.choice(size * size, size=n, replace=False)
+        # Distinct cells: a permutation's head costs a third of choice(replace=False) here.
+        cells = self._rng.permutation(size * size)[:n]
         self._positions = np.stack([cells // size, cells % size], axis=1)
         xy = map(tuple, self._positions.tolist())  # plain ints for the agent-by-agent steps
         self._cells = dict(zip(self.possible_agents, xy, strict=True))
@@ -173,8 +198,12 @@ class FloorEnv(ParallelEnv):
             return {}, {}, {}, {}, {}
         if self.vectorise:
             observations = self._step_arrays(actions)
+            if self.infos == "fleet":
+                infos = self._fleet_infos()
+            else:  # what the benchmark driver reads (``fleet_step.run`` counts moves)
+                infos = {a: {"step": "move"} for a in agents}
         else:
-            observations = self._step_agents(actions)
+            observations, infos = self._step_agents(actions)
         self.cycles += 1
         episode = self._episode
         if self.episodes is None:
@@ -185,10 +214,6 @@ class FloorEnv(ParallelEnv):
         rewards = dict.fromkeys(agents, 0.0)
         terminations = dict.fromkeys(agents, False)
         truncations = dict.fromkeys(agents, truncate)
-        if self.infos == "fleet":
-            infos = self._fleet_infos()
-        else:  # what the benchmark driver reads (``benchmarks.fleet_step.run`` counts moves)
-            infos = {a: {"step": "move"} for a in agents}
         if truncate:
             self.agents = []
         elif stay < len(agents):
@@ -198,37 +223,28 @@ class FloorEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _fleet_infos(self, step: str = "move") -> dict[str, dict[str, Any]]:
-        """Each agent's info with the fleet env's keys (``FleetEnv._info``'s), written out as
-        that env writes them: its cell, ``step``, and what a fleet robot on its way with a
-        full battery and no visit would show."""
+        """Each live agent's :data:`FLEET_INFO` with its cell and ``step``."""
         if self.vectorise:
-            cells = dict(zip(self.agents, map(tuple, self._positions.tolist()), strict=True))
+            cells = dict(zip(self.agents, map(tuple, self._positions.tolist()), strict=False))
         else:
             cells = self._cells
         infos = {}
         for agent in self.agents:
-            infos[agent] = {
-                "position": cells[agent],
-                "status": "moving",
-                "battery": 100.0,
-                "drain_per_step": 1.0,
-                "inputs": (100.0, 0.0, 1.0),
-                "wait": 0.0,
-                "arrivals": 0,
-                "tasks_done": 0,
-                "station": 0,
-                "at_station": False,
-                "action_mask": ACTION_MASK,
-                "step": step,
-                "bumps": 0,
-            }
+            infos[agent] = info = FLEET_INFO.copy()
+            info["position"], info["step"] = cells[agent], step
         return infos
 
-    def _step_agents(self, actions: dict[str, int]) -> dict[str, np.ndarray]:
-        """Move and observe agent by agent, in plain Python."""
-        size, scale, cells = self.size, self._scale, self._cells
-        observations = {}
-        for agent in self.agents:
+    def _step_agents(
+        self, actions: dict[str, int]
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        """Move, observe and write the infos agent by agent, in plain Python, in one loop."""
+        size, scale, cells, agents = self.size, self._scale, self._cells, self.agents
+        fleet = self.infos == "fleet"
+        one_array = len(agents) >= ONE_ARRAY_FROM
+        flat: list[float] = []
+        observations: dict[str, np.ndarray] = {}
+        infos: dict[str, dict[str, Any]] = {}
+        for agent in agents:
             x, y = cells[agent]
             action = actions[agent]
             if action == 0:
@@ -237,9 +253,20 @@ class FloorEnv(ParallelEnv):
                 y = (y + 1) % size
             else:
                 raise ValueError(f'"action" of {agent} must be 0 or 1, got {action!r}.')
-            cells[agent] = (x, y)
-            observations[agent] = np.array((x * scale, y * scale, 100.0, 0.0, 1.0), np.float32)
-        return observations
+            cells[agent] = cell = (x, y)
+            if one_array:
+                flat += (x * scale, y * scale, 100.0, 0.0, 1.0)
+            else:
+                observations[agent] = np.array((x * scale, y * scale, 100.0, 0.0, 1.0), np.float32)
+            if fleet:
+                infos[agent] = info = FLEET_INFO.copy()
+                info["position"] = cell
+            else:
+                infos[agent] = {"step": "move"}
+        if one_array:  # (not strict: that asks the rows for one more, which numpy raises for)
+            rows = np.array(flat, np.float32).reshape(-1, 5)
+            observations = dict(zip(agents, rows, strict=False))
+        return observations, infos
 
     def _step_arrays(self, actions: dict[str, int]) -> dict[str, np.ndarray]:
         """Move every agent with one array operation; each observation a row of one array."""
@@ -269,7 +296,9 @@ def _leaving_only(episode: list[int], robots: int) -> bool:
     return (
         bool(episode)
         and episode[0] == robots
-        and all(isinstance(m, int) and 1 <= m <= robots for m in episode)
+        and all(
+            isinstance(m, int) and not isinstance(m, bool) and 1 <= m <= robots for m in episode
+        )
         and all(a >= b for a, b in pairwise(episode))
     )
 

@@ -25,7 +25,7 @@ import shlex
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -186,10 +186,9 @@ def run_floor(results: Results) -> None:
     # The dict API alone at the target case's shape: the fleet env's robots a step, replayed
     # from a recording of its run (they leave at D), no rules.
     episodes = live_robots(AHEAD_CASE, results.budget.fleet, seed)
-    results.shaped = [
-        measure_floor(AHEAD_CASE, budget, seed, ahead=ahead, infos=infos, episodes=episodes)
-        for infos, ahead in SHAPE_VARIANTS
-    ]
+    for infos, ahead in SHAPE_VARIANTS:
+        rate = measure_floor(AHEAD_CASE, budget, seed, ahead=ahead, infos=infos, episodes=episodes)
+        results.shaped.append(replace(rate, env=rate.env + ", drawn ahead") if ahead else rate)
 
 
 def run_pairs(results: Results) -> None:

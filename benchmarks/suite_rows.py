@@ -115,14 +115,13 @@ def shape_rows(shaped: list[Rate]) -> list[Row]:
     budget = 1e6 / FLEET_TARGET
     rows = []
     for r, (infos, ahead) in zip(shaped, SHAPE_VARIANTS, strict=False):
-        key = "floor_10x10_n16_shape" + ("_drawn_ahead" if ahead else "")
+        key = f"floor_{r.grid}_n{r.n}_shape" + ("_drawn_ahead" if ahead else "")
         note = ""
         if ahead:
             label = "  the same, actions drawn ahead"
         elif infos == "fleet":
-            label = (
-                f"ref: dict floor, 10x10 n=16's robots a step ({r.robot_steps / r.env_steps:.1f})"
-            )
+            mean = r.robot_steps / r.env_steps
+            label = f"ref: dict floor, {r.grid} n={r.n}'s robots a step ({mean:.1f})"
             note = (
                 "no rules: the dict API and the driver alone, the agents leaving as the fleet "
                 "env's robots did in a recorded run, with FleetEnv's info keys "

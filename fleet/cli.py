@@ -19,7 +19,6 @@ from fleet.cli_args import (
     load_one,
     method_list,
     method_name,
-    missing_file,
     out_problems,
     override_problems,
     positive_int,
@@ -28,6 +27,7 @@ from fleet.cli_args import (
     seed_value,
 )
 from fleet.cli_train import add_train_commands
+from fleet.file_text import missing_file
 
 DEFAULT_SCENARIOS = Path("scenarios") / "paper.yaml"
 """``fleet reproduce``'s file when none is given, looked up in the working directory first."""

@@ -116,13 +116,6 @@ def out_problems(out: Path) -> list[str]:
     return []
 
 
-def missing_file(path: Path) -> list[str]:
-    """The problem of a path that is no file, or none."""
-    if path.is_dir():
-        return [f"{path}: is a folder, not a file"]
-    return [] if path.is_file() else [f"{path}: no such file"]
-
-
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     """FILE, ``--scenario NAME`` and ``--set``: the commands that work on one scenario."""
     parser.add_argument("file", type=Path, metavar="FILE", help="scenario file (YAML)")

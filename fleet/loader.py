@@ -24,7 +24,7 @@ from pydantic import BaseModel, ValidationError
 from pydantic_core import ErrorDetails
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from fleet import yaml_text
+from fleet import file_text, yaml_text
 from fleet.scenario import (
     PROBLEMS_ERROR_TYPE,
     Loc,
@@ -110,7 +110,7 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
     """
     changes = parse_overrides(overrides)
     name = str(path)
-    text = _read(path, name)
+    text = file_text.read_text(path, name, ScenarioError)
     try:
         data = _parse(text, name)
         # Composed separately from loading: construction flattens merge keys in place.
@@ -157,20 +157,6 @@ def _line(file: str, line: int | None, loc: Loc, message: str) -> str:
     where = f"{file}:{line}" if line is not None else file
     message = " ".join(message.split())  # one line, whatever pydantic or YAML wrote
     return f"{where}: {format_loc(loc)}: {message}" if loc else f"{where}: {message}"
-
-
-def _read(path: str | Path, name: str) -> str:
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError([f"{name}: no such file"]) from None
-    except IsADirectoryError:
-        raise ScenarioError([f"{name}: is a folder, not a file"]) from None
-    except UnicodeDecodeError as exc:
-        problem = f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start})"
-        raise ScenarioError([problem]) from None
-    except OSError as exc:
-        raise ScenarioError([f"{name}: cannot read the file: {exc.strerror or exc}"]) from None
 
 
 def _parse(text: str, name: str) -> dict[Any, Any]:
@@ -473,9 +459,8 @@ def load_one_scenario(
     """The scenario of ``path`` named ``name`` (with ``overrides``), or its only scenario if
     ``name`` is None; a :class:`ScenarioError` if there is no such file or scenario, if the
     file has problems, or if it holds several scenarios and no name picks one."""
-    if not Path(path).is_file():
-        found = "is a folder, not a file" if Path(path).is_dir() else "no such file"
-        raise ScenarioError([f"{path}: {found}"])
+    if problems := file_text.missing_file(path):
+        raise ScenarioError(problems)
     scenarios = load_scenarios(path, overrides)
     names = ", ".join(s.name for s in scenarios)
     if name is not None:

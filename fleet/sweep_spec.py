@@ -51,7 +51,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from arp_agent.policies.factory import METHODS, has_table
-from fleet import yaml_text
+from fleet import file_text, yaml_text
 from fleet.loader import (
     ScenarioError,
     duplicate_key_problems,
@@ -254,7 +254,7 @@ def is_sweep_file(path: str | Path) -> bool:
     """Whether ``path`` reads as a sweep file (a top-level ``grid`` of lists beside ``base`` or
     ``scenario``) rather than a scenario file; False for anything that does not parse."""
     try:
-        data = yaml_text.load(Path(path).read_text())
+        data = yaml_text.load(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError):
         return False
     # A scenario has neither key, so a grid beside one is a sweep, even a malformed one.
@@ -273,7 +273,7 @@ def load_sweep(path: str | Path) -> Sweep:
             a :class:`SweepError` for the sweep file, the loader's own for a ``base`` file.
     """
     name = str(path)
-    text = _read(Path(path))
+    text = file_text.read_text(path, name, SweepError)
     try:
         data = yaml_text.load(text)
         root = yaml_text.compose(text)
@@ -342,8 +342,8 @@ def _base_mapping(spec: SweepSpec, name: str, root: Any, folder: Path) -> dict[s
         return copy.deepcopy(spec.scenario)
     path = folder / str(spec.base)
     line = line_of(root, ("base",))
-    if not path.is_file():
-        raise SweepError([_problem(name, line, "base", f"{path}: no such file")])
+    if problems := file_text.missing_file(path):
+        raise SweepError([_problem(name, line, "base", problems[0])])
     scenarios = load_scenarios(path)  # its problems name that file's lines
     if len(scenarios) != 1:
         message = f"{path} holds {len(scenarios)} scenarios; a sweep's base holds one"
@@ -398,17 +398,6 @@ class _Writer:
 
 
 # --- small helpers -----------------------------------------------------------------------
-
-
-def _read(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SweepError([f"{path}: no such file"]) from None
-    except IsADirectoryError:
-        raise SweepError([f"{path}: is a folder, not a file"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError([_one_line(f"{path}: cannot read the file: {exc}")]) from None
 
 
 def _problem(file: str, line: int | None, where: str, message: str) -> str:

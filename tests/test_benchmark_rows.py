@@ -135,9 +135,9 @@ def test_the_visit_rows_give_ours_and_the_bare_cycle() -> None:
 def test_the_shape_rows_give_the_floors_rate_and_what_the_target_leaves_the_rules() -> None:
     from benchmarks.suite_rows import shape_rows
 
-    judged = Rate("10x10", 10, 1_000, 100, 1, 1_000, 0.006, "floor, fleet infos", 0.0)
-    ahead = Rate("10x10", 10, 1_000, 100, 1, 1_000, 0.004, "floor, fleet infos", 0.0)
-    bare = Rate("10x10", 10, 1_000, 100, 1, 1_000, 0.005, "floor", 0.0)
+    judged = Rate("10x10", 16, 1_000, 100, 1, 1_000, 0.006, "floor, fleet infos", 0.0)
+    ahead = Rate("10x10", 16, 1_000, 100, 1, 1_000, 0.004, "floor, fleet infos", 0.0)
+    bare = Rate("10x10", 16, 1_000, 100, 1, 1_000, 0.005, "floor", 0.0)
     rows = shape_rows([judged, ahead, bare])
     assert [r.key for r in rows] == [
         "floor_10x10_n16_shape",
@@ -147,7 +147,7 @@ def test_the_shape_rows_give_the_floors_rate_and_what_the_target_leaves_the_rule
         "floor_10x10_n16_shape_step_infos",
         "floor_10x10_n16_shape_step_infos_left_for_rules",
     ]
-    assert "robots a step (10.0)" in rows[0].figure and "one-key" in rows[4].figure
+    assert "10x10 n=16's robots a step (10.0)" in rows[0].figure and "one-key" in rows[4].figure
     assert [r.value for r in rows] == pytest.approx(
         [1e6 / 6, 5.0 - 6.0, 2.5e5, 5.0 - 4.0, 2e5, 0.0]
     )
@@ -181,6 +181,25 @@ def test_the_recorded_robots_are_whole_episodes_of_the_fleets_run() -> None:
     assert again == episodes  # one seed, one recording
 
 
+def test_the_recording_is_the_fleets_run_step_for_step() -> None:
+    from benchmarks.fleet_step import Case, random_step
+    from benchmarks.throughput import Limits, built_fleet, live_robots
+
+    case, limits = Case(10, 6, obstacles=20), Limits(warmup=50, measured=400, seconds=1.0)
+    episodes = live_robots(case, limits, 3)
+    env, rng, _ = built_fleet(case, 3)  # the same fleet, stepped by hand: warm-up, then on
+    run(env, rng, limits.warmup)
+    while env.agents:
+        random_step(env, rng)
+    for episode in episodes:
+        env.reset()
+        counts = []
+        while env.agents:
+            counts.append(len(env.agents))
+            random_step(env, rng)
+        assert counts == episode
+
+
 def test_a_quick_floor_section_measures_the_floor_at_the_target_cases_shape(
     tmp_path, capsys
 ) -> None:
@@ -192,7 +211,11 @@ def test_a_quick_floor_section_measures_the_floor_at_the_target_cases_shape(
     assert main(["--quick", "--only", "floor", "--json", str(out)]) == 0
     payload = json.loads(out.read_text())
     shaped = payload["rates_floor_at_target_shape"]
-    assert [r["env"] for r in shaped] == ["floor, replayed, fleet infos"] * 2 + ["floor, replayed"]
+    assert [r["env"] for r in shaped] == [
+        "floor, replayed, fleet infos",
+        "floor, replayed, fleet infos, drawn ahead",
+        "floor, replayed",
+    ]
     assert all(r["grid"] == "10x10" and r["n"] == 16 for r in shaped)
     assert all(r["robot_steps"] < 16 * r["env_steps"] for r in shaped)  # robots leave at D
     keys = {r["key"]: r["value"] for r in payload["rows"]}

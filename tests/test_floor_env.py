@@ -120,7 +120,6 @@ def test_fleet_infos_have_the_fleet_envs_keys_and_types(vectorise: bool) -> None
     floor = FloorEnv(robots=4, vectorise=vectorise, infos="fleet")
     theirs = [fleet.reset(seed=0)[1], fleet.step(dict.fromkeys(fleet.agents, 0))[4]]
     ours = [floor.reset(seed=0)[1], floor.step(dict.fromkeys(floor.agents, 0))[4]]
-    observations = floor.step(dict.fromkeys(floor.agents, 1))[0]
     for mine, real in zip(ours, theirs, strict=True):
         assert mine.keys() == real.keys()
         for agent, info in mine.items():
@@ -128,11 +127,13 @@ def test_fleet_infos_have_the_fleet_envs_keys_and_types(vectorise: bool) -> None
                 k: type(v) for k, v in real[agent].items()
             }
     assert [i["step"] for i in (ours[0]["robot_0"], ours[1]["robot_0"])] == ["reset", "move"]
-    # Each info holds its agent's own cell, as the observation scales it.
+    # Each info holds its agent's cell after the step's move, as its observation scales it.
     scale = 100.0 / (floor.size - 1)
-    after = floor._fleet_infos()
-    for agent, seen in observations.items():
-        assert np.allclose(np.array(after[agent]["position"]) * scale, seen[:2])
+    for _ in range(3):
+        observations, *_, infos = floor.step(dict.fromkeys(floor.agents, 1))
+        for agent, seen in observations.items():
+            assert np.allclose(np.array(infos[agent]["position"]) * scale, seen[:2])
+        assert len({id(info) for info in infos.values()}) == len(infos)  # one dict each
 
 
 def test_rejects_an_unknown_kind_of_infos() -> None:
@@ -153,8 +154,8 @@ def test_parallel_api_with_agents_leaving_as_recorded(infos: str) -> None:
 def test_agents_leave_as_the_recorded_episodes_say_and_the_episodes_come_round() -> None:
     env = FloorEnv(robots=4, episodes=EPISODES)
     seen = []
-    for _ in range(3):  # the two episodes, then the first again
-        observations, _ = env.reset(seed=0)
+    for k in range(4):  # the two episodes, the first again, and it again from a seed
+        observations, _ = env.reset(seed=0 if k in (0, 3) else None)
         steps = [(len(observations), None, None)]
         while env.agents:
             before = list(env.agents)
@@ -166,7 +167,7 @@ def test_agents_leave_as_the_recorded_episodes_say_and_the_episodes_come_round()
         seen.append(steps)
     assert seen[0] == [(4, None, None), (4, 0, 0), (4, 1, 0), (3, 2, 0), (1, 0, 1)]
     assert seen[1] == [(4, None, None), (4, 2, 0), (2, 0, 2)]
-    assert seen[2] == seen[0]
+    assert seen[2] == seen[0] and seen[3] == seen[0]
 
 
 def test_the_driver_steps_the_recorded_robot_steps() -> None:
@@ -187,6 +188,7 @@ def test_the_driver_steps_the_recorded_robot_steps() -> None:
         {"episodes": [[3, 3]]},
         {"episodes": [[4, 3, 4]]},
         {"episodes": [[4, 0]]},
+        {"episodes": [[4, True]]},
         {"episodes": [[4]], "vectorise": True},
     ],
 )

@@ -438,6 +438,28 @@ def test_bad_sweep_files_give_one_line_problems(
     assert capsys.readouterr().err.count("\n") == len(problems)
 
 
+def test_an_unreadable_sweep_file_or_base_says_why_as_a_scenario_file_does(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"\xff\xfe grid")
+    (tmp_path / "folder.yaml").mkdir()
+    (tmp_path / "s.yaml").write_text("base: folder.yaml\ngrid: {policy: [fis]}\n")
+    cases = {
+        binary: f"{binary}: not UTF-8 text (invalid start byte at byte 0)",
+        tmp_path / "folder.yaml": f"{tmp_path / 'folder.yaml'}: is a folder, not a file",
+        tmp_path / "none.yaml": f"{tmp_path / 'none.yaml'}: no such file",
+        tmp_path / "s.yaml": f"{tmp_path / 's.yaml'}:1: base: {tmp_path / 'folder.yaml'}: "
+        "is a folder, not a file",
+    }
+    for path, problem in cases.items():
+        with pytest.raises(SweepError) as caught:
+            load_sweep(path)
+        assert caught.value.problems == [problem]
+    assert main(["sweep", str(binary), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.strip().endswith("not UTF-8 text (invalid start byte at byte 0)")
+
+
 def test_problems_of_a_base_file_name_its_lines(tmp_path: Path) -> None:
     (tmp_path / "base.yaml").write_text(yaml.safe_dump(corridor()).replace("corridor", "''"))
     path = tmp_path / "s.yaml"
