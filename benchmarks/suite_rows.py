@@ -44,6 +44,7 @@ def rows_of(results: Results) -> list[Row]:
         *pair_rows(results.pairs),
         *ahead_rows(results.ahead),
         *shape_rows(results.shaped),
+        *shape_ratio_rows(results.fleet, results.shaped),
         *fleet[after:],
         *first_episode_rows(results.first),
         *decision_rows(results),
@@ -144,6 +145,27 @@ def shape_rows(shaped: list[Rate]) -> list[Row]:
             ),
         ]
     return rows
+
+
+def shape_ratio_rows(fleet: list[Rate], shaped: list[Rate]) -> list[Row]:
+    """The target case's cost over the floor's at its own shape (its robots a step replayed,
+    the floor's one-key infos): the judged ratio less what stepping fewer robots a step than
+    the floor's 16 costs every env. Shown beside the judged ratio, not judged (the rounds
+    compare on that one)."""
+    by_variant = dict(zip(SHAPE_VARIANTS, shaped, strict=False))
+    bare = by_variant.get(("step", False))
+    ours = next((r for r in fleet if (r.grid, r.n) == (bare.grid, bare.n)), None) if bare else None
+    if bare is None or ours is None:
+        return []
+    return [
+        Row(
+            f"fleet_{ours.grid}_n{ours.n}_vs_floor_shape",
+            f"FleetEnv.step {ours.grid} n={ours.n} / floor at its robots a step",
+            ours.us_per_robot_step / bare.us_per_robot_step,
+            "x floor cost",
+            note="against the floor replaying this case's robots a step with its one-key infos",
+        )
+    ]
 
 
 def by_case(rates: list[Rate]) -> dict[tuple[str, int], Rate]:

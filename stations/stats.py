@@ -63,16 +63,18 @@ class OccupancySeries:
 
     def record(self, t: SimTime, queue_length: int, in_use: int) -> None:
         """Note the values from ``t`` on; a later call at the same ``t`` overrides this one."""
-        last_t = self.samples[-1][0]
+        samples = self.samples  # (a station records every change of every visit)
+        last_t, queued, using = samples[-1]
         if t < last_t:
             raise ValueError(f'"t" must be >= the last sample time {last_t}, got {t}.')
         if t == last_t:
-            if len(self.samples) == 1:
-                self.samples[0] = (t, queue_length, in_use)
+            if len(samples) == 1:
+                samples[0] = (t, queue_length, in_use)
                 return
-            self.samples.pop()
-        if self.samples[-1][1:] != (queue_length, in_use):
-            self.samples.append((t, queue_length, in_use))
+            samples.pop()
+            _, queued, using = samples[-1]
+        if queued != queue_length or using != in_use:
+            samples.append((t, queue_length, in_use))
 
     def integral(self, until: SimTime) -> tuple[SimTime, SimTime]:
         """``(queue_length, in_use)`` integrated over ``[start, until]``."""

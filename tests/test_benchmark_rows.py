@@ -223,3 +223,18 @@ def test_a_quick_floor_section_measures_the_floor_at_the_target_cases_shape(
         rate = keys[f"floor_10x10_n16_shape{ahead}"]
         assert keys[f"floor_10x10_n16_shape{ahead}_left_for_rules"] == pytest.approx(5 - 1e6 / rate)
     assert "the floor at the target case's shape" in capsys.readouterr().out
+
+
+def test_the_ratio_to_the_floor_at_the_cases_shape_divides_by_the_bare_replay() -> None:
+    from benchmarks.suite_rows import shape_ratio_rows
+
+    fleet = Rate("10x10", 16, 1_000, 100, 1, 600, 0.016, "fleet", 0.0)
+    shaped = [
+        Rate("10x10", 16, 1_000, 100, 1, 1_000, 0.005, "floor, replayed, fleet infos", 0.0),
+        Rate("10x10", 16, 1_000, 100, 1, 1_000, 0.003, "floor, replayed, ...", 0.0),
+        Rate("10x10", 16, 1_000, 100, 1, 1_000, 0.004, "floor, replayed", 0.0),
+    ]
+    (row,) = shape_ratio_rows([fleet], shaped)
+    assert row.key == "fleet_10x10_n16_vs_floor_shape" and row.value == pytest.approx(4.0)
+    assert row.target == "" and row.met is None
+    assert shape_ratio_rows([fleet], shaped[:2]) == [] and shape_ratio_rows([], shaped) == []
