@@ -205,12 +205,11 @@ class FloorEnv(ParallelEnv):
         else:
             observations, infos = self._step_agents(actions)
         self.cycles += 1
-        episode = self._episode
         if self.episodes is None:
             truncate, stay = self.cycles >= self.max_cycles, len(agents)
         else:
-            truncate = self.cycles >= len(episode)
-            stay = len(agents) if truncate else episode[self.cycles]
+            truncate = self.cycles >= len(self._episode)
+            stay = len(agents) if truncate else self._episode[self.cycles]
         rewards = dict.fromkeys(agents, 0.0)
         terminations = dict.fromkeys(agents, False)
         truncations = dict.fromkeys(agents, truncate)

@@ -58,7 +58,6 @@ CASES: tuple[Case, ...] = (
 AHEAD_CASE = Case(10, 16, obstacles=20)
 """The target's case, run again on both envs with the actions drawn before the timed window."""
 
-
 FIRST_EPISODE_CASES: tuple[Case, ...] = tuple(
     Case(64, n, obstacles=BIG, stations=4, chargers=4) for n in (16, 1024)
 )
