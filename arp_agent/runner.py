@@ -1,21 +1,28 @@
-"""Train or run one method on one single-robot world: the experiment of the paper's section 6."""
+"""Train or run one method on one single-robot world: the experiment of the paper's section 6.
+
+The robot is a fleet of one on the core's arrays (:mod:`arp_agent.core`), stepped by the
+same rules as a fleet's robots, its episodes run compiled (:func:`~arp_agent.core.episode.
+run_steps`) a thousand steps a call.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from arp_agent.compiled_episodes import compiled_episodes
 from arp_agent.config import AgentConfig, TrainingConfig
-from arp_agent.fuzzy import FuzzyRuleBase
-from arp_agent.navigation import Navigator
-from arp_agent.planner import Planner
-from arp_agent.policies.base import Policy
+from arp_agent.core.episode import EPISODE, LOG, OUTCOMES, RUNNING, begin, run_steps
+from arp_agent.core.robots import ROBOT, configure
+from arp_agent.core.routes import new_cache
+from arp_agent.core.world_arrays import world_arrays
+from arp_agent.policies.base import Method
 from arp_agent.policies.factory import METHODS, agent_for, make_policy
-from arp_agent.records import EpisodeRecord, Outcome, RunResult
-from arp_agent.reward import PaperRewards, with_outcome
+from arp_agent.records import EpisodeRecord, RunResult
 from arp_agent.world import World
 
-__all__ = ["METHODS", "planner_for", "robot_generators", "run_episode", "run_method"]
+__all__ = ["METHODS", "SingleRobot", "robot_generators", "run_method"]
+
+LOG_STEPS = 1024
+"""Steps an episode's log starts with room for (it doubles when full)."""
 
 
 def robot_generators(seed: int, n: int) -> list[np.random.Generator]:
@@ -26,71 +33,68 @@ def robot_generators(seed: int, n: int) -> list[np.random.Generator]:
     return [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(n)]
 
 
-def planner_for(size: int, method: str, agent: AgentConfig, compiled: bool = True) -> Planner:
-    """The planner a run of ``method`` with ``agent`` on a ``size`` grid uses (``compiled``:
-    see :class:`~arp_agent.planner.Planner`)."""
-    config = agent_for(method, agent)
-    return Planner(size, config.apf, config.planner, compiled)
+class SingleRobot:
+    """One robot in a :class:`World`, with the paper's instant recharge at its station."""
 
+    def __init__(self, world: World, agent: AgentConfig) -> None:
+        size = world.size
+        self.world = world
+        self.arrays = world_arrays(size, world.obstacles, [(agent.apf, agent.planner)], [agent.fuzzy])
+        self.robots = np.zeros(1, ROBOT)
+        robot = self.robots[0]
+        number = self.number
+        configure(robot, agent, (number(world.start), number(world.destination), number(world.station)))
+        robot["instant_charge"] = True
+        self.known = np.zeros((1, size * size), np.bool_)
+        self.cache = new_cache(size * size)
+        self._log = np.zeros(1 + LOG_STEPS, LOG)
+        self._episode = np.zeros(1, EPISODE)
+        self._cells = [(x, y) for x in range(size) for y in range(size)]
 
-def run_episode(
-    navigator: Navigator,
-    policy: Policy,
-    rules: FuzzyRuleBase | PaperRewards,
-    max_steps: int,
-    index: int,
-) -> EpisodeRecord:
-    """One episode from the start with a full battery, until D, depletion or ``max_steps``.
+    def number(self, cell: tuple[int, int]) -> int:
+        """A cell's number."""
+        return cell[0] * self.world.size + cell[1]
 
-    ``rules`` gives eq 12; as :class:`~arp_agent.reward.PaperRewards`, kept from one episode
-    to the next, it remembers the rewards it worked out (the same ones, sooner).
-    """
-    rewards = rules if isinstance(rules, PaperRewards) else PaperRewards(rules)
-    config = navigator.config.reward
-    navigator.reset()
-    policy.begin_episode()
-    routes = policy.needs_routes
-    percept = navigator.percept(routes)
-    trajectory = [navigator.position]
-    battery = [navigator.battery.level]
-    actions: list[int] = []
-    total_reward = 0.0
-    bumps = charges = 0
-    outcome: Outcome = "truncated"
-    # The loop runs a hundred thousand times in a reproduction: its calls are looked up once.
-    act, learn, step, perceive = policy.act, policy.learn, navigator.step, navigator.percept
-    for _ in range(max_steps):
-        action = act(percept)
-        result = step(action)
-        percept = perceive(routes)
-        reward = rewards[percept[:3]]  # eq 12 on (BL, DRD, DRC) after the step
-        ended = result.reached or result.depleted
-        if ended:
-            reward = with_outcome(reward, config, result)
-        learn(reward, percept, terminal=ended)
-        actions.append(action)
-        trajectory.append(navigator.position)
-        battery.append(navigator.battery.level)
-        total_reward += reward
-        bumps += result.bumps
-        charges += result.charged
-        if ended:
-            outcome = "success" if result.reached else "depleted"
-            break
-    return EpisodeRecord(
-        episode=index,
-        outcome=outcome,
-        steps=len(actions),
-        final_bl=navigator.battery.level,
-        a1=actions.count(0),
-        a2=actions.count(1),
-        total_reward=total_reward,
-        bumps=bumps,
-        charges=charges,
-        trajectory=trajectory,
-        battery=battery,
-        actions=actions,
-    )
+    def run_episode(self, policy: Method, max_steps: int, index: int) -> EpisodeRecord:
+        """Episode ``index`` of ``policy``: from the start with a full battery, until D,
+        depletion or ``max_steps``."""
+        learner, table, _ = policy.arrays
+        episode = self._episode
+        episode[0]["max_steps"] = max_steps
+        begin(self.robots, self.known, self.arrays, learner, self._log, episode)
+        log = self._log
+        while episode[0]["outcome"] == RUNNING:
+            if episode[0]["steps"] == len(log) - 1:
+                log = self._log = np.concatenate((log, np.zeros(len(log), LOG)))
+            each = policy.draws_each
+            if each:
+                policy.draws.ensure(each)  # type: ignore[attr-defined]
+                policy.draws.taken_elsewhere()  # type: ignore[attr-defined]
+            draws = policy.arrays[2]
+            run_steps(
+                self.robots, self.known, self.arrays, self.cache, (learner, table, draws, each),
+                log, episode,
+            )  # fmt: skip
+        return self._record(episode[0], index)
+
+    def _record(self, episode: np.void, index: int) -> EpisodeRecord:
+        steps = int(episode["steps"])
+        rows = self._log[: steps + 1]
+        actions = rows["action"][1:].tolist()
+        return EpisodeRecord(
+            episode=index,
+            outcome=OUTCOMES[int(episode["outcome"])],  # type: ignore[arg-type]
+            steps=steps,
+            final_bl=float(rows["level"][-1]),
+            a1=actions.count(0),
+            a2=actions.count(1),
+            total_reward=float(episode["reward"]),
+            bumps=int(episode["bumps"]),
+            charges=int(episode["charges"]),
+            trajectory=[self._cells[c] for c in rows["cell"].tolist()],
+            battery=rows["level"].tolist(),
+            actions=actions,
+        )
 
 
 def run_method(
@@ -99,39 +103,23 @@ def run_method(
     seed: int,
     agent: AgentConfig | None = None,
     training: TrainingConfig | None = None,
-    planner: Planner | None = None,
-    compiled: bool = True,
 ) -> RunResult:
     """Run ``method`` on ``world`` with one seed.
 
     Learners and the random policy run episodes until ``training.successes`` successes (or
     ``training.max_episodes``: "not converged"); deterministic baselines run one episode, since
-    every further one would be the same. ``planner``: one to share with other runs on the same
-    grid (plans are pure, so sharing only saves time); it must be the one the method's agent
-    config would build (see :func:`planner_for`). ``compiled``: run FQL, QL and the random
-    policy through the compiled loop where it gives the same results
-    (:func:`~arp_agent.compiled_episodes.compiled_episodes`), and plan with the compiled
-    planner; ``False`` runs the Python loop and, unless ``planner`` is given, the Python
-    planner: the reference.
+    every further one would be the same.
     """
     agent = agent or AgentConfig()
     training = training or TrainingConfig()
     policy = make_policy(method, agent, robot_generators(seed, 1)[0])
-    if planner is None and not compiled:  # the reference: no compiled planner either
-        planner = planner_for(world.size, method, agent, compiled=False)
-    navigator = Navigator(world, agent_for(method, agent), planner)
-    rewards = PaperRewards(FuzzyRuleBase(agent.fuzzy))
+    robot = SingleRobot(world, agent_for(method, agent))
     episodes: list[EpisodeRecord] = []
     wins = 0
     wanted = training.successes if policy.stochastic else 1
     budget = training.max_episodes if policy.stochastic else 1
-    fast = compiled_episodes(navigator, policy, rewards, training.max_steps) if compiled else None
     while wins < wanted and len(episodes) < budget:
-        index = len(episodes) + 1
-        if fast is not None:
-            record = fast.run_episode(index)
-        else:
-            record = run_episode(navigator, policy, rewards, training.max_steps, index)
+        record = robot.run_episode(policy, training.max_steps, len(episodes) + 1)  # type: ignore[arg-type]
         episodes.append(record)
         wins += record.success
     return RunResult(

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from arp_agent.fuzzy import N_RULES
+from arp_agent.core.fuzzy import N_RULES
 from arp_agent.policies.fql import FqlTable, FuzzyQLearning
 from arp_agent.policies.ql import LEVELS, QTable, TabularQLearning
 from fleet.loader import ScenarioError

@@ -130,7 +130,7 @@ def evaluate_training(
     greedy, on its own scenario."""
     agents = training.env.possible_agents
     policies = [_greedy(training.policies[a]) for a in agents]
-    configs = [training.env.robots[a].navigator.config for a in agents]
+    configs = [training.env.robots[a].config for a in agents]
     name = label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)"
     return evaluate_policies(
         training.scenario,

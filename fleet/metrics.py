@@ -72,7 +72,7 @@ def episode_result(
         chargers=tuple(station.capacity for station in env.stations),
         ticks=ticks,
         episodes=episodes,
-        tasks={name: env.robots[name].done_tasks for name in records} if env.lifelong else None,
+        tasks={name: env.robots[name].tasks_done for name in records} if env.lifelong else None,
         queued_at_end=sum(
             robot.session is not None and robot.session.state == "queued"
             for robot in (env.robots[name] for name in records)

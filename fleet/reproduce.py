@@ -10,7 +10,6 @@ episode's numbers) and the figures into the output folder, and returns a
 from __future__ import annotations
 
 import csv
-import functools
 import re
 import sys
 import time
@@ -19,9 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from arp_agent.config import AgentConfig, ApfConfig, TrainingConfig
-from arp_agent.planner import Planner
-from arp_agent.policies.factory import agent_for
+from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
@@ -228,9 +225,7 @@ def run_robot(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
         return run_robot_in_fleet(scenario, method, seed)
     from arp_agent.runner import run_method
 
-    world = scenario.to_world()
-    planner = _shared_planner(world.size, method, scenario.agent)
-    return run_method(world, method, seed, scenario.agent, scenario.training, planner)
+    return run_method(scenario.to_world(), method, seed, scenario.agent, scenario.training)
 
 
 def run_robot_in_fleet(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
@@ -239,19 +234,6 @@ def run_robot_in_fleet(scenario: ScenarioLike, method: str, seed: int) -> RunRes
     from fleet.runner import train  # the env stack, only when runs are made
 
     return train(scenario, method, seed).robots["robot_0"]  # type: ignore[arg-type]
-
-
-def _shared_planner(size: int, method: str, agent: AgentConfig) -> Planner:
-    """One planner per grid size and planning settings for every run of a reproduction: plans
-    are pure, and the methods of a scenario ask for many of the same routes."""
-    config = agent_for(method, agent)
-    return _planner(size, config.apf, config.planner)
-
-
-@functools.lru_cache(maxsize=4)
-def _planner(size: int, apf: ApfConfig, method: str) -> Planner:
-    # Keyed on the frozen config itself (a JSON round trip would turn eta = inf into null).
-    return Planner(size, apf, method)
 
 
 def _run_scenario(
@@ -369,19 +351,16 @@ def reproduce_scenarios(
     numbers = paper_numbers([s.name for s in scenarios])
     done: list[ScenarioRuns] = []
     start = time.perf_counter()
-    try:
-        if workers > 1:
-            done = _run_on_workers(
-                scenarios, worlds, numbers, chosen, seeds, run, workers, progress, start
-            )
-        else:
-            for k, scenario in enumerate(scenarios):
-                number = numbers[k] if numbers else None
-                done.append(_run_scenario(scenario, worlds[k], number, chosen, seeds, run))
-                if progress:
-                    _report_done(scenario, start)
-    finally:
-        _planner.cache_clear()  # the shared planners' caches live for one reproduction only
+    if workers > 1:
+        done = _run_on_workers(
+            scenarios, worlds, numbers, chosen, seeds, run, workers, progress, start
+        )
+    else:
+        for k, scenario in enumerate(scenarios):
+            number = numbers[k] if numbers else None
+            done.append(_run_scenario(scenario, worlds[k], number, chosen, seeds, run))
+            if progress:
+                _report_done(scenario, start)
     seconds = time.perf_counter() - start
 
     out = Path(out_dir)

@@ -1,14 +1,46 @@
-"""The decision interface every method implements, and the fuzzy action aggregation they share."""
+"""The decision interface every method implements, and what the methods share.
+
+Each method is a thin object over the compiled decisions of :mod:`arp_agent.core.decisions`:
+its settings and memory in a :data:`~arp_agent.core.decisions.LEARNER` record, its table (the
+learners') and its uniforms (those that draw), so that the fleet's robots (one object each,
+through the PettingZoo API) and the single robot's compiled loop decide with the same rules.
+"""
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from arp_agent.config import LearningConfig
-from arp_agent.navigation import Percept
-from arp_agent.policies.uniforms import DrawsUniforms
+from arp_agent.core import decisions
+from arp_agent.core.decisions import LEARNER
+
+
+@dataclass(frozen=True)
+class RouteLengths:
+    """Moves along the routes the robot would follow now, on its known map (None: unreachable)."""
+
+    to_destination: int | None
+    to_station: int | None
+    destination_to_station: int | None
+    """From D on to the station: the reserve a robot wants left after its task."""
+
+
+class Percept(NamedTuple):
+    """What a decision policy sees before it acts: the paper's three inputs, and for the
+    rule-based baselines that ask for them, route lengths."""
+
+    bl: float
+    """Battery level, %."""
+    drd: float
+    """Eq 10: normalised distance to D."""
+    drc: float
+    """Eq 11: normalised distance to the station."""
+    at_station: bool
+    drain_per_step: float
+    routes: RouteLengths | None = None
+    """Filled only for policies that ask for them (``needs_routes``): planning costs time."""
 
 
 class Policy(Protocol):
@@ -40,62 +72,84 @@ class Policy(Protocol):
         """Memory of the learned table, in bytes (0 without one)."""
 
 
-def aggregate(strengths: np.ndarray, local_actions: np.ndarray) -> int:
-    """Eq 5 read as a vote: each action scores the strengths of the rules that chose it.
-
-    The action with the larger sum wins; a tie goes to a1 (0).
-    """
-    for_a2 = float(strengths[local_actions == 1].sum())
-    for_a1 = float(strengths[local_actions == 0].sum())
-    return 1 if for_a2 > for_a1 else 0
+NO_TABLE = (np.zeros(0), np.zeros(1, np.int64))
+"""The ``(q, steps)`` of a method without a table."""
+NO_DRAWS = np.zeros(0)
 
 
-class NoLearning:
-    """Mixin for the fixed baselines: nothing to learn, no table."""
+class Method:
+    """One of our methods: a :data:`~arp_agent.core.decisions.LEARNER` record of ``kind``."""
 
+    name = ""
+    kind = -1
     learns = False
+    stochastic = False
     needs_routes = False
+    draws_each = 0
+    """Uniforms a decision takes at most."""
     table_bytes = 0
 
+    def __init__(self, **fields: float) -> None:
+        self.learner = np.zeros(1, LEARNER)
+        """The method's settings and memory (see :data:`~arp_agent.core.decisions.LEARNER`)."""
+        self.learner[0]["kind"] = self.kind
+        self.learner[0]["last"] = -1
+        for name, value in fields.items():
+            self.learner[0][name] = value
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
+        """``(learner, (q, steps), draws)`` for the compiled decisions."""
+        return self.learner, NO_TABLE, NO_DRAWS
+
     def begin_episode(self) -> None:
-        pass
+        decisions.begin_episode(self.learner)
+
+    def act(self, percept: Percept) -> int:
+        routes = percept.routes or _NO_ROUTES
+        to_d, d_to_s = routes.to_destination, routes.destination_to_station
+        return decisions.rule_act(
+            self.learner,
+            (
+                percept.bl,
+                bool(percept.at_station),
+                percept.drain_per_step,
+                -1 if to_d is None else to_d,
+                -1 if d_to_s is None else d_to_s,
+            ),
+        )
 
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         pass
 
 
-class TableLearner(DrawsUniforms):
-    """What FQL and QL share: a table (``table.steps`` is T, possibly counted over several
-    robots), the exploration schedule eps = c / (c + T) of ``learning.epsilon_scale``, and a
-    generator of their own that they draw uniforms from (``rng``, see
-    :class:`~arp_agent.policies.uniforms.DrawsUniforms`)."""
+_NO_ROUTES = RouteLengths(None, None, None)
 
-    table: Any
 
-    @property
-    def learning(self) -> LearningConfig:
-        """alpha, gamma, lambda and the exploration scale c."""
-        return self._learning
+class Drawing(Method):
+    """A method that draws uniforms from a generator of its own (see
+    :class:`~arp_agent.policies.draws.Draws`)."""
 
-    @learning.setter
-    def learning(self, learning: LearningConfig) -> None:
-        self._learning = learning
-        # Plain floats for the hot path: a pydantic model's attributes are slower to read.
-        self._alpha, self._gamma = learning.alpha, learning.gamma
-        self._decay = learning.gamma * learning.lam
-        self._scale = learning.epsilon_scale
+    stochastic = True
+
+    def __init__(self, rng: np.random.Generator, **fields: float) -> None:
+        from arp_agent.policies.draws import Draws
+
+        super().__init__(**fields)
+        self.draws = Draws(rng, self.learner)
 
     @property
-    def steps(self) -> int:
-        """T of the table: decisions since training began, by every robot sharing it."""
-        return self.table.steps
-
-    @steps.setter
-    def steps(self, value: int) -> None:
-        self.table.steps = value
+    def arrays(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
+        return self.learner, NO_TABLE, self.draws.block
 
     @property
-    def epsilon(self) -> float:
-        """Exploration probability eps = c / (c + T) for the next decision."""
-        c = self._scale
-        return c / (c + self.table.steps)
+    def rng(self) -> np.random.Generator:
+        """This robot's generator, as drawing every decision's uniforms on their own would
+        have left it. The policy owns it: read or set its state through this property."""
+        return self.draws.rng
+
+    @rng.setter
+    def rng(self, rng: np.random.Generator) -> None:
+        self.draws.rng = rng
+
+

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from arp_agent.config import FuzzyConfig
-from arp_agent.fuzzy import FuzzyRuleBase, rule_labels
-from arp_agent.navigation import A1, A2, Percept
-from arp_agent.policies.base import NoLearning, aggregate
+from arp_agent.core import decisions
+from arp_agent.core.decisions import FIS
+from arp_agent.core.fuzzy import rule_labels
+from arp_agent.core.navigation import A1, A2
+from arp_agent.core.world_arrays import rule_sets
+from arp_agent.policies.base import Method, Percept
 
 # The expert's outputs, rule by rule in Table 1's order (BL, CDD, CDC -> action). The paper does
 # not publish them; ours charge only on a very low battery with the station not far and D not
@@ -46,16 +47,16 @@ if [row[:3] for row in EXPERT_TABLE] != rule_labels():
     raise AssertionError("EXPERT_TABLE rows must follow Table 1's rule order")
 
 
-class FixedFuzzy(NoLearning):
+class FixedFuzzy(Method):
     """FIS: the same rule strengths and vote as FQL, with the expert's fixed outputs."""
 
     name = "fis"
-    stochastic = False
+    kind = FIS
 
     def __init__(self, fuzzy: FuzzyConfig) -> None:
-        self.rules = FuzzyRuleBase(fuzzy)
-        self.outputs = np.array([row[3] for row in EXPERT_TABLE], dtype=np.int64)
+        super().__init__()
+        self.learner[0]["sets"] = rule_sets(fuzzy)
+        self.learner[0]["outputs"] = [row[3] for row in EXPERT_TABLE]
 
     def act(self, percept: Percept) -> int:
-        strengths = self.rules.strengths(percept.bl, percept.drd, percept.drc)
-        return aggregate(strengths, self.outputs)
+        return decisions.fis_act(self.learner, percept[:3])

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from arp_agent.navigation import Percept
-from arp_agent.policies.base import NoLearning
+from arp_agent.policies.base import Method, Percept
 
 
 class Learner(Protocol):
@@ -17,17 +16,16 @@ class Learner(Protocol):
         """The best action by the table, without exploring or learning."""
 
 
-class Greedy(NoLearning):
+class Greedy(Method):
     """``learner``'s greedy action at every step: no exploration, no learning, no draws.
 
     The table stays the learner's (shared tables stay shared); evaluating never changes it.
     """
 
-    stochastic = False
-
     def __init__(self, learner: Learner) -> None:
-        self.learner = learner
+        super().__init__()
+        self.learner_of = learner
         self.name = f"{learner.name} (greedy)"
 
     def act(self, percept: Percept) -> int:
-        return self.learner.greedy_action(percept)
+        return self.learner_of.greedy_action(percept)

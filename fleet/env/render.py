@@ -32,7 +32,7 @@ def render_ansi(env: FleetEnv) -> str:
     for x, y in env.obstacles:
         grid[y][x] = "#"
     for robot in env.robots.values():
-        x, y = robot.navigator.world.destination
+        x, y = robot.destination
         grid[y][x] = "D"
     for x, y in env.station_cells:
         grid[y][x] = "C"
@@ -48,8 +48,8 @@ def render_ansi(env: FleetEnv) -> str:
     for name in env.agents:
         robot = env.robots[name]
         lines.append(
-            f"{name}: {robot.status} at {robot.navigator.position}, "
-            f"BL {robot.navigator.battery.level:.1f}"
+            f"{name}: {robot.status} at {robot.position}, "
+            f"BL {robot.level:.1f}"
         )
     return "\n".join(lines)
 
@@ -67,10 +67,10 @@ def render_rgb(env: FleetEnv) -> np.ndarray:
     for cell in env.obstacles:
         fill(cell, COLOURS["obstacle"])
     for robot in env.robots.values():
-        fill(robot.navigator.world.destination, COLOURS["destination"])
+        fill(robot.destination, COLOURS["destination"])
     for cell in env.station_cells:
         fill(cell, COLOURS["station"])
     for name in env.agents:
         robot = env.robots[name]
-        fill(robot.navigator.position, COLOURS.get(robot.status, COLOURS["moving"]), margin=2)
+        fill(robot.position, COLOURS.get(robot.status, COLOURS["moving"]), margin=2)
     return image

@@ -1,0 +1,275 @@
+"""Every method's decision, and the learners' updates: FQL (eq 4-9), QL, and the baselines.
+
+A learner is one :data:`LEARNER` record (its settings, and for FQL its traces and the fuzzy Q
+of its last choice, for QL its last state and action) and a table ``(q, steps)``: ``q`` the
+flat table (FQL's ``q(i, j)`` at ``2 i + j``, QL's ``Q(s, a)`` at ``2 s + a``) and ``steps``
+T, the decisions taken on it since training began (one entry, shared by the robots that
+share the table). Uniforms come from a block drawn ahead (``draws``, ``drawn`` of them taken).
+
+FQL: each firing rule picks a local action (eps-greedy, eps = c / (c + T)), the rules vote
+with their strengths for the global action (eq 5), and the fuzzy Q of the local choices
+(eq 6) is kept for the update: after the step, dQ = r + gamma V(x') - Q(x, a) (eq 9, V of eq
+4, 0 at a terminal state) and q += alpha dQ e (eq 8), with the traces of eq 7.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from arp_agent.core.fuzzy import N_RULES, firing, pairwise_sum, strengths
+from arp_agent.core.jit import jit
+
+FQL, QL, RANDOM, FIS, THRESHOLD, RESERVE, ORACLE = range(7)
+"""The methods, by their number in :data:`LEARNER`'s ``kind``."""
+KINDS: tuple[str, ...] = ("fql", "ql", "random", "fis", "threshold", "reserve", "oracle")
+"""The methods' names, by number."""
+NEEDS_ROUTES = (RESERVE, ORACLE)
+"""Methods that decide from route lengths."""
+MOST_DRAWS = 2 * N_RULES
+"""Uniforms a decision takes at most (FQL: two per firing rule)."""
+QL_LEVELS = 101
+"""Integer values 0..100 of each of QL's inputs: 101^3 = 1,030,301 states, as the paper counts."""
+
+LEARNER = np.dtype(
+    [
+        ("kind", np.int64),
+        ("alpha", np.float64),
+        ("gamma", np.float64),
+        ("decay", np.float64),
+        ("scale", np.float64),
+        ("threshold", np.float64),
+        ("charge_to", np.float64),
+        ("reserve_threshold", np.float64),
+        ("safety", np.float64),
+        ("capacity", np.float64),
+        ("last_q", np.float64),
+        ("last", np.int64),
+        ("drawn", np.int64),
+        ("sets", np.float64, (2, 3, 4)),
+        ("outputs", np.int64, (N_RULES,)),
+        ("traces", np.float64, (2 * N_RULES,)),
+        ("touched", np.uint8, (2 * N_RULES,)),
+    ]
+)
+"""One robot's decision maker: ``kind``; alpha, gamma, ``decay`` = gamma lambda and eps's
+``scale`` c (learners); the threshold rule's ``threshold`` and ``charge_to``; the reserve
+rule's ``reserve_threshold`` and ``safety``; the battery ``capacity``; FQL's ``last_q`` (eq
+6 of its last choice), QL's ``last`` ``2 s + a`` (-1: none yet); ``drawn``: uniforms taken
+from the block; the rule base's ``sets`` (FQL, FIS); FIS's expert ``outputs``; FQL's traces
+e(2 i + j) of eq 7 and which of them this episode ``touched``."""
+
+
+@jit
+def begin_episode(learner: np.ndarray) -> None:
+    """Forget the last episode: FQL's traces, QL's last state."""
+    me = learner[0]
+    me["traces"][:] = 0.0
+    me["touched"][:] = 0
+    me["last"] = -1
+
+
+@jit
+def fql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple) -> int:
+    """Eq 5-7: each firing rule's eps-greedy local action (two uniforms each: explore?, and
+    which), the traces decayed then raised, the strength vote (ties to a1)."""
+    me, (q, steps) = learner[0], table
+    rules, weights = firing(inputs[0], inputs[1], inputs[2], me["sets"])
+    n = rules.size
+    at = me["drawn"]
+    epsilon = me["scale"] / (me["scale"] + steps[0])
+    traces, touched = me["traces"], me["touched"]
+    traces *= me["decay"]
+    fuzzy_q = vote_a1 = vote_a2 = 0.0
+    for i in range(n):
+        key, weight = 2 * rules[i], weights[i]
+        explore, coin = draws[at + i], draws[at + n + i]
+        q1, q2 = q[key], q[key + 1]
+        if (coin < 0.5) if explore < epsilon else (q2 > q1):
+            fuzzy_q += weight * q2
+            vote_a2 += weight
+            key += 1
+        else:
+            fuzzy_q += weight * q1
+            vote_a1 += weight
+        traces[key] += weight
+        touched[key] = 1
+    me["last_q"] = fuzzy_q  # eq 6 (the weights are alpha_i / sum alpha already)
+    me["drawn"] = at + 2 * n
+    steps[0] += 1
+    return 1 if vote_a2 > vote_a1 else 0
+
+
+@jit
+def fql_value(q: np.ndarray, inputs: tuple, sets: np.ndarray) -> float:
+    """Eq 4: sum_i alpha_i max_j q(i, j) / sum_i alpha_i at the inputs."""
+    rules, weights = firing(inputs[0], inputs[1], inputs[2], sets)
+    value = 0.0
+    for i in range(rules.size):
+        q1, q2 = q[2 * rules[i]], q[2 * rules[i] + 1]
+        value += weights[i] * (q2 if q2 > q1 else q1)
+    return value
+
+
+@jit
+def fql_learn(learner: np.ndarray, q: np.ndarray, reward: float, after: tuple, end: bool) -> None:
+    """Eq 9 then eq 8 on every trace touched this episode (V = 0 at a terminal state)."""
+    me = learner[0]
+    value = 0.0 if end else fql_value(q, after, me["sets"])
+    step = me["alpha"] * (reward + me["gamma"] * value - me["last_q"])
+    traces, touched = me["traces"], me["touched"]
+    for j in range(q.size):
+        if touched[j]:
+            q[j] += step * traces[j]
+
+
+@jit
+def fql_greedy(learner: np.ndarray, q: np.ndarray, inputs: tuple) -> int:
+    """Eq 5 with every rule on its best action: no exploration, no trace, T unchanged."""
+    rules, weights = firing(inputs[0], inputs[1], inputs[2], learner[0]["sets"])
+    vote_a1 = vote_a2 = 0.0
+    for i in range(rules.size):
+        if q[2 * rules[i] + 1] > q[2 * rules[i]]:  # argmax, ties to a1
+            vote_a2 += weights[i]
+        else:
+            vote_a1 += weights[i]
+    return 1 if vote_a2 > vote_a1 else 0
+
+
+@jit
+def ql_level(value: float) -> int:
+    """Round half up to an integer level in 0..100."""
+    level = math.floor(value + 0.5)
+    return 0 if level < 0 else QL_LEVELS - 1 if level >= QL_LEVELS else level
+
+
+@jit
+def ql_state(inputs: tuple) -> int:
+    """QL's state number: (round BL, round DRD, round DRC) in base 101."""
+    bl, drd, drc = ql_level(inputs[0]), ql_level(inputs[1]), ql_level(inputs[2])
+    return (bl * QL_LEVELS + drd) * QL_LEVELS + drc
+
+
+@jit
+def ql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple) -> int:
+    """Eps-greedy on Q at the state, two uniforms every step (explore?, and which), so the
+    random stream does not depend on the branch taken; argmax ties to a1."""
+    me, (q, steps) = learner[0], table
+    index = 2 * ql_state(inputs)
+    explore, pick = draws[me["drawn"]], draws[me["drawn"] + 1]
+    me["drawn"] += 2
+    if explore < me["scale"] / (me["scale"] + steps[0]):
+        action = 1 if pick < 0.5 else 0
+    else:
+        action = 1 if q[index + 1] > q[index] else 0
+    me["last"] = index + action
+    steps[0] += 1
+    return action
+
+
+@jit
+def ql_learn(learner: np.ndarray, q: np.ndarray, reward: float, after: tuple, end: bool) -> None:
+    """One-step Q-learning: Q(s, a) += alpha (r + gamma max_a' Q(s', a') - Q(s, a))."""
+    me = learner[0]
+    if me["last"] < 0:
+        raise RuntimeError("learn() called before act()")
+    future = 0.0
+    if not end:
+        index = 2 * ql_state(after)
+        q1, q2 = q[index], q[index + 1]
+        future = q2 if q2 > q1 else q1  # max(), ties to the first
+    target = reward + me["gamma"] * future
+    old = q[me["last"]]
+    q[me["last"]] = old + me["alpha"] * (target - old)
+
+
+@jit
+def ql_greedy(q: np.ndarray, inputs: tuple) -> int:
+    """argmax Q at the state, ties to a1 (no exploration, T unchanged)."""
+    index = 2 * ql_state(inputs)
+    return 1 if q[index + 1] > q[index] else 0
+
+
+@jit
+def random_act(learner: np.ndarray, draws: np.ndarray) -> int:
+    """a1 or a2 with equal odds: what learning has to beat."""
+    me = learner[0]
+    me["drawn"] += 1
+    return 1 if draws[me["drawn"] - 1] < 0.5 else 0
+
+
+@jit
+def fis_act(learner: np.ndarray, inputs: tuple) -> int:
+    """FIS: the strength vote of FQL with the expert's fixed outputs (numpy's sums over the
+    rules voting for each action; ties to a1)."""
+    me = learner[0]
+    alpha = strengths(inputs[0], inputs[1], inputs[2], me["sets"])
+    votes = np.empty((2, N_RULES))
+    counts = [0, 0]
+    for i in range(N_RULES):
+        action = me["outputs"][i]
+        votes[action, counts[action]] = alpha[i]
+        counts[action] += 1
+    for_a2, for_a1 = pairwise_sum(votes[1], counts[1]), pairwise_sum(votes[0], counts[0])
+    return 1 if for_a2 > for_a1 else 0
+
+
+@jit
+def rule_act(learner: np.ndarray, percept: tuple) -> int:
+    """The rule-based baselines on ``(BL, at_station, drain, to_d, d_to_s)`` (-1: no route):
+
+    - threshold: charge when BL < threshold, and once at the station stay until BL >=
+      ``charge_to`` (Open-RMF's ``recharge_soc``);
+    - reserve: charge when the battery predicted after D and then the station falls below
+      ``safety * reserve_threshold`` (Open-RMF's rule), go once full;
+    - oracle (full map, shortest routes): straight to D when the charge allows it, else
+      charge, just enough to reach D.
+    """
+    me = learner[0]
+    bl, at_station, drain, to_d, d_to_s = percept
+    kind = me["kind"]
+    if kind == THRESHOLD:
+        if at_station and bl < me["charge_to"]:
+            return 1
+        return 1 if bl < me["threshold"] else 0
+    full = bl >= me["capacity"]
+    if kind == RESERVE:
+        if at_station and full:
+            return 0  # charging more is impossible: go, whatever the prediction says
+        if to_d < 0:
+            return 1
+        predicted = bl - drain * (to_d + (d_to_s if d_to_s > 0 else 0))
+        return 1 if predicted < me["safety"] * me["reserve_threshold"] else 0
+    if to_d >= 0 and bl - drain * to_d > 0:
+        return 0
+    if at_station:
+        return 0 if full else 1  # full and still short: nothing is gained by staying
+    return 1
+
+
+@jit
+def decide(learner: np.ndarray, table: tuple, draws: np.ndarray, percept: tuple) -> int:
+    """Any method's action on ``percept`` = ``(BL, DRD, DRC, at_station, drain, to_d,
+    d_to_s)`` (route lengths -1 for none, and unused but by reserve and oracle)."""
+    kind = learner[0]["kind"]
+    inputs = (percept[0], percept[1], percept[2])
+    if kind == FQL:
+        return fql_act(learner, table, draws, inputs)
+    if kind == QL:
+        return ql_act(learner, table, draws, inputs)
+    if kind == RANDOM:
+        return random_act(learner, draws)
+    if kind == FIS:
+        return fis_act(learner, inputs)
+    return rule_act(learner, (percept[0], percept[3], percept[4], percept[5], percept[6]))
+
+
+@jit
+def learn(learner: np.ndarray, q: np.ndarray, reward: float, after: tuple, end: bool) -> None:
+    """The learners' update after a step (nothing for the other methods)."""
+    kind = learner[0]["kind"]
+    if kind == FQL:
+        fql_learn(learner, q, reward, after, end)
+    elif kind == QL:
+        ql_learn(learner, q, reward, after, end)

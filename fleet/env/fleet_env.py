@@ -1,0 +1,505 @@
+"""The fleet: robots on one grid, sharing charging stations, as a PettingZoo ``ParallelEnv``.
+
+Each robot is the single robot of :mod:`arp_agent`, stepped by the same rules
+(:mod:`arp_agent.core`): its own APF routes, battery and discovered obstacles. A station's
+chargers are a SimPy resource, and one ``step`` is one tick for every robot and for SimPy
+alike.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from typing import Any, ClassVar
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from arp_agent.config import AgentConfig
+from arp_agent.core.navigation import ARRIVES, DEPLETED, REACHED, STEP_KINDS
+from arp_agent.core.robots import (
+    ROBOT,
+    assign_task,
+    charge_robot,
+    charge_robots,
+    configure,
+    restart_all,
+)
+from arp_agent.core.routes import new_cache
+from arp_agent.core.world_arrays import world_arrays
+from arp_agent.policies.base import Percept, RouteLengths
+from fleet.env.kernel.conflicts import STEP
+from fleet.env.kernel.step import (
+    FLEET,
+    SEEN_COUNTS,
+    SEEN_VALUES,
+    STATION,
+    STATUSES,
+    act,
+    all_route_lengths,
+    observe,
+)
+from fleet.env.render import render_ansi, render_rgb
+from fleet.env.scenarios import load_scenario, nearest_station, station_distances
+from fleet.env.views import RobotView
+from fleet.env.visits import CHARGED, MOVING, Visits, station_load, station_view
+from fleet.schema_draw import next_task
+from stations import ChargingStation
+from stations.clock import TickClock
+
+ACTION_MASK = np.ones(2, dtype=np.int8)
+ACTION_MASK.flags.writeable = False  # both actions are always legal; one shared, read-only array
+
+OBSERVATION_SIZE = 5
+"""BL, DRD, DRC (the paper's inputs, 0-100), then queue length and free chargers (0-1)."""
+
+
+class FleetEnv(ParallelEnv):
+    """Robots that must reach their destinations and share charging stations.
+
+    ## Description
+    The paper's single robot, once per robot, on one grid. Each robot plans with its own APF
+    routes, learns obstacles by bumping into them and drains its battery per move. Robots are
+    obstacles to each other: no two share a cell other than a station or destination cell, none
+    swap, and a robot whose next cell is taken waits (conflicts are settled in an order drawn
+    from the env's generator every tick). A robot that enters its station's cell joins the
+    station's queue; the station (a SimPy resource of ``chargers`` capacity) charges it by its
+    charge model. With one robot and an instant charger this is exactly the single-robot run.
+
+    ## Action Space
+    ``Discrete(2)`` per robot: 0 = a1, go to D; 1 = a2, go to the station. At the station, a2
+    stays (queued, charging or standing by when full) and a1 leaves the queue or the charger
+    as the robot moves out (refused its way out, it stays).
+
+    ## Observation Space
+    ``Box(5,)`` float32: BL, DRD, DRC (eq 10-11), each in [0, 100], then the robot's station's
+    queue length over the fleet size and its free chargers over its chargers, each in [0, 1].
+
+    ## Reward
+    Eq 12 on the state after the step, plus ``agent.reward.depleted`` when the battery runs out
+    and ``agent.reward.reached`` when it reaches D.
+
+    ## Episode End
+    A robot terminates when it reaches D or runs out of charge, and leaves ``agents`` in that
+    step (and the grid). All robots still live are truncated after ``max_cycles`` steps.
+
+    ## Arguments
+    ``scenario``: a :class:`~fleet.scenario.Scenario`, a mapping, or a YAML file holding one
+    (default: a four-robot demo). ``max_cycles``: steps before truncation (default: the
+    scenario's ``training.max_steps``). ``render_mode``: ``"ansi"``, ``"rgb_array"`` or
+    ``"human"`` (the ansi text on stdout). ``route_info``: add route lengths to the infos, for
+    policies that need them (``reserve``, ``oracle``). ``agents``: each robot's agent config
+    (default: the scenario's, merged with the robot's own).
+
+    Between steps, ``robots`` (views of each robot), ``state()``, ``stations`` and the infos
+    always agree: they all read the env's arrays and SimPy's stations as they are.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "arp_fleet_v0",
+        "render_modes": ["ansi", "rgb_array", "human"],
+        "render_fps": 4,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        scenario: Any = None,
+        max_cycles: int | None = None,
+        render_mode: str | None = None,
+        route_info: bool = False,
+        agents: list[AgentConfig] | None = None,
+    ) -> None:
+        self.scenario = load_scenario(scenario)
+        n = len(self.scenario.robots)
+        self.robot_agents = agents or [self.scenario.agent_for(i) for i in range(n)]
+        """Each robot's agent config (the scenario's, merged with the robot's own)."""
+        if len(self.robot_agents) != n:
+            raise ValueError(f'"agents" must give {n} configs, one per robot, got {len(agents)}.')
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            modes = self.metadata["render_modes"]
+            raise ValueError(f'"render_mode" must be one of {modes}, got {render_mode!r}.')
+        if max_cycles is not None and max_cycles < 1:
+            raise ValueError(f'"max_cycles" must be >= 1, got {max_cycles}.')
+        self.render_mode = render_mode
+        self.max_cycles = max_cycles if max_cycles is not None else self.scenario.episode_length()
+        self.lifelong = self.scenario.episode.mode == "lifelong"
+        self.route_info = route_info
+        self.possible_agents = [f"robot_{i}" for i in range(n)]
+        self.agents: list[str] = []
+        # Built once: the spaces must be the same object every call (PettingZoo's API test).
+        high = np.array([100.0, 100.0, 100.0, 1.0, 1.0], dtype=np.float32)
+        low = np.zeros(OBSERVATION_SIZE, np.float32)
+        self._observation_spaces = {
+            a: gymnasium.spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents
+        }
+        self._action_spaces = {a: gymnasium.spaces.Discrete(2) for a in self.possible_agents}
+        self.size = self.scenario.grid.size
+        self.obstacles = self.scenario.obstacle_cells()
+        self.least_queued = self.scenario.station_choice == "least_queued"
+        self.station_cells = [s.position for s in self.scenario.stations]
+        self.shared_cells = frozenset(self.station_cells) | {
+            r.destination for r in self.scenario.robots
+        }
+        self._cells = [(x, y) for x in range(self.size) for y in range(self.size)]
+        self._task_cells = self.scenario.task_cells() if self.lifelong else ()
+        self._build_arrays()
+        self._rng = np.random.default_rng()
+        self.cycles = 0
+        self.sim = TickClock()
+        self.stations: list[ChargingStation] = []
+        self.visits = Visits(self.possible_agents, self.fleet, [])
+        self._views = {
+            name: RobotView(self, i, self.robot_agents[i])
+            for i, name in enumerate(self.possible_agents)
+        }
+
+    def _build_arrays(self) -> None:
+        """The robots, their fleet records, the world, the route cache and the stations, as
+        the core's arrays (robots with the same planner or fuzzy settings share a row)."""
+        planners: dict[str, int] = {}
+        rule_bases: dict[str, int] = {}
+        n, size = len(self.possible_agents), self.size
+        distances = station_distances(self.scenario.free_graph(), self.station_cells)
+        self.robots_array = np.zeros(n, ROBOT)
+        """Every robot's :data:`~arp_agent.core.robots.ROBOT` record, by its number."""
+        self.fleet = np.zeros(n, FLEET)
+        """Every robot's :data:`~fleet.env.kernel.FLEET` record, by its number."""
+        self._home_stations = np.zeros(n, np.int64)
+        for i, (spec, agent) in enumerate(zip(self.scenario.robots, self.robot_agents, strict=True)):
+            robot = self.robots_array[i]
+            k = self._home_stations[i] = nearest_station(distances, spec.start)
+            configure(robot, agent, (self._number(spec.start), self._number(spec.destination),
+                                     self._number(self.station_cells[k])))  # fmt: skip
+            robot["planner"] = planners.setdefault(
+                f"{agent.apf.model_dump_json()}/{agent.planner}", len(planners)
+            )
+            robot["rules"] = rule_bases.setdefault(agent.fuzzy.model_dump_json(), len(rule_bases))
+        apfs = {key: a for a in self.robot_agents for key in [f"{a.apf.model_dump_json()}/{a.planner}"]}
+        fuzzies = {a.fuzzy.model_dump_json(): a.fuzzy for a in self.robot_agents}
+        self.world = world_arrays(
+            size,
+            self.obstacles,
+            [(apfs[key].apf, apfs[key].planner) for key in planners],
+            [fuzzies[key] for key in rule_bases],
+            self.shared_cells,
+        )
+        self._rules = (self.world[4], size)  # (the rule bases' fuzzy sets, the grid's side)
+        self.known = np.zeros((n, size * size), np.bool_)
+        """Each robot's known obstacles, one row a robot, one column a cell."""
+        self.cache = new_cache(size * size)
+        rows = np.zeros(len(self.station_cells), STATION)
+        rows["cell"] = [self._number(c) for c in self.station_cells]
+        by_cell = np.full((len(self.station_cells), size * size), np.inf)
+        for k, found in enumerate(distances):
+            by_cell[k, [self._number(c) for c in found]] = list(found.values())
+        self._stations = (rows, by_cell)
+        self._drains = self.robots_array["drain"].tolist()
+        self._step_rows = np.zeros(n, STEP)
+        self._counts, self._values = np.zeros(n, SEEN_COUNTS), np.zeros(n, SEEN_VALUES)
+        self._views_array = np.zeros((len(self.station_cells), 2), np.float64)
+
+    def _number(self, cell: tuple[int, int]) -> int:
+        return cell[0] * self.size + cell[1]
+
+    # --- spaces ----------------------------------------------------------------------------
+
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str) -> gymnasium.spaces.Discrete:
+        return self._action_spaces[agent]
+
+    @functools.cached_property
+    def state_space(self) -> gymnasium.spaces.Box:
+        """Per robot x, y, BL, status index, alive; per station queue length, chargers in use."""
+        n, k = len(self.possible_agents), len(self.station_cells)
+        per_robot = [self.size - 1, self.size - 1, 100.0, len(STATUSES) - 1, 1.0]
+        per_station = [float(n), float(max(s.chargers for s in self.scenario.stations))]
+        high = np.array(per_robot * n + per_station * k, dtype=np.float32)
+        return gymnasium.spaces.Box(np.zeros_like(high), high, dtype=np.float32)
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The env's own generator (the order moves are granted in): seeded by ``reset(seed)``
+        and carried on by later resets without one. A checkpoint saves its state."""
+        return self._rng
+
+    @property
+    def robots(self) -> dict[str, RobotView]:
+        """Each robot as it is now, by name: read-only views of the env's arrays, never stale
+        (to change a robot, see :meth:`charge_robot`)."""
+        return self._views
+
+    # --- the episode -----------------------------------------------------------------------
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self.sim = TickClock()
+        self.stations = [
+            ChargingStation(
+                self.sim,
+                spec.position,
+                chargers=spec.chargers,
+                charge_model=spec.charge_model.build(),
+                discipline=spec.discipline,
+                critical=spec.critical,
+            )
+            for spec in self.scenario.stations
+        ]
+        restart_all(self.robots_array, self.known, self.world)
+        self.fleet[:] = 0
+        self.fleet["station"] = self._home_stations
+        self.visits = Visits(self.possible_agents, self.fleet, self.stations)
+        # Lifelong destinations past the task lists: the same draws every episode.
+        self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
+        self.agents = list(self.possible_agents)
+        self._ids = np.arange(len(self.agents), dtype=np.int64)
+        self._id_list = self._ids.tolist()
+        self._step_rows["robot"] = self._ids
+        self.cycles = 0
+        step = self._step_rows
+        step["ending"], step["result"], step["bumps"] = 0, -1, 0
+        observations, _, _, _, infos = self._outputs(step, truncate=False, reset=True)
+        return observations, infos
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.stations:  # a scenario has one at least: they are built by reset
+            raise RuntimeError("call reset() before step(): the episode has not begun")
+        step = self._step_rows[: len(self.agents)]
+        step["action"] = checked_actions(self.agents, actions)
+        if len(step) > 1:  # the order is drawn every step with two or more robots
+            order = list(range(len(step)))
+            self._rng.shuffle(order)
+            step["order"] = order
+        if self.least_queued:  # (the loads the choices read: as the step began)
+            self._stations[0]["load"] = [station_load(s) for s in self.stations]
+        leaving, arriving, settling = act(
+            self.robots_array, self.fleet, self.known, step, self.world, self.cache, self._stations
+        )
+        if leaving or arriving:
+            self._visit(step, leaving, arriving)
+        self.sim.tick()  # exactly one tick of SimPy per step: run(until=now + 1)
+        self.cycles += 1
+        if settling:
+            self._settle(step)
+        dicts = self._outputs(step, truncate=self.cycles >= self.max_cycles, reset=False)
+        if self.render_mode == "human":
+            self.render()
+        return dicts
+
+    def _visit(self, step: np.ndarray, leaving: int, arriving: int) -> None:
+        """Hand SimPy the robots leaving their station (granted their way out: before any
+        arrival, so a charger one frees serves this tick's arrivals too) and those arriving."""
+        ids, visits = self._id_list, self.visits
+        if leaving:
+            for j in step["leaves"].nonzero()[0].tolist():
+                visits.leave(ids[j])
+        if arriving:
+            levels, capacities = self.robots_array["level"], self.robots_array["capacity"]
+            here = [ids[j] for j in (step["ending"] & ARRIVES).nonzero()[0].tolist()]
+            visits.arrive([(i, float(levels[i]), float(capacities[i])) for i in here])
+
+    def _settle(self, step: np.ndarray) -> None:
+        """After the tick: the statuses, the charges the stations gave, and the visits of
+        robots whose episode ended (the robots ``settling`` marked, in the env's order)."""
+        ids, levels, lifelong = self._id_list, self.robots_array["level"], self.lifelong
+        endings = step["ending"].tolist()
+        charged, charges = [], []
+        for j in step["settles"].nonzero()[0].tolist():
+            i = ids[j]
+            reached, depleted = endings[j] & REACHED != 0, endings[j] & DEPLETED != 0
+            ends = depleted or (reached and not lifelong)
+            charge = self.visits.settle(i, (reached, depleted, ends), float(levels[i]))
+            if charge is not None:
+                charged.append(i)
+                charges.append(charge)
+        if charged:
+            charge_robots(self.robots_array, np.array(charged), np.array(charges))
+
+    def _outputs(self, step: np.ndarray, truncate: bool, reset: bool) -> tuple:
+        """The step's (or the reset's) five dicts; the live robots after it."""
+        n = len(self.possible_agents)
+        views = self._views_array
+        for k, station in enumerate(self.stations):
+            views[k] = station_view(station, n)
+        m = len(step)
+        out = self._counts[:m], self._values[:m], np.empty((m, OBSERVATION_SIZE), np.float32)
+        ends = DEPLETED if self.lifelong else REACHED | DEPLETED
+        observe(self.robots_array, self.fleet, step, self._rules, views, ends, out)
+        if self.lifelong and not reset:
+            self._next_tasks(step, views, ends, out)
+        lengths = self._route_lengths(step) if self.route_info else None
+        names = self.agents
+        observations = dict(zip(names, out[2], strict=False))  # (not strict: 1.2 us a step)
+        rewards, terminations, truncations, infos = {}, {}, {}, {}
+        cells, drains, sessions, still = self._cells, self._drains, self.visits.sessions, []
+        kinds = ("reset",) * len(STEP_KINDS) if reset else STEP_KINDS
+        robots = zip(
+            names,
+            self._id_list,
+            out[0].view(np.int64).reshape(m, -1).tolist(),  # (rows of numbers: quicker to read)
+            out[1].view(np.float64).reshape(m, -1).tolist(),
+            strict=True,
+        )
+        for j, (name, i, counts, values) in enumerate(robots):
+            # (in the order of COUNTS and VALUES)
+            position, at_station, ended, status, arrivals, tasks, station, visiting, result, bumps = counts
+            bl, drd, drc, reward, waited = values
+            rewards[name] = reward
+            terminations[name] = ended == 1
+            truncations[name] = truncate and not ended
+            infos[name] = {
+                "position": cells[position],
+                "status": STATUSES[status],
+                "battery": bl,
+                "drain_per_step": drains[i],
+                "inputs": (bl, drd, drc),
+                "wait": waited + sessions[i].wait if visiting else waited,
+                "arrivals": arrivals,
+                "tasks_done": tasks,
+                "station": station,
+                "at_station": at_station == 1,
+                "action_mask": ACTION_MASK,
+                "step": kinds[result],
+                "bumps": bumps,
+            }
+            if lengths is not None:
+                infos[name]["routes"] = lengths[j]
+            if not (ended or truncate):
+                still.append(name)
+        if len(still) < len(names):
+            keep = out[0]["ended"] == 0 if not truncate else np.zeros(m, np.bool_)
+            self._ids = self._ids[keep]
+            self._id_list = self._ids.tolist()
+            self._step_rows[: len(self._ids)]["robot"] = self._ids
+        self.agents = still
+        return observations, rewards, terminations, truncations, infos
+
+    def _next_tasks(self, step: np.ndarray, views: np.ndarray, ends: int, out: tuple) -> None:
+        """Lifelong mode: the robots that reached D go on to their next task from where they
+        stand, after their rewards (+1 is for the destination reached); their inputs and
+        observations measure towards the new D."""
+        reached = np.flatnonzero(step["ending"] & REACHED).tolist()
+        if not reached:
+            return
+        for j in reached:
+            i = self._id_list[j]
+            here = self._cells[int(self.robots_array[i]["position"])]
+            destination = self._next_destination(i, here)
+            assign_task(self.robots_array, i, self._number(destination), self.size)
+            self.fleet[i]["status"] = CHARGED if self.fleet[i]["visiting"] else MOVING
+        counts, values, rows = out
+        again = (
+            np.empty(len(reached), SEEN_COUNTS),
+            np.empty(len(reached), SEEN_VALUES),
+            np.empty((len(reached), OBSERVATION_SIZE), np.float32),
+        )
+        observe(self.robots_array, self.fleet, step[reached], self._rules, views, ends, again)
+        rewards = values["reward"][reached]  # (the reward stays the one for reaching the old D)
+        counts[reached], values[reached], rows[reached] = again
+        values["reward"][reached] = rewards
+
+    def _next_destination(self, i: int, here: tuple[int, int]) -> tuple[int, int]:
+        """Lifelong mode: the destination after the one robot ``i`` reached at ``here``, from
+        its list, then from the seeded generator over the task cells."""
+        tasks, done = self.scenario.robots[i].tasks, int(self.fleet[i]["tasks_done"])
+        if done <= len(tasks):
+            return tasks[done - 1]
+        return next_task(self._task_cells, here, self._task_rng)
+
+    def _route_lengths(self, step: np.ndarray) -> list[RouteLengths]:
+        """Every live robot's route lengths, for the infos of an env with ``route_info``."""
+        out = np.empty((len(step), 3), np.int64)
+        all_route_lengths(self.robots_array, self.known, step, self.world, self.cache, out)
+        return [RouteLengths(*(None if k < 0 else k for k in row)) for row in out.tolist()]
+
+    # --- what a caller may read and do -----------------------------------------------------
+
+    def percept(self, info: dict[str, Any]) -> Percept:
+        """The single robot's percept from a robot's info: how our policies read a step.
+
+        It takes BL, DRD and DRC from ``info["inputs"]``, in full precision: the observation
+        holds the same values as float32, and a learner fed those would not reproduce the
+        single-robot runs bit for bit.
+        """
+        bl, drd, drc = info["inputs"]
+        return Percept(  # by position: our training loops make one per robot a step
+            bl, drd, drc, bool(info["at_station"]), info["drain_per_step"], info.get("routes")
+        )
+
+    def state(self) -> np.ndarray:
+        if not self.stations:
+            raise RuntimeError("call reset() before state(): the episode has not begun")
+        robots, fleet = self.robots_array, self.fleet
+        x, y = np.divmod(robots["position"], self.size)
+        alive = np.zeros(len(robots))
+        alive[self._ids] = 1.0
+        per_robot = np.column_stack((x, y, robots["level"], fleet["status"], alive))
+        per_station = [(s.queue_length, s.chargers_in_use) for s in self.stations]
+        return np.concatenate((per_robot.ravel(), np.ravel(per_station))).astype(np.float32)
+
+    def charge_robot(self, name: str, level: float) -> None:
+        """Set robot ``name``'s battery to ``level`` between steps, as a charger would leave
+        it (for tests and what-if studies: the robot's episode goes on from there)."""
+        charge_robot(self.robots_array, self.possible_agents.index(name), float(level))
+
+    def render(self) -> str | np.ndarray | None:
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                "Set render_mode at initialization, e.g. parallel_env(render_mode='ansi')."
+            )
+            return None
+        if self.render_mode == "rgb_array":
+            return render_rgb(self)
+        text = render_ansi(self)
+        if self.render_mode == "human":
+            sys.stdout.write(text + "\n")
+            return None
+        return text
+
+    def close(self) -> None:
+        pass
+
+    def __getstate__(self) -> dict[str, Any]:
+        for station in self.stations:  # first: SimPy's queue would fail with no reason given
+            station.check_copyable()
+        return dict(self.__dict__)
+
+
+def checked_actions(names: list[str], actions: dict[str, Any]) -> list[int]:
+    """Each live robot's action as the int 0 or 1, every one checked before any robot acts:
+    a step refused for a bad action changes nothing."""
+    try:
+        chosen = [actions[name] for name in names]
+    except (KeyError, TypeError):  # (TypeError: actions that cannot be indexed by name)
+        pass
+    else:
+        for action in chosen:  # (a loop: half the cost of sets of the types and the values)
+            if type(action) is not int or not (action == 0 or action == 1):
+                break
+        else:
+            return chosen  # (most steps: plain ints, all valid; any other is looked at below)
+    chosen = []
+    for name in names:
+        try:
+            action = actions[name]
+        except KeyError:
+            raise KeyError(f'"actions" has none for {name}: every live agent needs one.') from None
+        # Besides ints: numpy integers, 0-d arrays, bools, floats such as 1.0 (not arrays of
+        # one item, which compare as their item).
+        if (type(action) is not int and np.ndim(action) != 0) or action not in (0, 1):
+            raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
+        chosen.append(int(action))
+    return chosen
+
+
+def parallel_env(**kwargs: Any) -> FleetEnv:
+    """The fleet as a PettingZoo ``ParallelEnv``; arguments as :class:`FleetEnv`."""
+    return FleetEnv(**kwargs)
+

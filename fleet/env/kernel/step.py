@@ -1,0 +1,226 @@
+"""The fleet's step on the core's arrays: every live robot's decision carried out at once.
+
+:func:`act` is the part before SimPy's tick: each robot's intent (Algorithm 1's look ahead,
+:func:`arp_agent.core.navigation.intend`, after choosing a station where it heads for one), the
+conflicts between the moves (:func:`fleet.env.conflicts.grant`), the granted moves, and for a
+refused robot the standoff rule: after :data:`PATIENCE` ticks facing a robot that wants its
+cell, it plans around that robot. :func:`observe` is the part after it: eq 10-12 and each
+robot's observation. A robot's fleet state (its station, heading, standoff count, visit,
+status and counts) is a :data:`FLEET` record beside its :data:`~arp_agent.core.robots.ROBOT`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from arp_agent.core.fuzzy import paper_reward
+from arp_agent.core.jit import jit
+from arp_agent.core.navigation import (
+    A1,
+    ARRIVES,
+    BLOCKED,
+    DEPLETED,
+    MOVE,
+    REACHED,
+    STANDBY,
+    advance,
+    detour,
+    intend,
+    route_lengths,
+    target_of,
+)
+from arp_agent.core.robots import inputs, use_station
+from arp_agent.core.routes import Cache
+from arp_agent.core.world_arrays import grid_size
+from fleet.env.kernel.conflicts import grant
+
+STANDING = -1
+"""A robot at its station choosing a2: it stays (queued, charging or standing by when full)."""
+PATIENCE = 2
+"""Ticks in a row two robots face each other, each wanting the other's cell, before a robot
+plans around the other: swaps are refused, so robots meeting head-on in a corridor would
+otherwise wait for each other until the episode ends."""
+STATUSES: tuple[str, ...] = ("moving", "queued", "charging", "charged", "done", "depleted")
+"""Every robot is in exactly one: on its way (or waiting for a cell), in a station's queue, on
+a charger, at the station and full, at D (finished), out of charge (finished)."""
+
+FLEET = np.dtype(
+    [
+        ("station", np.int64),
+        ("heading", np.bool_),
+        ("blocked", np.int64),
+        ("visiting", np.bool_),
+        ("status", np.int64),
+        ("arrivals", np.int64),
+        ("tasks_done", np.int64),
+        ("waited", np.float64),
+    ]
+)
+"""A robot's part of the fleet: the index of the station it charges at; whether it picked
+that station for its current trip there; the ticks in a row it has faced a robot wanting its
+cell; whether it is at a station (a SimPy visit); its status (of :data:`STATUSES`); and this
+episode's arrivals at stations, destinations reached and ticks queued in finished visits."""
+
+STATION = np.dtype([("cell", np.int64), ("load", np.int64)])
+"""A station: its cell, and (``least_queued``) its robots charging or queued as a step began."""
+
+
+@jit
+def _choose_station(robot: np.void, me: np.void, stations: tuple, size: int) -> None:
+    """The station for this trip: the nearest by route from where the robot stands, or the
+    least loaded (ties: the nearest, then the first) when loads are given; it heads there."""
+    rows, distance = stations
+    here = robot["position"]
+    best = 0
+    for k in range(1, rows.size):
+        fewer = rows[k]["load"] < rows[best]["load"]
+        if fewer or (rows[k]["load"] == rows[best]["load"] and distance[k, here] < distance[best, here]):
+            best = k
+    me["station"], me["heading"] = best, True
+    use_station(robot, rows[best]["cell"], size)
+
+
+@jit
+def _intents(robots: np.ndarray, fleet: np.ndarray, known: np.ndarray, step: np.ndarray,
+             world: tuple, cache: Cache, stations: tuple) -> None:  # fmt: skip
+    """Each live robot's intent: a robot at its station choosing a2 stays; choosing a1 it
+    leaves if it moves; choosing a2 while not heading for a station, it chooses one."""
+    size = grid_size(world)
+    for j in range(step.size):
+        row = step[j]
+        i, action = row["robot"], row["action"]
+        robot, me = robots[i], fleet[i]
+        row["bumps"], row["cell"], row["leaves"], row["chose"] = 0, -1, False, False
+        if me["visiting"]:
+            if action != A1:
+                row["kind"] = STANDING
+                continue
+            row["leaves"] = True
+        if action == A1:
+            me["heading"] = False
+        elif not me["heading"]:
+            _choose_station(robot, me, stations, size)
+            row["chose"] = True
+        row["kind"], row["cell"], row["bumps"] = intend(robot, known[i], world, cache, action)
+        row["slot"] = target_of(robot, action)[1]
+
+
+@jit
+def _standing(positions: np.ndarray, n_cells: int) -> tuple[np.ndarray, np.ndarray]:
+    """Who stands where: the first of the step's robots in each cell, and after each the
+    next in its cell (-1: none), so that a cell's robots are found without a search."""
+    first = np.full(n_cells, -1, np.int64)
+    after = np.full(positions.size, -1, np.int64)
+    for j in range(positions.size - 1, -1, -1):
+        after[j] = first[positions[j]]
+        first[positions[j]] = j
+    return first, after
+
+
+@jit
+def _facing(step: np.ndarray, j: int, positions: np.ndarray, standing: tuple) -> bool:
+    """Whether a robot standing in the cell robot ``j`` wants to enter wants ``j``'s cell."""
+    first, after = standing
+    k = first[step[j]["cell"]]
+    while k >= 0:
+        if step[k]["kind"] == MOVE and step[k]["cell"] == positions[j]:
+            return True
+        k = after[k]
+    return False
+
+
+@jit
+def act(robots: np.ndarray, fleet: np.ndarray, known: np.ndarray, step: np.ndarray,
+        world: tuple, cache: Cache, stations: tuple) -> tuple[int, int, int]:  # fmt: skip
+    """Every live robot's decision carried out, up to SimPy: intents, the moves granted in
+    ``order`` (a lone robot's always), the moves made, standoffs counted and detours. How
+    many robots leave their station, how many arrive at one, and how many may have anything
+    to settle after SimPy's tick (``settles``: at a station, or with a status other than
+    moving, as the step began; arriving; or at the end of their trip)."""
+    _intents(robots, fleet, known, step, world, cache, stations)
+    m = step.size
+    positions = np.empty(m, np.int64)
+    for j in range(m):
+        positions[j] = robots[step[j]["robot"]]["position"]
+    cells = world[0]  # (the world is cells, planners, repulsion, distance, sets)
+    if m > 1:
+        grant(step, positions, cells["shared"], MOVE)
+    elif m == 1:
+        step[0]["granted"] = step[0]["kind"] == MOVE
+    standing = _standing(positions, cells.size)
+    leaving = arriving = settling = 0
+    for j in range(m):
+        row = step[j]
+        i, kind = row["robot"], row["kind"]
+        robot, me = robots[i], fleet[i]
+        row["ending"], row["result"] = 0, kind
+        row["leaves"] = row["leaves"] and row["granted"]
+        row["settles"] = me["visiting"] or me["status"] != 0
+        if kind == STANDING:
+            row["result"] = STANDBY
+        elif kind != MOVE or row["granted"]:
+            me["blocked"] = 0
+            if kind == MOVE:
+                row["ending"] = advance(robot, row["slot"], row["cell"])
+                leaving += row["leaves"]
+                arriving += row["ending"] & ARRIVES != 0
+        else:
+            row["result"] = BLOCKED
+            me["blocked"] = me["blocked"] + 1 if _facing(step, j, positions, standing) else 0
+            if me["blocked"] >= PATIENCE:
+                detour(robot, known[i], world, cache, row["slot"], row["cell"])
+                me["blocked"] = 0
+        row["settles"] = row["settles"] or row["ending"] != 0
+        settling += row["settles"]
+    return leaving, arriving, settling
+
+
+COUNTS = ("position", "at_station", "ended", "status", "arrivals", "tasks_done", "station",
+          "visiting", "result", "bumps")  # fmt: skip
+VALUES = ("bl", "drd", "drc", "reward", "waited")
+SEEN_COUNTS = np.dtype([(name, np.int64) for name in COUNTS])
+SEEN_VALUES = np.dtype([(name, np.float64) for name in VALUES])
+"""What a live robot's dicts hold after a step, as two records of one type each (so that
+they read as rows of numbers): where it is (and whether at its station), whether its
+episode ended, its fleet record and its step's result; its inputs, reward and finished
+waits."""
+
+
+@jit
+def observe(robots: np.ndarray, fleet: np.ndarray, step: np.ndarray, rules: tuple,
+            views: np.ndarray, ends: int, out: tuple) -> None:  # fmt: skip
+    """Each live robot's :data:`SEEN_COUNTS` and :data:`SEEN_VALUES` records and observation
+    into ``out`` = ``(counts, values, rows)``, ``rules`` being the world's ``(sets, size)``: its inputs (eq 10-11), its reward (eq 12 on the state after the step, plus the
+    outcome's penalty or bonus), whether its ``ending`` bits hold one of ``ends``; its
+    observation is its inputs, then its station's ``views`` row (queue share, free chargers)."""
+    counts, values, rows = out
+    sets, size = rules
+    for j in range(step.size):
+        i = step[j]["robot"]
+        robot, me, count, value = robots[i], fleet[i], counts[j], values[j]
+        bl, drd, drc = inputs(robot, size)
+        reward = paper_reward(bl, drd, drc, sets[robot["rules"]])
+        ending = step[j]["ending"]
+        if ending & DEPLETED:
+            reward = reward + robot["penalty"]
+        elif ending & REACHED:
+            reward = reward + robot["bonus"]
+        count["position"], count["at_station"] = robot["position"], robot["position"] == robot["station"]
+        count["ended"], count["status"] = ending & ends != 0, me["status"]
+        count["arrivals"], count["tasks_done"] = me["arrivals"], me["tasks_done"]
+        count["station"], count["visiting"] = me["station"], me["visiting"]
+        count["result"], count["bumps"] = step[j]["result"], step[j]["bumps"]
+        value["bl"], value["drd"], value["drc"] = bl, drd, drc
+        value["reward"], value["waited"] = reward, me["waited"]
+        k = me["station"]
+        rows[j, 0], rows[j, 1], rows[j, 2] = bl, drd, drc
+        rows[j, 3], rows[j, 4] = views[k, 0], views[k, 1]
+
+
+@jit
+def all_route_lengths(robots: np.ndarray, known: np.ndarray, step: np.ndarray, world: tuple,
+                      cache: Cache, out: np.ndarray) -> None:  # fmt: skip
+    """:func:`~arp_agent.core.navigation.route_lengths` of every live robot into ``out``."""
+    for j in range(step.size):
+        i = step[j]["robot"]
+        out[j, 0], out[j, 1], out[j, 2] = route_lengths(robots[i], known[i], world, cache)
