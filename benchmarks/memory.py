@@ -89,9 +89,9 @@ def ql_table(seed: int) -> dict[str, Any]:
     training run (in a process of its own: a table allocated where freed memory is reused
     comes back zeroed by hand, every page touched)."""
     from arp_agent.policies.ql import QTable
-    from fleet.loader import load_scenarios
-    from fleet.runner import train
-    from fleet.scenario import Scenario
+    from fleet.experiments.fleet_runs import train
+    from fleet.scenario.loader import load_scenarios
+    from fleet.scenario.model import Scenario
 
     fresh = QTable()
     new = resident_kib(fresh.q)

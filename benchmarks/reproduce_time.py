@@ -1,6 +1,6 @@
 """Compute time of ``fleet reproduce``: the paper's 15 scenarios, every method, one seed.
 
-It calls :func:`fleet.reproduce.reproduce_scenarios` as ``fleet reproduce`` does, with
+It calls :func:`fleet.experiments.reproduce.reproduce_scenarios` as ``fleet reproduce`` does, with
 ``figures=False`` and a temporary output folder, in a fresh interpreter (whatever the suite ran
 before): the figure is the time that function measures itself (every scenario x method run)
 plus the start of the compiled episode loop, numba's import and first call, which a
@@ -19,9 +19,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from arp_agent.compiled_episodes import start_compiled_loop
+
 from arp_agent.runner import METHODS
-from fleet.loader import load_scenarios
-from fleet.reproduce import reproduce_scenarios
+from fleet.experiments.reproduce import reproduce_scenarios
+from fleet.scenario.loader import load_scenarios
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml"
 """The paper's 15 scenarios."""
@@ -38,7 +39,7 @@ class ReproduceTime:
     methods: tuple[str, ...]
     runs: int
     run_seconds: float
-    """The runs alone, as :class:`~fleet.reproduce.ReproductionReport` times them."""
+    """The runs alone, as :class:`~fleet.experiments.reproduce.ReproductionReport` times them."""
     load_seconds: float
     """Reading and validating the scenario file."""
     parallel: tuple[int, float] | None = None

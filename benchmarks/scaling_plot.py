@@ -15,7 +15,7 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-from fleet.figures import new_figure, save_figure
+from fleet.reports.figures import new_figure, save_figure
 
 STYLES: dict[str, dict[str, Any]] = {
     "fleet": {"marker": "o", "color": "tab:blue"},

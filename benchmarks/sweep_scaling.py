@@ -1,14 +1,14 @@
 """Sweep runs per second on 1 and 2 local workers: how far a sweep scales across cores.
 
-Two sweeps, each run whole through :func:`fleet.sweep.run_sweep` into a fresh folder, so the
-wall time holds everything a ``fleet sweep`` spends after reading its file: starting the pool,
-sending the runs, writing and flushing every row, the manifest, the final sort. Short: 1,000
-runs of about 4 ms (the threshold rule on a three-robot corridor, one episode). Long: 40 runs
-of about 0.2 s (FQL training 20 episodes on the smoke sweep's four-robot map). The workers
-alternate from one repeat to the next so that a change in the machine's load does not favour
-one; the median of the repeats is shown, and the rows of every repeat must equal one
-worker's (only the wall times may differ). Each case is bracketed by :func:`free_cores`, so a
-row measured while something else held a core says so.
+Two sweeps, each run whole through :func:`fleet.experiments.sweep.run_sweep` into a fresh folder, so
+the wall time holds everything a ``fleet sweep`` spends after reading its file: starting the pool,
+sending the runs, writing and flushing every row, the manifest, the final sort. Short: 1,000 runs of
+about 4 ms (the threshold rule on a three-robot corridor, one episode). Long: 40 runs of about 0.2 s
+(FQL training 20 episodes on the smoke sweep's four-robot map). The workers alternate from one
+repeat to the next so that a change in the machine's load does not favour one; the median of the
+repeats is shown, and the rows of every repeat must equal one worker's (only the wall times may
+differ). Each case is bracketed by :func:`free_cores`, so a row measured while something else held a
+core says so.
 """
 
 from __future__ import annotations
@@ -30,10 +30,10 @@ from typing import Any
 import yaml
 
 from benchmarks.fleet_step import machine
-from fleet.executors import start_method
-from fleet.sweep import run_sweep
-from fleet.sweep_results import RESULTS
-from fleet.sweep_spec import Sweep, load_sweep
+from fleet.experiments.executors import start_method
+from fleet.experiments.sweep import run_sweep
+from fleet.experiments.sweep_results import RESULTS
+from fleet.experiments.sweep_spec import Sweep, load_sweep
 
 WORKERS = (1, 2)
 TARGET_RATIO = 1.7

@@ -3,8 +3,8 @@
 SuperSuit turns the PettingZoo env into a vector env with one entry per robot
 (``pettingzoo_env_to_vec_env_v1``), so one PPO policy acts for, and learns from, every robot
 (parameter sharing); ``concat_vec_envs_v1`` stacks a few copies of the fleet for SB3. After
-training, the model acts greedily (``deterministic=True``) in the plain env and is evaluated
-with :func:`fleet.evaluation.evaluate_actor` on the same paired episodes as our FQL (trained
+training, the model acts greedily (``deterministic=True``) in the plain env and is evaluated with
+:func:`fleet.experiments.evaluation.evaluate_actor` on the same paired episodes as our FQL (trained
 here too) and the baselines; the table shows each learner's training time under it.
 
 PPO's learning curve: every ``--eval-every`` robot-steps (:class:`Curve`, an SB3 callback at
@@ -40,12 +40,18 @@ import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from fleet.env import FleetEnv, parallel_env
-from fleet.evaluation import Evaluation, compare, evaluate_actor, evaluate_training, format_table
-from fleet.figures import new_figure, save_figure
-from fleet.loader import ScenarioError, load_one_scenario
-from fleet.runner import Actor, Training
-from fleet.scenario import Scenario
-from fleet.training import start_training, train_scenario
+from fleet.experiments.evaluation import (
+    Evaluation,
+    compare,
+    evaluate_actor,
+    evaluate_training,
+    format_table,
+)
+from fleet.experiments.fleet_runs import Actor, Training
+from fleet.experiments.train_command import start_training, train_scenario
+from fleet.reports.figures import new_figure, save_figure
+from fleet.scenario.loader import ScenarioError, load_one_scenario
+from fleet.scenario.model import Scenario
 
 if TYPE_CHECKING:
     from stable_baselines3 import PPO
@@ -70,8 +76,8 @@ CURVE_FIELDS: tuple[str, ...] = (
     "wall_seconds",
 )
 """A point of PPO's curve: the robot-steps trained on, the means of
-:func:`fleet.evaluation.evaluate_actor` over the curve's episodes, the seconds of training so
-far (the curve's evaluations left out) and the seconds so far with them."""
+:func:`fleet.experiments.evaluation.evaluate_actor` over the curve's episodes, the seconds of
+training so far (the curve's evaluations left out) and the seconds so far with them."""
 
 
 @dataclass(frozen=True)

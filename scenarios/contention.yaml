@@ -5,7 +5,7 @@
 #
 # The fleet is scenarios/contention_fleet.yaml: up to sixteen robots whose every trip passes
 # through one door holding the station, and needs one charge there. Runs of one cell that
-# differ only in the policy share their seed (fleet.sweep_spec: paired runs), so the methods
+# differ only in the policy share their seed (fleet.experiments.sweep_spec: paired runs), so the methods
 # start from the same env seed. FQL trains each robot until 5 successes or 100 episodes (the
 # default is 500; with 100 the study takes under 3 minutes on two free cores, 96 % of it FQL's)
 # and is judged on its last training episode; the other methods run one episode.

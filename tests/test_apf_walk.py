@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import math
 
+import arp_agent.planner as planner
 import networkx as nx
 import pytest
+from arp_agent.planner import Planner, loop_erased
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -15,9 +17,7 @@ from hypothesis import strategies as st
 # it) in sorted order: the formula the field tests check the fast fields against.
 from test_grid_paths import _field_by_the_formula as field_by_the_formula
 
-import arp_agent.planner as planner
 from arp_agent.config import ApfConfig
-from arp_agent.planner import Planner, loop_erased
 from arp_agent.world import neighbours
 
 

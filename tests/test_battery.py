@@ -1,8 +1,8 @@
 """The paper's linear battery: BL(t) = 100 - 1.8245 t, full again at the station."""
 
 import pytest
-
 from arp_agent.battery import LinearBattery, make_battery
+
 from arp_agent.config import BatteryConfig
 
 

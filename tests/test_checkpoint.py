@@ -7,13 +7,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from fleet_scenarios import fleet_scenario
+from conftest import fleet_scenario
 
-from fleet.checkpoint import CheckpointError, load_checkpoint, save_checkpoint, training_from
-from fleet.cli import main
+from fleet.cli.commands import main
 from fleet.env import load_scenario
-from fleet.runner import Training
-from fleet.training import curve_row
+from fleet.experiments.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+    training_from,
+)
+from fleet.experiments.fleet_runs import Training
+from fleet.experiments.train_command import curve_row
 
 FLEET = fleet_scenario(3, seed=4, drain=6.0, max_steps=30) | {"name": "fleet"}
 

@@ -5,22 +5,22 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fleet_scenarios import fleet_scenario
+from conftest import fleet_scenario
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from fleet.checkpoint import (
+from fleet.env import load_scenario
+from fleet.experiments.checkpoint import (
     CheckpointError,
     checkpoint_arrays,
     load_checkpoint,
     save_checkpoint,
     training_from,
 )
-from fleet.env import load_scenario
-from fleet.runner import Training
-from fleet.sparse_tables import to_dense, to_sparse
-from fleet.training import curve_row
+from fleet.experiments.fleet_runs import Training
+from fleet.experiments.sparse_tables import to_dense, to_sparse
+from fleet.experiments.train_command import curve_row
 
 FLEET = fleet_scenario(3, seed=4, drain=6.0, max_steps=30) | {"name": "fleet"}
 

@@ -12,6 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from arp_agent.fuzzy import FuzzyRuleBase
+from arp_agent.navigation import Navigator
+from arp_agent.reward import PaperRewards
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -26,13 +29,10 @@ from arp_agent.config import (
     RewardConfig,
     TrainingConfig,
 )
-from arp_agent.fuzzy import FuzzyRuleBase
-from arp_agent.navigation import Navigator
 from arp_agent.policies.factory import agent_for, make_policy
-from arp_agent.reward import PaperRewards
 from arp_agent.runner import planner_for, robot_generators, run_episode, run_method
 from arp_agent.world import World
-from fleet.loader import load_scenarios
+from fleet.scenario.loader import load_scenarios
 
 PAPER = load_scenarios(Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml")
 COMPILED = ("fql", "ql", "random")
@@ -283,8 +283,8 @@ def test_the_pure_python_switch_keeps_numba_out(tmp_path):
     script = (
         "import sys\n"
         "from pathlib import Path\n"
-        "from fleet.loader import load_scenarios\n"
-        "from fleet.reproduce import run_robot\n"
+        "from fleet.scenario.loader import load_scenarios\n"
+        "from fleet.experiments.reproduce import run_robot\n"
         "scenario = load_scenarios(Path('scenarios/paper.yaml'))[1]\n"
         "runs = [run_robot(scenario, m, 0) for m in ('fql', 'ql', 'random', 'oracle')]\n"
         "print('numba' in sys.modules, repr([r.episodes[-1] for r in runs]))\n"

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from arp_agent.planner import Planner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arp_agent import compiled_episodes
 from arp_agent.config import ApfConfig
-from arp_agent.planner import Planner
 
 pytestmark = pytest.mark.skipif(
     compiled_episodes.load_compiled() is None, reason="numba is not installed"

@@ -1,9 +1,8 @@
 """Move conflicts: no shared plain cell, no swaps, chains move up, seeded order decides."""
 
+from fleet.conflicts import grant_moves
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from fleet.conflicts import grant_moves
 
 
 def test_two_robots_for_one_cell_the_first_in_order_wins():

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import networkx as nx
 
-from fleet.cli import main
-from fleet.loader import load_scenarios
-from fleet.sweep_spec import load_sweep
+from fleet.cli.commands import main
+from fleet.experiments.sweep_spec import load_sweep
+from fleet.scenario.loader import load_scenarios
 from stations.disciplines import DISCIPLINES
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

@@ -13,7 +13,7 @@ import weakref
 import gymnasium
 import numpy as np
 import pytest
-from fleet_scenarios import CHARGE_MODELS, DISCIPLINES, fleet_scenario, paper_scenario
+from conftest import CHARGE_MODELS, DISCIPLINES, fleet_scenario, paper_scenario
 from pettingzoo.test import (
     api_test,
     max_cycles_test,

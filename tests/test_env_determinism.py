@@ -16,35 +16,13 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fleet_scenarios import DISCIPLINES, fleet_scenario, paper_scenario
+from conftest import DISCIPLINES, fleet_scenario, paper_scenario
 
 from fleet.env import FleetEnv
 
 Record = tuple[Any, ...]
 """One step of an episode: (actions, observations, rewards, terminations, truncations, infos);
 the reset has no actions, rewards or flags."""
-
-
-def assert_same(a: Any, b: Any, where: str = "") -> None:
-    """``a`` and ``b`` equal exactly, through dicts, tuples, lists, dataclasses and arrays."""
-    assert type(a) is type(b), f"{where}: {type(a).__name__} != {type(b).__name__}"
-    if isinstance(a, np.ndarray):
-        assert a.dtype == b.dtype and a.shape == b.shape, f"{where}: {a!r} != {b!r}"
-        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), f"{where}: {a} != {b}"
-    elif isinstance(a, dict):
-        assert list(a) == list(b), f"{where}: keys {list(a)} != {list(b)}"
-        for key in a:
-            assert_same(a[key], b[key], f"{where}[{key!r}]")
-    elif isinstance(a, tuple | list):
-        assert len(a) == len(b), f"{where}: length {len(a)} != {len(b)}"
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            assert_same(x, y, f"{where}[{i}]")
-    elif dataclasses.is_dataclass(a):
-        assert_same(dataclasses.asdict(a), dataclasses.asdict(b), where)
-    elif isinstance(a, float) and math.isnan(a):
-        assert math.isnan(b), f"{where}: nan != {b!r}"
-    else:
-        assert a == b, f"{where}: {a!r} != {b!r}"
 
 
 def test_assert_same_sees_differences() -> None:

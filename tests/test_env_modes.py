@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from fleet.env import FleetEnv
-from fleet.loader import load_scenarios
-from fleet.runner import train
+from fleet.experiments.fleet_runs import train
+from fleet.scenario.loader import load_scenarios
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 
@@ -120,7 +120,7 @@ def test_a_robot_reads_its_own_drain():
 
 
 def test_lifelong_throughput_counts_destinations_reached():
-    from fleet.metrics import fleet_episode, summarise
+    from fleet.experiments.metrics import fleet_episode, summarise
 
     scenario = lifelong().model_copy(
         update={"episode": lifelong().episode.model_copy(update={"horizon": 60})}

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from fleet_scenarios import CHARGE_MODELS, DISCIPLINES, fleet_scenario
+from conftest import CHARGE_MODELS, DISCIPLINES, fleet_scenario
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -3,11 +3,12 @@ plans around the cell the other holds, and both get through."""
 
 from __future__ import annotations
 
-from arp_agent.config import AgentConfig
 from arp_agent.navigation import Navigator
+
+from arp_agent.config import AgentConfig
 from arp_agent.world import World
 from fleet.env import PATIENCE, FleetEnv
-from fleet.runner import train
+from fleet.experiments.fleet_runs import train
 
 CORRIDOR = {
     "name": "corridor",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import supersuit as ss
-from fleet_scenarios import fleet_scenario
+from conftest import fleet_scenario
 
 from fleet.env import OBSERVATION_SIZE, parallel_env
 

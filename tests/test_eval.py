@@ -8,25 +8,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from fleet_scenarios import fleet_scenario
+from arp_agent.navigation import A1, A2, Percept
+from conftest import fleet_scenario
 
 from arp_agent.config import FuzzyConfig, LearningConfig
-from arp_agent.navigation import A1, A2, Percept
 from arp_agent.policies.fql import FuzzyQLearning
 from arp_agent.policies.greedy import Greedy
 from arp_agent.policies.ql import TabularQLearning
-from fleet.checkpoint import save_checkpoint
-from fleet.cli import main
+from fleet.cli.commands import main
 from fleet.env import load_scenario
-from fleet.evaluation import (
+from fleet.experiments.checkpoint import save_checkpoint
+from fleet.experiments.evaluation import (
     episode_seeds,
     evaluate_actor,
     evaluate_method,
     evaluate_training,
     format_table,
 )
-from fleet.runner import Training
-from fleet.training import curve_row
+from fleet.experiments.fleet_runs import Training
+from fleet.experiments.train_command import curve_row
 
 FLEET = fleet_scenario(3, seed=4, drain=6.0, max_steps=40) | {"name": "fleet"}
 
@@ -147,8 +147,8 @@ def test_fleet_eval_compares_a_checkpoint_with_the_baselines(
 
 
 def test_a_scenario_file_or_mapping_serves_as_a_scenario() -> None:
-    from fleet.loader import load_scenarios
-    from fleet.runner import train
+    from fleet.experiments.fleet_runs import train
+    from fleet.scenario.loader import load_scenarios
 
     path = Path(__file__).resolve().parents[1] / "scenarios" / "fleet_one_charger.yaml"
     scenario = load_scenarios(path)[0]

@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from fleet import executors, task_chunks
-from fleet.executors import (
+from fleet.experiments.executors import (
     HTTP2_HELLO,
     PROBE_SECONDS,
     ExecutorUnavailable,
@@ -22,7 +22,7 @@ from fleet.executors import (
     start_method,
     unreachable,
 )
-from fleet.task_chunks import ChunkSizer, run_chunk
+from fleet.experiments.task_chunks import ChunkSizer, run_chunk
 
 
 def square(x: int) -> int:

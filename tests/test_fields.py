@@ -3,13 +3,12 @@ out per field (the way a large grid with a long rho0 goes, to keep memory bounde
 
 from __future__ import annotations
 
+import arp_agent.fields as fields
 import numpy as np
 import pytest
+from arp_agent.fields import FieldMaker
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-import arp_agent.fields as fields
-from arp_agent.fields import FieldMaker
 
 
 @st.composite

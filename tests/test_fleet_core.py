@@ -11,12 +11,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fleet_scenarios import DISCIPLINES, fleet_scenario
+from arp_agent.compiled_episodes import start_compiled_loop
+from conftest import DISCIPLINES, fleet_scenario
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_env_determinism import assert_same
 
-from arp_agent.compiled_episodes import start_compiled_loop
 from benchmarks.fleet_step import Case, make_scenario
 from fleet import env as env_module
 from fleet import fleet_core

@@ -1,8 +1,8 @@
 """n = 1 reproduces the single robot exactly (DESIGN.md section 2).
 
 A fleet of one robot with the paper's instant charger, trained through the PettingZoo API by
-:func:`fleet.runner.train`, gives what :func:`arp_agent.runner.run_method` gives on the same
-world: the same episodes, record for record and field by field (no tolerance), the same
+:func:`fleet.experiments.fleet_runs.train`, gives what :func:`arp_agent.runner.run_method` gives on
+the same world: the same episodes, record for record and field by field (no tolerance), the same
 convergence, the same learned table, and the same numbers drawn from the robot's generator.
 
 The fleet's runner hands back its trained policies; the single robot's does not, so the tests
@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 import arp_agent.runner
-import fleet.runner
+import fleet.experiments.fleet_runs
 from arp_agent.policies.base import Policy
 from arp_agent.records import RunResult
-from fleet.loader import load_scenarios
-from fleet.scenario import Scenario
+from fleet.scenario.loader import load_scenarios
+from fleet.scenario.model import Scenario
 
 pytestmark = pytest.mark.slow  # the whole file trains every method ~100 times over
 
@@ -69,7 +69,7 @@ def run_both(
 ) -> tuple[tuple[RunResult, Policy], tuple[RunResult, Policy]]:
     """(result, trained policy) of the fleet's robot_0 and of the single robot."""
     built["single"].clear()
-    fleet_result = fleet.runner.train(scenario, method, seed)
+    fleet_result = fleet.experiments.fleet_runs.train(scenario, method, seed)
     fleet_run, fleet_policy = fleet_result.robots["robot_0"], fleet_result.policies["robot_0"]
     single_run = arp_agent.runner.run_method(
         scenario.to_world(), method, seed, scenario.agent, scenario.training

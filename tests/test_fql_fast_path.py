@@ -7,10 +7,10 @@ the fuzzy Q kept for the update or what the generator has consumed.
 
 import numpy as np
 import pytest
-
-from arp_agent.config import FuzzyConfig, LearningConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import Percept
+
+from arp_agent.config import FuzzyConfig, LearningConfig
 from arp_agent.policies.fql import FuzzyQLearning
 
 

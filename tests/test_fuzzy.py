@@ -1,14 +1,14 @@
 """Fig. 2 memberships, Table 1's rule order, rule strengths, and the reward of eq 12."""
 
 import pytest
+from arp_agent.fuzzy import FuzzyRuleBase, rule_labels, trapezoid
+from arp_agent.navigation import Percept, StepResult
+from arp_agent.reward import paper_reward, step_reward
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from arp_agent.config import FuzzyConfig, RewardConfig, _uncovered
-from arp_agent.fuzzy import FuzzyRuleBase, rule_labels, trapezoid
-from arp_agent.navigation import Percept, StepResult
-from arp_agent.reward import paper_reward, step_reward
 
 RULES = FuzzyRuleBase(FuzzyConfig())
 level = st.floats(min_value=0.0, max_value=100.0, allow_nan=False)

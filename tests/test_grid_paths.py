@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import networkx as nx
 import numpy as np
+from arp_agent.grid_paths import GridPaths
+from arp_agent.planner import apf_scores
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arp_agent.config import ApfConfig
-from arp_agent.grid_paths import GridPaths
-from arp_agent.planner import apf_scores
 
 
 @st.composite

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from arp_agent.navigation import Percept
 
 from arp_agent.config import FuzzyConfig, LearningConfig
-from arp_agent.navigation import Percept
 from arp_agent.policies.base import aggregate
 from arp_agent.policies.fis import FixedFuzzy
 from arp_agent.policies.fql import FuzzyQLearning

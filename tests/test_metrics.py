@@ -20,48 +20,17 @@ import pytest
 from arp_agent.policies.factory import agent_for, make_policies
 from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv
-from fleet.metrics import (
+from fleet.experiments.fleet_runs import run_episode, train
+from fleet.experiments.metrics import (
     METRICS,
     EpisodeResult,
     episode_metrics,
     fleet_episode,
     summarise,
 )
-from fleet.run import format_summary, run_scenario
-from fleet.runner import run_episode, train
-from fleet.scenario import Scenario
+from fleet.experiments.run_command import format_summary, run_scenario
+from fleet.scenario.model import Scenario
 from stations.stats import StationSummary
-
-SIZE = 6
-
-
-def corridor(
-    starts: tuple[int, ...] = (0, 1, 2),
-    *,
-    station: int = 4,
-    destination: int = 5,
-    rate: float | None = 10.0,
-    drain: float = 10.0,
-    threshold: float = 100.0,
-    max_steps: int = 100,
-    chargers: int = 1,
-) -> dict[str, Any]:
-    """A one-row corridor scenario (every other row is obstacles), as a mapping."""
-    charge = {"model": "instant"} if rate is None else {"model": "linear", "rate": rate}
-    return {
-        "name": "corridor",
-        "grid": {"size": SIZE, "ascii": "\n".join(["." * SIZE] + ["#" * SIZE] * (SIZE - 1))},
-        "robots": [{"start": [x, 0], "destination": [destination, 0]} for x in starts],
-        "stations": [{"position": [station, 0], "chargers": chargers, "charge_model": charge}],
-        "agent": {
-            "battery": {"drain_per_step": drain},
-            "policy": {"threshold": threshold},
-            "sensing": "full",
-            "planner": "shortest",
-        },
-        "training": {"max_steps": max_steps},
-    }
-
 
 def _run(mapping: dict[str, Any], method: str = "threshold", seed: int = 0) -> EpisodeResult:
     return fleet_episode(Scenario.model_validate(mapping), method, seed)
@@ -139,7 +108,7 @@ def test_utilisation_weights_stations_by_chargers() -> None:
 
 @pytest.mark.parametrize("method", ["threshold", "fql"])
 def test_fleet_episode_is_trains_last_episode(method: str) -> None:
-    """The same episodes as :func:`fleet.runner.train`: a learner trains first."""
+    """The same episodes as :func:`fleet.experiments.fleet_runs.train`: a learner trains first."""
     scenario = Scenario.model_validate(corridor((1, 2), rate=None, threshold=30.0))
     result = fleet_episode(scenario, method, seed=3)
     run = train(scenario, method, seed=3)

@@ -3,9 +3,9 @@
 import math
 
 import pytest
+from arp_agent.navigation import A1, A2, Navigator, distance_ratio
 
 from arp_agent.config import AgentConfig, BatteryConfig
-from arp_agent.navigation import A1, A2, Navigator, distance_ratio
 from arp_agent.world import World
 
 

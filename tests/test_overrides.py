@@ -8,11 +8,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from scenario_text import BASE  # line numbers matter: see the module
+from conftest import BASE  # line numbers matter: see conftest
 
 from arp_agent.config import AgentConfig, ApfConfig
-from fleet.loader import ScenarioError, load_scenarios, parse_overrides
-from fleet.scenario import Scenario, ScenarioSuite
+from fleet.scenario.loader import ScenarioError, load_scenarios, parse_overrides
+from fleet.scenario.model import Scenario, ScenarioSuite
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 

@@ -6,11 +6,11 @@ import pickle
 
 import networkx as nx
 import pytest
+from arp_agent.planner import Planner, apf_scores, known_graph, loop_erased
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arp_agent.config import ApfConfig
-from arp_agent.planner import Planner, apf_scores, known_graph, loop_erased
 from arp_agent.world import Cell
 
 CONFIG = ApfConfig()  # xi 2.3, eta 61.5, rho0 2

@@ -16,8 +16,8 @@ import pytest
 
 from fleet import evaluation
 from fleet.env import FleetEnv
-from fleet.evaluation import evaluate_method
-from fleet.loader import load_scenarios
+from fleet.experiments.evaluation import evaluate_method
+from fleet.scenario.loader import load_scenarios
 
 pytest.importorskip("stable_baselines3")
 

@@ -21,9 +21,9 @@ from arp_agent.records import EpisodeRecord, RunResult
 from arp_agent.world import World
 from fleet import cli, figures, tables
 from fleet import reproduce as rep
-from fleet.figures import FIGURE_NAMES, write_figures
-from fleet.paper_values import N_SCENARIOS, PAPER_METHODS, TABLE_METRICS, load_paper_tables
-from fleet.reproduce import CSV_COLUMNS, ReproductionReport, ScenarioRuns
+from fleet.experiments.reproduce import CSV_COLUMNS, ReproductionReport, ScenarioRuns
+from fleet.reports.figures import FIGURE_NAMES, write_figures
+from fleet.reports.paper_values import N_SCENARIOS, PAPER_METHODS, TABLE_METRICS, load_paper_tables
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER_TEXT = REPO.parent / "shared" / "paper" / "arp-fql-navigation.txt"
@@ -574,7 +574,7 @@ def test_a_dead_worker_or_an_interrupt_is_one_line(
     status: int,
     said: str,
 ) -> None:
-    from fleet.executors import ExecutorError
+    from fleet.experiments.executors import ExecutorError
 
     def stops(*args: object, **kwargs: object) -> None:
         if stop == "ctrl-c":

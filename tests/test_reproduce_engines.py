@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pytest
 
-import fleet.runner
+import fleet.experiments.fleet_runs
 from arp_agent.config import ApfConfig
 from arp_agent.runner import METHODS
 from fleet import reproduce as rep
-from fleet.loader import load_scenarios
-from fleet.scenario import Scenario
-from fleet.tables import run_time
+from fleet.reports.tables import run_time
+from fleet.scenario.loader import load_scenarios
+from fleet.scenario.model import Scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -57,13 +57,13 @@ def test_a_slow_charger_is_run_by_the_fleet_env(
     station = paper[0].model_dump()["stations"][0]
     slow = changed(paper[0], stations=[{**station, "charge_model": {"model": "linear", "rate": 5}}])
     calls: list[str] = []
-    real = fleet.runner.train
+    real = fleet.experiments.fleet_runs.train
 
     def spy(scenario: Scenario, method: str, seed: int, **kwargs: object):
         calls.append(scenario.name)
         return real(scenario, method, seed, **kwargs)
 
-    monkeypatch.setattr(fleet.runner, "train", spy)
+    monkeypatch.setattr(fleet.experiments.fleet_runs, "train", spy)
     assert asdict(rep.run_robot(slow, "fis", 0)) == asdict(rep.run_robot_in_fleet(slow, "fis", 0))
     assert calls == [slow.name, slow.name]
     rep.run_robot(paper[0], "fis", 0)

@@ -1,10 +1,10 @@
 """The rule-based baselines' decisions, on hand-made percepts."""
 
 import pytest
+from arp_agent.navigation import A1, A2, Percept, RouteLengths
 from pydantic import ValidationError
 
 from arp_agent.config import AgentConfig
-from arp_agent.navigation import A1, A2, Percept, RouteLengths
 from arp_agent.policies.factory import make_policy
 from arp_agent.policies.rules import Oracle, Threshold
 

@@ -12,10 +12,16 @@ import pytest
 import yaml
 
 from fleet import run as fleet_run
-from fleet.cli import main
-from fleet.loader import load_scenarios
-from fleet.run import EPISODE_COLUMNS, REPORTED, ROBOT_COLUMNS, run_scenario, write_tables
-from fleet.runner import train
+from fleet.cli.commands import main
+from fleet.experiments.fleet_runs import train
+from fleet.experiments.run_command import (
+    EPISODE_COLUMNS,
+    REPORTED,
+    ROBOT_COLUMNS,
+    run_scenario,
+    write_tables,
+)
+from fleet.scenario.loader import load_scenarios
 
 HETEROGENEOUS = (
     Path(__file__).resolve().parents[1] / "scenarios" / "examples" / "heterogeneous.yaml"

@@ -7,13 +7,13 @@ from dataclasses import asdict
 from pathlib import Path
 
 import pytest
-
-from arp_agent.config import AgentConfig, FuzzyConfig, TrainingConfig
 from arp_agent.fuzzy import FuzzyRuleBase
 from arp_agent.navigation import Navigator
+
+from arp_agent.config import AgentConfig, FuzzyConfig, TrainingConfig
 from arp_agent.runner import METHODS, robot_generators, run_episode, run_method
 from arp_agent.world import World
-from fleet.loader import load_scenarios
+from fleet.scenario.loader import load_scenarios
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -47,7 +47,7 @@ def test_seeds_matter_for_stochastic_methods(paper, method):
 DIGEST = """
 import hashlib, sys
 from dataclasses import asdict
-from fleet.loader import load_scenarios
+from fleet.scenario.loader import load_scenarios
 from arp_agent.runner import run_method
 digest = hashlib.sha256()
 for scenario in load_scenarios(sys.argv[1])[:3]:

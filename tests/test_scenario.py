@@ -9,12 +9,12 @@ import networkx as nx
 import numpy as np
 import pytest
 from pydantic import ValidationError
-from scenario_text import BASE  # line numbers matter: see the module
+from conftest import BASE  # line numbers matter: see conftest
 
 from arp_agent.config import LearningConfig, TrainingConfig
 from arp_agent.world import World
-from fleet.loader import ScenarioError, load_scenarios
-from fleet.scenario import Scenario
+from fleet.scenario.loader import ScenarioError, load_scenarios
+from fleet.scenario.model import Scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 

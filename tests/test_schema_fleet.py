@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scenario_text import BASE  # line numbers matter: see the module
+from conftest import BASE  # line numbers matter: see conftest
 
 from arp_agent.config import AgentConfig, LearningConfig
 from arp_agent.policies.factory import METHODS
-from fleet.loader import ScenarioError, load_scenarios
-from fleet.scenario import GridSpec, PolicyName, RobotSpec, Scenario
-from fleet.schema_draw import next_task
+from fleet.scenario.draw import next_task
+from fleet.scenario.loader import ScenarioError, load_scenarios
+from fleet.scenario.model import GridSpec, PolicyName, RobotSpec, Scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "scenarios" / "examples"
 

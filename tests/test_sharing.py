@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from arp_agent.navigation import Percept
 
 from arp_agent.config import AgentConfig, FuzzyConfig, LearningConfig
-from arp_agent.navigation import Percept
 from arp_agent.policies.factory import make_policies, make_policy, new_table
 from arp_agent.policies.fql import FqlTable, FuzzyQLearning
 from arp_agent.policies.ql import QTable, TabularQLearning

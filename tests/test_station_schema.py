@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
-from scenario_text import BASE  # line numbers matter: see the module
+from conftest import BASE  # line numbers matter: see conftest
 
-from fleet.loader import ScenarioError, load_scenarios
-from fleet.scenario import (
+from fleet.scenario.loader import ScenarioError, load_scenarios
+from fleet.scenario.model import (
     CcCvChargeSpec,
     InstantChargeSpec,
     LinearChargeSpec,

@@ -8,17 +8,17 @@ from unittest.mock import patch
 
 import numpy as np
 import simpy
+from arp_agent.fields import FieldMaker
+from arp_agent.fuzzy import BATTERY_SETS, DISTANCE_SETS, FuzzyRuleBase
+from arp_agent.reward import PaperRewards, paper_reward
+from fleet.conflicts import grant_moves
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from simpy.resources.resource import Preempted
 
 from arp_agent.config import ApfConfig, FuzzyConfig
-from arp_agent.fields import FieldMaker
-from arp_agent.fuzzy import BATTERY_SETS, DISTANCE_SETS, FuzzyRuleBase
 from arp_agent.policies.ql import to_level
-from arp_agent.reward import PaperRewards, paper_reward
 from benchmarks.fleet_step import Case, make_scenario
-from fleet.conflicts import grant_moves
 from fleet.env import FleetEnv
 from stations import ChargingStation, LinearCharge, make_charge_model
 from stations import session as session_module

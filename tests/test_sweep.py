@@ -22,14 +22,14 @@ import yaml
 from test_metrics import corridor
 
 from fleet import sweep as sweep_module
-from fleet.cli import main
-from fleet.executors import PARENT_CHECK_SECONDS, ExecutorError, run_local
-from fleet.loader import ScenarioError
-from fleet.sweep import MANIFEST, code_digest, run_sweep
-from fleet.sweep_keys import assign, canonical_key
-from fleet.sweep_plots import plot_contention
-from fleet.sweep_results import RESULTS, columns
-from fleet.sweep_spec import Sweep, SweepError, load_sweep, run_seed
+from fleet.cli.commands import main
+from fleet.experiments.executors import PARENT_CHECK_SECONDS, ExecutorError, run_local
+from fleet.experiments.sweep import MANIFEST, code_digest, run_sweep
+from fleet.experiments.sweep_keys import assign, canonical_key
+from fleet.experiments.sweep_results import RESULTS, columns
+from fleet.experiments.sweep_spec import Sweep, SweepError, load_sweep, run_seed
+from fleet.reports.sweep_plots import plot_contention
+from fleet.scenario.loader import ScenarioError
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "scenarios" / "sweeps" / "smoke.yaml"

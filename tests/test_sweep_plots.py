@@ -10,8 +10,8 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
-from fleet.metrics import METRICS
-from fleet.sweep_plots import (
+from fleet.experiments.metrics import METRICS
+from fleet.reports.sweep_plots import (
     CONTENTION_METRICS,
     DEPLETION_RATE,
     DPI,

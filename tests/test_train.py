@@ -14,14 +14,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from fleet_scenarios import fleet_scenario
+from conftest import fleet_scenario
 
 from arp_agent.policies.fql import FuzzyQLearning
-from fleet.checkpoint import load_checkpoint, save_checkpoint, training_from
-from fleet.cli import main
+from fleet.cli.commands import main
 from fleet.env import load_scenario
-from fleet.runner import Training
-from fleet.training import CURVE, curve_row, start_training, train_scenario
+from fleet.experiments.checkpoint import load_checkpoint, save_checkpoint, training_from
+from fleet.experiments.fleet_runs import Training
+from fleet.experiments.train_command import CURVE, curve_row, start_training, train_scenario
 
 FLEET = fleet_scenario(3, chargers=1, seed=4, drain=6.0, max_steps=40)
 """Three robots, one slow charger: trips that need it, episodes that differ."""
@@ -138,7 +138,7 @@ def test_fleet_train_killed_midway_resumes_to_the_unbroken_result(tmp_path: Path
     """A real kill (SIGKILL) of ``fleet train``, then ``--resume``: the unbroken result."""
     file = _write(tmp_path, FLEET | {"name": "fleet"})
     args = ["--method", "fql", "--seed", "5", "--episodes", "200", "--checkpoint-every", "2"]
-    fleet = [sys.executable, "-m", "fleet.cli", "train", str(file), *args]
+    fleet = [sys.executable, "-m", "fleet", "train", str(file), *args]
     whole, part = tmp_path / "whole", tmp_path / "part"
     subprocess.run([*fleet, "--out", str(whole)], check=True, capture_output=True)
     process = subprocess.Popen(
@@ -156,7 +156,7 @@ def test_fleet_train_killed_midway_resumes_to_the_unbroken_result(tmp_path: Path
         [
             sys.executable,
             "-m",
-            "fleet.cli",
+            "fleet.cli.commands",
             "train",
             str(file),
             "--resume",
@@ -182,7 +182,7 @@ def test_ctrl_c_in_fleet_train_ends_the_episode_and_keeps_it(tmp_path: Path):
     holds every episode run, exit status 130, and ``--resume`` gives the unbroken result."""
     file = _write(tmp_path, FLEET | {"name": "fleet"})
     args = ["--method", "fql", "--seed", "5", "--episodes", "300", "--checkpoint-every", "1000"]
-    fleet = [sys.executable, "-m", "fleet.cli", "train", str(file), *args]
+    fleet = [sys.executable, "-m", "fleet", "train", str(file), *args]
     whole, part = tmp_path / "whole", tmp_path / "part"
     subprocess.run([*fleet, "--out", str(whole)], check=True, capture_output=True)
     process = subprocess.Popen(
@@ -206,7 +206,7 @@ def test_ctrl_c_in_fleet_train_ends_the_episode_and_keeps_it(tmp_path: Path):
     assert "Traceback" not in stderr
     resume = ["--resume", str(part / "checkpoint.npz"), "--episodes", "300"]
     subprocess.run(
-        [sys.executable, "-m", "fleet.cli", "train", str(file), *resume, "--out", str(part)],
+        [sys.executable, "-m", "fleet", "train", str(file), *resume, "--out", str(part)],
         check=True,
         capture_output=True,
     )

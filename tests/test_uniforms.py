@@ -7,13 +7,13 @@ import random
 
 import numpy as np
 import pytest
+from arp_agent.navigation import Percept
+from arp_agent.policies.uniforms import Uniforms
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arp_agent.config import AgentConfig
-from arp_agent.navigation import Percept
 from arp_agent.policies.factory import make_policy
-from arp_agent.policies.uniforms import Uniforms
 
 
 class SmallBlocks(Uniforms):

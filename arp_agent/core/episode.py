@@ -14,8 +14,16 @@ import numpy as np
 from arp_agent.core.decisions import NEEDS_ROUTES, begin_episode, decide, learn
 from arp_agent.core.fuzzy import paper_reward
 from arp_agent.core.jit import jit
-from arp_agent.core.navigation import ARRIVES, DEPLETED, MOVE, REACHED, advance, intend
-from arp_agent.core.navigation import route_lengths, target_of
+from arp_agent.core.navigation import (
+    ARRIVES,
+    DEPLETED,
+    MOVE,
+    REACHED,
+    advance,
+    intend,
+    route_lengths,
+    target_of,
+)
 from arp_agent.core.robots import charge_to, inputs, restart
 from arp_agent.core.routes import Cache
 from arp_agent.core.world_arrays import grid_size
@@ -65,7 +73,7 @@ def percept(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, route
 
 @jit
 def step(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, action: int) -> tuple:
-    """One decision carried out: ``(ending, bumps, charged)``, the move's ending bits."""
+    """One decision carried out: ``(kind, ending, bumps, charged)``, the move's ending bits."""
     kind, cell, bumps = intend(robot, known, world, cache, action)
     ending, charged = 0, False
     if kind == MOVE:
@@ -73,7 +81,7 @@ def step(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, action: 
         if ending & ARRIVES and robot["instant_charge"]:
             charge_to(robot, robot["capacity"])
             charged = True
-    return ending, bumps, charged
+    return kind, ending, bumps, charged
 
 
 @jit
@@ -113,7 +121,7 @@ def run_steps(
             return
         seen = percept(robot, mine, world, cache, routes)
         action = decide(learner, table, draws, seen)
-        ending, bumps, charged = step(robot, mine, world, cache, action)
+        _, ending, bumps, charged = step(robot, mine, world, cache, action)
         bl, drd, drc = inputs(robot, size)
         reward = paper_reward(bl, drd, drc, sets[robot["rules"]])
         if ending & DEPLETED:

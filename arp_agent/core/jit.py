@@ -115,4 +115,3 @@ else:
     def is_compiled(function: Any) -> bool:
         """Always False: the core runs as Python in this process."""
         return False
-

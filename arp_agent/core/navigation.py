@@ -63,7 +63,11 @@ def take_route(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, sl
 def route_cell(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, slot: int) -> int:
     """The next cell of the route robot holds in ``slot`` (planned again, the same route, if
     the cache's ring has overwritten it)."""
-    offset, wrap, length = robot["route_offset"][slot], robot["route_wrap"][slot], robot["route_length"][slot]
+    offset, wrap, length = (
+        robot["route_offset"][slot],
+        robot["route_wrap"][slot],
+        robot["route_length"][slot],
+    )
     if not valid(cache[3], offset, wrap, length):
         target = robot["destination"] if slot == 0 else robot["station"]
         key = (robot["route_map"][slot], robot["planner"], robot["route_origin"][slot], target)

@@ -95,7 +95,11 @@ def rounded(x: float) -> float:
 
 @jit
 def _grow_front(
-    front: np.ndarray, size: int, level: np.ndarray, mine: np.ndarray, other: np.ndarray,
+    front: np.ndarray,
+    size: int,
+    level: np.ndarray,
+    mine: np.ndarray,
+    other: np.ndarray,
     cells: np.ndarray,
 ) -> tuple[int, int]:
     """One level of one side of :func:`shortest` (``mine`` its predecessors, ``other`` the
@@ -214,7 +218,9 @@ def _best_step(here: int, known: np.ndarray, scores: np.ndarray, cells: np.ndarr
 
 
 @jit
-def plan(start: int, goal: int, known: np.ndarray, world: tuple, planner: int, out: np.ndarray) -> int:
+def plan(
+    start: int, goal: int, known: np.ndarray, world: tuple, planner: int, out: np.ndarray
+) -> int:
     """The route from ``start`` to ``goal`` avoiding the obstacles ``known`` with planner
     ``planner`` of ``world``, written into ``out`` (at least ``size**2`` long): its length, or
     :data:`UNREACHABLE` (an end on an obstacle, or no way through)."""

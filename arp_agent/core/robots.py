@@ -132,7 +132,9 @@ def distance_ratio(current: float, initial: float) -> float:
 def inputs(robot: np.void, size: int) -> tuple[float, float, float]:
     """``(BL, DRD, DRC)``: the paper's three inputs (eq 10-11) where the robot stands."""
     here = robot["position"]
-    drd = distance_ratio(distance(here, robot["destination"], size), robot["initial_to_destination"])
+    drd = distance_ratio(
+        distance(here, robot["destination"], size), robot["initial_to_destination"]
+    )
     drc = distance_ratio(distance(here, robot["station"], size), robot["initial_to_station"])
     return robot["level"], drd, drc
 

@@ -15,9 +15,9 @@ import networkx as nx
 import numpy as np
 
 from arp_agent.config import ApfConfig, FuzzyConfig
+from arp_agent.core.fuzzy import BATTERY_SETS, DISTANCE_SETS
 from arp_agent.core.jit import jit
 from arp_agent.core.planner import APF, SHORTEST
-from arp_agent.core.fuzzy import BATTERY_SETS, DISTANCE_SETS
 from arp_agent.world import MOVES, Cell
 
 CELL = np.dtype(
@@ -38,10 +38,11 @@ PLANNER = np.dtype([("method", np.int64), ("minus_xi", np.float64), ("pushes", n
 of its row of ``repulsion`` an obstacle pushes."""
 
 World = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-"""``(cells, planners, repulsion, distance, sets)``: :data:`CELL` by cell number, :data:`PLANNER` by planner, each planner's repulsion offsets
-``(dx, dy, push)`` (padded), ``hypot(dx, dy)`` at ``[dx + size - 1, dy + size - 1]`` for
-every offset on the grid (so the grid's side is ``(len(distance) + 1) // 2``), and the fuzzy sets of each rule base (``[base, 0]``: BL's VLB, LB,
-FB; ``[base, 1]``: the distances' C, N, F; each a trapezoid)."""
+"""``(cells, planners, repulsion, distance, sets)``: :data:`CELL` by cell number, :data:`PLANNER` by
+planner, each planner's repulsion offsets ``(dx, dy, push)`` (padded), ``hypot(dx, dy)`` at ``[dx +
+size - 1, dy + size - 1]`` for every offset on the grid (so the grid's side is ``(len(distance) + 1)
+// 2``), and the fuzzy sets of each rule base (``[base, 0]``: BL's VLB, LB, FB; ``[base, 1]``: the
+distances' C, N, F; each a trapezoid)."""
 
 
 def repulsion(apf: ApfConfig) -> np.ndarray:

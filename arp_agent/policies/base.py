@@ -151,5 +151,3 @@ class Drawing(Method):
     @rng.setter
     def rng(self, rng: np.random.Generator) -> None:
         self.draws.rng = rng
-
-

@@ -83,4 +83,3 @@ class RandomChoice(Drawing):
     def act(self, percept: Percept) -> int:
         self.draws.ensure(1)
         return decisions.random_act(self.learner, self.draws.block)
-

@@ -44,7 +44,7 @@ from fleet.env.render import render_ansi, render_rgb
 from fleet.env.scenarios import load_scenario, nearest_station, station_distances
 from fleet.env.views import RobotView
 from fleet.env.visits import CHARGED, MOVING, Visits, station_load, station_view
-from fleet.schema_draw import next_task
+from fleet.scenario.draw import next_task
 from stations import ChargingStation
 from stations.clock import TickClock
 
@@ -85,7 +85,7 @@ class FleetEnv(ParallelEnv):
     step (and the grid). All robots still live are truncated after ``max_cycles`` steps.
 
     ## Arguments
-    ``scenario``: a :class:`~fleet.scenario.Scenario`, a mapping, or a YAML file holding one
+    ``scenario``: a :class:`~fleet.scenario.model.Scenario`, a mapping, or a YAML file holding one
     (default: a four-robot demo). ``max_cycles``: steps before truncation (default: the
     scenario's ``training.max_steps``). ``render_mode``: ``"ansi"``, ``"rgb_array"`` or
     ``"human"`` (the ansi text on stdout). ``route_info``: add route lengths to the infos, for
@@ -167,7 +167,9 @@ class FleetEnv(ParallelEnv):
         self.fleet = np.zeros(n, FLEET)
         """Every robot's :data:`~fleet.env.kernel.FLEET` record, by its number."""
         self._home_stations = np.zeros(n, np.int64)
-        for i, (spec, agent) in enumerate(zip(self.scenario.robots, self.robot_agents, strict=True)):
+        for i, (spec, agent) in enumerate(
+            zip(self.scenario.robots, self.robot_agents, strict=True)
+        ):
             robot = self.robots_array[i]
             k = self._home_stations[i] = nearest_station(distances, spec.start)
             configure(robot, agent, (self._number(spec.start), self._number(spec.destination),
@@ -176,7 +178,9 @@ class FleetEnv(ParallelEnv):
                 f"{agent.apf.model_dump_json()}/{agent.planner}", len(planners)
             )
             robot["rules"] = rule_bases.setdefault(agent.fuzzy.model_dump_json(), len(rule_bases))
-        apfs = {key: a for a in self.robot_agents for key in [f"{a.apf.model_dump_json()}/{a.planner}"]}
+        apfs = {
+            key: a for a in self.robot_agents for key in [f"{a.apf.model_dump_json()}/{a.planner}"]
+        }
         fuzzies = {a.fuzzy.model_dump_json(): a.fuzzy for a in self.robot_agents}
         self.world = world_arrays(
             size,
@@ -348,7 +352,18 @@ class FleetEnv(ParallelEnv):
         )
         for j, (name, i, counts, values) in enumerate(robots):
             # (in the order of COUNTS and VALUES)
-            position, at_station, ended, status, arrivals, tasks, station, visiting, result, bumps = counts
+            (
+                position,
+                at_station,
+                ended,
+                status,
+                arrivals,
+                tasks,
+                station,
+                visiting,
+                result,
+                bumps,
+            ) = counts
             bl, drd, drc, reward, waited = values
             rewards[name] = reward
             terminations[name] = ended == 1
@@ -502,4 +517,3 @@ def checked_actions(names: list[str], actions: dict[str, Any]) -> list[int]:
 def parallel_env(**kwargs: Any) -> FleetEnv:
     """The fleet as a PettingZoo ``ParallelEnv``; arguments as :class:`FleetEnv`."""
     return FleetEnv(**kwargs)
-

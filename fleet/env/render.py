@@ -47,10 +47,7 @@ def render_ansi(env: FleetEnv) -> str:
     lines.append(f"t={env.cycles}")
     for name in env.agents:
         robot = env.robots[name]
-        lines.append(
-            f"{name}: {robot.status} at {robot.position}, "
-            f"BL {robot.level:.1f}"
-        )
+        lines.append(f"{name}: {robot.status} at {robot.position}, BL {robot.level:.1f}")
     return "\n".join(lines)
 
 

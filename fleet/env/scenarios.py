@@ -10,7 +10,7 @@ from typing import Any
 import networkx as nx
 
 from arp_agent.world import Cell
-from fleet.scenario import Scenario
+from fleet.scenario.model import Scenario
 
 
 def load_scenario(scenario: Scenario | str | Path | dict[str, Any] | None) -> Scenario:
@@ -18,12 +18,12 @@ def load_scenario(scenario: Scenario | str | Path | dict[str, Any] | None) -> Sc
     if isinstance(scenario, Scenario):
         return scenario
     if scenario is None:
-        from fleet.defaults import DEMO
+        from fleet.scenario.demo import DEMO
 
         return Scenario.model_validate(DEMO)
     if isinstance(scenario, dict):
         return Scenario.model_validate(scenario)
-    from fleet.loader import load_scenarios
+    from fleet.scenario.loader import load_scenarios
 
     scenarios = load_scenarios(scenario)
     if len(scenarios) != 1:

@@ -39,8 +39,12 @@ class Visits:
         """Each robot's visit under way, by its row."""
         # The records' fields, one view each: a robot's field is read and written far
         # quicker through its field's view than through its record.
-        self._station, self._visiting, self._status = (fleet[f] for f in ("station", "visiting", "status"))
-        self._arrivals, self._tasks_done, self._waited = (fleet[f] for f in ("arrivals", "tasks_done", "waited"))
+        self._station, self._visiting, self._status = (
+            fleet[f] for f in ("station", "visiting", "status")
+        )
+        self._arrivals, self._tasks_done, self._waited = (
+            fleet[f] for f in ("arrivals", "tasks_done", "waited")
+        )
 
     def wait(self, i: int) -> float:
         """Ticks robot ``i`` has queued this episode, over its visits so far."""

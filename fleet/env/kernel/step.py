@@ -74,7 +74,9 @@ def _choose_station(robot: np.void, me: np.void, stations: tuple, size: int) -> 
     best = 0
     for k in range(1, rows.size):
         fewer = rows[k]["load"] < rows[best]["load"]
-        if fewer or (rows[k]["load"] == rows[best]["load"] and distance[k, here] < distance[best, here]):
+        if fewer or (
+            rows[k]["load"] == rows[best]["load"] and distance[k, here] < distance[best, here]
+        ):
             best = k
     me["station"], me["heading"] = best, True
     use_station(robot, rows[best]["cell"], size)
@@ -189,10 +191,11 @@ waits."""
 @jit
 def observe(robots: np.ndarray, fleet: np.ndarray, step: np.ndarray, rules: tuple,
             views: np.ndarray, ends: int, out: tuple) -> None:  # fmt: skip
-    """Each live robot's :data:`SEEN_COUNTS` and :data:`SEEN_VALUES` records and observation
-    into ``out`` = ``(counts, values, rows)``, ``rules`` being the world's ``(sets, size)``: its inputs (eq 10-11), its reward (eq 12 on the state after the step, plus the
-    outcome's penalty or bonus), whether its ``ending`` bits hold one of ``ends``; its
-    observation is its inputs, then its station's ``views`` row (queue share, free chargers)."""
+    """Each live robot's :data:`SEEN_COUNTS` and :data:`SEEN_VALUES` records and observation into
+    ``out`` = ``(counts, values, rows)``, ``rules`` being the world's ``(sets, size)``: its inputs
+    (eq 10-11), its reward (eq 12 on the state after the step, plus the outcome's penalty or bonus),
+    whether its ``ending`` bits hold one of ``ends``; its observation is its inputs, then its
+    station's ``views`` row (queue share, free chargers)."""
     counts, values, rows = out
     sets, size = rules
     for j in range(step.size):
@@ -205,7 +208,10 @@ def observe(robots: np.ndarray, fleet: np.ndarray, step: np.ndarray, rules: tupl
             reward = reward + robot["penalty"]
         elif ending & REACHED:
             reward = reward + robot["bonus"]
-        count["position"], count["at_station"] = robot["position"], robot["position"] == robot["station"]
+        count["position"], count["at_station"] = (
+            robot["position"],
+            robot["position"] == robot["station"],
+        )
         count["ended"], count["status"] = ending & ends != 0, me["status"]
         count["arrivals"], count["tasks_done"] = me["arrivals"], me["tasks_done"]
         count["station"], count["visiting"] = me["station"], me["visiting"]

@@ -1,0 +1,155 @@
+"""The ``fleet`` commands' shared argument types and problem reporting.
+
+Every command prints one line per problem on stderr and exits with :data:`EXIT_PROBLEMS`,
+like a bad argument does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fleet.scenario.model import Scenario
+
+EXIT_PROBLEMS = 2
+"""Exit status for unusable input, the same as argparse's for bad arguments."""
+
+
+def positive_int(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    return _whole_number(text, least=1)
+
+
+def _whole_number(text: str, least: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < least:
+        raise argparse.ArgumentTypeError(f"must be >= {least}, got {value}")
+    return value
+
+
+def method_list(text: str) -> tuple[str, ...]:
+    """argparse type: comma-separated method names, each one of ``METHODS``."""
+    from arp_agent.runner import METHODS
+
+    chosen = tuple(m.strip().lower() for m in text.split(",") if m.strip())
+    unknown = [m for m in chosen if m not in METHODS]
+    if not chosen or unknown:
+        raise argparse.ArgumentTypeError(
+            f"unknown method(s) {unknown or [text]}; choose from {','.join(METHODS)}"
+        )
+    if twice := sorted({m for m in chosen if chosen.count(m) > 1}):
+        raise argparse.ArgumentTypeError(f"method(s) {twice} given twice; name each once")
+    return chosen
+
+
+def method_name(text: str) -> str:
+    """argparse type: one method name of ``METHODS``."""
+    from arp_agent.runner import METHODS
+
+    method = text.strip().lower()
+    if method not in METHODS:
+        raise argparse.ArgumentTypeError(
+            f"unknown method {text!r}; choose from {','.join(METHODS)}"
+        )
+    return method
+
+
+def seed_value(text: str) -> int:
+    """argparse type: a whole number >= 0."""
+    return _whole_number(text, least=0)
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    """The repeatable ``--set KEY=VALUE`` option of ``reproduce`` and ``validate``."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=None,
+        metavar="KEY=VALUE",
+        help="set a field of every scenario, VALUE read as YAML; repeatable "
+        "(e.g. --set agent.apf.rho0=1.0 --set training.max_episodes=200)",
+    )
+
+
+def report_problems(lines: Sequence[str]) -> int:
+    """Print each problem on stderr; the exit status for them."""
+    for line in lines:
+        print(line, file=sys.stderr)
+    return EXIT_PROBLEMS
+
+
+def progress(line: str) -> None:
+    """A command's progress line, to the standard error at once (its results go elsewhere)."""
+    print(line, file=sys.stderr, flush=True)
+
+
+def out_problems(out: Path) -> list[str]:
+    """The problem of an output folder that cannot be made or written in, found before any
+    work. It leaves nothing behind: the folders made to find out are removed again (the
+    command makes them when it writes), so a command refused later leaves no empty folder."""
+    if out.exists() and not out.is_dir():
+        return [f"{out}: is a file, not a folder: choose another --out"]
+    made = [folder for folder in (out, *out.parents) if not folder.exists()]  # deepest first
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        # A folder that exists may still refuse files (permissions, /proc, a read-only mount).
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except (OSError, ValueError) as err:  # ValueError: a NUL in the path
+        verb = "write in" if out.is_dir() else "make"
+        return [f"{out}: cannot {verb} the folder: {getattr(err, 'strerror', None) or err}"]
+    finally:
+        for folder in made:
+            # OSError: something else wrote there meanwhile; ValueError: a NUL in the path.
+            with contextlib.suppress(OSError, ValueError):
+                folder.rmdir()
+    return []
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """FILE, ``--scenario NAME`` and ``--set``: the commands that work on one scenario."""
+    parser.add_argument("file", type=Path, metavar="FILE", help="scenario file (YAML)")
+    parser.add_argument(
+        "--scenario", default=None, metavar="NAME", help="the scenario to use, if FILE has several"
+    )
+    add_set_option(parser)
+
+
+def load_one(
+    file: Path, name: str | None, overrides: tuple[str, ...]
+) -> tuple[Scenario | None, list[str]]:
+    """The scenario :func:`fleet.scenario.loader.load_one_scenario` picks, or a list of problems."""
+    from fleet.scenario.loader import ScenarioError, load_one_scenario
+
+    if problems := override_problems(overrides):
+        return None, problems
+    try:
+        return load_one_scenario(file, name, overrides), []
+    except ScenarioError as err:
+        return None, err.problems
+
+
+def given_overrides(args: argparse.Namespace) -> tuple[str, ...]:
+    """The ``--set`` options given, in order."""
+    return tuple(args.overrides or ())
+
+
+def override_problems(overrides: Sequence[str]) -> list[str]:
+    """The problems of malformed ``--set`` options, checked once rather than per file."""
+    from fleet.scenario.loader import ScenarioError, parse_overrides
+
+    try:
+        parse_overrides(overrides)
+    except ScenarioError as err:
+        return err.problems
+    return []

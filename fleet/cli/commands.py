@@ -1,0 +1,362 @@
+"""The ``fleet`` command line: ``reproduce``, ``validate``, ``sweep``, ``run``, ``train``, ``eval``.
+
+Commands import what they need when they run, so ``fleet validate`` never loads the agent's
+runners or matplotlib. A scenario file (or a ``--set``) with problems prints one line per
+problem on stderr and exits with 2, like a bad argument does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from fleet.cli.args import (
+    add_scenario_arguments,
+    add_set_option,
+    given_overrides,
+    load_one,
+    method_list,
+    method_name,
+    out_problems,
+    override_problems,
+    positive_int,
+    progress,
+    report_problems,
+    seed_value,
+)
+from fleet.cli.train import add_train_commands
+from fleet.scenario.file_text import missing_file
+
+DEFAULT_SCENARIOS = Path("scenarios") / "paper.yaml"
+"""``fleet reproduce``'s file when none is given, looked up in the working directory first."""
+
+_REPO_SCENARIOS = Path(__file__).resolve().parents[1] / DEFAULT_SCENARIOS
+"""The same file in the repository next to the package, for runs from anywhere else."""
+
+
+def default_scenarios() -> Path:
+    """``scenarios/paper.yaml`` of the working directory, else the repository's."""
+    return DEFAULT_SCENARIOS if DEFAULT_SCENARIOS.is_file() else _REPO_SCENARIOS
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with its subcommands."""
+    parser = argparse.ArgumentParser(
+        prog="fleet", description="Autonomous recharging problem: scenarios and experiments."
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    rep = commands.add_parser(
+        "reproduce", help="run the paper's experiment and print Tables 2-5 beside the paper's"
+    )
+    rep.add_argument(
+        "file",
+        nargs="?",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help=f"scenario file (default: {DEFAULT_SCENARIOS})",
+    )
+    rep.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out"),
+        metavar="DIR",
+        help="folder for results.csv and the figures (default: out)",
+    )
+    rep.add_argument(
+        "--seeds", type=positive_int, default=1, metavar="N", help="run seeds 0..N-1 (default: 1)"
+    )
+    rep.add_argument(
+        "--methods",
+        type=method_list,
+        default=None,
+        metavar="M1,M2",
+        help="comma-separated methods (default: all)",
+    )
+    rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.add_argument(
+        "--via-fleet",
+        action="store_true",
+        help="run each robot through the fleet env and the PettingZoo API (the same results, "
+        "slower; by default a one-robot scenario runs on the single robot's own loop)",
+    )
+    rep.add_argument(
+        "--workers",
+        type=positive_int,
+        default=1,
+        metavar="N",
+        help="make the runs on N local processes (the same results; default: 1)",
+    )
+    add_set_option(rep)
+    rep.set_defaults(handler=_cmd_reproduce)
+
+    val = commands.add_parser("validate", help="check scenario files without running them")
+    val.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    add_set_option(val)
+    val.set_defaults(handler=_cmd_validate)
+    _add_sweep(commands)
+    _add_run(commands)
+    add_train_commands(commands)
+    return parser
+
+
+def _add_run(commands: argparse._SubParsersAction) -> None:
+    """``fleet run FILE``: train one scenario, report its last episode, tables and figures."""
+    run = commands.add_parser(
+        "run", help="run one scenario and write its episodes, metrics and figures"
+    )
+    add_scenario_arguments(run)
+    run.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for the results (default: the scenario's outputs.dir)",
+    )
+    run.add_argument(
+        "--seed", type=seed_value, default=None, metavar="N", help="(default: the first of seeds)"
+    )
+    run.add_argument(
+        "--method",
+        type=method_name,
+        default=None,
+        metavar="M",
+        help="every robot's method (default: each robot's own policy)",
+    )
+    run.add_argument(
+        "--animate", action="store_true", help="also write animation.gif (needs pillow)"
+    )
+    run.set_defaults(handler=_cmd_run)
+
+
+def _add_sweep(commands: argparse._SubParsersAction) -> None:
+    """``fleet sweep FILE``: every combination of a sweep file's grid, one CSV row per run."""
+    swp = commands.add_parser(
+        "sweep", help="run every combination of a sweep file's grid, one CSV row per run"
+    )
+    swp.add_argument("file", type=Path, metavar="FILE", help="sweep file (YAML)")
+    swp.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for results.csv, manifest.json and the figures (default: out/sweeps/NAME)",
+    )
+    swp.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="runs at once (default: the CPUs this process may use)",
+    )
+    swp.add_argument(
+        "--executor", choices=("local", "ray"), default="local", help="(default: local)"
+    )
+    swp.add_argument(
+        "--address", default=None, metavar="A", help="a Ray cluster to join (--executor ray)"
+    )
+    swp.add_argument(
+        "--resume", action="store_true", help="go on with DIR's results: skip the runs there"
+    )
+    swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    swp.set_defaults(handler=_cmd_sweep)
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from fleet.experiments.sweep_spec import is_sweep_file, load_sweep
+    from fleet.scenario.loader import ScenarioError, load_scenarios
+
+    overrides = given_overrides(args)
+    if bad := override_problems(overrides):
+        return report_problems(bad)
+    status = 0
+    for path in args.files:
+        if missing := missing_file(path):
+            status = report_problems(missing)
+            continue
+        if is_sweep_file(path):
+            if overrides:
+                status = report_problems([f"{path}: a sweep file: --set is for scenario files"])
+                continue
+            try:
+                sweep = load_sweep(path)
+            except ScenarioError as err:
+                status = report_problems(err.problems)
+                continue
+            print(f"{path}: a sweep of {len(sweep.runs)} runs OK")
+            continue
+        try:
+            scenarios = load_scenarios(path, overrides)
+        except ScenarioError as err:
+            status = report_problems(err.problems)
+            continue
+        print(f"{path}: {len(scenarios)} scenarios OK")
+    return status
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from arp_agent.runner import METHODS
+    from fleet.experiments.executors import ExecutorError
+    from fleet.experiments.reproduce import reproduce
+    from fleet.reports.tables import format_report
+    from fleet.scenario.loader import ScenarioError
+
+    path = args.file if args.file is not None else default_scenarios()
+    overrides = given_overrides(args)
+    if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
+        return report_problems(problems)
+    methods = args.methods or METHODS
+    print(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)", file=sys.stderr)
+    try:
+        report = reproduce(
+            path,
+            args.out,
+            args.seeds,
+            methods,
+            figures=not args.no_figures,
+            progress=True,
+            overrides=overrides,
+            via_fleet=args.via_fleet,
+            workers=args.workers,
+        )
+    except ScenarioError as err:
+        return report_problems(err.problems)
+    except ExecutorError as err:  # a worker process died (killed, out of memory)
+        print(f"fleet reproduce: {err}; nothing was written", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("fleet reproduce: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    print(format_report(report))
+    return 0
+
+
+_GO_ON = "go on with --resume"
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import os
+
+    from fleet.experiments.executors import (
+        ExecutorError,
+        ExecutorUnavailable,
+        import_ray,
+        unreachable,
+    )
+    from fleet.experiments.sweep import run_sweep
+    from fleet.experiments.sweep_results import RESULTS
+    from fleet.experiments.sweep_spec import load_sweep
+    from fleet.reports.sweep_plots import plot_contention
+    from fleet.scenario.loader import ScenarioError
+
+    if args.address and args.executor != "ray":
+        return report_problems(["fleet sweep: --address is for --executor ray"])
+    try:
+        sweep = load_sweep(args.file)
+        if args.executor == "ray":
+            import_ray()
+    except ScenarioError as err:
+        return report_problems(err.problems)
+    except ExecutorError as err:
+        return report_problems([f"fleet sweep: {err}"])
+    if args.address and (problem := unreachable(args.address)):  # before anything is written
+        return report_problems([f"fleet sweep: cannot start Ray at {args.address}: {problem}"])
+    out = args.out if args.out is not None else Path("out") / "sweeps" / sweep.name
+    if problems := out_problems(out):
+        return report_problems(problems)
+    workers = args.workers or len(os.sched_getaffinity(0))
+    print(
+        f"fleet sweep {args.file}: {len(sweep.runs)} runs, {workers} {args.executor} "
+        f"worker(s), results in {out / RESULTS}",
+        file=sys.stderr,
+    )
+    if same := sweep.share_changes_nothing_for:
+        print(
+            f"fleet sweep: note: share: true changes nothing for {', '.join(same)} (no table "
+            "to share): their runs are the ones they would be without it",
+            file=sys.stderr,
+        )
+    try:
+        report = run_sweep(
+            sweep,
+            out,
+            executor=args.executor,
+            workers=workers,
+            address=args.address,
+            resume=args.resume,
+            progress=progress,
+        )
+    except ScenarioError as err:
+        return report_problems(err.problems)
+    except ExecutorUnavailable as err:  # before any run: no results file, the manifest says failed
+        return report_problems([f"fleet sweep: {err}"])
+    except ExecutorError as err:
+        print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"fleet sweep: interrupted; the rows written stand: {_GO_ON}", file=sys.stderr)
+        return 130
+    print(
+        f"fleet sweep: {report.done} runs made, {report.skipped} already there, "
+        f"{len(report.failed)} failed: {out / RESULTS}",
+        file=sys.stderr,
+    )
+    for run, error in report.failed:
+        print(f"failed: {run.run_id} {run.cell}: {error}", file=sys.stderr)
+    if not args.no_figures:
+        figures = plot_contention(out / RESULTS, out)
+        names = ", ".join(path.name for path in figures)
+        print(f"figures in {out}: {names}" if figures else "no figures: no robots.count axis")
+    return 1 if report.failed else 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from fleet.experiments.run_command import (
+        format_summary,
+        pillow_available,
+        run_scenario,
+        write_outputs,
+    )
+
+    if args.animate and not pillow_available():
+        return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
+    scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
+    if scenario is None:
+        return report_problems(problems)
+    animate = args.animate or scenario.outputs.animate
+    if animate and not pillow_available():
+        print(
+            f"fleet run: {args.file} asks for an animation, which needs pillow: skipped",
+            file=sys.stderr,
+        )
+        animate = False
+    seed = args.seed if args.seed is not None else scenario.seeds[0]
+    out = args.out if args.out is not None else Path(scenario.outputs.dir)
+    if problems := out_problems(out):
+        return report_problems(problems)
+    print(
+        f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}",
+        file=sys.stderr,
+    )
+    report = run_scenario(
+        scenario,
+        args.method,
+        seed,
+        progress=progress,
+    )
+    write_outputs(report, out, animate=animate)
+    print(format_summary(report, out))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``fleet`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    args = build_parser().parse_args(argv)
+    return int(args.handler(args))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,256 @@
+"""``fleet train`` and ``fleet eval``: train our learners with checkpoints, evaluate greedily.
+
+Both take a scenario file (``--scenario NAME`` picks one from a file holding several). A bad
+file or checkpoint prints one line per problem and exits with 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import signal
+import sys
+import threading
+from pathlib import Path
+from typing import Any
+
+from fleet.cli.args import (
+    add_scenario_arguments,
+    given_overrides,
+    load_one,
+    method_list,
+    method_name,
+    out_problems,
+    positive_int,
+    progress,
+    report_problems,
+    seed_value,
+)
+
+
+def add_train_commands(commands: argparse._SubParsersAction) -> None:
+    """Add ``train`` and ``eval`` to the ``fleet`` subcommands."""
+    trn = commands.add_parser(
+        "train", help="train FQL or QL on a scenario: learning curve and checkpoints"
+    )
+    add_scenario_arguments(trn)
+    trn.add_argument(
+        "--episodes",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="episodes in all, counting a resumed checkpoint's (default: until "
+        "training.successes per robot, at most training.max_episodes)",
+    )
+    trn.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for curve.csv, curve.png and checkpoint.npz (default: out/train/NAME)",
+    )
+    trn.add_argument(
+        "--resume", type=Path, default=None, metavar="CHECKPOINT", help="go on from a checkpoint"
+    )
+    trn.add_argument(
+        "--method",
+        type=method_name,
+        default=None,
+        metavar="M",
+        help="every robot's learner, fql or ql (default: each robot's own policy)",
+    )
+    trn.add_argument(
+        "--seed", type=seed_value, default=None, metavar="N", help="(default: the first of seeds)"
+    )
+    trn.add_argument("--share", action="store_true", help="one table for all robots of a learner")
+    trn.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=10,
+        metavar="K",
+        help="write the checkpoint every K episodes, and at the end (default: 10)",
+    )
+    trn.set_defaults(handler=_cmd_train)
+
+    evl = commands.add_parser(
+        "eval", help="evaluate a checkpoint greedily against the baselines, on paired episodes"
+    )
+    add_scenario_arguments(evl)
+    evl.add_argument("--checkpoint", type=Path, default=None, metavar="C", help="a trained fleet")
+    evl.add_argument("--episodes", type=positive_int, default=20, metavar="N", help="(default: 20)")
+    evl.add_argument(
+        "--seed", type=seed_value, default=0, metavar="N", help="seed of the episodes (default: 0)"
+    )
+    evl.add_argument(
+        "--baselines",
+        type=_baselines,
+        default=None,
+        metavar="M1,M2",
+        help="methods to compare with, or 'none' (default: fis,threshold,reserve,oracle,random)",
+    )
+    evl.add_argument("--out", type=Path, default=None, metavar="DIR", help="also write eval.csv")
+    evl.set_defaults(handler=_cmd_eval)
+
+
+def _baselines(text: str) -> tuple[str, ...]:
+    return () if text.strip().lower() == "none" else method_list(text)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from fleet.experiments.checkpoint import CheckpointError
+    from fleet.experiments.train_command import (
+        CHECKPOINT,
+        format_report,
+        start_training,
+        train_scenario,
+    )
+
+    scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
+    if problems:
+        return report_problems(problems)
+    seed = args.seed
+    if seed is None and args.resume is None:
+        seed = scenario.seeds[0]
+    out = args.out if args.out is not None else Path("out") / "train" / scenario.name
+    if problems := out_problems(out) or _kept_checkpoint(out, args.resume):
+        return report_problems(problems)
+    try:
+        training, curve = start_training(
+            scenario, args.method, seed, share=args.share, resume=args.resume
+        )
+    except CheckpointError as err:
+        # A checkpoint's problems name it; a fresh training's are about the scenario's file.
+        where = "" if args.resume is not None else f"{args.file}: "
+        return report_problems([where + problem for problem in err.problems])
+    if args.episodes is not None and args.episodes <= training.episodes:
+        return report_problems(
+            [
+                f"{args.resume}: has run {training.episodes} episodes already; --episodes counts "
+                f"them too (episodes in all), so give more than {training.episodes}"
+            ]
+        )
+    print(
+        f"fleet train {args.file}: {scenario.name}, {training.method or 'own policies'}, "
+        f"seed {training.seed}"
+        + (f", from episode {training.episodes} of {args.resume}" if args.resume else ""),
+        file=sys.stderr,
+    )
+    stop = _StopAfterEpisode()
+    try:
+        with stop:
+            report = train_scenario(
+                training,
+                curve,
+                out,
+                episodes=args.episodes,
+                checkpoint_every=args.checkpoint_every,
+                progress=progress,
+                stop=stop,
+            )
+    except KeyboardInterrupt:  # a second Ctrl-C: the episode under way is lost
+        last = out / CHECKPOINT
+        print(
+            f"fleet train: interrupted; go on with --resume {last}"
+            if last.exists()
+            else "fleet train: interrupted before the first checkpoint: nothing to resume",
+            file=sys.stderr,
+        )
+        return 130
+    if report.stopped:
+        print(
+            f"fleet train: interrupted after episode {report.training.episodes}; go on with "
+            f"--resume {report.checkpoint}",
+            file=sys.stderr,
+        )
+        return 130
+    print(format_report(report))
+    return 0
+
+
+def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
+    """The problem of a training that would write over another's checkpoint in ``out``."""
+    from fleet.experiments.train_command import CHECKPOINT
+
+    existing = out / CHECKPOINT
+    if not existing.exists() or (resume is not None and resume.resolve() == existing.resolve()):
+        return []
+    return [f"{existing}: exists: go on with it with --resume {existing}, or choose another --out"]
+
+
+class _StopAfterEpisode:
+    """While entered, the first Ctrl-C asks training to stop after the episode under way (and
+    write its checkpoint); a second one interrupts at once."""
+
+    def __init__(self) -> None:
+        self.asked = False
+        self._installed = False
+        self._before: Any = None
+
+    def __call__(self) -> bool:
+        return self.asked
+
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        if self.asked:
+            raise KeyboardInterrupt
+        self.asked = True
+        print("fleet train: stopping after this episode (Ctrl-C again: now)", file=sys.stderr)
+
+    def __enter__(self) -> _StopAfterEpisode:
+        # Only the main thread may set a handler: elsewhere (the CLI run from a thread of a
+        # notebook or a test) Ctrl-C reaches the main thread, and training goes on as it may.
+        if threading.current_thread() is threading.main_thread():
+            self._before = signal.signal(signal.SIGINT, self._on_sigint)
+            self._installed = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._installed:  # (the handler before may be None: set outside Python)
+            signal.signal(signal.SIGINT, self._before or signal.SIG_DFL)
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from fleet.experiments.checkpoint import CheckpointError, load_checkpoint, training_from
+    from fleet.experiments.evaluation import (
+        BASELINES,
+        COLUMNS,
+        compare,
+        evaluate_training,
+        format_table,
+    )
+
+    scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
+    if not problems and args.out is not None:
+        problems = out_problems(args.out)
+    if problems:
+        return report_problems(problems)
+    first = []
+    if args.checkpoint is not None:
+        try:
+            checkpoint = load_checkpoint(args.checkpoint)
+            training = training_from(checkpoint, scenario, same_scenario=False)
+        except CheckpointError as err:
+            return report_problems(err.problems)
+        first.append(evaluate_training(training, episodes=args.episodes, seed=args.seed))
+    baselines = args.baselines if args.baselines is not None else BASELINES
+    if not first and not baselines:
+        return report_problems(["fleet eval: nothing to evaluate: give --checkpoint or baselines"])
+    rows = compare(
+        scenario,
+        first,
+        baselines,
+        episodes=args.episodes,
+        seed=args.seed,
+        progress=progress,
+    )
+    print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
+    print(format_table(rows))
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        path = args.out / "eval.csv"
+        with path.open("w", newline="") as file:
+            writer = csv.writer(file)
+            writer.writerow(["method", *COLUMNS])
+            for row in rows:
+                writer.writerow([row.label, *(repr(row.mean[key]) for key in COLUMNS)])
+        print(f"wrote {path}")
+    return 0

@@ -1,0 +1,227 @@
+"""Greedy evaluation: a trained fleet, a baseline or any controller, over the same episodes.
+
+Every evaluated method plays the same ``episodes`` episodes: episode e resets the env with the e-th
+seed of :func:`episode_seeds`, so methods are compared on paired episodes (the env's only
+randomness, the order moves are granted in, is then the same for all). Learners act on their tables
+alone (:class:`~arp_agent.policies.greedy.Greedy`: no exploration, no learning); the random baseline
+draws from the run seed's robot generators. Each episode gives the run metrics of
+:func:`fleet.experiments.metrics.summarise`; a method's row is their mean over the episodes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from arp_agent.policies.base import Policy
+from arp_agent.policies.greedy import Greedy
+from arp_agent.records import EpisodeRecord
+from fleet.env import FleetEnv, load_scenario
+from fleet.experiments.fleet_runs import (
+    Actor,
+    Training,
+    make_fleet_policies,
+    play_episode,
+    policy_episode,
+)
+from fleet.experiments.metrics import METRICS, episode_result, summarise
+from fleet.scenario.model import Scenario
+
+BASELINES: tuple[str, ...] = ("fis", "threshold", "reserve", "oracle", "random")
+"""What a trained fleet is compared with by default."""
+
+COLUMNS: tuple[str, ...] = (
+    "completion_rate",
+    "depleted",
+    "final_bl_mean",
+    "steps_per_task",
+    "wait_mean",
+    "utilisation",
+    "throughput",
+)
+"""The metrics an evaluation table shows, of :data:`fleet.experiments.metrics.METRICS`."""
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One method over the evaluation episodes."""
+
+    label: str
+    episodes: list[dict[str, float]]
+    """:func:`~fleet.experiments.metrics.summarise` of each episode, in order."""
+
+    @property
+    def mean(self) -> dict[str, float]:
+        """Each metric's mean over the episodes where it is defined (NaN where it never is)."""
+        return {key: _mean(row[key] for row in self.episodes) for key in METRICS}
+
+
+def episode_seeds(seed: int, episodes: int) -> list[int]:
+    """The env seed of each evaluation episode, drawn from ``seed``: the same for every method."""
+    return [int(s) for s in np.random.SeedSequence(seed).generate_state(episodes)]
+
+
+def evaluate_actor(
+    scenario: Scenario,
+    actor: Actor,
+    *,
+    episodes: int,
+    seed: int,
+    label: str = "actor",
+    max_cycles: int | None = None,
+    env: FleetEnv | None = None,
+) -> Evaluation:
+    """``actor`` (any controller of the fleet, see :data:`fleet.experiments.fleet_runs.Actor`) on
+    ``scenario``
+    for ``episodes`` paired episodes. ``env`` is the env to play in, if the actor needs its own
+    (built from ``scenario`` and ``max_cycles`` otherwise)."""
+    env = env if env is not None else FleetEnv(scenario, max_cycles=max_cycles)
+    return _evaluate(env, lambda i, s: play_episode(env, actor, i, s), episodes, seed, label)
+
+
+def evaluate_policies(
+    scenario: Scenario,
+    policies: Sequence[Policy],
+    agents: Sequence,
+    *,
+    episodes: int,
+    seed: int,
+    label: str,
+    max_cycles: int | None = None,
+) -> Evaluation:
+    """One policy per robot (with the robot's agent config) for ``episodes`` paired episodes;
+    the policies are used as they are: wrap learners in ``Greedy`` first."""
+    env = FleetEnv(
+        scenario,
+        max_cycles=max_cycles,
+        route_info=any(p.needs_routes for p in policies),
+        agents=list(agents),
+    )
+    by_agent = dict(zip(env.possible_agents, policies, strict=True))
+    return _evaluate(env, lambda i, s: policy_episode(env, by_agent, i, s), episodes, seed, label)
+
+
+def evaluate_method(
+    scenario: Scenario | str | Path | dict[str, Any],
+    method: str,
+    *,
+    episodes: int,
+    seed: int,
+    max_cycles: int | None = None,
+) -> Evaluation:
+    """A baseline (or an untrained learner, acting greedily on empty tables) on every robot of
+    ``scenario`` (or of the one scenario of a YAML file, or a mapping)."""
+    scenario = load_scenario(scenario)
+    methods = [method] * len(scenario.robots)
+    policies, agents = make_fleet_policies(scenario, methods, seed, share=False)
+    return evaluate_policies(
+        scenario,
+        [_greedy(p) for p in policies],
+        agents,
+        episodes=episodes,
+        seed=seed,
+        label=method,
+        max_cycles=max_cycles,
+    )
+
+
+def evaluate_training(
+    training: Training, *, episodes: int, seed: int, label: str | None = None
+) -> Evaluation:
+    """The fleet a :class:`~fleet.experiments.fleet_runs.Training` has trained (a restored
+    checkpoint, say),
+    greedy, on its own scenario."""
+    agents = training.env.possible_agents
+    policies = [_greedy(training.policies[a]) for a in agents]
+    configs = [training.env.robots[a].config for a in agents]
+    name = label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)"
+    return evaluate_policies(
+        training.scenario,
+        policies,
+        configs,
+        episodes=episodes,
+        seed=seed,
+        label=name,
+        max_cycles=training.max_cycles,
+    )
+
+
+def compare(
+    scenario: Scenario,
+    first: Iterable[Evaluation],
+    baselines: Sequence[str] = BASELINES,
+    *,
+    episodes: int,
+    seed: int,
+    max_cycles: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> list[Evaluation]:
+    """``first`` (trained fleets, other controllers), then each baseline on the same episodes."""
+    rows = list(first)
+    for method in baselines:
+        if progress is not None:
+            progress(f"evaluating {method} over {episodes} episodes")
+        rows.append(
+            evaluate_method(scenario, method, episodes=episodes, seed=seed, max_cycles=max_cycles)
+        )
+    return rows
+
+
+def format_table(evaluations: Sequence[Evaluation], columns: Sequence[str] = COLUMNS) -> str:
+    """A Markdown table: one row per evaluation, the mean of each metric."""
+    header = ["method", *columns]
+    lines = [
+        "| " + " | ".join(header) + " |",
+        "| " + " | ".join("---" for _ in header) + " |",
+    ]
+    for evaluation in evaluations:
+        mean = evaluation.mean
+        cells = [evaluation.label, *(_cell(mean[key]) for key in columns)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _evaluate(
+    env: FleetEnv,
+    play: Callable[[int, int], dict[str, EpisodeRecord]],
+    episodes: int,
+    seed: int,
+    label: str,
+) -> Evaluation:
+    """``play(index, env_seed)`` for each paired episode, and each one's metrics."""
+    rows = []
+    for index, episode_seed in enumerate(episode_seeds(seed, episodes), start=1):
+        rows.append(summarise(episode_result(env, play(index, episode_seed))))
+    return Evaluation(label, rows)
+
+
+def _greedy(policy: Policy) -> Policy:
+    return Greedy(policy) if hasattr(policy, "greedy_action") else policy  # type: ignore[arg-type]
+
+
+def _mean(values: Iterable[float]) -> float:
+    defined = [v for v in values if not math.isnan(v)]
+    return sum(defined) / len(defined) if defined else math.nan
+
+
+def _cell(value: float) -> str:
+    return "-" if math.isnan(value) else f"{value:.3g}" if abs(value) < 10 else f"{value:.1f}"
+
+
+__all__ = [
+    "BASELINES",
+    "COLUMNS",
+    "Evaluation",
+    "compare",
+    "episode_seeds",
+    "evaluate_actor",
+    "evaluate_method",
+    "evaluate_policies",
+    "evaluate_training",
+    "format_table",
+]

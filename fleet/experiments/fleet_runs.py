@@ -1,0 +1,265 @@
+"""Run or train a method on a fleet through the PettingZoo API only.
+
+One policy object per robot (each with its own generator, drawn from the run's seed as the
+single robot's is); learners may share one table (parameter sharing). Every step: each live
+robot's policy reads its percept and acts, the env steps, and each policy learns from its own
+transition. With one robot and an instant charger this is exactly
+:func:`arp_agent.runner.run_method`, record for record.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from arp_agent.policies.base import Policy
+from arp_agent.policies.factory import agent_for, make_policy, new_table
+from arp_agent.records import EpisodeRecord, Outcome, RunResult
+from arp_agent.runner import robot_generators
+from fleet.env import FleetEnv, load_scenario
+from fleet.scenario.model import Scenario
+
+
+@dataclass
+class FleetRun:
+    """One method on one fleet scenario with one seed."""
+
+    method: str
+    seed: int
+    robots: dict[str, RunResult]
+    """Each robot's episodes, in the single robot's terms."""
+    policies: dict[str, Policy]
+    """Each robot's policy as training left it (tables, counters, generators)."""
+    env: FleetEnv | None = field(default=None, repr=False)
+    """The env as the last episode left it: its stations hold that episode's statistics."""
+    last: dict[str, EpisodeRecord] = field(default_factory=dict)
+    """Each robot's record of the last episode."""
+    methods: dict[str, str] = field(default_factory=dict)
+    """Each robot's method."""
+
+    @property
+    def episodes(self) -> int:
+        """Episodes the fleet ran."""
+        return next(iter(self.robots.values())).epochs
+
+    @property
+    def converged(self) -> bool:
+        """Whether every robot reached its wanted number of successes."""
+        return all(run.converged for run in self.robots.values())
+
+
+class EpisodeTrace:
+    """One robot's episode as it happens, becoming an :class:`EpisodeRecord`."""
+
+    def __init__(self, info: dict) -> None:
+        self.trajectory = [info["position"]]
+        self.battery = [info["battery"]]
+        self.actions: list[int] = []
+        self.reward = 0.0
+        self.bumps = 0
+        self.outcome: Outcome = "truncated"
+        self.info = info
+
+    def add(self, action: int, reward: float, info: dict, terminated: bool) -> None:
+        self.actions.append(action)
+        self.trajectory.append(info["position"])
+        self.battery.append(info["battery"])
+        self.reward += reward
+        self.bumps += info["bumps"]
+        self.info = info
+        if terminated:
+            self.outcome = "success" if info["status"] == "done" else "depleted"
+
+    def record(self, index: int, lifelong: bool) -> EpisodeRecord:
+        # A lifelong episode has no end at D: lasting to the horizon is its success.
+        survived = lifelong and self.outcome == "truncated"
+        return EpisodeRecord(
+            episode=index,
+            outcome="success" if survived else self.outcome,
+            steps=len(self.actions),
+            final_bl=self.info["battery"],
+            a1=self.actions.count(0),
+            a2=self.actions.count(1),
+            total_reward=self.reward,
+            bumps=self.bumps,
+            charges=self.info["arrivals"],
+            trajectory=self.trajectory,
+            battery=self.battery,
+            actions=self.actions,
+        )
+
+
+def policy_episode(
+    env: FleetEnv, policies: dict[str, Policy], index: int, seed: int | None
+) -> dict:
+    """One episode of the whole fleet; each robot's :class:`EpisodeRecord`."""
+    _, infos = env.reset(seed=seed)
+    for policy in policies.values():
+        policy.begin_episode()
+    traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
+    percepts = {agent: env.percept(infos[agent]) for agent in env.agents}
+    while env.agents:
+        actions = {a: policies[a].act(percepts[a]) for a in env.agents}
+        _, rewards, terminations, _, infos = env.step(actions)
+        for agent, action in actions.items():
+            # The percept a robot learns from is the one it acts on next.
+            percepts[agent] = env.percept(infos[agent])
+            policies[agent].learn(rewards[agent], percepts[agent], terminations[agent])
+            traces[agent].add(action, rewards[agent], infos[agent], terminations[agent])
+    return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
+
+
+Actor = Callable[[dict[str, np.ndarray], dict[str, dict]], dict[str, int]]
+"""Any controller of the whole fleet: this step's observations and infos of the live robots
+in, an action for each of them out (a trained network, a script, a human)."""
+
+
+def play_episode(env: FleetEnv, actor: Actor, index: int, seed: int | None) -> dict:
+    """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord`.
+
+    The same records :func:`policy_episode` makes, for controllers that are not our policies.
+    """
+    observations, infos = env.reset(seed=seed)
+    traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
+    while env.agents:
+        # The step's dicts also hold the robots that finished on it: the actor sees the live.
+        live = env.agents
+        actions = actor({a: observations[a] for a in live}, {a: infos[a] for a in live})
+        observations, rewards, terminations, _, infos = env.step(actions)
+        for agent, action in actions.items():
+            traces[agent].add(int(action), rewards[agent], infos[agent], terminations[agent])
+    return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
+
+
+def make_fleet_policies(
+    scenario: Scenario, methods: list[str], seed: int, share: bool
+) -> tuple[list[Policy], list]:
+    """One policy per robot, with its own generator (the i-th child of the seed); learners of
+    one method share a table when ``share``. Also each robot's agent config for its method."""
+    agents = [agent_for(m, scenario.agent_for(i)) for i, m in enumerate(methods)]
+    tables = {m: new_table(m) for m in set(methods)} if share else {}
+    rngs = robot_generators(seed, len(methods))
+    policies = [
+        make_policy(m, agents[i], rngs[i], shared=tables.get(m)) for i, m in enumerate(methods)
+    ]
+    return policies, agents
+
+
+class Training:
+    """``method`` on every robot of ``scenario``, one episode at a time: :func:`train`'s loop
+    as an object, so a caller can stop between episodes, save it and carry on
+    (:mod:`fleet.experiments.checkpoint`).
+
+    Everything that carries from one episode to the next is here: the policies (tables, step
+    counters, generators), the env's generator, the episodes run and each robot's successes.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario | str | Path | dict[str, Any],
+        method: str | None,
+        seed: int,
+        *,
+        share: bool = False,
+        max_cycles: int | None = None,
+    ) -> None:
+        scenario = load_scenario(scenario)  # (a YAML file with one scenario, or a mapping)
+        n = len(scenario.robots)
+        self.scenario = scenario
+        self.method = method
+        self.seed = seed
+        self.share = share
+        self.max_cycles = max_cycles
+        """The ``max_cycles`` asked for (None: the scenario's)."""
+        self.methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
+        """Each robot's method."""
+        policies, agents = make_fleet_policies(scenario, self.methods, seed, share)
+        self.env = FleetEnv(
+            scenario,
+            max_cycles=max_cycles,
+            route_info=any(p.needs_routes for p in policies),
+            agents=agents,
+        )
+        self.policies: dict[str, Policy] = dict(
+            zip(self.env.possible_agents, policies, strict=True)
+        )
+        self.learners = [a for a, p in self.policies.items() if p.stochastic]
+        """Robots whose episodes can differ: they run until their successes."""
+        self.wanted = {
+            a: scenario.training.successes if a in self.learners else 1 for a in self.policies
+        }
+        self.budget = scenario.training.max_episodes if self.learners else 1
+        """Episodes :func:`train` runs at most."""
+        self.history: dict[str, list[EpisodeRecord]] = {a: [] for a in self.env.possible_agents}
+        self.wins = dict.fromkeys(self.env.possible_agents, 0)
+        """Successful episodes of each robot so far."""
+        self.episodes = 0
+        """Episodes run so far."""
+        self.last: dict[str, EpisodeRecord] = {}
+
+    @property
+    def finished(self) -> bool:
+        """Whether :func:`train` would stop here: the budget spent, or every learner (every
+        robot, for a fleet of baselines) with its successes."""
+        if self.episodes >= self.budget:
+            return True
+        return self.episodes > 0 and all(self.wins[a] >= self.wanted[a] for a in self.learners)
+
+    def run_episode(self) -> dict[str, EpisodeRecord]:
+        """One more episode; each robot's record. The env is seeded at the first episode only,
+        so later ones continue its generator."""
+        self.episodes += 1
+        seed = self.seed if self.episodes == 1 else None
+        self.last = policy_episode(self.env, self.policies, self.episodes, seed)
+        for agent, record in self.last.items():
+            self.history[agent].append(record)
+            self.wins[agent] += record.success
+        return self.last
+
+    def result(self) -> FleetRun:
+        """The run so far as a :class:`FleetRun`."""
+        robots = {
+            agent: RunResult(
+                method=self.methods[i],
+                seed=self.seed,
+                episodes=self.history[agent],
+                learns=self.policies[agent].learns,
+                converged=self.wins[agent] >= self.wanted[agent],
+                table_bytes=self.policies[agent].table_bytes,
+                successes_wanted=self.wanted[agent],
+            )
+            for i, agent in enumerate(self.env.possible_agents)
+        }
+        by_robot = dict(zip(self.env.possible_agents, self.methods, strict=True))
+        return FleetRun(
+            self.method or "mixed", self.seed, robots, self.policies, self.env, self.last, by_robot
+        )
+
+
+def train(
+    scenario: Scenario | str | Path | dict[str, Any],
+    method: str | None,
+    seed: int,
+    *,
+    share: bool = False,
+    max_cycles: int | None = None,
+    on_episode: Callable[[int, int, dict[str, EpisodeRecord]], None] | None = None,
+) -> FleetRun:
+    """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``).
+
+    Learners (and ``random``) run episodes until every one of them has ``training.successes``
+    successes or ``training.max_episodes`` episodes ran; a fleet of deterministic baselines
+    runs one episode. ``share`` gives the learners of one method one table. In lifelong mode a
+    robot's episode succeeds when it lasts to the horizon. ``on_episode(index, budget,
+    records)`` is called after every episode (progress lines, say).
+    """
+    training = Training(scenario, method, seed, share=share, max_cycles=max_cycles)
+    while not training.finished:
+        records = training.run_episode()
+        if on_episode is not None:
+            on_episode(training.episodes, training.budget, records)
+    return training.result()

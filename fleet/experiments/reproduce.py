@@ -1,0 +1,435 @@
+"""Reproduce the paper's section 6: every scenario x method x seed, then results.csv and figures.
+
+:func:`reproduce` loads a scenario file and hands it to :func:`reproduce_scenarios`, which runs
+:func:`run_robot` (the single robot's loop, or the fleet's runner where they would differ) for
+each combination, times the whole batch, writes ``results.csv`` (one row per run, the reported
+episode's numbers) and the figures into the output folder, and returns a
+:class:`ReproductionReport` that :mod:`fleet.reports.tables` prints beside the paper's Tables 2-5.
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+from arp_agent.config import AgentConfig, TrainingConfig
+from arp_agent.records import RunResult
+from arp_agent.runner import METHODS
+from arp_agent.world import World
+
+CSV_COLUMNS: tuple[str, ...] = (
+    "scenario",
+    "method",
+    "seed",
+    "epochs",
+    "final_bl",
+    "steps",
+    "a1",
+    "a2",
+    "converged",
+    "outcome",
+    "total_reward",
+    "charges",
+    "bumps",
+    "episodes",
+    "run_reward",
+    "table_bytes",
+)
+"""Columns of ``results.csv``; the episode columns describe the reported (5th successful)
+episode, ``episodes`` and ``run_reward`` the whole run."""
+
+_PAPER_NAME = re.compile(r"paper-0*(\d+)$")
+
+
+class ScenarioLike(Protocol):
+    """What the reproduction needs of a scenario (``fleet.scenario.model.Scenario`` has it)."""
+
+    @property
+    def name(self) -> str:
+        """Unique name within its file."""
+        ...
+
+    @property
+    def agent(self) -> AgentConfig:
+        """The robot's parameters."""
+        ...
+
+    @property
+    def training(self) -> TrainingConfig:
+        """When episodes and training runs end."""
+        ...
+
+    def to_world(self) -> World:
+        """The single-robot world of the scenario."""
+        ...
+
+    def runs_as_single_robot(self) -> bool:
+        """Whether the fleet env runs it exactly as the single robot does."""
+        ...
+
+
+@dataclass(frozen=True)
+class ScenarioRuns:
+    """One scenario and every run made on it."""
+
+    name: str
+    number: int | None
+    """The paper's scenario number (1-15) when the file is the paper's, else ``None``."""
+    world: World
+    agent: AgentConfig
+    training: TrainingConfig
+    runs: dict[str, list[RunResult]]
+    """Method -> one result per seed, in seed order."""
+
+    @property
+    def label(self) -> str:
+        """How tables and figures name the scenario: the paper's number, else its name."""
+        return str(self.number) if self.number is not None else self.name
+
+
+@dataclass(frozen=True)
+class ResultRow:
+    """One line of ``results.csv``: one method on one scenario with one seed."""
+
+    scenario: str
+    method: str
+    seed: int
+    epochs: int | None
+    """Episodes to the wanted successes; ``None`` for methods that do not learn."""
+    final_bl: float
+    steps: int
+    a1: int
+    a2: int
+    converged: bool
+    outcome: str
+    total_reward: float
+    charges: int
+    bumps: int
+    episodes: int
+    """Episodes run, for every method (``random`` also runs until five successes)."""
+    run_reward: float
+    """Reward summed over every episode of the run (the paper's Fig. 6)."""
+    table_bytes: int
+
+    @classmethod
+    def from_run(cls, scenario: str, run: RunResult) -> ResultRow:
+        """The row of ``run``, its episode columns taken from the reported episode."""
+        shown = run.reported
+        return cls(
+            scenario=scenario,
+            method=run.method,
+            seed=run.seed,
+            epochs=run.epochs if run.learns else None,
+            final_bl=shown.final_bl,
+            steps=shown.steps,
+            a1=shown.a1,
+            a2=shown.a2,
+            converged=run.converged,
+            outcome=shown.outcome,
+            total_reward=shown.total_reward,
+            charges=shown.charges,
+            bumps=shown.bumps,
+            episodes=len(run.episodes),
+            run_reward=sum(e.total_reward for e in run.episodes),
+            table_bytes=run.table_bytes,
+        )
+
+    def as_csv(self) -> dict[str, str | int | float]:
+        """The row as CSV fields: empty epochs for non-learners, floats rounded against noise."""
+        return {
+            "scenario": self.scenario,
+            "method": self.method,
+            "seed": self.seed,
+            "epochs": "" if self.epochs is None else self.epochs,
+            "final_bl": round(self.final_bl, 4),
+            "steps": self.steps,
+            "a1": self.a1,
+            "a2": self.a2,
+            "converged": self.converged,
+            "outcome": self.outcome,
+            "total_reward": round(self.total_reward, 4),
+            "charges": self.charges,
+            "bumps": self.bumps,
+            "episodes": self.episodes,
+            "run_reward": round(self.run_reward, 4),
+            "table_bytes": self.table_bytes,
+        }
+
+
+@dataclass
+class ReproductionReport:
+    """Everything a reproduction produced, for the tables and for callers."""
+
+    source: str
+    """The scenario file, as given, and any ``--set`` overrides."""
+    methods: tuple[str, ...]
+    seeds: int
+    scenarios: list[ScenarioRuns]
+    rows: list[ResultRow]
+    seconds: float
+    """Wall time of all the runs (not of writing files), by ``time.perf_counter``."""
+    paper: bool
+    """Whether the file is the paper's: its k-th scenario is the paper's scenario k."""
+    csv_path: Path
+    figures: list[Path] = field(default_factory=list)
+    workers: int = 1
+    """Processes the runs were made on (``seconds`` is their wall time)."""
+
+
+def paper_numbers(names: Sequence[str]) -> list[int] | None:
+    """The paper's scenario numbers if ``names`` are paper-01 .. paper-15 in order, else None.
+
+    The paper's scenario k is the k-th scenario of the file; checking the names as well keeps
+    a different file of 15 scenarios from being printed beside the paper's numbers.
+    """
+    numbers = list(range(1, len(names) + 1))
+    if len(names) != 15:
+        return None
+    for k, name in zip(numbers, names, strict=True):
+        match = _PAPER_NAME.match(name)
+        if match is None or int(match.group(1)) != k:
+            return None
+    return numbers
+
+
+def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
+    """Validate the seed count and method names; return the methods as a tuple."""
+    if seeds < 1:
+        raise ValueError(f'"seeds" must be >= 1, got {seeds}.')
+    chosen = tuple(methods)
+    if not chosen:
+        raise ValueError('"methods" must name at least one method.')
+    unknown = [m for m in chosen if m not in METHODS]
+    if unknown:
+        raise ValueError(f"unknown method(s) {unknown}; choose from {list(METHODS)}.")
+    return chosen
+
+
+def run_robot(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
+    """One robot's training run.
+
+    A scenario that the fleet env runs exactly as the single robot does
+    (:meth:`~fleet.scenario.model.Scenario.runs_as_single_robot`) runs on the single robot's own
+    loop, :func:`arp_agent.runner.run_method`: the same run record for record, the same table and
+    the same draws as through the fleet env (``tests/test_fleet_equivalence.py`` checks every paper
+    scenario, method and three seeds), at less than half the cost. Any other scenario runs through
+    the fleet env (:func:`run_robot_in_fleet`).
+    """
+    if not scenario.runs_as_single_robot():
+        return run_robot_in_fleet(scenario, method, seed)
+    from arp_agent.runner import run_method
+
+    return run_method(scenario.to_world(), method, seed, scenario.agent, scenario.training)
+
+
+def run_robot_in_fleet(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
+    """One robot's training run through the fleet env and the PettingZoo API (the fleet's
+    runner, which with one robot and an instant charger gives exactly the single-robot run)."""
+    from fleet.experiments.fleet_runs import train  # the env stack, only when runs are made
+
+    return train(scenario, method, seed).robots["robot_0"]  # type: ignore[arg-type]
+
+
+def _run_scenario(
+    scenario: ScenarioLike,
+    world: World,
+    number: int | None,
+    methods: Sequence[str],
+    seeds: int,
+    run: Callable[[ScenarioLike, str, int], RunResult],
+) -> ScenarioRuns:
+    runs = {method: [run(scenario, method, seed) for seed in range(seeds)] for method in methods}
+    return ScenarioRuns(scenario.name, number, world, scenario.agent, scenario.training, runs)
+
+
+RunKey = tuple[int, str, int]
+"""A run of a reproduction: (scenario index, method, seed)."""
+
+RunTask = tuple[RunKey, ScenarioLike, Callable[[ScenarioLike, str, int], RunResult]]
+"""A run to make on a worker: its key, its scenario and the function that makes it
+(:func:`run_robot` or :func:`run_robot_in_fleet`, which pickle by name)."""
+
+
+def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
+    """One run on a worker process (a top-level function: tasks travel by pickle)."""
+    key, scenario, run = task
+    return key, run(scenario, key[1], key[2])
+
+
+def _run_on_workers(
+    scenarios: Sequence[ScenarioLike],
+    worlds: Sequence[World],
+    numbers: list[int] | None,
+    methods: Sequence[str],
+    seeds: int,
+    run: Callable[[ScenarioLike, str, int], RunResult],
+    workers: int,
+    progress: bool,
+    start: float,
+) -> list[ScenarioRuns]:
+    """Every run on ``workers`` local processes, then put back in the order of the file.
+
+    Each run is a function of its scenario, method and seed alone (a worker's planners only
+    remember plans, which are pure), so the results are those of one process. The scenarios
+    travel to the workers by pickle (spawned workers also import their class).
+    """
+    from fleet.experiments.executors import run_local
+
+    tasks: list[RunTask] = [
+        ((k, method, seed), scenario, run)
+        for k, scenario in enumerate(scenarios)
+        for method in methods
+        for seed in range(seeds)
+    ]
+    results: dict[RunKey, RunResult] = {}
+    left = [len(methods) * seeds] * len(scenarios)  # runs still out, per scenario
+    for key, result in run_local(_run_task, tasks, workers):
+        results[key] = result
+        left[key[0]] -= 1
+        if progress and not left[key[0]]:
+            _report_done(scenarios[key[0]], start)
+    return [
+        _run_scenario(
+            scenario,
+            worlds[k],
+            numbers[k] if numbers else None,
+            methods,
+            seeds,
+            lambda _, method, seed, k=k: results[(k, method, seed)],  # (made already)
+        )
+        for k, scenario in enumerate(scenarios)
+    ]
+
+
+def _report_done(scenario: ScenarioLike, start: float) -> None:
+    print(f"  {scenario.name}: done ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
+
+
+def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
+    """Write ``rows`` to ``path`` with :data:`CSV_COLUMNS`; return the path."""
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=CSV_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(row.as_csv() for row in rows)
+    return path
+
+
+def reproduce_scenarios(
+    scenarios: Sequence[ScenarioLike],
+    out_dir: Path | str = "out",
+    seeds: int = 1,
+    methods: Iterable[str] = METHODS,
+    *,
+    source: str = "<memory>",
+    figures: bool = True,
+    progress: bool = False,
+    via_fleet: bool = False,
+    workers: int = 1,
+) -> ReproductionReport:
+    """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
+
+    ``progress`` prints one line per finished scenario to stderr (stdout stays the tables').
+    ``via_fleet`` runs every robot through the fleet env (:func:`run_robot_in_fleet`), even where
+    the single robot's loop gives the same run faster (:func:`run_robot`). ``workers`` above 1 makes
+    the runs on that many local processes (:func:`fleet.experiments.executors.run_local`): the same
+    results, sooner when there are many seeds; the scenarios must pickle.
+
+    Raises ``ValueError`` before any run if a scenario has more than one robot or station.
+    """
+    chosen = check_request(seeds, methods)
+    if workers < 1:
+        raise ValueError(f'"workers" must be >= 1, got {workers}.')
+    workers = max(1, min(workers, len(scenarios) * len(chosen) * seeds))  # none idle
+    worlds = [s.to_world() for s in scenarios]  # one robot and one station each, or raise now
+    run = run_robot_in_fleet if via_fleet else run_robot
+    numbers = paper_numbers([s.name for s in scenarios])
+    done: list[ScenarioRuns] = []
+    start = time.perf_counter()
+    if workers > 1:
+        done = _run_on_workers(
+            scenarios, worlds, numbers, chosen, seeds, run, workers, progress, start
+        )
+    else:
+        for k, scenario in enumerate(scenarios):
+            number = numbers[k] if numbers else None
+            done.append(_run_scenario(scenario, worlds[k], number, chosen, seeds, run))
+            if progress:
+                _report_done(scenario, start)
+    seconds = time.perf_counter() - start
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [
+        ResultRow.from_run(s.name, run) for s in done for method in chosen for run in s.runs[method]
+    ]
+    report = ReproductionReport(
+        source=source,
+        methods=chosen,
+        seeds=seeds,
+        scenarios=done,
+        rows=rows,
+        seconds=seconds,
+        workers=workers,
+        paper=numbers is not None,
+        csv_path=write_results_csv(rows, out / "results.csv"),
+    )
+    if figures and done:
+        # Imported here so that runs without figures never load matplotlib.
+        from fleet.reports.figures import write_figures
+
+        report.figures = write_figures(done, out)
+    return report
+
+
+def reproduce(
+    path: Path | str,
+    out_dir: Path | str = "out",
+    seeds: int = 1,
+    methods: Iterable[str] = METHODS,
+    *,
+    figures: bool = True,
+    progress: bool = False,
+    overrides: Sequence[str] = (),
+    via_fleet: bool = False,
+    workers: int = 1,
+) -> ReproductionReport:
+    """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`).
+
+    ``overrides`` (``agent.apf.rho0=1.0``, as ``fleet reproduce --set``) change every scenario
+    of the file, see :func:`fleet.scenario.loader.load_scenarios`.
+
+    Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems.
+    """
+    # Imported here: reproduce_scenarios needs only the agent, so in-memory scenarios
+    # (tests, notebooks) run without the YAML schema stack.
+    from fleet.scenario.loader import ScenarioError, load_scenarios
+
+    scenarios = load_scenarios(Path(path), overrides)
+    if crowded := [s for s in scenarios if len(s.robots) != 1 or len(s.stations) != 1]:
+        raise ScenarioError(
+            [
+                f"{path}: scenario {s.name!r}: fleet reproduce runs one robot and one station "
+                f"per scenario, this one has {len(s.robots)} and {len(s.stations)} "
+                "(run a fleet with fleet run or fleet train)"
+                for s in crowded
+            ]
+        )
+    # The heading names the overrides, so printed tables say which settings made them.
+    source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
+    return reproduce_scenarios(
+        scenarios,
+        out_dir,
+        seeds,
+        methods,
+        source=source,
+        figures=figures,
+        progress=progress,
+        via_fleet=via_fleet,
+        workers=workers,
+    )

@@ -1,0 +1,259 @@
+"""``fleet run FILE``: one scenario, trained as :func:`fleet.experiments.fleet_runs.train` does,
+reported.
+
+:func:`run_scenario` runs the episodes of :func:`~fleet.experiments.fleet_runs.train` (same
+policies, seeds and stopping rule, so the records are the ones it returns) but keeps the env, where
+the station statistics of the last episode live. There is no greedy evaluation: the reported episode
+is the last training episode (a baseline fleet's only one). :func:`write_outputs` writes
+``episodes.csv``, ``robots.csv``, ``summary.json`` and the figures of
+:mod:`fleet.reports.run_figures`.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from arp_agent.records import EpisodeRecord
+from fleet.experiments.fleet_runs import train
+from fleet.experiments.metrics import EpisodeResult, episode_result, summarise
+from fleet.scenario.model import Scenario
+from stations.stats import Sample, SessionRecord
+
+EPISODE_COLUMNS: tuple[str, ...] = (
+    "episode",
+    "robot",
+    "outcome",
+    "steps",
+    "final_bl",
+    "a1",
+    "a2",
+    "total_reward",
+    "charges",
+    "bumps",
+)
+"""The columns of ``episodes.csv``: one row per episode and robot."""
+
+ROBOT_COLUMNS: tuple[str, ...] = (
+    "robot",
+    "method",
+    *EPISODE_COLUMNS[2:],
+    "wait",
+    "converged",
+)
+"""The columns of ``robots.csv``: the reported episode, one row per robot."""
+
+REPORTED = "last episode"
+"""What the reported episode is (no greedy evaluation exists): ``summary.json``'s ``reported``."""
+
+PROGRESS_EVERY = 10
+"""Trainings longer than :data:`PROGRESS_SHORT` episodes report every this many episodes."""
+
+PROGRESS_SHORT = 20
+
+
+@dataclass
+class RunReport:
+    """One scenario run: every episode's records and the reported episode's station data."""
+
+    scenario: Scenario
+    method: str | None
+    """The ``--method`` given, or None: each robot's own ``policy``."""
+    methods: dict[str, str]
+    """Each robot's method, by agent name."""
+    seed: int
+    history: dict[str, list[EpisodeRecord]]
+    """Each robot's episodes, in order (the last one is the reported one)."""
+    result: EpisodeResult
+    """The reported (last) episode, with waits and station summaries."""
+    converged: dict[str, bool]
+    """Whether each robot reached its wanted number of successes."""
+    trained: bool = False
+    """Whether some robot's method runs episodes until its successes (a learner, random); a
+    deterministic baseline runs one episode, and its "converged" is "reached D"."""
+    occupancy: list[list[Sample]] = field(default_factory=list)
+    """Each station's ``(t, queue_length, in_use)`` samples in the reported episode."""
+    sessions: list[list[SessionRecord]] = field(default_factory=list)
+    """Each station's visits in the reported episode."""
+    wall_time: float = 0.0
+    """Seconds the episodes took."""
+
+    @property
+    def episodes(self) -> int:
+        return self.result.episodes
+
+    @property
+    def reported(self) -> dict[str, EpisodeRecord]:
+        return self.result.records
+
+
+def pillow_available() -> bool:
+    """Whether Pillow (matplotlib's GIF writer) can be imported."""
+    return importlib.util.find_spec("PIL") is not None
+
+
+def should_report(index: int, budget: int) -> bool:
+    """Whether episode ``index`` of ``budget`` gets a progress line: every one of a short
+    training, else the first and every :data:`PROGRESS_EVERY`-th."""
+    return budget <= PROGRESS_SHORT or index == 1 or index % PROGRESS_EVERY == 0
+
+
+def run_scenario(
+    scenario: Scenario,
+    method: str | None,
+    seed: int,
+    *,
+    share: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> RunReport:
+    """Run ``method`` (None: each robot's own ``policy``) on ``scenario`` as
+    :func:`fleet.experiments.fleet_runs.train` does, keeping the last episode's env data;
+    ``progress`` gets a short line per episode (every :data:`PROGRESS_EVERY` for long trainings)."""
+    started = time.perf_counter()
+    n = len(scenario.robots)
+
+    def report(index: int, budget: int, records: dict[str, EpisodeRecord]) -> None:
+        if progress is not None and should_report(index, budget):
+            done = sum(r.success for r in records.values())
+            steps = max(r.steps for r in records.values())
+            progress(f"episode {index}/{budget}: {done}/{n} robots reached D, max steps {steps}")
+
+    run = train(scenario, method, seed, share=share, on_episode=report)
+    env = run.env
+    assert env is not None
+    return RunReport(
+        scenario=scenario,
+        method=method,
+        methods=run.methods,
+        seed=seed,
+        history={a: r.episodes for a, r in run.robots.items()},
+        result=episode_result(env, run.last, episodes=run.episodes),
+        converged={a: r.converged for a, r in run.robots.items()},
+        trained=any(policy.stochastic for policy in run.policies.values()),
+        occupancy=[list(s.stats.series.samples) for s in env.stations],
+        sessions=[s.stats.records() for s in env.stations],
+        wall_time=time.perf_counter() - started,
+    )
+
+
+def _row(record: EpisodeRecord) -> dict[str, Any]:
+    return {
+        "outcome": record.outcome,
+        "steps": record.steps,
+        "final_bl": round(record.final_bl, 6),
+        "a1": record.a1,
+        "a2": record.a2,
+        "total_reward": round(record.total_reward, 6),
+        "charges": record.charges,
+        "bumps": record.bumps,
+    }
+
+
+def _json_number(value: float) -> float | None:
+    return None if isinstance(value, float) and not math.isfinite(value) else value
+
+
+def summary(report: RunReport, files: list[str] | None = None) -> dict[str, Any]:
+    """What ``summary.json`` holds."""
+    metrics = {k: _json_number(v) for k, v in summarise(report.result).items()}
+    stations = [
+        {
+            "position": list(spec.position),
+            "chargers": chargers,
+            **{k: _json_number(float(getattr(s, k))) for k in _STATION_FIELDS},
+        }
+        for spec, chargers, s in zip(
+            report.scenario.stations, report.result.chargers, report.result.stations, strict=True
+        )
+    ]
+    return {
+        "scenario": report.scenario.name,
+        "method": report.method or "mixed",
+        "methods": report.methods,
+        "seed": report.seed,
+        "episodes": report.episodes,
+        "converged": all(report.converged.values()),
+        "reported": REPORTED,
+        "ticks": report.result.ticks,
+        "metrics": metrics,
+        "stations": stations,
+        "wall_time_s": round(report.wall_time, 3),
+        "files": files or [],
+    }
+
+
+_STATION_FIELDS = ("sessions", "mean_wait", "p95_wait", "max_wait", "utilisation", "busy_time")
+
+
+def write_tables(report: RunReport, out: Path) -> list[Path]:
+    """``episodes.csv`` and ``robots.csv`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    episodes = out / "episodes.csv"
+    with episodes.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, EPISODE_COLUMNS)
+        writer.writeheader()
+        for index in range(report.episodes):
+            for robot, history in report.history.items():
+                record = history[index]
+                writer.writerow({"episode": record.episode, "robot": robot, **_row(record)})
+    robots = out / "robots.csv"
+    with robots.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, ROBOT_COLUMNS)
+        writer.writeheader()
+        for robot, record in report.reported.items():
+            writer.writerow(
+                {
+                    "robot": robot,
+                    "method": report.methods[robot],
+                    **_row(record),
+                    "wait": report.result.waits[robot],
+                    "converged": report.converged[robot],
+                }
+            )
+    return [episodes, robots]
+
+
+def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> list[Path]:
+    """The tables, the figures (and the GIF if ``animate``) and ``summary.json`` into ``out``;
+    the files written, ``summary.json`` last."""
+    from fleet.reports.run_figures import write_animation, write_run_figures
+
+    files = write_tables(report, out)
+    files += write_run_figures(report, out)
+    if animate:
+        files.append(write_animation(report, out / "animation.gif"))
+    path = out / "summary.json"
+    data = summary(report, [f.name for f in [*files, path]])
+    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    return [*files, path]
+
+
+def format_summary(report: RunReport, out: Path) -> str:
+    """A few lines for stdout: the run, the metrics, where the files went."""
+    m = summarise(report.result)
+    if report.trained:
+        state = "converged" if all(report.converged.values()) else "not converged"
+    else:
+        state = "all reached D" if all(report.converged.values()) else "not all reached D"
+    lines = [
+        f"{report.scenario.name}: {report.method or 'mixed'} seed {report.seed}, "
+        f"{report.episodes} episode(s), {state}, reported: {REPORTED}",
+        f"  completion {m['completion_rate']:.2f}, depleted {m['depleted']:.0f}, "
+        f"wait mean {m['wait_mean']:.2f} max {m['wait_max']:.2f}"
+        + (f" ({m['queued_at_end']:.0f} still queued at the end)" if m["queued_at_end"] else "")
+        + f", utilisation {m['utilisation']:.2f}, makespan {m['makespan']:.0f}",
+    ]
+    for robot, record in report.reported.items():
+        lines.append(
+            f"  {robot} ({report.methods[robot]}): {record.outcome}, {record.steps} steps, "
+            f"BL {record.final_bl:.1f}, wait {report.result.waits[robot]:.0f}"
+        )
+    lines.append(f"  results in {out} ({report.wall_time:.1f} s)")
+    return "\n".join(lines)

@@ -1,0 +1,104 @@
+"""A sweep's results file: one CSV row per run, keyed by the run's id, written line by line.
+
+The header is the run id, the axes (and ``seed``), the run's seed, the metrics of
+:data:`fleet.experiments.metrics.METRICS` and the wall time. No field holds a line break, so a row
+is one line and a line without its newline is a row cut short by a stop: reading drops it.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+from fleet.experiments.metrics import METRICS
+from fleet.experiments.sweep_keys import canonical_json
+from fleet.experiments.sweep_spec import Run, Sweep, SweepError
+
+RESULTS = "results.csv"
+"""The results file's name in a sweep's output folder."""
+
+
+def columns(sweep: Sweep) -> list[str]:
+    """The CSV header: run id, the axes (and ``seed``), the run's seed, metrics, wall time."""
+    params = [*sweep.axes, *(["seed"] if "seed" not in sweep.axes else [])]
+    return ["run_id", *params, "run_seed", *METRICS, "wall_time"]
+
+
+def result_row(sweep: Sweep, run: Run, metrics: dict[str, float], wall_time: float) -> list[str]:
+    """One CSV row: the cell's values, the metrics, the wall time; no field has a newline."""
+    params = [cell_text(run.cell[key]) for key in columns(sweep)[1 : -len(METRICS) - 2]]
+    values = [_number_text(metrics[key]) for key in METRICS]
+    return [run.run_id, *params, str(run.seed), *values, f"{wall_time:.4f}"]
+
+
+def read_results(path: Path, header: list[str]) -> dict[str, list[str]]:
+    """The rows already in ``path``, by run id, after dropping a partly written last line.
+
+    A line without its newline was cut short by a stop in the middle of a write: it is cut
+    off the file here, so appending goes on from a whole line.
+
+    Raises:
+        SweepError: the header is not this sweep's, or a whole line has the wrong fields.
+    """
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1
+    try:  # before anything is cut: a file that is not ours stays as it is
+        lines = data[:end].decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        where = f"{exc.reason} at byte {exc.start}"
+        raise SweepError([f"{path}: not UTF-8 text ({where}): not a sweep's results"]) from None
+    try:
+        rows = _rows(path, header, lines) if lines else {}
+    except csv.Error as exc:
+        raise SweepError([f"{path}: not a sweep's results: {exc}"]) from None
+    if end < len(data):
+        with path.open("r+b") as file:
+            file.truncate(end)
+    return rows
+
+
+def _rows(path: Path, header: list[str], lines: list[str]) -> dict[str, list[str]]:
+    found = next(csv.reader(lines[:1]))
+    if found != header:
+        raise SweepError(
+            [f"{path}:1: the columns are not this sweep's; choose another --out or remove it"]
+        )
+    rows: dict[str, list[str]] = {}
+    for number, row in enumerate(csv.reader(lines[1:]), start=2):
+        if len(row) != len(header):
+            message = f"{path}:{number}: {len(row)} fields, expected {len(header)}"
+            raise SweepError([message])
+        rows.setdefault(row[0], row)
+    return rows
+
+
+def sort_results(results: Path, header: list[str], order: list[str]) -> None:
+    """Rewrite the results in run order (rows of runs no longer in the sweep last)."""
+    rows = read_results(results, header)
+    rank = {rid: i for i, rid in enumerate(order)}
+    ordered = sorted(rows.values(), key=lambda row: rank.get(row[0], len(rank)))
+    temporary = results.with_suffix(".csv.tmp")
+    temporary.write_text("".join(map(csv_line, [header, *ordered])), encoding="utf-8")
+    os.replace(temporary, results)
+
+
+def cell_text(value: Any) -> str:
+    """A cell value in the CSV: strings as they are, anything else (or a string with a line
+    break) as JSON, so no field holds a newline."""
+    if isinstance(value, str) and "\n" not in value and "\r" not in value:
+        return value
+    return canonical_json(value)
+
+
+def csv_line(row: list[str]) -> str:
+    """``row`` as one CSV line, with its newline."""
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="\n").writerow(row)
+    return buffer.getvalue()
+
+
+def _number_text(value: float) -> str:
+    return str(int(value)) if float(value).is_integer() else repr(float(value))

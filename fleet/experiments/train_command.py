@@ -1,0 +1,231 @@
+"""``fleet train``: our learners on a scenario, with a learning curve and checkpoints.
+
+:func:`train_scenario` runs a :class:`~fleet.experiments.fleet_runs.Training` episode by episode,
+appends a row to ``curve.csv`` (flushed) after each, and writes ``checkpoint.npz`` every
+``checkpoint_every`` episodes and at the end. Resumed from a checkpoint, it rewrites the curve up to
+the checkpoint's episode (dropping rows a killed run wrote after it) and continues exactly as the
+unbroken run would have: the same tables, the same curve.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from arp_agent.records import EpisodeRecord
+from fleet.experiments.checkpoint import (
+    CURVE_COLUMNS,
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+    training_from,
+)
+from fleet.experiments.fleet_runs import Training
+from fleet.experiments.run_command import should_report
+from fleet.reports.figures import new_figure, save_figure
+from fleet.scenario.model import Scenario
+
+LEARNERS: tuple[str, ...] = ("fql", "ql")
+"""The methods ``fleet train`` trains."""
+
+CURVE = "curve.csv"
+CURVE_PLOT = "curve.png"
+CHECKPOINT = "checkpoint.npz"
+
+
+@dataclass
+class TrainReport:
+    """What a ``fleet train`` run did."""
+
+    training: Training
+    curve: list[dict[str, float]]
+    out: Path
+    resumed_from: int
+    """Episodes the checkpoint it resumed from had run (0: a fresh start)."""
+    wall_time: float
+    """Seconds the command took: the episodes, the checkpoints and the plot."""
+    episode_time: float = 0.0
+    """Seconds in the episodes alone (this run's, not the resumed checkpoint's)."""
+    stopped: bool = False
+    """Whether ``stop`` ended it early (its checkpoint holds every episode run)."""
+
+    @property
+    def checkpoint(self) -> Path:
+        return self.out / CHECKPOINT
+
+
+def curve_row(training: Training, records: dict[str, EpisodeRecord]) -> dict[str, float]:
+    """The learning-curve row of the episode ``training`` just ran (see ``CURVE_COLUMNS``)."""
+    runs = list(records.values())
+    learners = [training.policies[a] for a in training.learners]
+    epsilons = [p.epsilon for p in learners if hasattr(p, "epsilon")]
+    return {
+        "episode": float(training.episodes),
+        "success_rate": sum(r.success for r in runs) / len(runs),
+        "depleted": float(sum(r.outcome == "depleted" for r in runs)),
+        "return_mean": sum(r.total_reward for r in runs) / len(runs),
+        "steps_mean": sum(r.steps for r in runs) / len(runs),
+        "epsilon": sum(epsilons) / len(epsilons) if epsilons else 0.0,
+    }
+
+
+def start_training(
+    scenario: Scenario,
+    method: str | None,
+    seed: int,
+    *,
+    share: bool = False,
+    resume: Path | None = None,
+) -> tuple[Training, list[dict[str, float]]]:
+    """A fresh training, or the one ``resume`` (a checkpoint) holds, and its curve so far.
+
+    Raises:
+        CheckpointError: a checkpoint that cannot be used, or a run with no learner in it.
+    """
+    if resume is not None:
+        checkpoint = load_checkpoint(resume)
+        asked = {"--method": (method, checkpoint.method), "--seed": (seed, checkpoint.seed)}
+        for option, (given, saved) in asked.items():
+            if given is not None and given != saved:
+                raise CheckpointError(
+                    [f"{resume}: {option} {given} differs from the checkpoint's {saved}"]
+                )
+        if share and not checkpoint.share:
+            raise CheckpointError(
+                [f"{resume}: --share, but the checkpoint's tables are not shared"]
+            )
+        return training_from(checkpoint, scenario, same_scenario=True), checkpoint.curve
+    training = Training(scenario, method, seed, share=share)
+    if not set(training.methods) & set(LEARNERS):
+        raise CheckpointError(
+            [
+                f"scenario '{scenario.name}': fleet train trains {' or '.join(LEARNERS)}, and no "
+                f"robot runs one (methods: {', '.join(sorted(set(training.methods)))}); "
+                "pick one with --method"
+            ]
+        )
+    return training, []
+
+
+def train_scenario(
+    training: Training,
+    curve: list[dict[str, float]],
+    out: Path,
+    *,
+    episodes: int | None = None,
+    checkpoint_every: int = 10,
+    progress: Callable[[str], None] | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> TrainReport:
+    """Train until ``episodes`` episodes in all (None: the scenario's rule, ``training.successes``
+    per learner or ``training.max_episodes``), writing the curve and checkpoints into ``out``.
+
+    ``stop`` is asked after every episode: when it says True, training ends there, with a
+    checkpoint of every episode run (a Ctrl-C in ``fleet train``).
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    started, resumed_from = time.perf_counter(), training.episodes
+    in_episodes, stopped = 0.0, False
+    total = episodes if episodes is not None else training.budget
+
+    def more() -> bool:
+        return training.episodes < total and (episodes is not None or not training.finished)
+
+    with (out / CURVE).open("w", newline="") as file:
+        writer = csv.DictWriter(file, fieldnames=CURVE_COLUMNS)
+        writer.writeheader()
+        writer.writerows(_as_text(row) for row in curve)
+        file.flush()
+        while more():
+            tick = time.perf_counter()
+            records = training.run_episode()
+            in_episodes += time.perf_counter() - tick
+            row = curve_row(training, records)
+            curve.append(row)
+            writer.writerow(_as_text(row))
+            file.flush()
+            if training.episodes % checkpoint_every == 0:
+                save_checkpoint(training, out / CHECKPOINT, curve)
+            index = training.episodes
+            if progress is not None and (should_report(index, total) or index == total):
+                progress(_progress_line(training, row, total))
+            if stop is not None and more() and stop():  # (asked in the last one: it is done)
+                stopped = True
+                break
+    save_checkpoint(training, out / CHECKPOINT, curve)
+    if curve:
+        plot_curve(curve, out / CURVE_PLOT, title=training.scenario.name)
+    wall = time.perf_counter() - started
+    return TrainReport(training, curve, out, resumed_from, wall, in_episodes, stopped)
+
+
+def plot_curve(curve: list[dict[str, float]], path: Path, title: str = "") -> Path:
+    """Success rate, depletions, return and epsilon against episode, four panels."""
+    fig = new_figure(9.0, 6.0)
+    axes = fig.subplots(2, 2, sharex=True)
+    episode = [row["episode"] for row in curve]
+    panels = [
+        ("success_rate", "robots at D (share)"),
+        ("depleted", "robots depleted"),
+        ("return_mean", "mean return"),
+        ("epsilon", "epsilon"),
+    ]
+    for ax, (key, label) in zip(axes.flat, panels, strict=True):
+        values = [row[key] for row in curve]
+        ax.plot(episode, values, linewidth=0.8, color="tab:blue", alpha=0.5)
+        window = max(1, len(values) // 20)
+        if window > 1:
+            smooth = [
+                sum(values[max(0, i - window + 1) : i + 1]) / (i + 1 - max(0, i - window + 1))
+                for i in range(len(values))
+            ]
+            ax.plot(episode, smooth, linewidth=1.5, color="tab:blue", label=f"mean of {window}")
+            ax.legend(loc="best", fontsize="small")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("episode")
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)
+
+
+def format_report(report: TrainReport) -> str:
+    """A few lines on what the run did and where it wrote."""
+    training = report.training
+    last = report.curve[-1] if report.curve else None
+    lines = [
+        f"{training.scenario.name}: {training.method or 'own policies'}, seed {training.seed}, "
+        f"{training.episodes} episodes"
+        + (f" (resumed at {report.resumed_from})" if report.resumed_from else "")
+        + f": {report.episode_time:.1f} s of episodes, {report.wall_time:.1f} s in all",
+        "converged: "
+        + ", ".join(f"{a} {training.wins[a]}/{training.wanted[a]}" for a in training.learners),
+    ]
+    if last is not None:
+        lines.append(
+            f"last episode: {last['success_rate']:.0%} at D, {int(last['depleted'])} depleted, "
+            f"mean return {last['return_mean']:.2f}, eps {last['epsilon']:.4f}"
+        )
+    lines.append(f"wrote {report.out / CURVE}, {report.out / CURVE_PLOT}, {report.checkpoint}")
+    return "\n".join(lines)
+
+
+def _progress_line(training: Training, row: dict[str, float], total: int) -> str:
+    width = 20
+    filled = round(width * training.episodes / total) if total else width
+    bar = "#" * filled + "." * (width - filled)
+    return (
+        f"[{bar}] episode {training.episodes}/{total}: {row['success_rate']:.0%} at D, "
+        f"{int(row['depleted'])} depleted, eps {row['epsilon']:.4f}"
+    )
+
+
+def _as_text(row: dict[str, float]) -> dict[str, str]:
+    return {
+        key: repr(float(value)) if key != "episode" else str(int(value))
+        for key, value in row.items()
+    }

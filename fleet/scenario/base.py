@@ -1,0 +1,140 @@
+"""The pieces every part of the scenario schema shares: field paths, problems, frozen models.
+
+A check that spans fields cannot be a plain pydantic error (pydantic keeps one per validator),
+so the schema collects :class:`Problem` records, each naming the field it is about, and raises
+them together; :mod:`fleet.scenario.loader` unpacks them and points at the YAML line of every one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Annotated, Any
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictInt,
+    StrictStr,
+    model_validator,
+)
+from pydantic_core import ErrorDetails, PydanticCustomError
+
+from arp_agent.world import Cell
+
+Loc = tuple[str | int, ...]
+"""A field path as pydantic writes it: names of fields, indices of list items."""
+
+GridCell = tuple[StrictInt, StrictInt]
+"""A cell ``[x, y]`` as written in a file; strict, so ``true`` or ``"3"`` is not a coordinate."""
+
+Seed = Annotated[StrictInt, Field(ge=0)]
+"""A seed of ``np.random.default_rng``, which takes no negative number."""
+
+
+def _folder_name(name: str) -> str:
+    if "/" in name or "\\" in name or "\0" in name or name in (".", ".."):
+        raise ValueError("names a folder: no '/', '\\' or NUL, and not '.' or '..'")
+    return name
+
+
+FolderName = Annotated[StrictStr, Field(min_length=1), AfterValidator(_folder_name)]
+"""A name that output folders are named after (``out/train/NAME``): one folder, not a path."""
+
+PROBLEMS_ERROR_TYPE = "scenario_problems"
+"""The pydantic error type that carries a tuple of :class:`Problem` in ``ctx["problems"]``."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One cross-field problem, located relative to the model that found it."""
+
+    loc: Loc
+    """The field it is about, relative to the validated model (``()`` = the model itself)."""
+    message: str
+    """What is wrong, in one line."""
+    error: ErrorDetails | None = field(default=None, compare=False)
+    """The pydantic error this problem relays (a merged per-robot agent config), if any: the
+    loader words it as it words every pydantic error; :attr:`message` is pydantic's text."""
+
+
+@dataclass(frozen=True)
+class MappingForm:
+    """Field metadata: the field may be written as a mapping that :attr:`model` validates.
+
+    ``robots`` is a list of robots or a generator mapping; a robot's ``agent`` is a partial
+    :class:`~arp_agent.config.AgentConfig`. The loader follows it to name the allowed keys of
+    an unknown one.
+    """
+
+    model: type[BaseModel]
+    """The model a mapping written in this field is validated as."""
+
+
+def format_loc(loc: Loc) -> str:
+    """Write a field path the way a reader of the file sees it: ``scenarios[2].grid.size``."""
+    parts: list[str] = []
+    for step in loc:
+        if isinstance(step, int):
+            parts.append(f"[{step}]")
+        else:
+            parts.append(f".{step}" if parts else str(step))
+    return "".join(parts)
+
+
+def raise_problems(problems: list[Problem]) -> None:
+    """Raise all ``problems`` at once as one pydantic error that still holds each field path.
+
+    Pydantic keeps one error per validator; packing the list into ``ctx`` lets the loader
+    report every problem on its own line, while a plain ``ValidationError`` still reads well.
+    """
+    if not problems:
+        return
+    summary = "; ".join(
+        f"{format_loc(p.loc)}: {p.message}" if p.loc else p.message for p in problems
+    )
+    raise PydanticCustomError(
+        PROBLEMS_ERROR_TYPE, "{summary}", {"summary": summary, "problems": tuple(problems)}
+    )
+
+
+def outside(cell: Cell, size: int) -> str | None:
+    """The complaint about ``cell`` if it is off a ``size`` x ``size`` grid, else ``None``."""
+    x, y = cell
+    if 0 <= x < size and 0 <= y < size:
+        return None
+    return f"{cell} is outside the {size}x{size} grid"
+
+
+def duplicates(items: str, field_name: str, cells: list[Cell]) -> Iterator[Problem]:
+    """A problem for every repeat of a cell in ``cells`` (``items[j].field_name``)."""
+    first_at: dict[Cell, int] = {}
+    for j, cell in enumerate(cells):
+        if cell in first_at:
+            message = f"{cell} is also the {field_name} of {items}[{first_at[cell]}]"
+            yield Problem((items, j, field_name), message)
+        else:
+            first_at[cell] = j
+
+
+class Frozen(BaseModel):
+    """A model that cannot change after validation and refuses unknown keys."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Extensible(Frozen):
+    """A model that ignores keys starting with ``x-``: room for YAML anchors (``x-paper:``)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _drop_extension_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            return {k: v for k, v in data.items() if not _is_extension(k)}
+        return data
+
+
+def _is_extension(key: object) -> bool:
+    return isinstance(key, str) and key.startswith("x-")

@@ -1,0 +1,261 @@
+"""The typed scenario schema: the one place where a scenario file becomes checked Python objects.
+
+A scenario is a static world (a square grid and its obstacles), the robots' tasks (start and
+destination, and more destinations in lifelong mode), the charging stations, the single-robot
+:class:`~arp_agent.config.AgentConfig` and :class:`~arp_agent.config.TrainingConfig`, embedded
+unchanged, and how a fleet runs in it (policies, episodes, seeds, outputs). Pydantic checks
+each field; the checks that span fields (on the grid, off the obstacles, reachable) are
+collected as :class:`Problem` records that name the field they are about, so
+:mod:`fleet.scenario.loader` can point at the YAML line of every one of them.
+
+Random parts are drawn once, at validation, in a fixed order: random obstacles first (around
+the robots and stations the file lists), then generated robots (off the obstacles and
+stations). After validation :attr:`Scenario.robots` is always a tuple of :class:`RobotSpec`
+and :meth:`Scenario.obstacle_cells` the drawn map, so downstream code never sees a draw.
+
+The parts live in ``fleet.schema_*`` modules; their public names are all importable from here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from typing import Annotated, Any, Self
+
+import networkx as nx
+from pydantic import (
+    Field,
+    StrictStr,
+    ValidatorFunctionWrapHandler,
+    field_validator,
+    model_validator,
+)
+
+from arp_agent.config import AgentConfig, TrainingConfig
+from arp_agent.world import Cell, World
+from fleet.scenario.base import (
+    PROBLEMS_ERROR_TYPE,
+    Extensible,
+    FolderName,
+    GridCell,
+    Loc,
+    MappingForm,
+    Problem,
+    Seed,
+    format_loc,
+    raise_problems,
+)
+from fleet.scenario.grid import FREE, MAX_SIZE, OBSTACLE, GridSpec, RandomObstacles
+from fleet.scenario.robots import (
+    EpisodeMode,
+    EpisodeSpec,
+    OutputsSpec,
+    PolicyName,
+    RobotGenerator,
+    RobotSpec,
+    StationChoice,
+    agent_problems,
+    merged_agent,
+)
+from fleet.scenario.stations import (
+    CcCvChargeSpec,
+    ChargeModelSpec,
+    InstantChargeSpec,
+    LinearChargeSpec,
+    StationSpec,
+)
+from fleet.scenario.world import generated_world, listed_world, task_cells
+
+__all__ = [
+    "FREE",
+    "MAX_SIZE",
+    "OBSTACLE",
+    "PROBLEMS_ERROR_TYPE",
+    "CcCvChargeSpec",
+    "ChargeModelSpec",
+    "EpisodeMode",
+    "EpisodeSpec",
+    "GridCell",
+    "GridSpec",
+    "InstantChargeSpec",
+    "LinearChargeSpec",
+    "Loc",
+    "OutputsSpec",
+    "PolicyName",
+    "Problem",
+    "RandomObstacles",
+    "RobotGenerator",
+    "RobotSpec",
+    "Scenario",
+    "ScenarioSuite",
+    "StationChoice",
+    "StationSpec",
+    "format_loc",
+]
+
+
+class Scenario(Extensible):
+    """One scenario: a world, its robots and stations, and how the agents learn and run in it."""
+
+    name: FolderName
+    """Identifier used in results, output folders and on the command line (``paper-01``)."""
+    description: StrictStr | None = None
+    """Free text for people."""
+    grid: GridSpec
+    """The grid and its obstacles (random ones drawn: see :meth:`obstacle_cells`)."""
+    robots: Annotated[tuple[RobotSpec, ...], MappingForm(RobotGenerator)] = Field(min_length=1)
+    """The robots: a list in the file, or a :class:`RobotGenerator` mapping; after validation
+    always the tuple of :class:`RobotSpec` (generated ones included)."""
+    stations: tuple[StationSpec, ...] = Field(min_length=1)
+    """The charging stations; the single-robot runner needs exactly one."""
+    agent: AgentConfig = Field(default_factory=AgentConfig)
+    """Parameters of every robot's agent (the defaults of ``DESIGN.md`` section 1); a robot's
+    own ``agent`` is merged onto it (:meth:`agent_for`)."""
+    training: TrainingConfig = Field(default_factory=TrainingConfig)
+    """Episode and training-run limits."""
+    policy: PolicyName = "fql"
+    """Every robot's decision method, unless the robot names its own (:meth:`policy_for`)."""
+    station_choice: StationChoice = "nearest"
+    """How a robot picks its station when it decides a2 (see :data:`StationChoice`)."""
+    episode: EpisodeSpec = Field(default_factory=EpisodeSpec)
+    """How long an episode lasts, episodic or lifelong."""
+    seeds: tuple[Seed, ...] = Field((0,), min_length=1)
+    """The run seeds, distinct: one run of each method per seed."""
+    outputs: OutputsSpec = Field(default_factory=OutputsSpec)
+    """Where results go."""
+
+    @field_validator("robots", mode="wrap")
+    @classmethod
+    def _list_or_generator(cls, value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        """A mapping is a :class:`RobotGenerator`, replaced by its robots in :meth:`_check`."""
+        if isinstance(value, RobotGenerator):
+            return value
+        if isinstance(value, Mapping):
+            return RobotGenerator.model_validate(value)
+        return handler(value)
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        problems = list(self._own_problems())
+        robots: Any = self.robots
+        if isinstance(robots, RobotGenerator):
+            problems += agent_problems(self.agent, robots.agent, ("robots", "agent"))
+            grid, made, world = generated_world(self.grid, robots, self.stations)
+            if made is not None:
+                object.__setattr__(self, "robots", made)  # frozen: set once, here
+        else:
+            for i, robot in enumerate(self.robots):
+                problems += agent_problems(self.agent, robot.agent, ("robots", i, "agent"))
+            grid, world = listed_world(self.grid, self.robots, self.stations)
+        object.__setattr__(self, "grid", grid)
+        if not world and self.episode.mode == "lifelong" and (n := len(self.task_cells())) < 2:
+            # A robot at its destination is given another one: a cell it does not stand on.
+            message = (
+                f"a lifelong robot needs two task cells to go between (free, reachable, no "
+                f"station); this map has {n}"
+            )
+            problems.append(Problem(("episode", "mode"), message))
+        raise_problems(problems + world)
+        return self
+
+    def _own_problems(self) -> Iterator[Problem]:
+        """Seeds distinct; task lists only in lifelong mode."""
+        first_at: dict[int, int] = {}
+        for j, seed in enumerate(self.seeds):
+            first = first_at.setdefault(seed, j)
+            if first != j:
+                yield Problem(("seeds", j), f"{seed} is listed twice (also seeds[{first}])")
+        if self.episode.mode == "lifelong" or isinstance(self.robots, RobotGenerator):
+            return
+        for i, robot in enumerate(self.robots):
+            if robot.tasks:
+                message = (
+                    "a task list needs episode.mode 'lifelong': "
+                    "an episodic robot stops at its destination"
+                )
+                yield Problem(("robots", i, "tasks"), message)
+
+    def obstacle_cells(self) -> frozenset[Cell]:
+        """The obstacle cells of the true map (random ones as drawn at validation)."""
+        return self.grid.cells()
+
+    def free_graph(self) -> nx.Graph:
+        """The 4-connected graph of the free cells, nodes ``(x, y)`` (the grid's)."""
+        return self.grid.free_graph()
+
+    def agent_for(self, i: int) -> AgentConfig:
+        """Robot ``i``'s agent config: its ``agent`` merged onto the scenario's ``agent``.
+
+        Merged on each call, from the scenario's current ``agent``: a copy made with another
+        ``agent`` (``model_copy(update=...)``) passes it on to every robot.
+        """
+        return merged_agent(self.agent, self.robots[i].agent)
+
+    def policy_for(self, i: int) -> PolicyName:
+        """Robot ``i``'s decision method: its own ``policy``, else the scenario's."""
+        return self.robots[i].policy or self.policy
+
+    def episode_length(self) -> int:
+        """Steps of an episode: lifelong ``horizon``, else ``max_cycles`` or
+        ``training.max_steps``."""
+        if self.episode.mode == "lifelong":
+            assert self.episode.horizon is not None  # checked at validation
+            return self.episode.horizon
+        return self.episode.max_cycles or self.training.max_steps
+
+    def task_cells(self) -> tuple[Cell, ...]:
+        """Cells a lifelong task may be drawn from: free, reachable from every start and
+        station, no station; sorted (``fleet.scenario.draw.next_task`` draws one)."""
+        return task_cells(self.grid, self.stations)
+
+    def runs_as_single_robot(self) -> bool:
+        """Whether the fleet env runs this scenario exactly as the single robot's own loop
+        (:func:`arp_agent.runner.run_method` on :meth:`to_world`) does: one robot with the
+        scenario's agent, one station with the paper's instant charger, episodes of
+        ``training.max_steps``."""
+        return (
+            len(self.robots) == 1
+            and len(self.stations) == 1
+            and isinstance(self.stations[0].charge_model, InstantChargeSpec)
+            and self.episode.mode != "lifelong"
+            and self.episode_length() == self.training.max_steps
+            and self.agent_for(0) == self.agent
+        )
+
+    def to_world(self) -> World:
+        """The single-robot :class:`~arp_agent.world.World` of this scenario.
+
+        Raises:
+            ValueError: unless the scenario has exactly one robot and one station.
+        """
+        if len(self.robots) != 1 or len(self.stations) != 1:
+            raise ValueError(
+                f"scenario {self.name!r} has {len(self.robots)} robots and "
+                f"{len(self.stations)} stations: the single-robot runner needs exactly one of each"
+            )
+        robot = self.robots[0]
+        return World.build(
+            size=self.grid.size,
+            obstacles=self.obstacle_cells(),
+            start=robot.start,
+            destination=robot.destination,
+            station=self.stations[0].position,
+        )
+
+
+class ScenarioSuite(Extensible):
+    """A file of several scenarios: ``scenarios: [...]``, names distinct."""
+
+    scenarios: tuple[Scenario, ...] = Field(min_length=1)
+    """The scenarios, in file order."""
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        first_at: dict[str, int] = {}
+        problems = []
+        for i, scenario in enumerate(self.scenarios):
+            first = first_at.setdefault(scenario.name, i)
+            if first != i:
+                message = f"{scenario.name!r} is also the name of scenarios[{first}]"
+                problems.append(Problem(("scenarios", i, "name"), message))
+        raise_problems(problems)
+        return self

@@ -1,0 +1,145 @@
+"""The fleet parts of a scenario: generated robots, per-robot agents and policies, episodes.
+
+A robot may carry a partial :class:`~arp_agent.config.AgentConfig` (``agent: {battery:
+{drain_per_step: 3}}``), merged field by field onto the scenario's ``agent``; the result is
+checked as a whole :class:`~arp_agent.config.AgentConfig`, and its errors are located at the
+robot's ``agent`` field. The merge is made again whenever it is asked for
+(``Scenario.agent_for``), so a scenario whose ``agent`` is replaced (``model_copy``) passes the
+new one on to every robot.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from typing import Annotated, Any, Literal, Self
+
+from pydantic import Field, StrictBool, StrictInt, StrictStr, ValidationError, model_validator
+
+from arp_agent.config import AgentConfig
+from arp_agent.world import Cell
+from fleet.scenario.base import Frozen, GridCell, Loc, MappingForm, Problem, Seed, raise_problems
+
+PolicyName = Literal["fql", "ql", "fis", "threshold", "reserve", "oracle", "random"]
+"""A decision method (``arp_agent.policies.factory.METHODS``), the paper's three first."""
+
+StationChoice = Literal["nearest", "least_queued"]
+"""How a robot that decides to recharge (action a2) picks its station: ``nearest`` goes to the
+station with the shortest route from where it decides; ``least_queued`` to the station with the
+fewest robots charging or waiting there, the nearest of those on a tie."""
+
+EpisodeMode = Literal["episodic", "lifelong"]
+"""``episodic``: each robot's episode ends at its destination (or when it runs out);
+``lifelong``: a robot reaching a destination gets the next one, until the horizon."""
+
+AgentPatch = Annotated[dict[str, Any] | None, MappingForm(AgentConfig)]
+"""Part of an :class:`~arp_agent.config.AgentConfig`, merged onto the scenario's ``agent``."""
+
+
+class RobotSpec(Frozen):
+    """One robot's task: where it starts and where it must go; optionally its own agent."""
+
+    start: GridCell
+    """Where the robot starts every episode, with a full battery."""
+    destination: GridCell
+    """D, the goal of its task."""
+    tasks: tuple[GridCell, ...] = ()
+    """Lifelong mode: the destinations after :attr:`destination`, in order."""
+    agent: AgentPatch = None
+    """Part of an agent config, merged onto the scenario's ``agent`` (``Scenario.agent_for``)."""
+    policy: PolicyName | None = None
+    """This robot's decision method; the scenario's ``policy`` when not given."""
+
+    def destinations(self) -> tuple[Cell, ...]:
+        """Every destination in order: :attr:`destination`, then :attr:`tasks`."""
+        return (self.destination, *self.tasks)
+
+
+class RobotGenerator(Frozen):
+    """``robots: {count: 20, seed: 1}``: robots with random starts and destinations.
+
+    Drawn after the obstacles (random ones included), from the free cells connected to the
+    stations, off the station cells: ``2 * count`` distinct cells from
+    ``np.random.default_rng(seed)``, the first ``count`` the starts, the rest the destinations
+    in the same order. So every robot reaches its destination and every station.
+    """
+
+    count: StrictInt = Field(ge=1)
+    """How many robots."""
+    seed: Seed
+    """Seed of the draw."""
+    agent: AgentPatch = None
+    """Part of an agent config, merged onto the scenario's ``agent`` for every robot."""
+    policy: PolicyName | None = None
+    """Every robot's decision method; the scenario's ``policy`` when not given."""
+
+
+class EpisodeSpec(Frozen):
+    """How long an episode lasts and what robots do at their destinations."""
+
+    max_cycles: StrictInt | None = Field(None, ge=1)
+    """Steps before an episodic run is truncated; ``None``: ``training.max_steps``."""
+    mode: EpisodeMode = "episodic"
+    """``episodic`` or ``lifelong`` (see :data:`EpisodeMode`)."""
+    horizon: StrictInt | None = Field(None, ge=1)
+    """Ticks of a lifelong episode: required when :attr:`mode` is lifelong, refused otherwise."""
+    task_seed: Seed = 0
+    """Lifelong: a robot with no task list, or at its end, gets new destinations drawn from
+    the task cells by a generator seeded with this (``fleet.scenario.draw.next_task``)."""
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        raise_problems(list(self._problems()))
+        return self
+
+    def _problems(self) -> Iterator[Problem]:
+        if self.mode == "lifelong":
+            if self.horizon is None:
+                message = "required when mode is 'lifelong': the ticks of a lifelong episode"
+                yield Problem(("horizon",), message)
+            if self.max_cycles is not None:
+                message = "a lifelong episode lasts 'horizon' ticks: give horizon, not max_cycles"
+                yield Problem(("max_cycles",), message)
+        elif self.horizon is not None:
+            message = "only a lifelong episode has a horizon (mode is 'episodic'): use max_cycles"
+            yield Problem(("horizon",), message)
+
+
+class OutputsSpec(Frozen):
+    """Where a run writes its results."""
+
+    dir: StrictStr = Field("out", min_length=1)
+    """Directory of the results, relative to where the command runs."""
+    animate: StrictBool = False
+    """Whether to write an animation of each run."""
+
+
+def merge(base: Mapping[str, Any], patch: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with ``patch`` laid over it: mappings merged key by key, anything else replaced."""
+    merged = dict(base)
+    for key, value in patch.items():
+        below = merged.get(key)
+        if isinstance(below, Mapping) and isinstance(value, Mapping):
+            merged[key] = merge(below, value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def merged_agent(agent: AgentConfig, patch: Mapping[str, Any] | None) -> AgentConfig:
+    """``agent`` with ``patch`` merged onto it, validated; ``agent`` itself if no patch.
+
+    Raises:
+        pydantic.ValidationError: if the merged config is not a valid AgentConfig.
+    """
+    if not patch:
+        return agent
+    return AgentConfig.model_validate(merge(agent.model_dump(), patch))
+
+
+def agent_problems(agent: AgentConfig, patch: Mapping[str, Any] | None, loc: Loc) -> list[Problem]:
+    """The errors of merging ``patch`` onto ``agent``, each located below ``loc``."""
+    try:
+        merged_agent(agent, patch)
+    except ValidationError as exc:
+        return [Problem((*loc, *error["loc"]), error["msg"], error) for error in exc.errors()]
+    return []

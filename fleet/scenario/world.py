@@ -1,0 +1,253 @@
+"""Where things are: the checks on positions and paths, and the draws of random parts.
+
+The order of a scenario's world is fixed: first the obstacles (written, or drawn around the
+robots and stations written in the file), then the generated robots (drawn from the free cells
+connected to the stations, off the station cells). Each function returns the problems it found
+as :class:`~fleet.scenario.base.Problem` records located relative to the scenario.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from itertools import pairwise
+
+import networkx as nx
+import numpy as np
+
+from arp_agent.world import Cell
+from fleet.scenario.base import Loc, Problem, duplicates, outside
+from fleet.scenario.draw import (
+    ATTEMPTS,
+    all_cells,
+    area,
+    connected,
+    draw_obstacles,
+    draw_tasks,
+    room,
+)
+from fleet.scenario.grid import GridSpec
+from fleet.scenario.robots import RobotGenerator, RobotSpec
+from fleet.scenario.stations import StationSpec
+
+RANDOM_COUNT: Loc = ("grid", "random", "count")
+"""Where a problem with drawing random obstacles is reported."""
+ROBOT_COUNT: Loc = ("robots", "count")
+"""Where a problem with generating robots is reported."""
+
+
+def listed_world(
+    grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
+) -> tuple[GridSpec, list[Problem]]:
+    """The grid with its random obstacles drawn, and the problems of the robots of a list.
+
+    Positions already reported (off the grid, on an obstacle) are not checked for paths: one
+    problem per mistake. Random obstacles are only drawn around valid positions.
+    """
+    placed = list(placement_problems(grid, robots, stations))
+    if grid.random is not None:
+        if placed:
+            return grid, placed
+        drawn, problems = _draw_around(grid, robots, stations)
+        if drawn is None:
+            return grid, problems
+        grid = grid.with_drawn(drawn)
+    bad = {p.loc for p in placed}
+    return grid, placed + list(_reachability_problems(grid, robots, stations, bad))
+
+
+def generated_world(
+    grid: GridSpec, generator: RobotGenerator, stations: Sequence[StationSpec]
+) -> tuple[GridSpec, tuple[RobotSpec, ...] | None, list[Problem]]:
+    """The grid with its random obstacles drawn, the generated robots, and the problems.
+
+    The robots are ``None`` when there is a problem.
+    """
+    problems = list(placement_problems(grid, (), stations))
+    if not problems:
+        problems = _room_problems(grid, generator.count, len(stations))
+    if not problems and grid.random is not None:
+        drawn, problems = _draw_for_generated(grid, generator.count, stations)
+        if drawn is not None:
+            grid = grid.with_drawn(drawn)
+    if problems:
+        return grid, None, problems
+    pool, problems = _robot_pool(grid, generator.count, stations)
+    if problems:
+        return grid, None, problems
+    rng = np.random.default_rng(generator.seed)
+    robots = tuple(
+        RobotSpec(start=start, destination=goal, agent=generator.agent, policy=generator.policy)
+        for start, goal in draw_tasks(pool, generator.count, rng)
+    )
+    return grid, robots, []
+
+
+def task_cells(grid: GridSpec, stations: Sequence[StationSpec]) -> tuple[Cell, ...]:
+    """The cells a lifelong task may send a robot to: free, reachable, no station; sorted."""
+    at = {s.position for s in stations}
+    reached = area(grid.size, grid.cells(), stations[0].position, lambda found: False)
+    return tuple(sorted(reached - at))
+
+
+# --- positions -------------------------------------------------------------------------------
+
+
+def _positions(
+    robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
+) -> Iterator[tuple[Loc, Cell]]:
+    for i, robot in enumerate(robots):
+        yield ("robots", i, "start"), robot.start
+        yield ("robots", i, "destination"), robot.destination
+        for j, task in enumerate(robot.tasks):
+            yield ("robots", i, "tasks", j), task
+    for k, station in enumerate(stations):
+        yield ("stations", k, "position"), station.position
+
+
+def placement_problems(
+    grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
+) -> Iterator[Problem]:
+    """Every position on the grid, off the written obstacles; starts and stations distinct;
+    every destination different from the one before it (or the start)."""
+    blocked = grid.fixed_cells()
+    for loc, cell in _positions(robots, stations):
+        off = outside(cell, grid.size)
+        if off:
+            yield Problem(loc, off)
+        elif cell in blocked:
+            yield Problem(loc, f"{cell} is on an obstacle")
+    yield from duplicates("robots", "start", [r.start for r in robots])
+    yield from duplicates("stations", "position", [s.position for s in stations])
+    for i, robot in enumerate(robots):
+        if robot.start == robot.destination:
+            loc: Loc = ("robots", i, "destination")
+            yield Problem(loc, f"{robot.destination} is the start: there is nothing to do")
+        for j, (before, task) in enumerate(pairwise(robot.destinations())):
+            if task == before:
+                message = f"{task} is the previous destination: there is nothing to do"
+                yield Problem(("robots", i, "tasks", j), message)
+
+
+def _reachability_problems(
+    grid: GridSpec,
+    robots: Sequence[RobotSpec],
+    stations: Sequence[StationSpec],
+    bad_locs: set[Loc],
+) -> Iterator[Problem]:
+    """Each robot reaches its destinations and every station on the true map."""
+    # One pass over the components, not one search per robot.
+    graph = grid.free_graph()
+    part = {cell: k for k, cells in enumerate(nx.connected_components(graph)) for cell in cells}
+    for i, robot in enumerate(robots):
+        if ("robots", i, "start") in bad_locs:
+            continue
+        home = part[robot.start]
+        whose = f"start {robot.start}" + (f" of robots[{i}]" if len(robots) > 1 else "")
+        goals: list[tuple[Loc, str, Cell]] = [
+            (("robots", i, "destination"), "destination", robot.destination)
+        ]
+        goals += [(("robots", i, "tasks", j), "task", t) for j, t in enumerate(robot.tasks)]
+        goals += [
+            (("stations", k, "position"), "station", s.position) for k, s in enumerate(stations)
+        ]
+        for loc, what, cell in goals:
+            if loc not in bad_locs and part.get(cell) != home:
+                yield Problem(loc, f"{what} {cell} is not reachable from {whose}")
+
+
+# --- random obstacles ------------------------------------------------------------------------
+
+
+def _draw_around(
+    grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
+) -> tuple[frozenset[Cell] | None, list[Problem]]:
+    """Random obstacles off every written position, keeping them all in one area."""
+    assert grid.random is not None
+    keep = {s.position for s in stations}
+    for robot in robots:
+        keep.update((robot.start, *robot.destinations()))
+    candidates = [cell for cell in all_cells(grid.size) if cell not in keep]
+    count, seed = grid.random.count, grid.random.seed
+    if count > len(candidates):
+        message = (
+            f"{count} random obstacles need {count} cells off the starts, destinations, "
+            f"task cells and stations, the grid has {len(candidates)}"
+        )
+        return None, [Problem(RANDOM_COUNT, message)]
+    rng = np.random.default_rng(seed)
+    drawn = draw_obstacles(candidates, count, rng, lambda d: connected(grid.size, d, keep))
+    if drawn is None:
+        message = (
+            f"could not place {count} random obstacles keeping every destination and station "
+            f"reachable ({ATTEMPTS} draws from seed {seed})"
+        )
+        return None, [Problem(RANDOM_COUNT, message)]
+    return drawn, []
+
+
+def _draw_for_generated(
+    grid: GridSpec, count: int, stations: Sequence[StationSpec]
+) -> tuple[frozenset[Cell] | None, list[Problem]]:
+    """Random obstacles off the stations, keeping them in one area with room for the robots."""
+    assert grid.random is not None
+    at = [s.position for s in stations]
+    candidates = [cell for cell in all_cells(grid.size) if cell not in set(at)]
+    obstacles, seed = grid.random.count, grid.random.seed
+    rng = np.random.default_rng(seed)
+    drawn = draw_obstacles(candidates, obstacles, rng, lambda d: room(grid.size, d, at, 2 * count))
+    if drawn is None:
+        message = (
+            f"could not place {obstacles} random obstacles keeping every station reachable "
+            f"with room for {count} robot{'s' if count != 1 else ''} "
+            f"({ATTEMPTS} draws from seed {seed})"
+        )
+        return None, [Problem(RANDOM_COUNT, message)]
+    return drawn, []
+
+
+# --- generated robots ------------------------------------------------------------------------
+
+
+def _room_problems(grid: GridSpec, count: int, stations: int) -> list[Problem]:
+    """Whether the grid has ``2 * count`` free cells (off obstacles and stations) at all."""
+    cells = grid.size * grid.size - stations
+    if grid.random is not None and grid.random.count > cells:
+        message = (
+            f"{grid.random.count} random obstacles need {grid.random.count} cells off the "
+            f"stations, the grid has {cells}"
+        )
+        return [Problem(RANDOM_COUNT, message)]
+    obstacles = grid.random.count if grid.random is not None else len(grid.fixed_cells())
+    free = cells - obstacles
+    if 2 * count > free:
+        message = f"{_robots_need(count)} free cells, the grid has {free}"
+        return [Problem(ROBOT_COUNT, message)]
+    return []
+
+
+def _robot_pool(
+    grid: GridSpec, count: int, stations: Sequence[StationSpec]
+) -> tuple[list[Cell], list[Problem]]:
+    """The cells robots are drawn from (sorted), or why there are not enough of them."""
+    first = stations[0].position
+    reached = area(grid.size, grid.cells(), first, lambda found: False)
+    problems = [
+        Problem(
+            ("stations", k, "position"),
+            f"station {s.position} is not reachable from station {first} of stations[0]: "
+            "generated robots must reach every station",
+        )
+        for k, s in enumerate(stations)
+        if s.position not in reached
+    ]
+    pool = sorted(reached - {s.position for s in stations})
+    if not problems and len(pool) < 2 * count:
+        there = f"there {'is' if len(pool) == 1 else 'are'} {len(pool)}"
+        message = f"{_robots_need(count)} free cells reachable from the stations, {there}"
+        problems.append(Problem(ROBOT_COUNT, message))
+    return pool, problems
+
+
+def _robots_need(count: int) -> str:
+    """``"3 robots need 6"``: each robot needs a start and a destination of its own."""
+    return "1 robot needs 2" if count == 1 else f"{count} robots need {2 * count}"
