@@ -1,4 +1,4 @@
-"""Typed, validated parameters of the single robot, with the defaults of ``DESIGN.md`` section 1.
+"""Typed, validated parameters of the single robot, with the readings of ``docs/design.md``.
 
 Every knob the paper leaves open lives here once. The scenario schema of :mod:`fleet` embeds
 these models unchanged, so a YAML file and Python code set the same fields with the same checks.

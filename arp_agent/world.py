@@ -43,6 +43,11 @@ class World:
     def __post_init__(self) -> None:
         if self.size <= 0:
             raise ValueError(f'"size" must be > 0, got {self.size}.')
+        outside = sorted(cell for cell in self.obstacles if not self.inside(cell))
+        if outside:
+            raise ValueError(
+                f'"obstacles" {outside[0]} is outside the {self.size}x{self.size} grid.'
+            )
         for name in ("start", "destination", "station"):
             cell = getattr(self, name)
             if not self.inside(cell):

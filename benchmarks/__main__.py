@@ -3,8 +3,9 @@
 
 ``python -m benchmarks fleet-step``: robot-steps per second of the fleet env alone
 (:mod:`benchmarks.fleet_step`). ``python -m benchmarks sweep``: sweep runs per second on 1 and
-2 local workers (:mod:`benchmarks.sweep_scaling`). ``python -m benchmarks compiled-step``: the
-compiled step against the Python step, episodic and lifelong (:mod:`benchmarks.compiled_step`).
+2 local workers (:mod:`benchmarks.sweep_scaling`). ``python -m benchmarks compare --baseline
+PATH``: this checkout's fleet step beside another checkout's, side by side
+(:mod:`benchmarks.compare`).
 """
 
 import sys
@@ -15,8 +16,8 @@ if __name__ == "__main__":  # worker processes may import this module: run nothi
         from benchmarks.sweep_scaling import main
 
         sys.exit(main(sys.argv[2:]))
-    if command == ["compiled-step"]:
-        from benchmarks.compiled_step import main
+    if command == ["compare"]:
+        from benchmarks.compare import main
 
         sys.exit(main(sys.argv[2:]))
     if command == ["fleet-step"]:

@@ -17,10 +17,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from arp_agent.navigation import Percept
 
 from arp_agent.config import AgentConfig
-from arp_agent.policies.base import Policy
+from arp_agent.policies.base import Percept, Policy
 from arp_agent.policies.factory import make_policies
 from arp_agent.runner import robot_generators
 from benchmarks.fleet_step import Case, make_scenario

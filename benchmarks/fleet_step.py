@@ -143,13 +143,15 @@ def draw_grid(
 
 
 def warm() -> None:
-    """Load numba and the compiled planner before any timing (0.5 s once per process). A long
-    run loads them within its first half second of planning
-    (:data:`arp_agent.compiled_routes.START_SECONDS`); the figures here are of that run, not
-    of its first half second, whichever sections of the suite ran before."""
-    from arp_agent.compiled_episodes import start_compiled_loop
+    """Load the core's machine code before any timing (about 0.3 s from numba's cache, once a
+    process): the single robot's episodes, and a few steps of the demo fleet."""
+    from arp_agent.core.jit import warm_up
 
-    start_compiled_loop()
+    warm_up()
+    env = FleetEnv(route_info=True)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(dict.fromkeys(env.agents, 1))
 
 
 def warmed_fleet(

@@ -3,7 +3,7 @@
 It calls :func:`fleet.experiments.reproduce.reproduce_scenarios` as ``fleet reproduce`` does, with
 ``figures=False`` and a temporary output folder, in a fresh interpreter (whatever the suite ran
 before): the figure is the time that function measures itself (every scenario x method run)
-plus the start of the compiled episode loop, numba's import and first call, which a
+plus loading the core's machine code (numba's import and first calls), which a
 ``fleet reproduce`` pays once; not loading the YAML, writing ``results.csv`` or drawing.
 Loading is timed apart.
 """
@@ -18,8 +18,7 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from arp_agent.compiled_episodes import start_compiled_loop
-
+from arp_agent.core.jit import warm_up
 from arp_agent.runner import METHODS
 from fleet.experiments.reproduce import reproduce_scenarios
 from fleet.scenario.loader import load_scenarios
@@ -45,8 +44,8 @@ class ReproduceTime:
     parallel: tuple[int, float] | None = None
     """(workers, wall seconds) of the same runs on that many processes, if measured."""
     start_seconds: float = 0.0
-    """Starting the compiled episode loop (numba's import and the first call, which loads its
-    machine code from numba's cache): once per process. 0 without numba."""
+    """Loading the core's machine code (numba's import and the first calls, from numba's
+    cache): once per process. 0 without numba."""
 
     @property
     def complete(self) -> bool:
@@ -54,15 +53,15 @@ class ReproduceTime:
 
     @property
     def seconds(self) -> float:
-        """The figure judged: the runs and the compiled loop's start."""
+        """The figure judged: the runs and the core's start."""
         return self.run_seconds + self.start_seconds
 
 
 def measure(
     limit: int | None = None, path: Path = PAPER, workers: int | None = None
 ) -> ReproduceTime:
-    """:func:`measure_here` in a fresh interpreter: the compiled loop starts as it does in a
-    ``fleet reproduce``, whichever sections of the suite ran before."""
+    """:func:`measure_here` in a fresh interpreter: the core starts as it does in a ``fleet
+    reproduce``, whichever sections of the suite ran before."""
     command = [sys.executable, "-m", "benchmarks.reproduce_time", str(path)]
     command += ["--limit", str(limit)] if limit is not None else []
     command += ["--workers", str(workers)] if workers is not None else []
@@ -79,11 +78,11 @@ def measure_here(
     limit: int | None = None, path: Path = PAPER, workers: int | None = None
 ) -> ReproduceTime:
     """Reproduce the first ``limit`` scenarios of ``path`` (all if ``None``) with every method
-    and seed 0, without figures, after starting the compiled loop (timed apart); with
+    and seed 0, without figures, after loading the core (timed apart); with
     ``workers``, again on that many processes (``fleet reproduce --workers``), for its wall
     time."""
     start = time.perf_counter()
-    start_compiled_loop()
+    warm_up()
     started = time.perf_counter() - start
     start = time.perf_counter()
     scenarios = load_scenarios(path)

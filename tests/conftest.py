@@ -178,9 +178,10 @@ def corridor(
 ) -> dict[str, Any]:
     """A one-row corridor scenario (every other row is obstacles), as a mapping."""
     charge = {"model": "instant"} if rate is None else {"model": "linear", "rate": rate}
+    rows = ["." * CORRIDOR_SIZE] + ["#" * CORRIDOR_SIZE] * (CORRIDOR_SIZE - 1)
     return {
         "name": "corridor",
-        "grid": {"size": CORRIDOR_SIZE, "ascii": "\n".join(["." * CORRIDOR_SIZE] + ["#" * CORRIDOR_SIZE] * (CORRIDOR_SIZE - 1))},
+        "grid": {"size": CORRIDOR_SIZE, "ascii": "\n".join(rows)},
         "robots": [{"start": [x, 0], "destination": [destination, 0]} for x in starts],
         "stations": [{"position": [station, 0], "chargers": chargers, "charge_model": charge}],
         "agent": {

@@ -1,44 +1,49 @@
 """The planner's APF walk on cell numbers, with its shortcut past rounding, gives the route of
 Algorithm 2 written out plainly: on cells, the field by its formula, every neighbour's score
-rounded, networkx's shortest path for the fallback."""
+rounded, networkx's shortest path for the fallback, the cycles cut out."""
 
 from __future__ import annotations
 
 import math
 
-import arp_agent.planner as planner
 import networkx as nx
 import pytest
-from arp_agent.planner import Planner, loop_erased
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-# Eq 1 plus each obstacle's repulsion over the whole grid, obstacles (on the grid or just off
-# it) in sorted order: the formula the field tests check the fast fields against.
+# Eq 1 plus each obstacle's repulsion over the whole grid, obstacles in sorted order: the
+# formula the field tests check the planner's field against.
 from test_grid_paths import _field_by_the_formula as field_by_the_formula
+from test_planner import plain_loop_erased
 
 from arp_agent.config import ApfConfig
+from arp_agent.routes import plan_route
 from arp_agent.world import neighbours
 
 
-def plain_apf_route(size, start, goal, obstacles, config):
-    """Algorithm 2 as the planner once ran it, tuple by tuple."""
+def plain_apf_route(size, start, goal, obstacles, config, rounding=True):
+    """Algorithm 2 as the planner once ran it, tuple by tuple (``rounding=False``: the raw
+    scores compared, which float noise may tip)."""
     if start in obstacles or goal in obstacles:
         return None
     if start == goal:
         return []
     scores = field_by_the_formula(size, goal, obstacles, config)
+
+    def score(cell):
+        return round(float(scores[cell]), 9) if rounding else float(scores[cell])
+
     route, visited, here = [], {start}, start
     while here != goal:
         free = [c for c in neighbours(here, size) if c not in obstacles]
-        best = max(free, key=lambda c: round(float(scores[c]), 9), default=None)
+        best = max(free, key=score, default=None)
         if best is None or best in visited:
             view = nx.restricted_view(nx.grid_2d_graph(size, size), obstacles, [])
             try:
                 rest = nx.shortest_path(view, here, goal)[1:]
             except nx.NetworkXNoPath:
                 return None
-            return loop_erased(start, route + rest)
+            return plain_loop_erased(start, route + rest)
         route.append(best)
         visited.add(best)
         here = best
@@ -49,9 +54,7 @@ def plain_apf_route(size, start, goal, obstacles, config):
 def plans(draw: st.DrawFn):
     size = draw(st.integers(2, 12))
     cells = st.tuples(st.integers(0, size - 1), st.integers(0, size - 1))
-    # Some obstacles just off the grid: a bare Planner takes any cells (a World checks them).
-    around = st.tuples(st.integers(-2, size + 1), st.integers(-2, size + 1))
-    obstacles = draw(st.frozensets(st.one_of(cells, around), max_size=size * size // 2))
+    obstacles = draw(st.frozensets(cells, max_size=size * size // 2))
     start = draw(cells.filter(lambda c: c not in obstacles))
     goal = draw(cells.filter(lambda c: c not in obstacles))
     # Symmetric maps and round settings make many exact and near ties between neighbours;
@@ -59,7 +62,7 @@ def plans(draw: st.DrawFn):
     config = ApfConfig(
         xi=draw(st.sampled_from([0.0, 1.0, 2.3, math.inf])),
         eta=draw(st.sampled_from([0.0, 1.0, 61.5, math.inf])),
-        rho0=draw(st.sampled_from([1.0, 1.5, 2.0, 3.0])),
+        rho0=draw(st.sampled_from([1.0, 1.5, 2.0, 3.0, 4.0, 6.0])),
     )
     return size, start, goal, obstacles, config
 
@@ -70,14 +73,12 @@ def plans(draw: st.DrawFn):
 def test_the_walk_is_algorithm_2_written_out(case):
     size, start, goal, obstacles, config = case
     expected = plain_apf_route(size, start, goal, obstacles, config)
-    # The Python walk, and the compiled planner where numba is installed.
-    assert Planner(size, config, compiled=False).plan(start, goal, obstacles) == expected
-    assert Planner(size, config).plan(start, goal, obstacles) == expected
+    assert plan_route(size, obstacles, start, goal, config) == expected
 
 
 def test_a_tie_goes_to_the_first_move():
     # From (1, 1) towards (2, 2) on an empty map, +x and +y score the same: +x comes first.
-    assert Planner(3, ApfConfig()).plan((1, 1), (2, 2), frozenset()) == [(2, 1), (2, 2)]
+    assert plan_route(3, frozenset(), (1, 1), (2, 2), ApfConfig()) == [(2, 1), (2, 2)]
 
 
 NEAR_TIE = (
@@ -97,19 +98,32 @@ NEAR_TIE = (
 the walk takes is decided by the rounding."""
 
 
-def test_a_near_tie_is_decided_by_the_rounded_scores(monkeypatch: pytest.MonkeyPatch):
+def test_a_near_tie_is_decided_by_the_rounded_scores():
     size, start, goal, obstacles, config = NEAR_TIE
-    rounded = []
-    real = planner._rounded_best
-    monkeypatch.setattr(planner, "_rounded_best", lambda *a: rounded.append(a) or real(*a))
-    route = Planner(size, config).plan(start, goal, obstacles)
+    route = plan_route(size, obstacles, start, goal, config)
     assert route == plain_apf_route(size, start, goal, obstacles, config)
-    assert rounded  # the shortcut handed this one to the rounding
-    monkeypatch.setattr(planner, "TIE", -1.0)  # never round: the raw scores pick another cell
-    assert Planner(size, config).plan(start, goal, obstacles) != route
+    # The raw scores (float noise and all) would have picked another cell.
+    assert route != plain_apf_route(size, start, goal, obstacles, config, rounding=False)
 
 
-def test_cells_off_the_grid_are_not_planned_from_or_to():
-    for method in ("apf", "shortest"):
-        assert Planner(5, ApfConfig(), method).plan((0, 5), (4, 4), frozenset()) is None
-        assert Planner(5, ApfConfig(), method).plan((0, 0), (-1, 0), frozenset()) is None
+def test_a_near_tie_between_two_walls():
+    """(1, 0) towards (1, 2) between obstacles at (0, 1) and (2, 1), with a reach of 4: the
+    walk's neighbours (2, 0) and (0, 0) score the same but for float noise (their repulsions
+    are subtracted in other orders). Either way the walk comes back to the start, and the
+    shortest path through (1, 1) finishes the route."""
+    walls = frozenset({(0, 1), (2, 1)})
+    route = plan_route(3, walls, (1, 0), (1, 2), ApfConfig(rho0=4.0))
+    assert route == [(1, 1), (1, 2)]
+    assert route == plain_apf_route(3, (1, 0), (1, 2), walls, ApfConfig(rho0=4.0))
+
+
+def test_a_long_reach_over_many_obstacles():
+    """A reach of 6 over 40 obstacles (every cell's score pushed by dozens of them): the
+    route of the plain walk, and one the length of a shortest path or longer."""
+    known = frozenset((x, y) for x in range(1, 11) for y in range(1, 11, 3))
+    config = ApfConfig(rho0=6.0)
+    route = plan_route(12, known, (0, 0), (11, 11), config)
+    assert route == plain_apf_route(12, (0, 0), (11, 11), known, config)
+    assert route[-1] == (11, 11) and not set(route) & known
+    view = nx.restricted_view(nx.grid_2d_graph(12, 12), known, [])
+    assert len(route) >= nx.shortest_path_length(view, (0, 0), (11, 11)) == 22

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from fleet import cli, cli_args
+from fleet.cli import args as cli_args
+from fleet.cli import commands as cli
 
 REPO = Path(__file__).resolve().parents[1]
 FLEET = str(REPO / "scenarios" / "fleet_one_charger.yaml")

@@ -411,3 +411,15 @@ def test_step_or_state_before_reset_says_so(call: str) -> None:
     with pytest.raises(RuntimeError, match=r"call reset\(\) before"):
         getattr(env_, call)(*args)
     assert env_.cycles == 0
+
+
+def test_a_step_with_no_robot_left_returns_empty_dicts() -> None:
+    """SuperSuit 3.11's ``black_death_v3`` steps once more after an episode that ended by
+    truncation only (see test_env_supersuit.py): with no live robot, nothing to report."""
+    env_ = FleetEnv(fleet_scenario(4, chargers=2, max_steps=12, seed=0))
+    env_.reset(seed=0)
+    while env_.agents:
+        env_.step(dict.fromkeys(env_.agents, 1))
+    assert env_.cycles == 12  # (ended by truncation)
+    assert env_.step({}) == ({}, {}, {}, {}, {})
+    assert env_.agents == []

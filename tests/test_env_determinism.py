@@ -9,14 +9,12 @@ episode into the next.
 from __future__ import annotations
 
 import copy
-import dataclasses
-import math
 import pickle
 from typing import Any
 
 import numpy as np
 import pytest
-from conftest import DISCIPLINES, fleet_scenario, paper_scenario
+from conftest import DISCIPLINES, assert_same, fleet_scenario, paper_scenario
 
 from fleet.env import FleetEnv
 

@@ -26,7 +26,7 @@ def destinations_reached(seed: int, steps: int = 400) -> list[tuple[str, tuple[i
     for _ in range(steps):
         if not env.agents:
             break
-        goals = {a: env.robots[a].navigator.world.destination for a in env.agents}
+        goals = {a: env.robots[a].destination for a in env.agents}
         _, _, terminations, _, infos = env.step(dict.fromkeys(env.agents, 0))
         for agent, info in infos.items():
             if info["step"] == "move" and info["position"] == goals[agent]:

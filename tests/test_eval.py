@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from arp_agent.navigation import A1, A2, Percept
 from conftest import fleet_scenario
 
 from arp_agent.config import FuzzyConfig, LearningConfig
+from arp_agent.core.navigation import A1, A2
+from arp_agent.policies.base import Percept
 from arp_agent.policies.fql import FuzzyQLearning
 from arp_agent.policies.greedy import Greedy
 from arp_agent.policies.ql import TabularQLearning
@@ -61,12 +62,12 @@ def test_fql_greedy_votes_with_rule_strengths():
 def test_greedy_never_explores_learns_or_draws():
     learner = _fql()
     learner.q = np.tile([0.0, 1.0], (27, 1))  # a2 everywhere
-    learner.steps = 0  # eps = 1: act() would explore at every rule
+    learner.table.steps = 0  # eps = 1: act() would explore at every rule
     state = learner.rng.bit_generator.state
     greedy = Greedy(learner)
     assert all(greedy.act(_percept(bl)) == A2 for bl in np.linspace(0, 100, 21))
     greedy.learn(5.0, _percept(50.0), False)
-    assert learner.steps == 0
+    assert learner.table.steps == 0
     assert learner.rng.bit_generator.state == state
     np.testing.assert_array_equal(learner.q, np.tile([0.0, 1.0], (27, 1)))
 
@@ -110,13 +111,13 @@ def test_evaluating_a_training_leaves_it_unchanged():
     training = Training(load_scenario(FLEET), "fql", 0)
     for _ in range(5):
         training.run_episode()
-    before = [(np.array(p.q), p.steps) for p in training.policies.values()]
+    before = [(np.array(p.q), p.table.steps) for p in training.policies.values()]
     evaluation = evaluate_training(training, episodes=3, seed=0)
     assert len(evaluation.episodes) == 3
     assert evaluation.label == "fql (trained, 5 episodes)"
     for (q, steps), policy in zip(before, training.policies.values(), strict=True):
         np.testing.assert_array_equal(q, policy.q)
-        assert steps == policy.steps
+        assert steps == policy.table.steps
 
 
 def test_the_table_shows_every_method():

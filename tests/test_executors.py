@@ -12,7 +12,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from fleet import executors, task_chunks
+from fleet.experiments import executors, task_chunks
 from fleet.experiments.executors import (
     HTTP2_HELLO,
     PROBE_SECONDS,

@@ -92,7 +92,7 @@ def assert_same_run(scenario: Scenario, method: str, seed: int, built: dict) -> 
     }, where
     if single_policy.learns:  # FQL, QL: the same table, after the same number of decisions
         np.testing.assert_array_equal(fleet_policy.q, single_policy.q, err_msg=where)
-        assert fleet_policy.steps == single_policy.steps, where
+        assert fleet_policy.table.steps == single_policy.table.steps, where
     if hasattr(single_policy, "rng"):  # the same numbers drawn, no more, no fewer
         assert fleet_policy.rng.bit_generator.state == single_policy.rng.bit_generator.state, where
 

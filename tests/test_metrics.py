@@ -16,11 +16,12 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import corridor
 
 from arp_agent.policies.factory import agent_for, make_policies
 from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv
-from fleet.experiments.fleet_runs import run_episode, train
+from fleet.experiments.fleet_runs import policy_episode, train
 from fleet.experiments.metrics import (
     METRICS,
     EpisodeResult,
@@ -31,6 +32,7 @@ from fleet.experiments.metrics import (
 from fleet.experiments.run_command import format_summary, run_scenario
 from fleet.scenario.model import Scenario
 from stations.stats import StationSummary
+
 
 def _run(mapping: dict[str, Any], method: str = "threshold", seed: int = 0) -> EpisodeResult:
     return fleet_episode(Scenario.model_validate(mapping), method, seed)
@@ -123,7 +125,7 @@ def test_episode_metrics_from_a_finished_env() -> None:
     agent = agent_for("threshold", scenario.agent)
     env = FleetEnv(scenario)
     policies = make_policies("threshold", agent, robot_generators(0, 3), share=False)
-    records = run_episode(env, dict(zip(env.possible_agents, policies, strict=True)), 1, 0)
+    records = policy_episode(env, dict(zip(env.possible_agents, policies, strict=True)), 1, 0)
     assert episode_metrics(env, records) == summarise(_run(corridor()))
 
 

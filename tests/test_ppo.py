@@ -14,8 +14,8 @@ from types import ModuleType
 import numpy as np
 import pytest
 
-from fleet import evaluation
 from fleet.env import FleetEnv
+from fleet.experiments import evaluation
 from fleet.experiments.evaluation import evaluate_method
 from fleet.scenario.loader import load_scenarios
 

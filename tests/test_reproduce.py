@@ -19,9 +19,10 @@ import pytest
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import EpisodeRecord, RunResult
 from arp_agent.world import World
-from fleet import cli, figures, tables
-from fleet import reproduce as rep
+from fleet.cli import commands as cli
+from fleet.experiments import reproduce as rep
 from fleet.experiments.reproduce import CSV_COLUMNS, ReproductionReport, ScenarioRuns
+from fleet.reports import figures, tables
 from fleet.reports.figures import FIGURE_NAMES, write_figures
 from fleet.reports.paper_values import N_SCENARIOS, PAPER_METHODS, TABLE_METRICS, load_paper_tables
 

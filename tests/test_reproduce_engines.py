@@ -10,10 +10,11 @@ from pathlib import Path
 
 import pytest
 
+import arp_agent.runner
 import fleet.experiments.fleet_runs
 from arp_agent.config import ApfConfig
 from arp_agent.runner import METHODS
-from fleet import reproduce as rep
+from fleet.experiments import reproduce as rep
 from fleet.reports.tables import run_time
 from fleet.scenario.loader import load_scenarios
 from fleet.scenario.model import Scenario
@@ -57,23 +58,31 @@ def test_a_slow_charger_is_run_by_the_fleet_env(
     station = paper[0].model_dump()["stations"][0]
     slow = changed(paper[0], stations=[{**station, "charge_model": {"model": "linear", "rate": 5}}])
     calls: list[str] = []
+    loops: list[str] = []
     real = fleet.experiments.fleet_runs.train
+    real_loop = arp_agent.runner.run_method
 
     def spy(scenario: Scenario, method: str, seed: int, **kwargs: object):
         calls.append(scenario.name)
         return real(scenario, method, seed, **kwargs)
 
+    def loop_spy(world, method: str, seed: int, *args: object, **kwargs: object):
+        loops.append(method)
+        return real_loop(world, method, seed, *args, **kwargs)
+
     monkeypatch.setattr(fleet.experiments.fleet_runs, "train", spy)
+    monkeypatch.setattr(arp_agent.runner, "run_method", loop_spy)
     assert asdict(rep.run_robot(slow, "fis", 0)) == asdict(rep.run_robot_in_fleet(slow, "fis", 0))
-    assert calls == [slow.name, slow.name]
+    assert (calls, loops) == ([slow.name, slow.name], [])
     rep.run_robot(paper[0], "fis", 0)
-    assert calls == [slow.name, slow.name]  # the instant charger: the single robot's loop
+    # The instant charger: the single robot's loop, not the env.
+    assert (calls, loops) == ([slow.name, slow.name], ["fis"])
 
 
 @pytest.mark.slow  # the paper twice over, two seeds: about 20 s
 def test_both_ways_give_the_same_results(paper: list[Scenario], tmp_path: Path) -> None:
-    # All 15 maps and every method: the single robot's loop with its planner shared by the
-    # methods, against the fleet env with a planner per run.
+    # All 15 maps and every method: the single robot's loop against the fleet env, each run
+    # with planners of its own.
     report = rep.reproduce_scenarios(paper, tmp_path / "a", seeds=2, figures=False)
     other = rep.reproduce_scenarios(paper, tmp_path / "b", seeds=2, figures=False, via_fleet=True)
     assert (tmp_path / "a" / "results.csv").read_text() == (

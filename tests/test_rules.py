@@ -1,12 +1,13 @@
 """The rule-based baselines' decisions, on hand-made percepts."""
 
 import pytest
-from arp_agent.navigation import A1, A2, Percept, RouteLengths
 from pydantic import ValidationError
 
 from arp_agent.config import AgentConfig
+from arp_agent.core.navigation import A1, A2
+from arp_agent.policies.base import Percept, RouteLengths
 from arp_agent.policies.factory import make_policy
-from arp_agent.policies.rules import Oracle, Threshold
+from arp_agent.policies.rules import Oracle, Reserve, Threshold
 
 
 def _percept(bl: float, at_station: bool) -> Percept:
@@ -61,3 +62,25 @@ def _at(bl: float, at_station: bool, to_destination: int) -> Percept:
 )
 def test_the_oracle_charges_just_enough(bl, at_station, action):
     assert Oracle(capacity=100.0).act(_at(bl, at_station, 20)) == action
+
+
+@pytest.mark.parametrize(
+    ("bl", "at_station", "to_destination", "action"),
+    [
+        (62.5, False, 20, A1),  # 62.5 - 2 x (20 + 5) = 12.5 >= 1.2 x 10: go
+        (61.5, False, 20, A2),  # 11.5 left after D and the station: below the reserve
+        (61.5, True, 20, A2),  # at the station, not full: charge on
+        (100.0, True, 60, A1),  # full and still short: charging more is impossible, go
+        (100.0, False, None, A2),  # no known route to D: to the station
+    ],
+)
+def test_reserve_keeps_a_reserve_after_d_and_the_station(bl, at_station, to_destination, action):
+    routes = RouteLengths(to_destination=to_destination, to_station=3, destination_to_station=5)
+    seen = _percept(bl, at_station)._replace(routes=routes)
+    assert Reserve(10.0, safety=1.2, capacity=100.0).act(seen) == action
+
+
+def test_the_route_rules_need_route_lengths():
+    for policy in (Reserve(10.0), Oracle()):
+        with pytest.raises(ValueError, match="route lengths"):
+            policy.act(_percept(50.0, False))

@@ -11,8 +11,8 @@ from typing import Any
 import pytest
 import yaml
 
-from fleet import run as fleet_run
 from fleet.cli.commands import main
+from fleet.experiments import run_command as fleet_run
 from fleet.experiments.fleet_runs import train
 from fleet.experiments.run_command import (
     EPISODE_COLUMNS,

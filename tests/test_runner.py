@@ -1,4 +1,5 @@
-"""Training runs: bit-for-bit repeatable, the oracle a lower bound, long trips need the station."""
+"""Training runs: bit-for-bit repeatable, the oracle a lower bound, long trips need the station;
+and what a policy is told, step by step."""
 
 import os
 import subprocess
@@ -7,12 +8,16 @@ from dataclasses import asdict
 from pathlib import Path
 
 import pytest
-from arp_agent.fuzzy import FuzzyRuleBase
-from arp_agent.navigation import Navigator
+from conftest import paper_scenario
 
 from arp_agent.config import AgentConfig, FuzzyConfig, TrainingConfig
-from arp_agent.runner import METHODS, robot_generators, run_episode, run_method
+from arp_agent.core.fuzzy import paper_reward
+from arp_agent.core.world_arrays import rule_sets
+from arp_agent.runner import METHODS, robot_generators, run_method
+from arp_agent.single_robot import SingleRobot
 from arp_agent.world import World
+from fleet.env import FleetEnv
+from fleet.experiments.fleet_runs import policy_episode
 from fleet.scenario.loader import load_scenarios
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -60,17 +65,20 @@ print(digest.hexdigest())
 
 def test_runs_do_not_depend_on_the_process_or_its_hash_seed():
     # Sets and dicts of cells iterate in hash order; a result must not.
-    digests = {
-        subprocess.run(
+    runs = [
+        subprocess.Popen(
             [sys.executable, "-c", DIGEST, str(SCENARIOS / "paper.yaml")],
             env={**os.environ, "PYTHONHASHSEED": hash_seed},
-            capture_output=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
             text=True,
-            check=True,
-        ).stdout
+        )
         for hash_seed in ("0", "1", "12345")
-    }
-    assert len(digests) == 1
+    ]
+    outputs = [run.communicate() for run in runs]
+    assert [run.returncode for run in runs] == [0, 0, 0], [err for _, err in outputs]
+    digests = {out for out, _ in outputs}
+    assert len(digests) == 1 and len(digests.pop().strip()) == 64
 
 
 def test_robot_generators_are_independent_and_the_first_is_the_single_robot():
@@ -92,7 +100,7 @@ def test_deterministic_baselines_run_one_episode_and_learners_stop_at_five(paper
 
 
 class Spy:
-    """A policy that always goes to D and records what the runner tells it."""
+    """A policy that always goes to D and records what the loop tells it."""
 
     name, learns, stochastic, needs_routes, table_bytes = "spy", True, True, False, 0
 
@@ -103,29 +111,46 @@ class Spy:
         self.calls.append("begin")
 
     def act(self, percept):
-        self.calls.append(("act", percept.bl))
+        self.calls.append(("act", percept))
         return 0
 
     def learn(self, reward, next_percept, terminal):
-        self.calls.append(("learn", reward, next_percept.bl, terminal))
+        self.calls.append(("learn", reward, next_percept, terminal))
 
 
-def test_the_runner_learns_from_the_state_after_each_move_and_truncation_is_not_terminal():
-    world = World.build(6, [], (0, 0), (5, 5), (5, 0))
-    navigator = Navigator(world, AgentConfig())
+def spy_episode(max_cycles: int | None) -> tuple:
+    """One episode of a Spy as the one robot of a fleet on paper-01: its record and calls."""
+    env = FleetEnv(paper_scenario("paper-01"), max_cycles=max_cycles)
     spy = Spy()
-    record = run_episode(navigator, spy, FuzzyRuleBase(FuzzyConfig()), 3, 1)
+    record = policy_episode(env, {"robot_0": spy}, 1, 0)["robot_0"]
+    assert spy.calls[0] == "begin" and spy.calls.count("begin") == 1
+    acts, learns = spy.calls[1::2], spy.calls[2::2]
+    assert [c[0] for c in acts] == ["act"] * record.steps
+    assert [c[0] for c in learns] == ["learn"] * record.steps  # act, learn, act, learn...
+    # Each learn's next percept is the one the next act is given.
+    assert [c[2] for c in learns[:-1]] == [c[1] for c in acts[1:]]
+    sets = rule_sets(FuzzyConfig())
+    for _, reward, after, _ in learns:  # eq 12 on the state after the move (no bonus here)
+        assert reward == paper_reward(after.bl, after.drd, after.drc, sets)
+    return record, [c[1] for c in acts], learns
+
+
+def test_a_policy_learns_from_the_state_after_each_move_and_truncation_is_not_terminal():
+    record, acts, learns = spy_episode(3)
     assert record.outcome == "truncated" and record.steps == 3
-    assert spy.calls[0] == "begin"
-    acts = [c for c in spy.calls if c[0] == "act"]
-    learns = [c for c in spy.calls if c[0] == "learn"]
-    assert [c[1] for c in acts] == pytest.approx([100.0, 98.1755, 96.351])
-    assert [c[2] for c in learns] == pytest.approx([98.1755, 96.351, 94.5265])  # after the move
+    assert [p.bl for p in acts] == pytest.approx([100.0, 98.1755, 96.351])
+    assert [c[2].bl for c in learns] == pytest.approx([98.1755, 96.351, 94.5265])  # after
     assert [c[3] for c in learns] == [False, False, False]  # the cap bootstraps
-    spy = Spy()
-    done = run_episode(navigator, spy, FuzzyRuleBase(FuzzyConfig()), 20, 2)
-    assert done.outcome == "success" and spy.calls[-1][3] is True  # reaching D is terminal
-    assert spy.calls[-1][1] == 1.0  # eq 12 at D: DRD = 0 is C
+    record, acts, learns = spy_episode(None)
+    assert record.outcome == "success" and learns[-1][3] is True  # reaching D is terminal
+    assert [c[3] for c in learns[:-1]] == [False] * (record.steps - 1)
+    assert learns[-1][1] == 1.0  # eq 12 at D: DRD = 0 is C
+    # The fleet of one is the single robot: the same inputs, step by step.
+    robot = SingleRobot(paper_scenario("paper-01").to_world(), AgentConfig())
+    single = [robot.percept()]
+    while not robot.step(0).terminated:
+        single.append(robot.percept())
+    assert acts == single
 
 
 def test_not_converged_at_the_episode_cap():
@@ -135,6 +160,22 @@ def test_not_converged_at_the_episode_cap():
     run = run_method(world, "fql", 0, agent, TrainingConfig(max_episodes=7))
     assert run.epochs == 7 and not run.converged
     assert all(e.outcome == "depleted" for e in run.episodes)
+
+
+def test_episodes_longer_than_the_first_log_and_a_huge_step_cap():
+    """The log grows past its first 1,024 steps (D walled in: the robot is stuck or stands
+    by until the cap); a cap of 10**12 steps where every episode ends allocates nothing of
+    its size."""
+    walled = World(6, frozenset({(4, 5), (5, 4), (4, 4)}), (0, 0), (5, 5), (0, 0))
+    training = TrainingConfig(max_steps=3000, max_episodes=2)
+    run = run_method(walled, "random", 1, AgentConfig(), training)
+    first = run.episodes[0]
+    assert first.outcome == "truncated" and first.steps == 3000 and len(first.battery) == 3001
+    assert not run.converged
+    open_map = World(6, frozenset(), (0, 0), (5, 5), (0, 0))
+    training = TrainingConfig(max_steps=10**12, max_episodes=3)
+    run = run_method(open_map, "random", 1, AgentConfig(), training)
+    assert run.epochs == 3 and all(e.outcome != "truncated" for e in run.episodes)
 
 
 def test_episode_bookkeeping_is_consistent(paper):

@@ -8,8 +8,8 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 import pytest
-from pydantic import ValidationError
 from conftest import BASE  # line numbers matter: see conftest
+from pydantic import ValidationError
 
 from arp_agent.config import LearningConfig, TrainingConfig
 from arp_agent.world import World

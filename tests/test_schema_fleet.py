@@ -13,9 +13,9 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 import pytest
+from conftest import BASE  # line numbers matter: see conftest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from conftest import BASE  # line numbers matter: see conftest
 
 from arp_agent.config import AgentConfig, LearningConfig
 from arp_agent.policies.factory import METHODS

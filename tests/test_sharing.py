@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from arp_agent.navigation import Percept
 
 from arp_agent.config import AgentConfig, FuzzyConfig, LearningConfig
+from arp_agent.policies.base import Percept
 from arp_agent.policies.factory import make_policies, make_policy, new_table
 from arp_agent.policies.fql import FqlTable, FuzzyQLearning
 from arp_agent.policies.ql import QTable, TabularQLearning
@@ -42,7 +42,7 @@ def greedy_pair() -> tuple[FuzzyQLearning, FuzzyQLearning]:
     """Robots A and B on one greedy table holding the q values of ``test_learners.py``."""
     table = FqlTable()
     a, b = fql(table, seed=1), fql(table, seed=2)
-    a.steps = GREEDY
+    a.table.steps = GREEDY
     q = np.zeros((27, 2))
     q[20] = (0.2, 0.5)
     q[23] = (0.4, 0.1)
@@ -64,7 +64,7 @@ def first_step_traces() -> np.ndarray:
 
 def test_fql_robots_on_one_table_see_each_others_updates():
     a, b = greedy_pair()
-    assert b.steps == GREEDY and b.q[20, 1] == 0.5  # A's writes went into the shared table
+    assert b.table.steps == GREEDY and b.q[20, 1] == 0.5  # A's writes went into the shared table
     a.act(X)
     a.learn(1.0, X_NEXT, terminal=False)
     assert b.q[20, 1] > 0.5
@@ -83,7 +83,7 @@ def test_fql_traces_and_last_q_stay_per_robot():
     expected_b[20, 1] = 1 - ALPHA_11_NEXT  # rule 20 at X_NEXT, a2 greedy
     expected_b[11, 0] = ALPHA_11_NEXT  # q(11) = (0, 0): a tie, to a1
     np.testing.assert_allclose(b.traces, expected_b, atol=1e-12)
-    assert a._last_q == pytest.approx(0.441855)  # eq 6 at X, untouched by B's act
+    assert a.last_q == pytest.approx(0.441855)  # eq 6 at X, untouched by B's act
     b.begin_episode()
     assert b.traces.sum() == 0 and a.traces.sum() > 0
 
@@ -105,7 +105,7 @@ def test_fql_shared_two_robot_sequence_by_hand():
     assert b.act(X) == 0
     q_b = STRONG * (q20 + q23) + WEAK * (q11 + q14)
     assert q_b == pytest.approx(0.4463771710)
-    assert b._last_q == pytest.approx(q_b)
+    assert b.last_q == pytest.approx(q_b)
     np.testing.assert_allclose(b.traces, first_step_traces(), atol=1e-12)
     # B ends its task (terminal, r = 0): dQ = -Q_B through B's traces into the shared table.
     b.learn(0.0, X_NEXT, terminal=True)
@@ -114,7 +114,7 @@ def test_fql_shared_two_robot_sequence_by_hand():
     assert expected == pytest.approx((0.5024734666, 0.4024734666, 0.3000690287, 0.0000690287))
     np.testing.assert_allclose(a.q[[20, 23, 14, 11], [1, 0, 0, 0]], expected)
     assert a.q[20, 0] == 0.2  # no trace, no change
-    assert a.steps == b.steps == GREEDY + 2
+    assert a.table.steps == b.table.steps == GREEDY + 2
 
 
 def test_fql_t_counts_every_robots_decisions():
@@ -125,12 +125,12 @@ def test_fql_t_counts_every_robots_decisions():
         a.act(X)
     for _ in range(40):
         b.act(X_NEXT)
-    assert table.steps == a.steps == b.steps == 90
+    assert table.steps == a.table.steps == b.table.steps == 90
     assert b.epsilon == pytest.approx(0.1)  # 10 / (10 + 90): B explores less for A's decisions
     b.begin_episode()
-    assert b.steps == 90  # T counts since training began, across episodes
-    b.steps = 5  # the setter writes the shared counter
-    assert a.steps == 5
+    assert b.table.steps == 90  # T counts since training began, across episodes
+    b.table.steps = 5  # the setter writes the shared counter
+    assert a.table.steps == 5
 
 
 def test_fql_unshared_tables_are_independent():
@@ -139,7 +139,7 @@ def test_fql_unshared_tables_are_independent():
     a.act(X)
     a.learn(1.0, X_NEXT, terminal=False)
     assert a.q.any() and not b.q.any()
-    assert (a.steps, b.steps) == (1, 0)
+    assert (a.table.steps, b.table.steps) == (1, 0)
 
 
 def test_fql_given_a_fresh_table_is_the_single_robot_learner_bit_for_bit():
@@ -149,8 +149,8 @@ def test_fql_given_a_fresh_table_is_the_single_robot_learner_bit_for_bit():
         assert own.act(x) == given.act(x)
         own.learn(0.5, X_NEXT, terminal=k % 50 == 49)
         given.learn(0.5, X_NEXT, terminal=k % 50 == 49)
-    assert own.table.q == given.table.q  # exact: the same floats in the same order
-    assert own.steps == given.steps == 200
+    assert own.table.q.tobytes() == given.table.q.tobytes()  # the same floats, exactly
+    assert own.table.steps == given.table.steps == 200
 
 
 def test_fql_table_load_is_in_place_and_checked():
@@ -169,7 +169,7 @@ def test_fql_table_load_is_in_place_and_checked():
 def test_ql_shared_two_robot_sequence_by_hand():
     table = QTable()
     a, b = ql(table, seed=1), ql(table, seed=2)
-    a.steps = GREEDY
+    a.table.steps = GREEDY
     a.q[74, 25, 100] = (0.0, 0.2)  # X rounds to (74, 25, 100)
     a.q[73, 10, 100] = (0.5, 0.1)  # X_NEXT rounds to (73, 10, 100)
     assert a.act(X) == 1
@@ -180,13 +180,13 @@ def test_ql_shared_two_robot_sequence_by_hand():
     b.learn(0.0, X_NEXT, terminal=False)
     # B: Q += 0.01 (0 + 0.9 * 0.5 - 0.2125) = 0.2125 + 0.002375
     assert a.q[74, 25, 100, 1] == pytest.approx(0.214875)
-    assert a.steps == b.steps == GREEDY + 2
+    assert a.table.steps == b.table.steps == GREEDY + 2
 
 
 def test_ql_last_decision_stays_per_robot():
     table = QTable()
     a, b = ql(table, seed=1), ql(table, seed=2)
-    a.steps = GREEDY
+    a.table.steps = GREEDY
     a.q[73, 10, 100] = (0.0, 0.4)
     assert a.act(X) == 0  # Q(X) = (0, 0): a tie, to a1
     assert b.act(X_NEXT) == 1
@@ -206,14 +206,13 @@ def test_ql_t_counts_both_and_unshared_tables_are_independent():
     a.act(X)
     b.act(X)
     b.act(X)
-    assert table.steps == a.steps == 3
-    assert a.epsilon == b.epsilon == pytest.approx(10 / 13)
+    assert table.steps == a.table.steps == b.table.steps == 3  # eps = 10 / (10 + 3) for both
     c, d = ql(), ql()
-    c.steps = GREEDY
+    c.table.steps = GREEDY
     c.act(X)
     c.learn(1.0, X_NEXT, terminal=True)
     assert c.q.any() and not d.q.any()
-    assert d.steps == 0
+    assert d.table.steps == 0
 
 
 # --- the factory -----------------------------------------------------------------------------

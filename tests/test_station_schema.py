@@ -10,8 +10,8 @@ import math
 from pathlib import Path
 
 import pytest
-from pydantic import ValidationError
 from conftest import BASE  # line numbers matter: see conftest
+from pydantic import ValidationError
 
 from fleet.scenario.loader import ScenarioError, load_scenarios
 from fleet.scenario.model import (

@@ -1,5 +1,11 @@
-"""The shortcuts of ``FleetEnv.step`` and what it calls, each against the plain version it
-replaced: the same draws, grants, rewards, labels, fields, charges and observations."""
+"""Shortcuts the step (and what it calls) takes, each against the plain rule it stands for:
+the order drawn, the env's grants in that order, eq 12's labels and rewards, the stations'
+one timeout a charge and remembered charges, QL's levels.
+
+(The conflict pass against its plain version is in test_conflicts.py; the observations
+against the inputs and the stations' views, every step, in test_env_views.py; the APF field
+against eq 1-3 in test_grid_paths.py.)
+"""
 
 from __future__ import annotations
 
@@ -8,33 +14,31 @@ from unittest.mock import patch
 
 import numpy as np
 import simpy
-from arp_agent.fields import FieldMaker
-from arp_agent.fuzzy import BATTERY_SETS, DISTANCE_SETS, FuzzyRuleBase
-from arp_agent.reward import PaperRewards, paper_reward
-from fleet.conflicts import grant_moves
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from simpy.resources.resource import Preempted
 
-from arp_agent.config import ApfConfig, FuzzyConfig
-from arp_agent.policies.ql import to_level
-from benchmarks.fleet_step import Case, make_scenario
+from arp_agent.config import FuzzyConfig
+from arp_agent.core.decisions import ql_level
+from arp_agent.core.fuzzy import BATTERY_SETS, DISTANCE_SETS, paper_reward, strongest, trapezoid
+from arp_agent.core.world_arrays import rule_sets
 from fleet.env import FleetEnv
 from stations import ChargingStation, LinearCharge, make_charge_model
 from stations import session as session_module
 from stations.clock import TickClock
 from stations.session import ChargingSession
-from tests.test_grid_paths import _field_by_the_formula
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(2, 40))
-def test_shuffling_names_draws_what_permutation_draws(seed, n):
+def test_shuffling_the_order_draws_what_permutation_draws(seed, n):
+    """The env shuffles ``list(range(n))`` for the order conflicts are settled in: the same
+    order, and the same state left, as ``permutation(n)`` (the order runs were made with)."""
     by_permutation, by_shuffle = np.random.default_rng(seed), np.random.default_rng(seed)
-    names = [f"robot_{i}" for i in range(n)]
-    expected = [names[i] for i in by_permutation.permutation(n).tolist()]
-    by_shuffle.shuffle(names)
-    assert names == expected
+    order = list(range(n))
+    expected = by_permutation.permutation(n).tolist()
+    by_shuffle.shuffle(order)
+    assert order == expected
     assert by_shuffle.bit_generator.state == by_permutation.bit_generator.state
 
 
@@ -65,84 +69,30 @@ def test_the_env_grants_a_contested_cell_in_permutation_order():
     assert winners == set(env.possible_agents)  # both orders were drawn
 
 
-def reference_grants(order, positions, wanted, shared):
-    """The conflict pass as first written: every crossing checked, every grant noted."""
-    occupant = {cell: robot for robot, cell in positions.items() if cell not in shared}
-    waiting = [robot for robot in order if robot in wanted]
-    granted, crossings, progress = set(), set(), True
-    while progress and waiting:
-        progress, still = False, []
-        for robot in waiting:
-            cell, here = wanted[robot], positions[robot]
-            swap = (cell, here) in crossings
-            if not swap and (cell in shared or cell not in occupant):
-                granted.add(robot)
-                crossings.add((here, cell))
-                progress = True
-                if occupant.get(here) == robot:
-                    del occupant[here]
-                if cell not in shared:
-                    occupant[cell] = robot
-            else:
-                still.append(robot)
-        waiting = still
-    return granted
-
-
-STEPS = [(1, 0), (-1, 0), (0, 1), (0, -1)]
-
-
-@st.composite
-def crowded_moves(draw):
-    """``grant_moves``'s arguments for up to 8 robots on a 4x4 patch, two or more of them
-    possibly on one plain cell: the env never does that, but the function must not lean on it."""
-    robots = draw(
-        st.lists(
-            st.tuples(
-                st.tuples(st.integers(0, 3), st.integers(0, 3)),
-                st.one_of(st.none(), st.sampled_from(STEPS)),
-            ),
-            min_size=1,
-            max_size=8,
-        )
-    )
-    positions = {f"r{i}": cell for i, (cell, _) in enumerate(robots)}
-    wanted = {
-        f"r{i}": (x + step[0], y + step[1])
-        for i, ((x, y), step) in enumerate(robots)
-        if step is not None
-    }
-    shared = draw(st.sets(st.tuples(st.integers(0, 3), st.integers(0, 3)), max_size=3))
-    return draw(st.permutations(list(positions))), positions, wanted, shared
-
-
-@settings(max_examples=500, deadline=None)
-@given(crowded_moves())
-# a and b share a plain cell; b leaves it, c enters it, and a must not swap with c.
-@example(
-    (
-        ["b", "c", "a"],
-        {"a": (1, 0), "b": (1, 0), "c": (0, 0)},
-        {"a": (0, 0), "b": (2, 0), "c": (1, 0)},
-        set(),
-    )
-)
-def test_grants_are_the_plain_pass_s_even_with_robots_sharing_a_plain_cell(moves):
-    assert grant_moves(*moves) == reference_grants(*moves)
-
-
-def labels_by_memberships(rules: FuzzyRuleBase, bl: float, drd: float, drc: float):
+def labels_by_memberships(sets: np.ndarray, bl: float, drd: float, drc: float):
     """Eq 12's strongest sets straight from the memberships, first of equals."""
-    m = rules.memberships(bl, drd, drc)
 
-    def first_max(values):
-        return max(range(3), key=values.__getitem__)
+    def first_max(x: float, three: np.ndarray) -> int:
+        memberships = [trapezoid(x, three[k]) for k in range(3)]
+        return max(range(3), key=memberships.__getitem__)
 
     return (
-        BATTERY_SETS[first_max(m.battery)],
-        DISTANCE_SETS[first_max(m.drd)],
-        DISTANCE_SETS[first_max(m.drc)],
+        BATTERY_SETS[first_max(bl, sets[0])],
+        DISTANCE_SETS[first_max(drd, sets[1])],
+        DISTANCE_SETS[first_max(drc, sets[1])],
     )
+
+
+def reward_by_labels(labels: tuple[str, str, str]) -> float:
+    """Eq 12 from the labels, as the paper writes it."""
+    battery, to_destination, to_station = labels
+    if to_destination == "C":
+        return 1.0
+    if to_station == "C":
+        return 0.1
+    if to_station == "F" and battery == "VLB":
+        return -1.0
+    return 0.0
 
 
 inputs = st.tuples(*(st.floats(0.0, 100.0) for _ in range(3)))
@@ -169,29 +119,13 @@ near_edges = st.tuples(edges, edges, edges)
     st.sampled_from([FuzzyConfig(), OTHER_SETS]),
     st.lists(st.one_of(inputs, near_edges, st.tuples(odd, odd, odd)), min_size=1, max_size=40),
 )
-def test_remembered_labels_and_rewards_are_eq_12_of_the_memberships(config, vectors):
-    rules = FuzzyRuleBase(config)
-    rewards = PaperRewards(rules)
-    rewards.LIMIT = 7  # start afresh often, so both paths run
-    for _ in range(2):  # the second pass reads what the first remembered
-        for bl, drd, drc in vectors:
-            assert rules.strongest(bl, drd, drc) == labels_by_memberships(rules, bl, drd, drc)
-            assert rewards[(bl, drd, drc)] == paper_reward(rules, bl, drd, drc)
-    assert len(rewards) <= rewards.LIMIT
-
-
-def test_a_field_is_the_formula_whatever_was_made_before_it():
-    """Fields start from a remembered attraction and a repeated push array: making one must
-    not change the next, and each is eq 1-3 written out, bit for bit."""
-    config = ApfConfig()
-    cases = [((4, 5), [3, 14, 25]), ((4, 5), [44, 46, 54, 56, 45]), ((4, 5), []), ((0, 9), [9])]
-    maker = FieldMaker(10, config.xi, config.eta, config.rho0)
-    for _ in range(2):
-        for goal, numbers in cases:
-            obstacles = [divmod(n, 10) for n in numbers]
-            expected = _field_by_the_formula(10, goal, obstacles, config)
-            field = maker.scores(goal, np.array(numbers, dtype=np.int64))[:-1].reshape(10, 10)
-            assert field.tobytes() == expected.tobytes()
+def test_labels_and_rewards_are_eq_12_of_the_memberships(config, vectors):
+    sets = rule_sets(config)
+    for bl, drd, drc in vectors:
+        labels = labels_by_memberships(sets, bl, drd, drc)
+        found = (strongest(bl, sets[0]), strongest(drd, sets[1]), strongest(drc, sets[1]))
+        assert (BATTERY_SETS[found[0]], DISTANCE_SETS[found[1]], DISTANCE_SETS[found[2]]) == labels
+        assert paper_reward(bl, drd, drc, sets) == reward_by_labels(labels)
 
 
 @settings(max_examples=150, deadline=None)
@@ -231,25 +165,6 @@ def test_reading_a_charge_often_changes_nothing(model, schedule):
         seen.append((levels, station.summary()))
     assert seen[0][0] == seen[1][0]
     assert repr(seen[0][1]) == repr(seen[1][1])  # NaN-safe
-
-
-def test_observations_are_the_inputs_and_the_station_s_view():
-    rng = np.random.default_rng(3)
-    env = FleetEnv(make_scenario(Case(10, 12, obstacles=20, stations=2, chargers=1), rng))
-    observations, infos = env.reset(seed=4)
-    n = len(env.possible_agents)
-    for _ in range(300):
-        if not env.agents:
-            observations, infos = env.reset()
-        for agent, observation in observations.items():
-            station = env.stations[infos[agent]["station"]]
-            view = (min(station.queue_length / n, 1.0), station.free_chargers / station.capacity)
-            expected = np.array((*infos[agent]["inputs"], *view), dtype=np.float32)
-            assert observation.dtype == np.float32 and observation.shape == (5,)
-            assert observation.tobytes() == expected.tobytes()
-            assert math.isclose(float(observation[0]), infos[agent]["battery"], rel_tol=1e-6)
-        actions = rng.integers(0, 2, size=len(env.agents)).tolist()
-        observations, _, _, _, infos = env.step(dict(zip(env.agents, actions, strict=True)))
 
 
 class TickByTick(ChargingStation):
@@ -353,7 +268,8 @@ slow_models = st.sampled_from(
         ("unhashable", {}),
     ]
 )
-visits = st.one_of(st.none(), st.none(), st.floats(0.0, 100.0), st.just("leave"))
+moves = st.one_of(st.none(), st.none(), st.floats(0.0, 100.0), st.just("leave"))
+"""What a robot does at a tick: stay, arrive with a level, or leave."""
 
 
 @settings(max_examples=300, deadline=None)
@@ -361,7 +277,7 @@ visits = st.one_of(st.none(), st.none(), st.floats(0.0, 100.0), st.just("leave")
     st.integers(1, 3),
     slow_models,
     st.sampled_from(["fifo", "lowest_battery_first", "preemptive"]),
-    st.lists(st.lists(visits, min_size=4, max_size=4), max_size=50),
+    st.lists(st.lists(moves, min_size=4, max_size=4), max_size=50),
     st.sampled_from([100.0, 40.0, 250.0]),
 )
 def test_one_timeout_a_charge_is_a_timeout_a_tick(chargers, model, discipline, schedule, capacity):
@@ -446,4 +362,4 @@ def test_any_other_model_is_asked_every_time():
 @example(100.49999)
 @example(100.5)
 def test_a_ql_level_is_the_rounding_clipped_by_min_and_max(value):
-    assert to_level(value) == min(max(math.floor(value + 0.5), 0), 100)
+    assert ql_level(value) == min(max(math.floor(value + 0.5), 0), 100)

@@ -19,10 +19,10 @@ from typing import Any
 
 import pytest
 import yaml
-from test_metrics import corridor
+from conftest import corridor
 
-from fleet import sweep as sweep_module
 from fleet.cli.commands import main
+from fleet.experiments import sweep as sweep_module
 from fleet.experiments.executors import PARENT_CHECK_SECONDS, ExecutorError, run_local
 from fleet.experiments.sweep import MANIFEST, code_digest, run_sweep
 from fleet.experiments.sweep_keys import assign, canonical_key
@@ -36,7 +36,7 @@ SMOKE = REPO / "scenarios" / "sweeps" / "smoke.yaml"
 
 
 def write_sweep(folder: Path, grid: dict[str, Any], **top: Any) -> Path:
-    """A sweep file over the corridor of :mod:`test_metrics` (runs of a few milliseconds)."""
+    """A sweep file over the corridor of :mod:`conftest` (runs of a few milliseconds)."""
     spec = {"scenario": corridor(), "grid": grid, **top}
     path = folder / "sweep.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")

@@ -40,7 +40,7 @@ def _tables(training: Training) -> list[np.ndarray]:
 
 
 def _steps(training: Training) -> list[int]:
-    return [p.steps for p in training.policies.values() if hasattr(p, "steps")]
+    return [p.table.steps for p in training.policies.values() if hasattr(p, "table")]
 
 
 def _histories(training: Training) -> list[tuple]:
@@ -67,6 +67,7 @@ def test_a_resumed_training_is_the_unbroken_one(tmp_path: Path, method: str, sha
     for ours, theirs in zip(_tables(resumed), _tables(unbroken), strict=True):
         np.testing.assert_array_equal(ours, theirs)
     assert _steps(resumed) == _steps(unbroken)
+    assert len(_steps(unbroken)) == 3 and min(_steps(unbroken)) > 0
     assert resumed.wins == unbroken.wins
     # The episodes after the checkpoint are the unbroken run's last 15, action for action.
     tail = [
@@ -97,7 +98,7 @@ def test_the_checkpoint_holds_the_traces_and_counters(tmp_path: Path):
     arrays = load_checkpoint(tmp_path / "c.npz").arrays
     policies = list(training.policies.values())
     np.testing.assert_array_equal(arrays["traces"], np.stack([p.traces for p in policies]))
-    assert arrays["fql_steps"].tolist() == [p.steps for p in policies]
+    assert arrays["fql_steps"].tolist() == [p.table.steps for p in policies]
     assert int(arrays["episodes"]) == 3
     assert arrays["fql_q"].shape == (3, 27, 2)
 
@@ -156,7 +157,7 @@ def test_fleet_train_killed_midway_resumes_to_the_unbroken_result(tmp_path: Path
         [
             sys.executable,
             "-m",
-            "fleet.cli.commands",
+            "fleet",
             "train",
             str(file),
             "--resume",

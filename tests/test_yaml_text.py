@@ -7,7 +7,7 @@ import math
 import pytest
 import yaml
 
-from fleet import yaml_text
+from fleet.scenario import yaml_text
 
 
 @pytest.mark.parametrize(

@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 
 from arp_agent.core.decisions import NEEDS_ROUTES, begin_episode, decide, learn
-from arp_agent.core.fuzzy import paper_reward
 from arp_agent.core.jit import jit
 from arp_agent.core.navigation import (
     ARRIVES,
@@ -24,6 +23,7 @@ from arp_agent.core.navigation import (
     route_lengths,
     target_of,
 )
+from arp_agent.core.reward import step_reward
 from arp_agent.core.robots import charge_to, inputs, restart
 from arp_agent.core.routes import Cache
 from arp_agent.core.world_arrays import grid_size
@@ -122,12 +122,7 @@ def run_steps(
         seen = percept(robot, mine, world, cache, routes)
         action = decide(learner, table, draws, seen)
         _, ending, bumps, charged = step(robot, mine, world, cache, action)
-        bl, drd, drc = inputs(robot, size)
-        reward = paper_reward(bl, drd, drc, sets[robot["rules"]])
-        if ending & DEPLETED:
-            reward += robot["penalty"]
-        elif ending & REACHED:
-            reward += robot["bonus"]
+        bl, drd, drc, reward = step_reward(robot, ending, sets, size)
         ended = ending & (REACHED | DEPLETED) != 0
         learn(learner, table[0], reward, (bl, drd, drc), ended)
         state["steps"] += 1

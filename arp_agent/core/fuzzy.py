@@ -86,13 +86,16 @@ def strengths(bl: float, drd: float, drc: float, sets: np.ndarray) -> np.ndarray
 def firing(bl: float, drd: float, drc: float, sets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rules that fire (non-zero strength), ascending, and their strengths over the sum
     of all 27 (eq 4-6's alpha_i / sum alpha). None firing is a gap between the sets, which
-    :class:`~arp_agent.config.FuzzyConfig` refuses."""
+    :class:`~arp_agent.config.FuzzyConfig` refuses (and this raises, for sets that got past
+    it)."""
     alpha = strengths(bl, drd, drc, sets)
     total = pairwise_sum(alpha, N_RULES)
     n = 0
     for i in range(N_RULES):
         if alpha[i] != 0.0:
             n += 1
+    if n == 0:
+        raise ValueError("no rule fires: the fuzzy sets leave a gap at these inputs")
     rules = np.empty(n, np.int64)
     weights = np.empty(n)
     k = 0

@@ -115,3 +115,16 @@ else:
     def is_compiled(function: Any) -> bool:
         """Always False: the core runs as Python in this process."""
         return False
+
+
+def warm_up() -> None:
+    """Load (or, the first time, compile) the machine code of the single robot's episodes
+    now, so that a timed run or an interactive session does not pay it later: about 0.3 s
+    from numba's cache. Nothing without numba."""
+    if not COMPILED:
+        return
+    from arp_agent.runner import run_method
+    from arp_agent.world import World
+
+    for method in ("fql", "ql", "fis", "reserve", "random"):
+        run_method(World(2, frozenset(), (0, 0), (1, 1), (0, 1)), method, 0)

@@ -67,11 +67,11 @@ def rounded(x: float) -> float:
     at the 9th decimal, then the nearest float. The product by 1e9 is made exact by Dekker's
     split (``x * 1e9 = p + e`` exactly), so the rounding sees the true decimal digits."""
     magnitude = abs(x)
-    if magnitude >= 8388608.0:  # 2**23: floats are 2**-29 apart, more than 1e-9: x itself
+    if not magnitude < 8388608.0:  # 2**23 (floats 2**-29 apart, over 1e-9), inf, nan: x itself
         return x
     p = magnitude * 1e9
     if p < 0.5:
-        return 0.0
+        return math.copysign(0.0, x)
     c = 134217729.0 * magnitude  # Veltkamp's split of both factors, 2**27 + 1
     high = c - (c - magnitude)
     low = magnitude - high

@@ -27,7 +27,7 @@ class Draws:
     def __init__(self, rng: np.random.Generator, learner: np.ndarray) -> None:
         self._rng = rng
         self._learner = learner
-        self._start = rng.bit_generator.state
+        self._start = _state(rng)
         """The generator's state where :attr:`block` began."""
         self.block = np.zeros(0)
         """Uniforms drawn ahead; the first ``drawn`` of them are taken."""
@@ -44,7 +44,7 @@ class Draws:
         left = len(self.block) - int(self._learner[0]["drawn"])
         if count > left:
             self.sync()
-            self._start = self._rng.bit_generator.state
+            self._start = _state(self._rng)
             self.block = self._rng.random(max(self.BLOCK, count))
             left = len(self.block)
         self._room = left - count
@@ -58,7 +58,7 @@ class Draws:
         """Leave the generator where the uniforms taken so far left it, and drop the rest."""
         drawn = int(self._learner[0]["drawn"])
         if len(self.block):
-            self._rng.bit_generator.state = self._start
+            _set_state(self._rng, self._start)
             self._rng.random(drawn)
         self.block, self._room = np.zeros(0), 0
         self._learner[0]["drawn"] = 0
@@ -73,3 +73,15 @@ class Draws:
     def rng(self, rng: np.random.Generator) -> None:
         self.sync()
         self._rng = rng
+
+
+def _state(rng: np.random.Generator | np.random.RandomState) -> object:
+    """The generator's state (a legacy ``RandomState``'s too)."""
+    return rng.bit_generator.state if hasattr(rng, "bit_generator") else rng.get_state()
+
+
+def _set_state(rng: np.random.Generator | np.random.RandomState, state: object) -> None:
+    if hasattr(rng, "bit_generator"):
+        rng.bit_generator.state = state
+    else:
+        rng.set_state(state)

@@ -1,4 +1,4 @@
-"""The ``fleet`` command line: ``reproduce``, ``validate``, ``sweep``, ``run``, ``train``, ``eval``."""
+"""The ``fleet`` command: ``reproduce``, ``validate``, ``sweep``, ``run``, ``train``, ``eval``."""
 
 from fleet.cli.commands import main
 

@@ -32,7 +32,7 @@ from fleet.scenario.file_text import missing_file
 DEFAULT_SCENARIOS = Path("scenarios") / "paper.yaml"
 """``fleet reproduce``'s file when none is given, looked up in the working directory first."""
 
-_REPO_SCENARIOS = Path(__file__).resolve().parents[1] / DEFAULT_SCENARIOS
+_REPO_SCENARIOS = Path(__file__).resolve().parents[2] / DEFAULT_SCENARIOS
 """The same file in the repository next to the package, for runs from anywhere else."""
 
 

@@ -31,11 +31,13 @@ from arp_agent.core.world_arrays import world_arrays
 from arp_agent.policies.base import Percept, RouteLengths
 from fleet.env.kernel.conflicts import STEP
 from fleet.env.kernel.step import (
+    COUNTS,
     FLEET,
     SEEN_COUNTS,
     SEEN_VALUES,
     STATION,
     STATUSES,
+    VALUES,
     act,
     all_route_lengths,
     observe,
@@ -43,7 +45,7 @@ from fleet.env.kernel.step import (
 from fleet.env.render import render_ansi, render_rgb
 from fleet.env.scenarios import load_scenario, nearest_station, station_distances
 from fleet.env.views import RobotView
-from fleet.env.visits import CHARGED, MOVING, Visits, station_load, station_view
+from fleet.env.visits import Visits, station_load, station_view
 from fleet.scenario.draw import next_task
 from stations import ChargingStation
 from stations.clock import TickClock
@@ -150,10 +152,7 @@ class FleetEnv(ParallelEnv):
         self.sim = TickClock()
         self.stations: list[ChargingStation] = []
         self.visits = Visits(self.possible_agents, self.fleet, [])
-        self._views = {
-            name: RobotView(self, i, self.robot_agents[i])
-            for i, name in enumerate(self.possible_agents)
-        }
+        self._views = self._make_views()
 
     def _build_arrays(self) -> None:
         """The robots, their fleet records, the world, the route cache and the stations, as
@@ -203,6 +202,12 @@ class FleetEnv(ParallelEnv):
         self._step_rows = np.zeros(n, STEP)
         self._counts, self._values = np.zeros(n, SEEN_COUNTS), np.zeros(n, SEEN_VALUES)
         self._views_array = np.zeros((len(self.station_cells), 2), np.float64)
+
+    def _make_views(self) -> dict[str, RobotView]:
+        return {
+            name: RobotView(self, i, name, self.robot_agents[i])
+            for i, name in enumerate(self.possible_agents)
+        }
 
     def _number(self, cell: tuple[int, int]) -> int:
         return cell[0] * self.size + cell[1]
@@ -346,8 +351,8 @@ class FleetEnv(ParallelEnv):
         robots = zip(
             names,
             self._id_list,
-            out[0].view(np.int64).reshape(m, -1).tolist(),  # (rows of numbers: quicker to read)
-            out[1].view(np.float64).reshape(m, -1).tolist(),
+            out[0].view(np.int64).reshape(m, len(COUNTS)).tolist(),  # (rows: quicker to read)
+            out[1].view(np.float64).reshape(m, len(VALUES)).tolist(),
             strict=True,
         )
         for j, (name, i, counts, values) in enumerate(robots):
@@ -407,7 +412,7 @@ class FleetEnv(ParallelEnv):
             here = self._cells[int(self.robots_array[i]["position"])]
             destination = self._next_destination(i, here)
             assign_task(self.robots_array, i, self._number(destination), self.size)
-            self.fleet[i]["status"] = CHARGED if self.fleet[i]["visiting"] else MOVING
+            self.visits.begin_task(i)
         counts, values, rows = out
         again = (
             np.empty(len(reached), SEEN_COUNTS),
@@ -484,7 +489,11 @@ class FleetEnv(ParallelEnv):
     def __getstate__(self) -> dict[str, Any]:
         for station in self.stations:  # first: SimPy's queue would fail with no reason given
             station.check_copyable()
-        return dict(self.__dict__)
+        return {name: value for name, value in self.__dict__.items() if name != "_views"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._views = self._make_views()  # (views of this env, not of the one copied)
 
 
 def checked_actions(names: list[str], actions: dict[str, Any]) -> list[int]:

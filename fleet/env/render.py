@@ -40,7 +40,7 @@ def render_ansi(env: FleetEnv) -> str:
     for i, name in enumerate(env.possible_agents):
         if name not in env.agents:
             continue
-        x, y = env.robots[name].navigator.position
+        x, y = env.robots[name].position
         counts[(x, y)] = counts.get((x, y), 0) + 1
         grid[y][x] = ROBOT_MARKS[i % len(ROBOT_MARKS)] if counts[(x, y)] == 1 else "*"
     lines = ["".join(row) for row in grid]

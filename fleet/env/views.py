@@ -21,17 +21,24 @@ class RobotView:
 
     __slots__ = ("_env", "_i", "config", "name")
 
-    def __init__(self, env: FleetEnv, i: int, config: AgentConfig) -> None:
+    def __init__(self, env: FleetEnv, i: int, name: str, config: AgentConfig) -> None:
         object.__setattr__(self, "_env", env)
         object.__setattr__(self, "_i", i)
-        object.__setattr__(self, "name", env.possible_agents[i])
+        object.__setattr__(self, "name", name)
         object.__setattr__(self, "config", config)
+
+    def __reduce__(self) -> tuple:
+        # (a view is rebuilt from its env, row, name and config: its __setattr__ refuses)
+        return RobotView, (self._env, self._i, self.name, self.config)
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(
             f"{self.name}'s {name} is read-only: the env's arrays are the truth between steps "
             "(env.charge_robot sets a battery)"
         )
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"{self.name}'s {name} cannot be deleted: a view is read-only")
 
     def _cell(self, field: str) -> tuple[int, int]:
         return self._env._cells[int(self._env.robots_array[self._i][field])]

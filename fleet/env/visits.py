@@ -12,7 +12,11 @@ from stations import ChargingSession, ChargingStation
 MOVING, QUEUED, CHARGING, CHARGED, DONE, DEPLETED = range(len(STATUSES))
 """Status codes: the index of each status in :data:`~fleet.env.kernel.STATUSES`."""
 _STATUS_OF_VISIT = {"queued": QUEUED, "charging": CHARGING}
-"""A robot's status by its visit's state (else, done or left: charged)."""
+
+
+def _status_of(session: ChargingSession) -> int:
+    """A robot's status by its visit's state: queued, charging, else (full) charged."""
+    return _STATUS_OF_VISIT.get(session.state, CHARGED)
 
 
 def station_view(station: ChargingStation, robots: int) -> tuple[float, float]:
@@ -34,17 +38,33 @@ class Visits:
 
     def __init__(self, names: list[str], fleet: np.ndarray, stations: list[ChargingStation]):
         self.names = names
+        self.fleet = fleet
         self.stations = stations
         self.sessions: list[ChargingSession | None] = [None] * len(names)
         """Each robot's visit under way, by its row."""
-        # The records' fields, one view each: a robot's field is read and written far
-        # quicker through its field's view than through its record.
+        self._view_fields()
+
+    def _view_fields(self) -> None:
+        # The records' fields, one view each: a robot's field is read and written far quicker
+        # through its field's view than through its record.
+        fleet = self.fleet
         self._station, self._visiting, self._status = (
             fleet[f] for f in ("station", "visiting", "status")
         )
         self._arrivals, self._tasks_done, self._waited = (
             fleet[f] for f in ("arrivals", "tasks_done", "waited")
         )
+
+    def __getstate__(self) -> dict:
+        return {
+            k: v
+            for k, v in self.__dict__.items()
+            if k in ("names", "fleet", "stations", "sessions")
+        }
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._view_fields()  # (views of the copy's records, not the original's)
 
     def wait(self, i: int) -> float:
         """Ticks robot ``i`` has queued this episode, over its visits so far."""
@@ -78,6 +98,12 @@ class Visits:
             self.sessions[i] = None
         self._visiting[i], self._status[i] = False, MOVING
 
+    def begin_task(self, i: int) -> None:
+        """Robot ``i`` goes on to its next task where it stands (lifelong mode): its status
+        is its visit's, if it is at its station, else moving."""
+        session = self.sessions[i]
+        self._status[i] = MOVING if session is None else _status_of(session)
+
     def settle(self, i: int, ending: tuple[bool, bool, bool], level: float) -> float | None:
         """After the tick: robot ``i``'s status, given whether its move ``ending`` reached D,
         ran out, and ends its episode; and the level a station charged its battery (at
@@ -89,7 +115,7 @@ class Visits:
             charged = session.level
             if charged > level:
                 charge = charged
-            self._status[i] = _STATUS_OF_VISIT.get(session.state, CHARGED)
+            self._status[i] = _status_of(session)
         elif self._status[i] != MOVING:
             self._status[i] = MOVING
         if reached or depleted:

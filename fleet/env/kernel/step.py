@@ -13,15 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from arp_agent.core.fuzzy import paper_reward
 from arp_agent.core.jit import jit
 from arp_agent.core.navigation import (
     A1,
     ARRIVES,
     BLOCKED,
-    DEPLETED,
     MOVE,
-    REACHED,
     STANDBY,
     advance,
     detour,
@@ -29,7 +26,8 @@ from arp_agent.core.navigation import (
     route_lengths,
     target_of,
 )
-from arp_agent.core.robots import inputs, use_station
+from arp_agent.core.reward import step_reward
+from arp_agent.core.robots import use_station
 from arp_agent.core.routes import Cache
 from arp_agent.core.world_arrays import grid_size
 from fleet.env.kernel.conflicts import grant
@@ -201,13 +199,8 @@ def observe(robots: np.ndarray, fleet: np.ndarray, step: np.ndarray, rules: tupl
     for j in range(step.size):
         i = step[j]["robot"]
         robot, me, count, value = robots[i], fleet[i], counts[j], values[j]
-        bl, drd, drc = inputs(robot, size)
-        reward = paper_reward(bl, drd, drc, sets[robot["rules"]])
         ending = step[j]["ending"]
-        if ending & DEPLETED:
-            reward = reward + robot["penalty"]
-        elif ending & REACHED:
-            reward = reward + robot["bonus"]
+        bl, drd, drc, reward = step_reward(robot, ending, sets, size)
         count["position"], count["at_station"] = (
             robot["position"],
             robot["position"] == robot["station"],
