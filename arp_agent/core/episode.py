@@ -86,9 +86,13 @@ def step(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, action: 
 
 @jit
 def begin(
-    robots: np.ndarray, known: np.ndarray, world: tuple, learner: np.ndarray,
-    log: np.ndarray, episode: np.ndarray,
-) -> None:  # fmt: skip
+    robots: np.ndarray,
+    known: np.ndarray,
+    world: tuple,
+    learner: np.ndarray,
+    log: np.ndarray,
+    episode: np.ndarray,
+) -> None:
     """A new episode: the robot back home with a full battery, its learner's memory of the
     last episode gone, the log at its start."""
     robot = robots[0]
@@ -105,9 +109,14 @@ def begin(
 
 @jit
 def run_steps(
-    robots: np.ndarray, known: np.ndarray, world: tuple, cache: Cache, policy: tuple,
-    log: np.ndarray, episode: np.ndarray,
-) -> None:  # fmt: skip
+    robots: np.ndarray,
+    known: np.ndarray,
+    world: tuple,
+    cache: Cache,
+    policy: tuple,
+    log: np.ndarray,
+    episode: np.ndarray,
+) -> None:
     """Run the episode on from where ``episode`` stands, until it ends, its log is full or
     the policy's uniforms may run short: ``policy`` is ``(learner, table, draws, each)``,
     ``each`` the most uniforms a decision takes. Row ``steps`` of ``log`` is the last step."""

@@ -17,25 +17,21 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from arp_agent.config import AgentConfig
-from arp_agent.core.navigation import ARRIVES, DEPLETED, REACHED, STEP_KINDS
+from arp_agent.core.navigation import DEPLETED, REACHED, STEP_KINDS
 from arp_agent.core.robots import (
-    ROBOT,
     assign_task,
     charge_robot,
     charge_robots,
-    configure,
     restart_all,
 )
-from arp_agent.core.routes import new_cache
-from arp_agent.core.world_arrays import world_arrays
 from arp_agent.policies.base import Percept, RouteLengths
+from fleet.env.actions import checked_actions
+from fleet.env.arrays import fleet_arrays
 from fleet.env.kernel.conflicts import STEP
 from fleet.env.kernel.step import (
     COUNTS,
-    FLEET,
     SEEN_COUNTS,
     SEEN_VALUES,
-    STATION,
     STATUSES,
     VALUES,
     act,
@@ -43,7 +39,7 @@ from fleet.env.kernel.step import (
     observe,
 )
 from fleet.env.render import render_ansi, render_rgb
-from fleet.env.scenarios import load_scenario, nearest_station, station_distances
+from fleet.env.scenarios import load_scenario
 from fleet.env.views import RobotView
 from fleet.env.visits import Visits, station_load, station_view
 from fleet.scenario.draw import next_task
@@ -146,62 +142,24 @@ class FleetEnv(ParallelEnv):
         }
         self._cells = [(x, y) for x in range(self.size) for y in range(self.size)]
         self._task_cells = self.scenario.task_cells() if self.lifelong else ()
-        self._build_arrays()
+        arrays = fleet_arrays(self.scenario, self.robot_agents)
+        self.robots_array, self.fleet, self.known = arrays.robots, arrays.fleet, arrays.known
+        """Every robot's core record, its fleet record and its known obstacles (the arrays
+        :mod:`fleet.env.kernel` steps)."""
+        self.world, self.cache = arrays.world, arrays.cache
+        self._stations, self._home_stations = arrays.stations, arrays.home_stations
+        self._rules = (self.world[4], self.size)  # (the rule bases' fuzzy sets, the grid's side)
+        self._drains = self.robots_array["drain"].tolist()
+        self._step_rows = np.zeros(n, STEP)
+        self._events = np.zeros(3 * n, np.int64)
+        self._counts, self._values = np.zeros(n, SEEN_COUNTS), np.zeros(n, SEEN_VALUES)
+        self._views_array = np.zeros((len(self.station_cells), 2), np.float64)
         self._rng = np.random.default_rng()
         self.cycles = 0
         self.sim = TickClock()
         self.stations: list[ChargingStation] = []
         self.visits = Visits(self.possible_agents, self.fleet, [])
         self._views = self._make_views()
-
-    def _build_arrays(self) -> None:
-        """The robots, their fleet records, the world, the route cache and the stations, as
-        the core's arrays (robots with the same planner or fuzzy settings share a row)."""
-        planners: dict[str, int] = {}
-        rule_bases: dict[str, int] = {}
-        n, size = len(self.possible_agents), self.size
-        distances = station_distances(self.scenario.free_graph(), self.station_cells)
-        self.robots_array = np.zeros(n, ROBOT)
-        """Every robot's :data:`~arp_agent.core.robots.ROBOT` record, by its number."""
-        self.fleet = np.zeros(n, FLEET)
-        """Every robot's :data:`~fleet.env.kernel.FLEET` record, by its number."""
-        self._home_stations = np.zeros(n, np.int64)
-        for i, (spec, agent) in enumerate(
-            zip(self.scenario.robots, self.robot_agents, strict=True)
-        ):
-            robot = self.robots_array[i]
-            k = self._home_stations[i] = nearest_station(distances, spec.start)
-            configure(robot, agent, (self._number(spec.start), self._number(spec.destination),
-                                     self._number(self.station_cells[k])))  # fmt: skip
-            robot["planner"] = planners.setdefault(
-                f"{agent.apf.model_dump_json()}/{agent.planner}", len(planners)
-            )
-            robot["rules"] = rule_bases.setdefault(agent.fuzzy.model_dump_json(), len(rule_bases))
-        apfs = {
-            key: a for a in self.robot_agents for key in [f"{a.apf.model_dump_json()}/{a.planner}"]
-        }
-        fuzzies = {a.fuzzy.model_dump_json(): a.fuzzy for a in self.robot_agents}
-        self.world = world_arrays(
-            size,
-            self.obstacles,
-            [(apfs[key].apf, apfs[key].planner) for key in planners],
-            [fuzzies[key] for key in rule_bases],
-            self.shared_cells,
-        )
-        self._rules = (self.world[4], size)  # (the rule bases' fuzzy sets, the grid's side)
-        self.known = np.zeros((n, size * size), np.bool_)
-        """Each robot's known obstacles, one row a robot, one column a cell."""
-        self.cache = new_cache(size * size)
-        rows = np.zeros(len(self.station_cells), STATION)
-        rows["cell"] = [self._number(c) for c in self.station_cells]
-        by_cell = np.full((len(self.station_cells), size * size), np.inf)
-        for k, found in enumerate(distances):
-            by_cell[k, [self._number(c) for c in found]] = list(found.values())
-        self._stations = (rows, by_cell)
-        self._drains = self.robots_array["drain"].tolist()
-        self._step_rows = np.zeros(n, STEP)
-        self._counts, self._values = np.zeros(n, SEEN_COUNTS), np.zeros(n, SEEN_VALUES)
-        self._views_array = np.zeros((len(self.station_cells), 2), np.float64)
 
     def _make_views(self) -> dict[str, RobotView]:
         return {
@@ -287,39 +245,47 @@ class FleetEnv(ParallelEnv):
             step["order"] = order
         if self.least_queued:  # (the loads the choices read: as the step began)
             self._stations[0]["load"] = [station_load(s) for s in self.stations]
+        events = self._events[: 3 * len(step)]
         leaving, arriving, settling = act(
-            self.robots_array, self.fleet, self.known, step, self.world, self.cache, self._stations
+            self.robots_array,
+            self.fleet,
+            self.known,
+            step,
+            self.world,
+            self.cache,
+            self._stations,
+            events,
         )
         if leaving or arriving:
-            self._visit(step, leaving, arriving)
+            self._visit(step, events[:leaving].tolist(), events[len(step) :][:arriving].tolist())
         self.sim.tick()  # exactly one tick of SimPy per step: run(until=now + 1)
         self.cycles += 1
         if settling:
-            self._settle(step)
+            self._settle(step, events[2 * len(step) :][:settling].tolist())
         dicts = self._outputs(step, truncate=self.cycles >= self.max_cycles, reset=False)
         if self.render_mode == "human":
             self.render()
         return dicts
 
-    def _visit(self, step: np.ndarray, leaving: int, arriving: int) -> None:
+    def _visit(self, step: np.ndarray, leaving: list[int], arriving: list[int]) -> None:
         """Hand SimPy the robots leaving their station (granted their way out: before any
-        arrival, so a charger one frees serves this tick's arrivals too) and those arriving."""
+        arrival, so a charger one frees serves this tick's arrivals too) and those arriving,
+        each list the step's rows (of ``act``'s events)."""
         ids, visits = self._id_list, self.visits
-        if leaving:
-            for j in step["leaves"].nonzero()[0].tolist():
-                visits.leave(ids[j])
+        for j in leaving:
+            visits.leave(ids[j])
         if arriving:
             levels, capacities = self.robots_array["level"], self.robots_array["capacity"]
-            here = [ids[j] for j in (step["ending"] & ARRIVES).nonzero()[0].tolist()]
+            here = [ids[j] for j in arriving]
             visits.arrive([(i, float(levels[i]), float(capacities[i])) for i in here])
 
-    def _settle(self, step: np.ndarray) -> None:
+    def _settle(self, step: np.ndarray, settling: list[int]) -> None:
         """After the tick: the statuses, the charges the stations gave, and the visits of
-        robots whose episode ended (the robots ``settling`` marked, in the env's order)."""
+        robots whose episode ended, for the step's rows ``settling`` (in the env's order)."""
         ids, levels, lifelong = self._id_list, self.robots_array["level"], self.lifelong
         endings = step["ending"].tolist()
         charged, charges = [], []
-        for j in step["settles"].nonzero()[0].tolist():
+        for j in settling:
             i = ids[j]
             reached, depleted = endings[j] & REACHED != 0, endings[j] & DEPLETED != 0
             ends = depleted or (reached and not lifelong)
@@ -494,33 +460,6 @@ class FleetEnv(ParallelEnv):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._views = self._make_views()  # (views of this env, not of the one copied)
-
-
-def checked_actions(names: list[str], actions: dict[str, Any]) -> list[int]:
-    """Each live robot's action as the int 0 or 1, every one checked before any robot acts:
-    a step refused for a bad action changes nothing."""
-    try:
-        chosen = [actions[name] for name in names]
-    except (KeyError, TypeError):  # (TypeError: actions that cannot be indexed by name)
-        pass
-    else:
-        for action in chosen:  # (a loop: half the cost of sets of the types and the values)
-            if type(action) is not int or not (action == 0 or action == 1):
-                break
-        else:
-            return chosen  # (most steps: plain ints, all valid; any other is looked at below)
-    chosen = []
-    for name in names:
-        try:
-            action = actions[name]
-        except KeyError:
-            raise KeyError(f'"actions" has none for {name}: every live agent needs one.') from None
-        # Besides ints: numpy integers, 0-d arrays, bools, floats such as 1.0 (not arrays of
-        # one item, which compare as their item).
-        if (type(action) is not int and np.ndim(action) != 0) or action not in (0, 1):
-            raise ValueError(f'"action" of {name} must be 0 or 1, got {action!r}.')
-        chosen.append(int(action))
-    return chosen
 
 
 def parallel_env(**kwargs: Any) -> FleetEnv:

@@ -24,7 +24,6 @@ STEP = np.dtype(
         ("leaves", np.bool_),
         ("chose", np.bool_),
         ("granted", np.bool_),
-        ("settles", np.bool_),
         ("result", np.int64),
         ("ending", np.int64),
     ]
@@ -33,7 +32,7 @@ STEP = np.dtype(
 action, which request is considered ``order``-th; its intent (``kind``, the next ``cell``,
 the route ``slot``, obstacles found); whether it leaves its station (if it moves: once the
 moves are made, whether it does), whether it chose a station, whether its move was
-``granted``, whether it has anything to settle after SimPy's tick; and what the step came to
+``granted``; and what the step came to
 (``result``, a step kind, and the move's ``ending`` bits)."""
 
 

@@ -81,8 +81,15 @@ def _choose_station(robot: np.void, me: np.void, stations: tuple, size: int) -> 
 
 
 @jit
-def _intents(robots: np.ndarray, fleet: np.ndarray, known: np.ndarray, step: np.ndarray,
-             world: tuple, cache: Cache, stations: tuple) -> None:  # fmt: skip
+def _intents(
+    robots: np.ndarray,
+    fleet: np.ndarray,
+    known: np.ndarray,
+    step: np.ndarray,
+    world: tuple,
+    cache: Cache,
+    stations: tuple,
+) -> None:
     """Each live robot's intent: a robot at its station choosing a2 stays; choosing a1 it
     leaves if it moves; choosing a2 while not heading for a station, it chooses one."""
     size = grid_size(world)
@@ -130,13 +137,22 @@ def _facing(step: np.ndarray, j: int, positions: np.ndarray, standing: tuple) ->
 
 
 @jit
-def act(robots: np.ndarray, fleet: np.ndarray, known: np.ndarray, step: np.ndarray,
-        world: tuple, cache: Cache, stations: tuple) -> tuple[int, int, int]:  # fmt: skip
+def act(
+    robots: np.ndarray,
+    fleet: np.ndarray,
+    known: np.ndarray,
+    step: np.ndarray,
+    world: tuple,
+    cache: Cache,
+    stations: tuple,
+    events: np.ndarray,
+) -> tuple[int, int, int]:
     """Every live robot's decision carried out, up to SimPy: intents, the moves granted in
-    ``order`` (a lone robot's always), the moves made, standoffs counted and detours. How
-    many robots leave their station, how many arrive at one, and how many may have anything
-    to settle after SimPy's tick (``settles``: at a station, or with a status other than
-    moving, as the step began; arriving; or at the end of their trip)."""
+    ``order`` (a lone robot's always), the moves made, standoffs counted and detours. Into
+    ``events`` (``3 m`` long for ``m`` live robots) go the step's rows of the robots leaving
+    their station (from 0), arriving at one (from ``m``), and those that may have anything to
+    settle after SimPy's tick (from ``2 m``: at a station, or with a status other than moving,
+    as the step began; arriving; or at the end of their trip); how many of each."""
     _intents(robots, fleet, known, step, world, cache, stations)
     m = step.size
     positions = np.empty(m, np.int64)
@@ -155,28 +171,43 @@ def act(robots: np.ndarray, fleet: np.ndarray, known: np.ndarray, step: np.ndarr
         robot, me = robots[i], fleet[i]
         row["ending"], row["result"] = 0, kind
         row["leaves"] = row["leaves"] and row["granted"]
-        row["settles"] = me["visiting"] or me["status"] != 0
+        settles = me["visiting"] or me["status"] != 0
         if kind == STANDING:
             row["result"] = STANDBY
         elif kind != MOVE or row["granted"]:
             me["blocked"] = 0
             if kind == MOVE:
                 row["ending"] = advance(robot, row["slot"], row["cell"])
-                leaving += row["leaves"]
-                arriving += row["ending"] & ARRIVES != 0
+                if row["leaves"]:
+                    events[leaving] = j
+                    leaving += 1
+                if row["ending"] & ARRIVES:
+                    events[m + arriving] = j
+                    arriving += 1
         else:
             row["result"] = BLOCKED
             me["blocked"] = me["blocked"] + 1 if _facing(step, j, positions, standing) else 0
             if me["blocked"] >= PATIENCE:
                 detour(robot, known[i], world, cache, row["slot"], row["cell"])
                 me["blocked"] = 0
-        row["settles"] = row["settles"] or row["ending"] != 0
-        settling += row["settles"]
+        if settles or row["ending"] != 0:
+            events[2 * m + settling] = j
+            settling += 1
     return leaving, arriving, settling
 
 
-COUNTS = ("position", "at_station", "ended", "status", "arrivals", "tasks_done", "station",
-          "visiting", "result", "bumps")  # fmt: skip
+COUNTS = (
+    "position",
+    "at_station",
+    "ended",
+    "status",
+    "arrivals",
+    "tasks_done",
+    "station",
+    "visiting",
+    "result",
+    "bumps",
+)
 VALUES = ("bl", "drd", "drc", "reward", "waited")
 SEEN_COUNTS = np.dtype([(name, np.int64) for name in COUNTS])
 SEEN_VALUES = np.dtype([(name, np.float64) for name in VALUES])
@@ -187,8 +218,15 @@ waits."""
 
 
 @jit
-def observe(robots: np.ndarray, fleet: np.ndarray, step: np.ndarray, rules: tuple,
-            views: np.ndarray, ends: int, out: tuple) -> None:  # fmt: skip
+def observe(
+    robots: np.ndarray,
+    fleet: np.ndarray,
+    step: np.ndarray,
+    rules: tuple,
+    views: np.ndarray,
+    ends: int,
+    out: tuple,
+) -> None:
     """Each live robot's :data:`SEEN_COUNTS` and :data:`SEEN_VALUES` records and observation into
     ``out`` = ``(counts, values, rows)``, ``rules`` being the world's ``(sets, size)``: its inputs
     (eq 10-11), its reward (eq 12 on the state after the step, plus the outcome's penalty or bonus),
@@ -217,8 +255,14 @@ def observe(robots: np.ndarray, fleet: np.ndarray, step: np.ndarray, rules: tupl
 
 
 @jit
-def all_route_lengths(robots: np.ndarray, known: np.ndarray, step: np.ndarray, world: tuple,
-                      cache: Cache, out: np.ndarray) -> None:  # fmt: skip
+def all_route_lengths(
+    robots: np.ndarray,
+    known: np.ndarray,
+    step: np.ndarray,
+    world: tuple,
+    cache: Cache,
+    out: np.ndarray,
+) -> None:
     """:func:`~arp_agent.core.navigation.route_lengths` of every live robot into ``out``."""
     for j in range(step.size):
         i = step[j]["robot"]
