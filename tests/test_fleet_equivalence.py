@@ -1,4 +1,4 @@
-"""n = 1 reproduces the single robot exactly (DESIGN.md section 2).
+"""n = 1 reproduces the single robot exactly (docs/design.md, the fleet).
 
 A fleet of one robot with the paper's instant charger, trained through the PettingZoo API by
 :func:`fleet.experiments.fleet_runs.train`, gives what :func:`arp_agent.runner.run_method` gives on

@@ -336,13 +336,13 @@ def accounting(report: ReproductionReport) -> str:
     if report.paper:
         text += (
             "; the paper's steps exceed its draining moves by two (its BL = 100 - 1.83 (steps - 2),"
-            " DESIGN.md section 1): shown beside ours, not fitted"
+            " docs/design.md): shown beside ours, not fitted"
         )
     return text
 
 
 def settings(report: ReproductionReport) -> str:
-    """The knobs the paper leaves open, as the first scenario set them (DESIGN.md defaults)."""
+    """The knobs the paper leaves open, as the first scenario set them (docs/design.md)."""
     if not report.scenarios:
         return "Settings: no scenarios"
     first = report.scenarios[0]

@@ -108,8 +108,8 @@ class Scenario(Extensible):
     stations: tuple[StationSpec, ...] = Field(min_length=1)
     """The charging stations; the single-robot runner needs exactly one."""
     agent: AgentConfig = Field(default_factory=AgentConfig)
-    """Parameters of every robot's agent (the defaults of ``DESIGN.md`` section 1); a robot's
-    own ``agent`` is merged onto it (:meth:`agent_for`)."""
+    """Parameters of every robot's agent (the readings of ``docs/design.md``); a robot's own
+    ``agent`` is merged onto it (:meth:`agent_for`)."""
     training: TrainingConfig = Field(default_factory=TrainingConfig)
     """Episode and training-run limits."""
     policy: PolicyName = "fql"
