@@ -40,13 +40,8 @@ class _Frozen(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
 
-def _check_trapezoid(name: str, points: Trapezoid) -> Trapezoid:
-    a, b, c, d = points
-    if not (0.0 <= a <= b <= c <= d <= 100.0):
-        raise ValueError(
-            f"{name} breakpoints {list(points)} must satisfy 0 <= a <= b <= c <= d <= 100"
-        )
-    return points
+_DEFAULT_SETS = ((0.0, 0.0, 15.0, 35.0), (15.0, 35.0, 55.0, 75.0), (55.0, 75.0, 100.0, 100.0))
+"""The default low, middle and high sets of both inputs."""
 
 
 class FuzzyConfig(_Frozen):
@@ -57,19 +52,11 @@ class FuzzyConfig(_Frozen):
     """
 
     battery: dict[Literal["VLB", "LB", "FB"], Trapezoid] = Field(
-        default_factory=lambda: {
-            "VLB": (0.0, 0.0, 15.0, 35.0),
-            "LB": (15.0, 35.0, 55.0, 75.0),
-            "FB": (55.0, 75.0, 100.0, 100.0),
-        }
+        default_factory=lambda: dict(zip(("VLB", "LB", "FB"), _DEFAULT_SETS, strict=True))
     )
     """BL sets: very low, low, full battery."""
     distance: dict[Literal["C", "N", "F"], Trapezoid] = Field(
-        default_factory=lambda: {
-            "C": (0.0, 0.0, 15.0, 35.0),
-            "N": (15.0, 35.0, 55.0, 75.0),
-            "F": (55.0, 75.0, 100.0, 100.0),
-        }
+        default_factory=lambda: dict(zip(("C", "N", "F"), _DEFAULT_SETS, strict=True))
     )
     """DRD and DRC sets: very near (C), near (N), far (F)."""
 
@@ -78,8 +65,11 @@ class FuzzyConfig(_Frozen):
     def _three_valid_sets(cls, sets: dict[str, Trapezoid]) -> dict[str, Trapezoid]:
         if len(sets) != 3:
             raise ValueError(f"needs all three sets, got {sorted(sets)}")
-        for name, points in sets.items():
-            _check_trapezoid(name, points)
+        for name, (a, b, c, d) in sets.items():
+            if not (0.0 <= a <= b <= c <= d <= 100.0):
+                raise ValueError(
+                    f"{name} breakpoints {[a, b, c, d]} must satisfy 0 <= a <= b <= c <= d <= 100"
+                )
         if (gap := _uncovered(list(sets.values()))) is not None:
             raise ValueError(
                 f"no set covers {gap:g}: every value in [0, 100] needs one, or no rule fires there"

@@ -1,14 +1,12 @@
 """How fast a battery fills on a charger: pure functions of the level and the ticks charged.
 
-A charge model answers two questions, with no SimPy in sight: what is the level after charging
-for some ticks (``charge``), and how many whole ticks until the battery is full
-(``ticks_to_full``). Levels are in the battery's own unit (% with the default capacity of 100).
+``charge`` gives the level after charging for some ticks, ``ticks_to_full`` the whole ticks
+until full. Levels are in the battery's own unit (% with the default capacity of 100).
 
 - :class:`InstantCharge` is the paper's recharge: full on arrival, in 0 ticks.
 - :class:`LinearCharge` adds ``rate`` per tick; ``rate=inf`` is the instant charge again.
-- :class:`CcCvCharge` is a constant-current / constant-voltage taper: ``fast_rate`` up to the
-  ``knee``, ``slow_rate`` after it. Time is continuous inside a tick, so a tick that crosses the
-  knee charges at the fast rate up to it and at the slow rate for the rest of the tick.
+- :class:`CcCvCharge` charges at ``fast_rate`` up to the ``knee`` and at ``slow_rate`` after
+  it; time is continuous inside a tick, so a tick crossing the knee uses both rates.
 
 Every model satisfies ``charge(level, ticks_to_full(level)) == capacity`` exactly, and charging
 in pieces equals charging at once (up to rounding), so a preempted robot loses nothing.
@@ -29,11 +27,8 @@ _EPS = 1e-9
 class ChargeModel(Protocol):
     """What a charging station needs of a charge model.
 
-    ``charge`` must not fall as ``ticks`` grow (a battery on a charger only fills): a station
-    waits for a robot's full battery with one timeout of ``ticks_to_full`` ticks, after
-    checking that the charge is full then and not one tick sooner (otherwise it bisects for
-    the first full tick). The station remembers that first full tick for the models of this
-    module (frozen: equal models give equal answers); any other model is asked every time.
+    ``charge`` must not fall as ``ticks`` grow. The station remembers the first full tick for
+    the models of this module (frozen: equal models answer alike); any other is asked anew.
     """
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
@@ -67,28 +62,9 @@ def _time_to(level: float, target: float, rate: float) -> float:
     return max(target - level, 0.0) / rate
 
 
-def _two_rate(
-    level: float, ticks: float, capacity: float, fast: float, slow: float, knee: float
-) -> float:
-    """Level after ``ticks``: ``fast`` per tick below ``knee``, ``slow`` per tick above it."""
-    knee = min(knee, capacity)
-    t_knee = _time_to(level, knee, fast)
-    t_full = t_knee + _time_to(max(level, knee), capacity, slow)
-    if t_full == 0 or (ticks > 0 and ticks >= t_full - _EPS):
-        return capacity
-    if ticks < t_knee:
-        return min(level + fast * ticks, knee)
-    return min(max(level, knee) + slow * (ticks - t_knee), capacity)
-
-
-def _two_rate_ticks(level: float, capacity: float, fast: float, slow: float, knee: float) -> int:
-    """Whole ticks to full under :func:`_two_rate`: rounded up past the float slack, and at
-    least one for any shortfall unless the rates are infinite."""
-    knee = min(knee, capacity)
-    t_full = _time_to(level, knee, fast) + _time_to(max(level, knee), capacity, slow)
-    if t_full == 0:
-        return 0
-    return max(math.ceil(t_full - _EPS), 1)
+def _whole_ticks(t_full: float) -> int:
+    """``t_full`` in whole ticks, rounded up past the float slack: at least 1 unless 0."""
+    return 0 if t_full == 0 else max(math.ceil(t_full - _EPS), 1)
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,11 +92,8 @@ class LinearCharge:
     def __post_init__(self) -> None:
         _positive("rate", self.rate)
 
-    # Both methods are the two-rate taper's with both rates ``rate`` and the knee at the
-    # capacity, written out: a station reads a charging robot's level every tick, and the
-    # general path's calls were about a fifth of a visit (a test checks both agree bit for bit).
-    # They agree for every finite capacity; at an infinite one the taper's ``inf - inf`` made
-    # some answers NaN, which these never are.
+    # The two-rate taper with both rates ``rate`` and the knee at the capacity, written out;
+    # unlike the taper, never NaN at an infinite capacity.
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
         """``min(level + rate * ticks, capacity)``."""
@@ -133,8 +106,7 @@ class LinearCharge:
     def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
         """``ceil((capacity - level) / rate)``."""
         _check(level, capacity)
-        t_full = _time_to(level, capacity, self.rate)
-        return 0 if t_full == 0 else max(math.ceil(t_full - _EPS), 1)
+        return _whole_ticks(_time_to(level, capacity, self.rate))
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,15 +130,26 @@ class CcCvCharge:
         if not 0 <= self.knee < math.inf:
             raise ValueError(f'"knee" must be >= 0 and finite, got {self.knee}.')
 
+    def _phases(self, level: float, capacity: float) -> tuple[float, float, float]:
+        """The knee (at most ``capacity``) and the times from ``level`` to it and to full."""
+        knee = min(self.knee, capacity)
+        t_knee = _time_to(level, knee, self.fast_rate)
+        return knee, t_knee, t_knee + _time_to(max(level, knee), capacity, self.slow_rate)
+
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
         """Fast up to the knee, slow after it, never above ``capacity``."""
         _check(level, capacity, ticks)
-        return _two_rate(level, ticks, capacity, self.fast_rate, self.slow_rate, self.knee)
+        knee, t_knee, t_full = self._phases(level, capacity)
+        if t_full == 0 or (ticks > 0 and ticks >= t_full - _EPS):
+            return capacity
+        if ticks < t_knee:
+            return min(level + self.fast_rate * ticks, knee)
+        return min(max(level, knee) + self.slow_rate * (ticks - t_knee), capacity)
 
     def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
         """``ceil(time to the knee + time from the knee to full)``."""
         _check(level, capacity)
-        return _two_rate_ticks(level, capacity, self.fast_rate, self.slow_rate, self.knee)
+        return _whole_ticks(self._phases(level, capacity)[2])
 
 
 def make_charge_model(name: ChargeModelName, **params: Any) -> ChargeModel:

@@ -7,17 +7,15 @@ A discipline picks the SimPy resource a station's chargers are and how a robot r
   the priority, so the emptiest robot is served first; SimPy breaks ties by request time, then
   by request order.
 - ``"preemptive"``: :class:`simpy.PreemptiveResource`. A robot under the ``critical`` level
-  requests with priority 0 and ``preempt=True`` and displaces a non-critical robot on a charger
-  (SimPy picks the user with the largest key: the non-critical one that requested last).
-  Non-critical robots request with priority 1 and ``preempt=False``. A preempted robot queues
-  again with priority 0.5 and ``preempt=False``: behind every critical robot, ahead of the
-  non-critical ones that have not been preempted, and never displacing anyone. Criticality is
-  judged when the robot requests; a critical robot on a charger is never preempted.
+  requests with priority 0 and ``preempt=True`` and displaces, of the non-critical robots on a
+  charger, the one that requested last. Non-critical robots request with priority 1, or 0.5 when
+  queueing again after a preemption (behind every critical robot, ahead of the other
+  non-critical ones), and never preempt. Criticality is judged at the request; a critical
+  robot on a charger is never preempted.
 
-SimPy grants a request at once when a charger is free, so among robots arriving at the same
-instant the first to request would take it, whoever the discipline serves first.
-:meth:`Discipline.admission_key` orders such arrivals: :meth:`ChargingStation.arrive_all
-<stations.station.ChargingStation.arrive_all>` makes their requests in that order.
+Among robots arriving at the same instant the first to request would take a free charger:
+:meth:`ChargingStation.arrive_all <stations.station.ChargingStation.arrive_all>` makes their
+requests in the order of :meth:`Discipline.admission_key`.
 """
 
 from __future__ import annotations
@@ -50,17 +48,13 @@ class Discipline(Protocol):
         ...
 
     def request(self, resource: simpy.Resource, percent: float, resumed: bool) -> Request:
-        """A request for a charger by a robot at ``percent`` % charge.
-
-        ``resumed`` tells a robot that was preempted and queues again from anyone else.
-        Must be called from inside the SimPy process that will use the charger.
-        """
+        """A request for a charger by a robot at ``percent`` % charge, ``resumed`` if it was
+        preempted and queues again; call it inside the SimPy process that will use the charger."""
         ...
 
     def admission_key(self, percent: float) -> float:
-        """Where a robot arriving at ``percent`` % stands among the robots arriving at the
-        same instant (smaller first; equal keys keep their order): the order in which the
-        discipline would serve them."""
+        """Where a robot arriving at ``percent`` % stands among simultaneous arrivals, in the
+        order the discipline serves them (smaller first; equal keys keep their order)."""
         ...
 
 

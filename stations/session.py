@@ -57,13 +57,11 @@ def _first_full_tick(model: ChargeModel, level: float, charged: SimTime, capacit
 
 
 _remembered_first_full_tick = functools.lru_cache(maxsize=1 << 14)(_first_full_tick)
-""":func:`_first_full_tick` remembered: robots come to a charger with the same few levels
-again and again. Only for :data:`REMEMBERED_MODELS`."""
+""":func:`_first_full_tick` remembered, for :data:`REMEMBERED_MODELS` only."""
 
 REMEMBERED_MODELS = (InstantCharge, LinearCharge, CcCvCharge)
-"""Models whose answers are a function of their fields and the numbers alone (frozen
-dataclasses): equal models answer alike, and none changes after it is built. A model of any
-other type (a subclass too) may, so it is asked every time."""
+"""Frozen models whose answers depend on their fields and arguments alone; any other type (a
+subclass too) is asked every time."""
 
 
 class ChargingSession:
@@ -78,13 +76,10 @@ class ChargingSession:
         charge_model: ChargeModel,
     ) -> None:
         self.robot = robot
-        """The robot's id."""
         self.capacity = capacity
         """The robot's full level."""
         self.initial_level = level
-        """The level on arrival."""
         self.arrived: SimTime = env.now
-        """When the robot arrived."""
         self.started: SimTime | None = None
         """When it first got a charger."""
         self.finished: SimTime | None = None
@@ -102,9 +97,7 @@ class ChargingSession:
         self._level = level
         self._waited: SimTime = 0
         self._charged: SimTime = 0
-        self._read_at: SimTime | None = None
-        """When ``level`` last worked out a charge, and what it was (``_read``): the station
-        and the robot ask for it several times a tick."""
+        self._read_at: SimTime | None = None  # when ``level`` last worked out ``_read``
         self._read = level
 
     @property
@@ -139,14 +132,9 @@ class ChargingSession:
         return self.level >= self.capacity
 
     def ticks_until_full(self) -> int:
-        """Ticks from now until ``full``, as reading it once a tick would find them, for a
-        station to wait with one timeout (0 unless charging, or if never full).
-
-        The model's ``ticks_to_full`` when the charge is full then and one tick sooner falls
-        short; otherwise (a model's answer off, or no integer: a rate of 5e-324 % a tick, an
-        infinite capacity) the first full tick by bisection, as a charge never falls as the
-        ticks grow.
-        """
+        """Ticks from now until ``full``, as reading it once a tick would find them (0 unless
+        charging, or if never full): the model's ``ticks_to_full`` when it is right, else the
+        first full tick by bisection."""
         if self._state != "charging":
             return 0
         model = self._model
@@ -176,13 +164,9 @@ class ChargingSession:
 
     @property
     def queue_position(self) -> int | None:
-        """Robots ahead of this one in the queue (0: next served); None unless queued.
-
-        Also None for the instant between ``arrive`` and the process's first run, before the
-        robot has made its request. SimPy's queue is what it reads, so a robot ahead that has
-        just left still counts until SimPy next runs and cancels its request (``queue_length``
-        follows a leave at once).
-        """
+        """Robots ahead of this one in the queue (0: next served); None unless queued, and
+        before the robot's process has made its request. Read from SimPy's queue, so a robot
+        ahead that has just left counts until SimPy next runs (``queue_length`` does not)."""
         if self._state != "queued" or self.request is None:
             return None
         queue = self.request.resource.queue
@@ -205,8 +189,8 @@ class ChargingSession:
         self._read_at = None  # a new spell: the charge so far is in _level now
 
     def __getstate__(self) -> dict[str, object]:
-        # Its SimPy process is a generator, which no pickle or deep copy can take. Once the
-        # visit is over nothing resumes it, so a copy goes without it (and its request).
+        # A SimPy process is a generator, which cannot be copied; once the visit is over, a
+        # copy goes without it (and its request).
         if self.process is not None and self.process.is_alive:
             raise TypeError(
                 f"the charging session of {self.robot!r} cannot be copied while its visit runs "

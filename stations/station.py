@@ -1,34 +1,30 @@
 """A charging station: a cell, a SimPy resource of chargers, a charge model and a discipline.
 
-Each arriving robot gets a :class:`~stations.session.ChargingSession` driven by a small SimPy
-process: request a charger (per the discipline), then charge until full (one
-``yield env.timeout(n)`` for the ``n`` ticks the charge model needs: the same run as waking
-every tick to ask, ``tests/test_step_shortcuts.py``), then release the charger at once (state
-``"done"``; the robot stays at the station until it calls :meth:`ChargingStation.leave`).
+Each arriving robot gets a :class:`~stations.session.ChargingSession` driven by a SimPy
+process: request a charger (per the discipline), charge until full (one timeout for the ticks
+the charge model needs), then release the charger at once (state ``"done"``; the robot stays
+at the station until it calls :meth:`ChargingStation.leave`).
 
 Timing, for a fleet env that calls ``env.run(until=env.now + 1)`` once per step:
 
-- ``arrive`` and ``leave`` act at ``env.now``, and the counts (``queue_length``,
-  ``chargers_in_use``) follow at once. ``leave`` closes the session and interrupts its process,
-  which cancels the request or releases the charger when SimPy next runs, at the same instant
-  (an interrupt is urgent: it comes before the timeouts and grants due then).
-- Between ``arrive`` and the next run the robot is ``"queued"`` but has not yet requested a
-  charger (``queue_position`` is None); it requests at the same instant when SimPy runs.
-- The instant charge takes 0 ticks: a robot that gets a free charger is full and ``"done"`` at
-  that same time, so after the step it arrived in it shows ``"done"`` with a full battery.
-- A charge of ``n`` ticks from time ``g`` ends with the release at ``g + n``. ``env.run(until=t)``
-  stops before the events due at ``t``, so right after ``env.run(until=g + n)`` the session still
-  shows ``"charging"`` (with a full ``level``); the release, and the next robot's start, happen
-  at ``g + n`` in the next run. A robot leaving then is recorded as ``"done"``. ``level``,
-  ``wait`` and ``charge_time`` read the clock, so they never lag.
-- A robot that arrives full is ``"done"`` at once and takes no charger.
-- Robots arriving at one instant request in the order of the ``arrive`` calls, and SimPy
-  grants a free charger to the first request: :meth:`ChargingStation.arrive_all` takes them
-  together and calls ``arrive`` in the discipline's order (the fleet env does), so the robot
-  the discipline serves first gets the charger.
+- ``arrive`` and ``leave`` act at ``env.now``, and ``queue_length`` and ``chargers_in_use``
+  follow at once. ``leave`` interrupts the visit's process, which cancels the request or
+  releases the charger when SimPy next runs, at the same instant (before the timeouts and
+  grants due then).
+- Until SimPy next runs, an arrived robot is ``"queued"`` without a request
+  (``queue_position`` is None); it requests at the same instant.
+- The instant charge takes 0 ticks: a robot that gets a free charger is ``"done"``, full, at
+  that same time. A robot that arrives full is ``"done"`` at once and takes no charger.
+- A charge of ``n`` ticks from time ``g`` ends with the release at ``g + n``: right after
+  ``env.run(until=g + n)``, which stops before the events due then, the session still shows
+  ``"charging"`` with a full ``level``; the release and the next robot's start come in the next
+  run, and a robot leaving in between is recorded as ``"done"``. ``level``, ``wait`` and
+  ``charge_time`` read the clock, so they never lag.
+- SimPy grants a free charger to the first request, and robots arriving at one instant request
+  in the order of the ``arrive`` calls: :meth:`ChargingStation.arrive_all` calls them in the
+  discipline's order, so the robot it serves first gets the charger.
 - Preemption (``"preemptive"`` only): the displaced robot keeps its partial charge and queues
-  again (see :mod:`stations.disciplines` for its priority); ``wait`` and ``charge_time`` add up
-  over its spells.
+  again (see :mod:`stations.disciplines`); ``wait`` and ``charge_time`` add up over its spells.
 """
 
 from __future__ import annotations
@@ -42,7 +38,7 @@ import simpy
 from simpy.events import Event
 from simpy.resources.resource import Preempted, Request
 
-from stations.charge_models import ChargeModel, InstantCharge
+from stations.charge_models import ChargeModel, InstantCharge, _check
 from stations.disciplines import Discipline, DisciplineName, make_discipline
 from stations.session import ChargingSession, SessionState
 from stations.stats import StationStats, StationSummary
@@ -75,7 +71,6 @@ class ChargingStation:
         if isinstance(chargers, bool) or not isinstance(chargers, int) or chargers < 1:
             raise ValueError(f'"chargers" must be an int >= 1, got {chargers!r}.')
         self.env = env
-        """The SimPy environment."""
         self.position = position
         """The station's cell ``(x, y)``, carried as data."""
         self.charge_model: ChargeModel = charge_model or InstantCharge()
@@ -90,7 +85,7 @@ class ChargingStation:
         """Visits, event log and occupancy series."""
         self._present: dict[Hashable, ChargingSession] = {}
         self._counts: Counter[SessionState] = Counter()
-        """How many present sessions are in each state: read every tick by every robot."""
+        """How many present sessions are in each state."""
 
     def check_copyable(self) -> None:
         """Raise a ``TypeError`` that says why, while a visit's SimPy process runs: a process
@@ -105,8 +100,7 @@ class ChargingStation:
 
     def __getstate__(self) -> dict[str, Any]:
         self.check_copyable()
-        # A SimPy resource binds its request and release methods to itself, which pickle
-        # cannot load back; with no visit under way it is a fresh resource of its capacity.
+        # A SimPy resource cannot be pickled; with no visit under way a fresh one is the same.
         return {**self.__dict__, "chargers": self.chargers.capacity}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -116,10 +110,8 @@ class ChargingStation:
     # -- the robots' side ------------------------------------------------------------------
 
     def arrive(self, robot: Hashable, level: float, capacity: float = 100.0) -> ChargingSession:
-        """Robot ``robot`` arrives with ``level`` (of ``capacity``) and queues for a charger.
-
-        Starts the SimPy process of the visit and returns its handle.
-        """
+        """Robot ``robot`` arrives with ``level`` (of ``capacity``) and queues for a charger;
+        the SimPy process of its visit starts. Returns the visit's handle."""
         self._check_arrival(robot, level, capacity)
         return self._admit(robot, level, capacity)
 
@@ -155,17 +147,12 @@ class ChargingStation:
     def _check_arrival(self, robot: Hashable, level: float, capacity: float) -> None:
         if robot in self._present:
             raise ValueError(f"robot {robot!r} is already at the station.")
-        if not capacity > 0:
-            raise ValueError(f'"capacity" must be > 0, got {capacity}.')
-        if not 0 <= level <= capacity:
-            raise ValueError(f'"level" must be in [0, {capacity}], got {level}.')
+        _check(level, capacity)
 
     def leave(self, robot: Hashable) -> ChargingSession:
-        """Robot ``robot`` leaves: its request is cancelled or its charger released.
-
-        A robot already full (``"done"``, or full on a tick not yet processed) stays
-        ``"done"``; one leaving before full becomes ``"left"`` and keeps the charge it got.
-        """
+        """Robot ``robot`` leaves: its request is cancelled or its charger released. A robot
+        already full (``"done"``, or full on a tick not yet processed) stays ``"done"``; one
+        leaving before full becomes ``"left"`` and keeps its charge. ``KeyError`` if absent."""
         try:
             session = self._present.pop(robot)
         except KeyError:
@@ -192,12 +179,12 @@ class ChargingStation:
     @property
     def queue_length(self) -> int:
         """Robots waiting for a charger."""
-        return self._count("queued")
+        return self._counts["queued"]
 
     @property
     def chargers_in_use(self) -> int:
         """Robots on a charger."""
-        return self._count("charging")
+        return self._counts["charging"]
 
     @property
     def free_chargers(self) -> int:
@@ -205,15 +192,13 @@ class ChargingStation:
         return self.capacity - self.chargers_in_use
 
     def occupancy(self) -> tuple[int, int, int]:
-        """``(queue_length, chargers_in_use, capacity)`` in one call: a fleet env reads all
-        three of every station every step, and five calls cost it twice as much as one."""
+        """``(queue_length, chargers_in_use, capacity)`` in one call."""
         counts = self._counts
         return counts["queued"], counts["charging"], self.chargers.capacity
 
     def summary(self, until: float | None = None) -> StationSummary:
-        """Statistics from the station's creation until now. ``until``, if given, must be
-        now: the visits' waits and charges are read at the current time, so a summary of an
-        earlier or later window would mix two clocks (take it at the time you want it)."""
+        """Statistics from the station's creation until now. ``until``, if given, must be now
+        (the visits are read as they are now); anything else raises ``ValueError``."""
         now = self.env.now
         if until is not None and until != now:
             raise ValueError(
@@ -257,10 +242,8 @@ class ChargingStation:
             try:
                 yield req
                 self._enter(session, "charging")
-                # One timeout for the whole charge, not one a tick: on a charger a robot does
-                # nothing but fill up, and its level reads the clock. The events of every tick
-                # still come in the same order: a tick's timeouts are processed in the order
-                # the robots started charging either way, before what that tick schedules.
+                # One timeout for the whole charge: a tick's timeouts still come in the order
+                # the robots started charging, before what that tick schedules.
                 ticks = session.ticks_until_full()
                 if ticks:
                     yield self.env.timeout(ticks)
@@ -291,11 +274,8 @@ class ChargingStation:
         self._sample()
 
     def _sample(self) -> None:
-        counts = self._counts  # (queue_length and chargers_in_use, read without their calls)
+        counts = self._counts
         self.stats.series.record(self.env.now, counts["queued"], counts["charging"])
-
-    def _count(self, state: SessionState) -> int:
-        return self._counts[state]
 
 
 def _percent(level: float, capacity: float) -> float:

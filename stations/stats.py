@@ -23,7 +23,6 @@ class SessionRecord:
 
     robot: Hashable
     arrived: SimTime
-    """When the robot arrived."""
     started: SimTime | None
     """When it first got a charger (None: never)."""
     finished: SimTime | None
@@ -63,7 +62,7 @@ class OccupancySeries:
 
     def record(self, t: SimTime, queue_length: int, in_use: int) -> None:
         """Note the values from ``t`` on; a later call at the same ``t`` overrides this one."""
-        samples = self.samples  # (a station records every change of every visit)
+        samples = self.samples
         last_t, queued, using = samples[-1]
         if t < last_t:
             raise ValueError(f'"t" must be >= the last sample time {last_t}, got {t}.')
@@ -166,7 +165,6 @@ class StationStats:
         return [session.record() for session in self.sessions]
 
     def summary(self, until: SimTime) -> StationSummary:
-        """The summary over ``[series.start, until]``, with ``until`` the current time: the
-        occupancy is cut at ``until`` but the visits are read as they are now
-        (:meth:`ChargingStation.summary <stations.station.ChargingStation.summary>` checks)."""
+        """The summary over ``[series.start, until]``; ``until`` must be the current time, as
+        the visits are read as they are now."""
         return summarise(self.records(), self.series, self.chargers, until)

@@ -17,6 +17,7 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
+import pytest
 
 from fleet.scenario.loader import load_scenarios
 from fleet.scenario.model import Scenario
@@ -113,6 +114,12 @@ def fleet_scenario(
         "agent": {"battery": {"drain_per_step": drain}},
         "training": {"max_steps": max_steps},
     }
+
+
+@pytest.fixture(scope="session")
+def paper() -> list[Scenario]:
+    """The paper's 15 scenarios, in file order."""
+    return load_scenarios(PAPER_FILE)
 
 
 def paper_scenario(name: str = "paper-01") -> Scenario:

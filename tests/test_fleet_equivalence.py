@@ -35,8 +35,8 @@ SEEDS = (0, 1, 2)
 
 
 @pytest.fixture(scope="module")
-def paper() -> dict[str, Scenario]:
-    return {s.name: s for s in load_scenarios(SCENARIOS / "paper.yaml")}
+def by_name(paper: list[Scenario]) -> dict[str, Scenario]:
+    return {s.name: s for s in paper}
 
 
 @pytest.fixture(scope="module")
@@ -97,17 +97,17 @@ def assert_same_run(scenario: Scenario, method: str, seed: int, built: dict) -> 
         assert fleet_policy.rng.bit_generator.state == single_policy.rng.bit_generator.state, where
 
 
-def test_the_paper_file_holds_the_15_scenarios(paper: dict[str, Scenario]) -> None:
-    assert list(paper) == PAPER_NAMES
+def test_the_paper_file_holds_the_15_scenarios(by_name: dict[str, Scenario]) -> None:
+    assert list(by_name) == PAPER_NAMES
 
 
 @pytest.mark.parametrize("method", arp_agent.runner.METHODS)
 @pytest.mark.parametrize("name", PAPER_NAMES)
 def test_one_robot_fleet_is_the_single_robot_on_the_paper_maps(
-    paper: dict[str, Scenario], name: str, method: str, built: dict
+    by_name: dict[str, Scenario], name: str, method: str, built: dict
 ) -> None:
     for seed in SEEDS:
-        assert_same_run(paper[name], method, seed, built)
+        assert_same_run(by_name[name], method, seed, built)
 
 
 @pytest.mark.parametrize("method", ["fql", "fis"])

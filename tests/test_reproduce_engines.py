@@ -22,11 +22,6 @@ from fleet.scenario.model import Scenario
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
-@pytest.fixture(scope="module")
-def paper() -> list[Scenario]:
-    return load_scenarios(SCENARIOS / "paper.yaml")
-
-
 def changed(scenario: Scenario, **update: object) -> Scenario:
     """``scenario`` with fields replaced, validated again."""
     return Scenario.model_validate({**scenario.model_dump(), **update})

@@ -24,11 +24,6 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 @pytest.fixture(scope="module")
-def paper():
-    return load_scenarios(SCENARIOS / "paper.yaml")
-
-
-@pytest.fixture(scope="module")
 def long_trips():
     return load_scenarios(SCENARIOS / "long_trip.yaml")
 

@@ -41,11 +41,6 @@ def edited(*replacements: tuple[str, str]) -> str:
     return text
 
 
-@pytest.fixture(scope="module")
-def paper() -> list[Scenario]:
-    return load_scenarios(SCENARIOS / "paper.yaml")
-
-
 # --- the shipped scenario files --------------------------------------------------------------
 
 

@@ -17,6 +17,7 @@ import hashlib
 import importlib.util
 import os
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -27,7 +28,20 @@ PURE_PYTHON = "ARP_FLEET_PURE_PYTHON"
 COMPILED = os.environ.get(PURE_PYTHON, "") in ("", "0") and (
     importlib.util.find_spec("numba") is not None
 )
-"""Whether the core runs compiled in this process (numba installed and not kept out)."""
+"""Whether the core runs compiled in this process (numba installed, loading, not kept out)."""
+
+if COMPILED:
+    try:
+        import numba
+        from numba.core import caching
+    except Exception as error:  # numba found but failing (too old for the numpy installed, say)
+        COMPILED = False
+        warnings.warn(
+            f"numba did not load ({type(error).__name__}: {error}): the core runs as Python, "
+            f"the same results, slower ({PURE_PYTHON}=1 says so without trying).",
+            RuntimeWarning,
+            stacklevel=2,
+        )
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -57,9 +71,6 @@ def _digest(folder: Path) -> str:
 register_sources(Path(__file__).parent)
 
 if COMPILED:
-    import numba
-    from numba.core import caching
-
     _InTree = getattr(caching, "InTreeCacheLocator", None) or caching._InTreeCacheLocator
     _Impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
 

@@ -1,8 +1,5 @@
-"""The ``fleet`` commands' shared argument types and problem reporting.
-
-Every command prints one line per problem on stderr and exits with :data:`EXIT_PROBLEMS`,
-like a bad argument does.
-"""
+"""The ``fleet`` commands' shared arguments and problem reporting: one line per problem on
+stderr, exit status :data:`EXIT_PROBLEMS`."""
 
 from __future__ import annotations
 
@@ -74,11 +71,17 @@ def add_set_option(parser: argparse.ArgumentParser) -> None:
         "--set",
         dest="overrides",
         action="append",
-        default=None,
         metavar="KEY=VALUE",
         help="set a field of every scenario, VALUE read as YAML; repeatable "
         "(e.g. --set agent.apf.rho0=1.0 --set training.max_episodes=200)",
     )
+
+
+def add_out_option(
+    parser: argparse.ArgumentParser, help_text: str, default: Path | None = None
+) -> None:
+    """The ``--out DIR`` option: the folder a command writes its results in."""
+    parser.add_argument("--out", type=Path, default=default, metavar="DIR", help=help_text)
 
 
 def report_problems(lines: Sequence[str]) -> int:
@@ -95,22 +98,19 @@ def progress(line: str) -> None:
 
 def out_problems(out: Path) -> list[str]:
     """The problem of an output folder that cannot be made or written in, found before any
-    work. It leaves nothing behind: the folders made to find out are removed again (the
-    command makes them when it writes), so a command refused later leaves no empty folder."""
+    work; the folders made to find out are removed again."""
     if out.exists() and not out.is_dir():
         return [f"{out}: is a file, not a folder: choose another --out"]
     made = [folder for folder in (out, *out.parents) if not folder.exists()]  # deepest first
     try:
         out.mkdir(parents=True, exist_ok=True)
-        # A folder that exists may still refuse files (permissions, /proc, a read-only mount).
-        with tempfile.TemporaryFile(dir=out):
+        with tempfile.TemporaryFile(dir=out):  # an existing folder may still refuse files
             pass
     except (OSError, ValueError) as err:  # ValueError: a NUL in the path
         verb = "write in" if out.is_dir() else "make"
         return [f"{out}: cannot {verb} the folder: {getattr(err, 'strerror', None) or err}"]
     finally:
-        for folder in made:
-            # OSError: something else wrote there meanwhile; ValueError: a NUL in the path.
+        for folder in made:  # OSError: something else wrote there meanwhile
             with contextlib.suppress(OSError, ValueError):
                 folder.rmdir()
     return []
@@ -120,7 +120,7 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     """FILE, ``--scenario NAME`` and ``--set``: the commands that work on one scenario."""
     parser.add_argument("file", type=Path, metavar="FILE", help="scenario file (YAML)")
     parser.add_argument(
-        "--scenario", default=None, metavar="NAME", help="the scenario to use, if FILE has several"
+        "--scenario", metavar="NAME", help="the scenario to use, if FILE has several"
     )
     add_set_option(parser)
 

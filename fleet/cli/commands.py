@@ -1,18 +1,18 @@
 """The ``fleet`` command line: ``reproduce``, ``validate``, ``sweep``, ``run``, ``train``, ``eval``.
 
-Commands import what they need when they run, so ``fleet validate`` never loads the agent's
-runners or matplotlib. A scenario file (or a ``--set``) with problems prints one line per
-problem on stderr and exits with 2, like a bad argument does.
+Commands import what they need when they run, so ``fleet validate`` loads no runner.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from fleet.cli.args import (
+    add_out_option,
     add_scenario_arguments,
     add_set_option,
     given_overrides,
@@ -55,24 +55,16 @@ def build_parser() -> argparse.ArgumentParser:
         "file",
         nargs="?",
         type=Path,
-        default=None,
         metavar="FILE",
         help=f"scenario file (default: {DEFAULT_SCENARIOS})",
     )
-    rep.add_argument(
-        "--out",
-        type=Path,
-        default=Path("out"),
-        metavar="DIR",
-        help="folder for results.csv and the figures (default: out)",
-    )
+    add_out_option(rep, "folder for results.csv and the figures (default: out)", Path("out"))
     rep.add_argument(
         "--seeds", type=positive_int, default=1, metavar="N", help="run seeds 0..N-1 (default: 1)"
     )
     rep.add_argument(
         "--methods",
         type=method_list,
-        default=None,
         metavar="M1,M2",
         help="comma-separated methods (default: all)",
     )
@@ -109,20 +101,11 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
         "run", help="run one scenario and write its episodes, metrics and figures"
     )
     add_scenario_arguments(run)
-    run.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="folder for the results (default: the scenario's outputs.dir)",
-    )
-    run.add_argument(
-        "--seed", type=seed_value, default=None, metavar="N", help="(default: the first of seeds)"
-    )
+    add_out_option(run, "folder for the results (default: the scenario's outputs.dir)")
+    run.add_argument("--seed", type=seed_value, metavar="N", help="(default: the first of seeds)")
     run.add_argument(
         "--method",
         type=method_name,
-        default=None,
         metavar="M",
         help="every robot's method (default: each robot's own policy)",
     )
@@ -138,26 +121,19 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
         "sweep", help="run every combination of a sweep file's grid, one CSV row per run"
     )
     swp.add_argument("file", type=Path, metavar="FILE", help="sweep file (YAML)")
-    swp.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="folder for results.csv, manifest.json and the figures (default: out/sweeps/NAME)",
+    add_out_option(
+        swp, "folder for results.csv, manifest.json and the figures (default: out/sweeps/NAME)"
     )
     swp.add_argument(
         "--workers",
         type=positive_int,
-        default=None,
         metavar="N",
         help="runs at once (default: the CPUs this process may use)",
     )
     swp.add_argument(
         "--executor", choices=("local", "ray"), default="local", help="(default: local)"
     )
-    swp.add_argument(
-        "--address", default=None, metavar="A", help="a Ray cluster to join (--executor ray)"
-    )
+    swp.add_argument("--address", metavar="A", help="a Ray cluster to join (--executor ray)")
     swp.add_argument(
         "--resume", action="store_true", help="go on with DIR's results: skip the runs there"
     )
@@ -174,26 +150,17 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         return report_problems(bad)
     status = 0
     for path in args.files:
-        if missing := missing_file(path):
-            status = report_problems(missing)
-            continue
-        if is_sweep_file(path):
-            if overrides:
-                status = report_problems([f"{path}: a sweep file: --set is for scenario files"])
-                continue
-            try:
-                sweep = load_sweep(path)
-            except ScenarioError as err:
-                status = report_problems(err.problems)
-                continue
-            print(f"{path}: a sweep of {len(sweep.runs)} runs OK")
-            continue
         try:
-            scenarios = load_scenarios(path, overrides)
+            if missing := missing_file(path):
+                status = report_problems(missing)
+            elif not is_sweep_file(path):
+                print(f"{path}: {len(load_scenarios(path, overrides))} scenarios OK")
+            elif overrides:
+                status = report_problems([f"{path}: a sweep file: --set is for scenario files"])
+            else:
+                print(f"{path}: a sweep of {len(load_sweep(path).runs)} runs OK")
         except ScenarioError as err:
             status = report_problems(err.problems)
-            continue
-        print(f"{path}: {len(scenarios)} scenarios OK")
     return status
 
 
@@ -209,7 +176,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
-    print(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)", file=sys.stderr)
+    progress(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)")
     try:
         report = reproduce(
             path,
@@ -238,8 +205,6 @@ _GO_ON = "go on with --resume"
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    import os
-
     from fleet.experiments.executors import (
         ExecutorError,
         ExecutorUnavailable,
@@ -268,10 +233,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if problems := out_problems(out):
         return report_problems(problems)
     workers = args.workers or len(os.sched_getaffinity(0))
-    print(
+    progress(
         f"fleet sweep {args.file}: {len(sweep.runs)} runs, {workers} {args.executor} "
-        f"worker(s), results in {out / RESULTS}",
-        file=sys.stderr,
+        f"worker(s), results in {out / RESULTS}"
     )
     if same := sweep.share_changes_nothing_for:
         print(
@@ -337,16 +301,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path(scenario.outputs.dir)
     if problems := out_problems(out):
         return report_problems(problems)
-    print(
-        f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}",
-        file=sys.stderr,
+    progress(
+        f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}"
     )
-    report = run_scenario(
-        scenario,
-        args.method,
-        seed,
-        progress=progress,
-    )
+    report = run_scenario(scenario, args.method, seed, progress=progress)
     write_outputs(report, out, animate=animate)
     print(format_summary(report, out))
     return 0

@@ -1,8 +1,4 @@
-"""``fleet train`` and ``fleet eval``: train our learners with checkpoints, evaluate greedily.
-
-Both take a scenario file (``--scenario NAME`` picks one from a file holding several). A bad
-file or checkpoint prints one line per problem and exits with 2.
-"""
+"""``fleet train`` and ``fleet eval``: train our learners with checkpoints, evaluate greedily."""
 
 from __future__ import annotations
 
@@ -15,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from fleet.cli.args import (
+    add_out_option,
     add_scenario_arguments,
     given_overrides,
     load_one,
@@ -37,31 +34,21 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     trn.add_argument(
         "--episodes",
         type=positive_int,
-        default=None,
         metavar="N",
         help="episodes in all, counting a resumed checkpoint's (default: until "
         "training.successes per robot, at most training.max_episodes)",
     )
-    trn.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="folder for curve.csv, curve.png and checkpoint.npz (default: out/train/NAME)",
+    add_out_option(
+        trn, "folder for curve.csv, curve.png and checkpoint.npz (default: out/train/NAME)"
     )
-    trn.add_argument(
-        "--resume", type=Path, default=None, metavar="CHECKPOINT", help="go on from a checkpoint"
-    )
+    trn.add_argument("--resume", type=Path, metavar="CHECKPOINT", help="go on from a checkpoint")
     trn.add_argument(
         "--method",
         type=method_name,
-        default=None,
         metavar="M",
         help="every robot's learner, fql or ql (default: each robot's own policy)",
     )
-    trn.add_argument(
-        "--seed", type=seed_value, default=None, metavar="N", help="(default: the first of seeds)"
-    )
+    trn.add_argument("--seed", type=seed_value, metavar="N", help="(default: the first of seeds)")
     trn.add_argument("--share", action="store_true", help="one table for all robots of a learner")
     trn.add_argument(
         "--checkpoint-every",
@@ -76,7 +63,7 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
         "eval", help="evaluate a checkpoint greedily against the baselines, on paired episodes"
     )
     add_scenario_arguments(evl)
-    evl.add_argument("--checkpoint", type=Path, default=None, metavar="C", help="a trained fleet")
+    evl.add_argument("--checkpoint", type=Path, metavar="C", help="a trained fleet")
     evl.add_argument("--episodes", type=positive_int, default=20, metavar="N", help="(default: 20)")
     evl.add_argument(
         "--seed", type=seed_value, default=0, metavar="N", help="seed of the episodes (default: 0)"
@@ -84,11 +71,10 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     evl.add_argument(
         "--baselines",
         type=_baselines,
-        default=None,
         metavar="M1,M2",
         help="methods to compare with, or 'none' (default: fis,threshold,reserve,oracle,random)",
     )
-    evl.add_argument("--out", type=Path, default=None, metavar="DIR", help="also write eval.csv")
+    add_out_option(evl, "also write eval.csv")
     evl.set_defaults(handler=_cmd_eval)
 
 
@@ -108,9 +94,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if problems:
         return report_problems(problems)
-    seed = args.seed
-    if seed is None and args.resume is None:
-        seed = scenario.seeds[0]
+    seed = scenario.seeds[0] if args.seed is None and args.resume is None else args.seed
     out = args.out if args.out is not None else Path("out") / "train" / scenario.name
     if problems := out_problems(out) or _kept_checkpoint(out, args.resume):
         return report_problems(problems)
@@ -123,21 +107,18 @@ def _cmd_train(args: argparse.Namespace) -> int:
         where = "" if args.resume is not None else f"{args.file}: "
         return report_problems([where + problem for problem in err.problems])
     if args.episodes is not None and args.episodes <= training.episodes:
-        return report_problems(
-            [
-                f"{args.resume}: has run {training.episodes} episodes already; --episodes counts "
-                f"them too (episodes in all), so give more than {training.episodes}"
-            ]
+        problem = (
+            f"{args.resume}: has run {training.episodes} episodes already; --episodes counts "
+            f"them too (episodes in all), so give more than {training.episodes}"
         )
-    print(
+        return report_problems([problem])
+    progress(
         f"fleet train {args.file}: {scenario.name}, {training.method or 'own policies'}, "
         f"seed {training.seed}"
-        + (f", from episode {training.episodes} of {args.resume}" if args.resume else ""),
-        file=sys.stderr,
+        + (f", from episode {training.episodes} of {args.resume}" if args.resume else "")
     )
-    stop = _StopAfterEpisode()
     try:
-        with stop:
+        with _StopAfterEpisode() as stop:
             report = train_scenario(
                 training,
                 curve,
@@ -196,8 +177,7 @@ class _StopAfterEpisode:
         print("fleet train: stopping after this episode (Ctrl-C again: now)", file=sys.stderr)
 
     def __enter__(self) -> _StopAfterEpisode:
-        # Only the main thread may set a handler: elsewhere (the CLI run from a thread of a
-        # notebook or a test) Ctrl-C reaches the main thread, and training goes on as it may.
+        # Only the main thread may set a handler (elsewhere Ctrl-C reaches the main thread).
         if threading.current_thread() is threading.main_thread():
             self._before = signal.signal(signal.SIGINT, self._on_sigint)
             self._installed = True
@@ -235,12 +215,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if not first and not baselines:
         return report_problems(["fleet eval: nothing to evaluate: give --checkpoint or baselines"])
     rows = compare(
-        scenario,
-        first,
-        baselines,
-        episodes=args.episodes,
-        seed=args.seed,
-        progress=progress,
+        scenario, first, baselines, episodes=args.episodes, seed=args.seed, progress=progress
     )
     print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
     print(format_table(rows))
@@ -250,7 +225,6 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         with path.open("w", newline="") as file:
             writer = csv.writer(file)
             writer.writerow(["method", *COLUMNS])
-            for row in rows:
-                writer.writerow([row.label, *(repr(row.mean[key]) for key in COLUMNS)])
+            writer.writerows([row.label, *(repr(row.mean[key]) for key in COLUMNS)] for row in rows)
         print(f"wrote {path}")
     return 0

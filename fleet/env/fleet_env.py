@@ -308,7 +308,6 @@ class FleetEnv(ParallelEnv):
         observe(self.robots_array, self.fleet, step, self._rules, views, ends, out)
         if self.lifelong and not reset:
             self._next_tasks(step, views, ends, out)
-        lengths = self._route_lengths(step) if self.route_info else None
         names = self.agents
         observations = dict(zip(names, out[2], strict=False))  # (not strict: 1.2 us a step)
         rewards, terminations, truncations, infos = {}, {}, {}, {}
@@ -321,43 +320,32 @@ class FleetEnv(ParallelEnv):
             out[1].view(np.float64).reshape(m, len(VALUES)).tolist(),
             strict=True,
         )
-        for j, (name, i, counts, values) in enumerate(robots):
-            # (in the order of COUNTS and VALUES)
-            (
-                position,
-                at_station,
-                ended,
-                status,
-                arrivals,
-                tasks,
-                station,
-                visiting,
-                result,
-                bumps,
-            ) = counts
+        for name, i, counts, values in robots:  # (in the order of COUNTS and VALUES)
+            cell, at_station, ended, status, arrivals, done, k, visiting, result, bumps = counts
             bl, drd, drc, reward, waited = values
             rewards[name] = reward
             terminations[name] = ended == 1
             truncations[name] = truncate and not ended
             infos[name] = {
-                "position": cells[position],
+                "position": cells[cell],
                 "status": STATUSES[status],
                 "battery": bl,
                 "drain_per_step": drains[i],
                 "inputs": (bl, drd, drc),
                 "wait": waited + sessions[i].wait if visiting else waited,
                 "arrivals": arrivals,
-                "tasks_done": tasks,
-                "station": station,
+                "tasks_done": done,
+                "station": k,
                 "at_station": at_station == 1,
                 "action_mask": ACTION_MASK,
                 "step": kinds[result],
                 "bumps": bumps,
             }
-            if lengths is not None:
-                infos[name]["routes"] = lengths[j]
             if not (ended or truncate):
                 still.append(name)
+        if self.route_info:
+            for name, lengths in zip(names, self._route_lengths(step), strict=True):
+                infos[name]["routes"] = lengths
         if len(still) < len(names):
             keep = out[0]["ended"] == 0 if not truncate else np.zeros(m, np.bool_)
             self._ids = self._ids[keep]

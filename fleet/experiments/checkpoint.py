@@ -1,17 +1,12 @@
 """Checkpoints of a training run: an ``.npz`` of plain arrays, read with ``allow_pickle=False``.
 
-A checkpoint holds everything that carries from one episode to the next in a
-:class:`~fleet.experiments.fleet_runs.Training` (each distinct table and its step counter T, each
-robot's eligibility traces and generator state, the env's generator, the episodes run and each
-robot's successes), the learning curve so far, the scenario it was trained on (as JSON) and a format
-version. Restoring it into a fresh ``Training`` of the same scenario and seed continues exactly as
-the unbroken run would have: same draws, same tables. Since version 2 a QL table is kept as its
-written states only (:mod:`fleet.experiments.sparse_tables`); version 1 files, with the whole table,
-still load.
-
-Loading never trusts the file: a damaged zip, a foreign ``.npz``, another version, a table of
-the wrong shape (26 rules instead of 27) or a fleet of another size is a
-:class:`CheckpointError` with one line saying which, never a traceback or a silent reshape.
+A checkpoint holds what carries from one episode to the next in a
+:class:`~fleet.experiments.fleet_runs.Training` (tables and step counters, traces, generator
+states, episodes run, successes), the learning curve, the scenario (as JSON) and a format version.
+Restored into a fresh ``Training`` of the same scenario and seed, it continues exactly as the
+unbroken run would have. QL tables are kept as their written states
+(:mod:`fleet.experiments.sparse_tables`; version 1 files, with whole tables, also load).
+A file that is damaged, foreign or inconsistent is a one-line :class:`CheckpointError`.
 """
 
 from __future__ import annotations
@@ -38,18 +33,13 @@ VERSION = 2
 READS = (1, 2)
 """The versions this arp-fleet loads: 1 kept QL tables whole, 2 keeps their written states."""
 SPARSE = "ql"
-"""The kind of table kept sparse (as ``ql_positions`` and ``ql_values``) since version 2."""
+"""The kind of table kept sparse (as ``ql_positions`` and ``ql_values``)."""
 
 TABLE_SHAPES: dict[str, tuple[int, ...]] = {"fql": (N_RULES, 2), "ql": (LEVELS,) * 3 + (2,)}
 """The shape of one table of each learner: 27 rules x 2 actions; 101^3 states x 2 actions."""
 
-CURVE_COLUMNS: tuple[str, ...] = (
-    "episode",
-    "success_rate",
-    "depleted",
-    "return_mean",
-    "steps_mean",
-    "epsilon",
+CURVE_COLUMNS: tuple[str, ...] = tuple(
+    "episode success_rate depleted return_mean steps_mean epsilon".split()
 )
 """The learning curve, one row per episode: the share of robots that reached D, the robots
 that ran out, the mean return and steps over robots, the learners' mean eps after it."""
@@ -69,8 +59,7 @@ class Checkpoint:
     @property
     def method(self) -> str | None:
         """The ``method`` the run was given (None: each robot's own policy)."""
-        text = str(self.arrays["method"])
-        return text or None
+        return str(self.arrays["method"]) or None
 
     @property
     def methods(self) -> list[str]:
@@ -113,13 +102,11 @@ class Checkpoint:
 
 
 def save_checkpoint(training: Training, path: Path, curve: list[dict[str, float]]) -> None:
-    """Write ``training`` (between episodes) and its ``curve`` to ``path``, atomically: a
-    reader, or a run killed mid-write, sees the old file or the new one, never half of one."""
-    arrays = checkpoint_arrays(training, curve)
+    """Write ``training`` (between episodes) and its ``curve`` to ``path``, atomically."""
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(path.name + ".partial")
     with partial.open("wb") as file:
-        np.savez_compressed(file, **arrays)
+        np.savez_compressed(file, **checkpoint_arrays(training, curve))
         file.flush()
         os.fsync(file.fileno())
     os.replace(partial, path)
@@ -165,7 +152,7 @@ def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict
 
 
 def _sparse(tables: list[Any], shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """The written states of ``tables``, table by table (no stack of 16 MB copies)."""
+    """The written states of ``tables``, table by table."""
     parts = [to_sparse(_q_of(t)[None]) for t in tables]
     for i, (positions, _) in enumerate(parts):
         positions[:, 0] = i
@@ -184,11 +171,9 @@ def _tables(training: Training) -> tuple[dict[str, list[Any]], list[int]]:
         if kind is None:
             index.append(-1)
             continue
-        known = next((i for i, t in enumerate(tables[kind]) if t is table), None)
-        if known is None:
+        if not any(t is table for t in tables[kind]):
             tables[kind].append(table)
-            known = len(tables[kind]) - 1
-        index.append(known)
+        index.append(next(i for i, t in enumerate(tables[kind]) if t is table))
     return tables, index
 
 
@@ -272,15 +257,13 @@ def load_checkpoint(path: Path) -> Checkpoint:
 def _dense(path: Path, arrays: dict[str, np.ndarray]) -> np.ndarray:
     """The sparse kind's tables, whole again, from their written states."""
     names = [f"{SPARSE}_{part}" for part in ("steps", "positions", "values")]
-    for name in names:
-        if name not in arrays:
-            raise _error(path, f"entry '{name}' is missing")
+    _require(path, arrays, names)
     steps, positions, values = (arrays[name] for name in names)
     if steps.ndim != 1 or steps.dtype.kind != "i":
         raise _error(path, f"entry '{names[0]}' is {_describe(steps)}; expected integers (m,)")
     methods = arrays.get("methods")
     robots = len(methods) if methods is not None and methods.ndim == 1 else 0
-    if len(steps) > robots:  # before 16 MB a table is allocated for each
+    if len(steps) > robots:
         raise _error(path, f"entry '{names[0]}' holds {len(steps)} QL tables for {robots} robots")
     try:
         return to_dense(positions, values, len(steps), TABLE_SHAPES[SPARSE])
@@ -288,9 +271,14 @@ def _dense(path: Path, arrays: dict[str, np.ndarray]) -> np.ndarray:
         raise _error(path, f"entries '{names[1]}' and '{names[2]}' do not fit: {exc}") from None
 
 
+def _require(path: Path, arrays: dict[str, np.ndarray], names: list[str]) -> None:
+    for name in names:
+        if name not in arrays:
+            raise _error(path, f"entry '{name}' is missing")
+
+
 def _check_scalar(path: Path, arrays: dict[str, np.ndarray], name: str) -> None:
-    if name not in arrays:
-        raise _error(path, f"entry '{name}' is missing")
+    _require(path, arrays, [name])
     value = arrays[name]
     if value.shape != () or value.dtype.kind != _SCALARS[name]:
         raise _error(
@@ -303,9 +291,7 @@ _KINDS = {"U": "text", "i": "integer", "b": "boolean"}
 
 def _check_shapes(path: Path, arrays: dict[str, np.ndarray]) -> None:
     """Every array entry present, of the kind and shape the fleet size and tables imply."""
-    for name in ("methods", "wins", "table", "traces", "last_q"):
-        if name not in arrays:
-            raise _error(path, f"entry '{name}' is missing")
+    _require(path, arrays, ["methods", "wins", "table", "traces", "last_q"])
     n = len(arrays["methods"])
     expected: dict[str, tuple[tuple[int, ...], str]] = {
         "methods": ((n,), "U"),
@@ -316,9 +302,7 @@ def _check_shapes(path: Path, arrays: dict[str, np.ndarray]) -> None:
     }
     for kind, shape in TABLE_SHAPES.items():
         q, steps = f"{kind}_q", f"{kind}_steps"
-        for name in (q, steps):
-            if name not in arrays:
-                raise _error(path, f"entry '{name}' is missing")
+        _require(path, arrays, [q, steps])
         m = arrays[q].shape[0] if arrays[q].ndim else -1
         expected[q] = ((m, *shape), "f")
         expected[steps] = ((m,), "i")
@@ -326,26 +310,23 @@ def _check_shapes(path: Path, arrays: dict[str, np.ndarray]) -> None:
     for name in CURVE_COLUMNS:
         expected[f"curve_{name}"] = ((episodes,), "f")
     for name, (shape, kind) in expected.items():
-        if name not in arrays:
-            raise _error(path, f"entry '{name}' is missing")
+        _require(path, arrays, [name])
         value = arrays[name]
         if value.shape != shape or value.dtype.kind != kind:
             raise _error(
                 path,
                 f"entry '{name}' is {_describe(value)}; "
-                f"expected {_shape_text(shape, kind)}{_why(name)}",
+                f"expected {_shape_text(shape, kind)}{_WHY.get(name, '')}",
             )
     _check_links(path, arrays)
 
 
-def _why(name: str) -> str:
-    if name == "fql_q":
-        return f" (FQL has {N_RULES} rules x 2 actions)"
-    if name == "ql_q":
-        return f" (QL has {LEVELS}^3 states x 2 actions)"
-    if name == "traces":
-        return f" (one {N_RULES} x 2 trace per robot)"
-    return ""
+_WHY = {
+    "fql_q": f" (FQL has {N_RULES} rules x 2 actions)",
+    "ql_q": f" (QL has {LEVELS}^3 states x 2 actions)",
+    "traces": f" (one {N_RULES} x 2 trace per robot)",
+}
+"""What the expected shape of an entry means, where it is not plain."""
 
 
 def _check_links(path: Path, arrays: dict[str, np.ndarray]) -> None:
@@ -413,12 +394,11 @@ def training_from(checkpoint: Checkpoint, scenario: Scenario, *, same_scenario: 
 def restore(training: Training, checkpoint: Checkpoint) -> None:
     """Put ``checkpoint``'s state into ``training`` (built from the same scenario and seed)."""
     arrays, path = checkpoint.arrays, checkpoint.path
-    agents = training.env.possible_agents
     if _tables(training)[1] != arrays["table"].tolist():
         raise _error(path, "its robots share tables differently from this run's (--share?)")
     states = json.loads(str(arrays["rngs"]))
     restored: set[int] = set()
-    for robot, agent in enumerate(agents):
+    for robot, agent in enumerate(training.env.possible_agents):
         policy = training.policies[agent]
         kind, table = _table_of(policy)
         if kind is not None and id(table) not in restored:

@@ -1,11 +1,9 @@
 """Greedy evaluation: a trained fleet, a baseline or any controller, over the same episodes.
 
-Every evaluated method plays the same ``episodes`` episodes: episode e resets the env with the e-th
-seed of :func:`episode_seeds`, so methods are compared on paired episodes (the env's only
-randomness, the order moves are granted in, is then the same for all). Learners act on their tables
-alone (:class:`~arp_agent.policies.greedy.Greedy`: no exploration, no learning); the random baseline
-draws from the run seed's robot generators. Each episode gives the run metrics of
-:func:`fleet.experiments.metrics.summarise`; a method's row is their mean over the episodes.
+Episode e resets the env with the e-th seed of :func:`episode_seeds`, so every method plays the
+same paired episodes. Learners act greedily on their tables
+(:class:`~arp_agent.policies.greedy.Greedy`). A method's row is the mean over the episodes of
+:func:`fleet.experiments.metrics.summarise`.
 """
 
 from __future__ import annotations
@@ -35,14 +33,8 @@ from fleet.scenario.model import Scenario
 BASELINES: tuple[str, ...] = ("fis", "threshold", "reserve", "oracle", "random")
 """What a trained fleet is compared with by default."""
 
-COLUMNS: tuple[str, ...] = (
-    "completion_rate",
-    "depleted",
-    "final_bl_mean",
-    "steps_per_task",
-    "wait_mean",
-    "utilisation",
-    "throughput",
+COLUMNS: tuple[str, ...] = tuple(
+    "completion_rate depleted final_bl_mean steps_per_task wait_mean utilisation throughput".split()
 )
 """The metrics an evaluation table shows, of :data:`fleet.experiments.metrics.METRICS`."""
 
@@ -76,10 +68,8 @@ def evaluate_actor(
     max_cycles: int | None = None,
     env: FleetEnv | None = None,
 ) -> Evaluation:
-    """``actor`` (any controller of the fleet, see :data:`fleet.experiments.fleet_runs.Actor`) on
-    ``scenario``
-    for ``episodes`` paired episodes. ``env`` is the env to play in, if the actor needs its own
-    (built from ``scenario`` and ``max_cycles`` otherwise)."""
+    """``actor`` (see :data:`fleet.experiments.fleet_runs.Actor`) on ``scenario`` for ``episodes``
+    paired episodes, in ``env`` if given (else one built from ``scenario`` and ``max_cycles``)."""
     env = env if env is not None else FleetEnv(scenario, max_cycles=max_cycles)
     return _evaluate(env, lambda i, s: play_episode(env, actor, i, s), episodes, seed, label)
 
@@ -133,20 +123,16 @@ def evaluate_method(
 def evaluate_training(
     training: Training, *, episodes: int, seed: int, label: str | None = None
 ) -> Evaluation:
-    """The fleet a :class:`~fleet.experiments.fleet_runs.Training` has trained (a restored
-    checkpoint, say),
-    greedy, on its own scenario."""
+    """The fleet a :class:`~fleet.experiments.fleet_runs.Training` has trained, greedy, on its
+    own scenario."""
     agents = training.env.possible_agents
-    policies = [_greedy(training.policies[a]) for a in agents]
-    configs = [training.env.robots[a].config for a in agents]
-    name = label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)"
     return evaluate_policies(
         training.scenario,
-        policies,
-        configs,
+        [_greedy(training.policies[a]) for a in agents],
+        [training.env.robots[a].config for a in agents],
         episodes=episodes,
         seed=seed,
-        label=name,
+        label=label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)",
         max_cycles=training.max_cycles,
     )
 
@@ -175,15 +161,11 @@ def compare(
 def format_table(evaluations: Sequence[Evaluation], columns: Sequence[str] = COLUMNS) -> str:
     """A Markdown table: one row per evaluation, the mean of each metric."""
     header = ["method", *columns]
-    lines = [
-        "| " + " | ".join(header) + " |",
-        "| " + " | ".join("---" for _ in header) + " |",
-    ]
+    rows = [header, ["---"] * len(header)]
     for evaluation in evaluations:
         mean = evaluation.mean
-        cells = [evaluation.label, *(_cell(mean[key]) for key in columns)]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        rows.append([evaluation.label, *(_cell(mean[key]) for key in columns)])
+    return "\n".join("| " + " | ".join(cells) + " |" for cells in rows)
 
 
 def _evaluate(
@@ -194,10 +176,8 @@ def _evaluate(
     label: str,
 ) -> Evaluation:
     """``play(index, env_seed)`` for each paired episode, and each one's metrics."""
-    rows = []
-    for index, episode_seed in enumerate(episode_seeds(seed, episodes), start=1):
-        rows.append(summarise(episode_result(env, play(index, episode_seed))))
-    return Evaluation(label, rows)
+    seeds = enumerate(episode_seeds(seed, episodes), start=1)
+    return Evaluation(label, [summarise(episode_result(env, play(i, s))) for i, s in seeds])
 
 
 def _greedy(policy: Policy) -> Policy:

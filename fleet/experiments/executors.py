@@ -1,26 +1,12 @@
 """Where a sweep's runs execute: local processes, or Ray tasks on this machine or a cluster.
 
-An executor takes a top-level (picklable) function and its tasks and yields the function's results
-as they complete, in whatever order that is; the caller does all the writing. Each function call
-must be independent of where and when it runs: the results are then the same for any executor, start
-method and number of workers. Tasks travel in chunks sized from their cost
-(:mod:`fleet.experiments.task_chunks`). Stopping the iteration (or Ctrl-C) cancels the chunks not
-yet started; the results of those in flight are lost.
+An executor takes a top-level (picklable) function and its tasks and yields the results as they
+complete, in any order; the results do not depend on the executor, start method or number of
+workers. Tasks travel in chunks (:mod:`fleet.experiments.task_chunks`). Stopping the iteration
+(or Ctrl-C) cancels the chunks not yet started; the results of those in flight are lost.
 
-Local workers are forked where that is safe, else spawned. A spawned worker is a fresh
-interpreter that imports numpy, pydantic, networkx, SimPy and PettingZoo again, about a second
-per worker before its first task, longer than a whole sweep of short runs takes on one core. A
-forked worker is a copy of this process, modules loaded, ready in milliseconds. Forking is safe
-only when no other thread of this process can be holding a lock at that moment (the child keeps
-only the forking thread, and a lock held by another stays held for ever): so on Linux, and only
-while this process runs no Python thread but the main one and has not loaded Ray (whose gRPC
-threads outlive ``ray.shutdown``). numpy's OpenBLAS threads are always there and are fork-safe:
-OpenBLAS stops them around a fork (``pthread_atfork``). macOS system libraries are not fork-safe
-(Python spawns there by default), and Windows cannot fork. A forked worker also holds a copy of
-this process's open files: the standard streams are flushed before the fork, and a worker ends
-with ``os._exit``, which never flushes another file's buffer. A local worker ends when the
-process that started it does, however that ends (it looks twice a second): left behind, it
-would hold the sweep folder's lock.
+Local workers are forked where that is safe (Linux, no other Python thread, Ray not loaded), else
+spawned. A local worker ends when the process that started it does, however that ends.
 """
 
 from __future__ import annotations
@@ -88,7 +74,7 @@ def run_local(
         return
     method = start or start_method()
     if method == "fork":
-        sys.stdout.flush()  # a forked worker flushes its copy of the streams when it ends
+        sys.stdout.flush()  # else a forked worker flushes its copy of the streams
         sys.stderr.flush()
     context = multiprocessing.get_context(method)
     pool = ProcessPoolExecutor(
@@ -102,7 +88,7 @@ def run_local(
             finished = [future.result() for future in done]
             for results, seconds in finished:
                 sizer.record(len(results), seconds)
-            # Refilled before the caller gets the results, so no worker idles while it writes.
+            # Refilled before the caller gets the results: no worker idles while it writes.
             more = sizer.chunks(sizer.in_flight - len(pending))
             pending |= {pool.submit(run_chunk, fn, chunk) for chunk in more}
             for results, _ in finished:
@@ -119,12 +105,8 @@ def run_ray(
     """``fn(task)`` for each task, a Ray task per chunk, yielded as each chunk completes.
 
     With ``address`` it joins that cluster (whose workers must have this package installed);
-    without, it starts a local Ray with ``num_cpus=workers``. Either way at most ``workers`` x
-    :data:`~fleet.experiments.task_chunks.IN_FLIGHT_PER_WORKER` chunks are submitted at once. A Ray
-    it started is shut down at the end of the iteration.
-
-    Ray is started here, before the results are asked for: a Ray that cannot start raises
-    :class:`ExecutorUnavailable` from this call.
+    without, it starts a local Ray with ``num_cpus=workers``, shut down at the end of the
+    iteration. Ray starts in this call, which raises :class:`ExecutorUnavailable` if it cannot.
     """
     ray = import_ray()
     started = _start_ray(ray, workers, address)
@@ -136,14 +118,12 @@ def _start_ray(ray: Any, workers: int, address: str | None) -> bool:
     started = not ray.is_initialized()
     if started:
         if address and (problem := unreachable(address)):
-            # Ray itself retries an address that does not answer for minutes, in silence.
+            # Ray itself would retry an address that does not answer for minutes.
             raise ExecutorUnavailable(f"cannot start Ray at {address}: {problem}")
         try:
             if address:
                 ray.init(address=address)
-            else:
-                # A local cluster on the loopback address: Ray would otherwise pick the
-                # machine's network address for its own processes.
+            else:  # on the loopback address, not the machine's network address
                 ray.init(num_cpus=workers, include_dashboard=False, _node_ip_address="127.0.0.1")
         except Exception as exc:  # Ray raises many kinds; all mean "cannot run here"
             message = " ".join(f"cannot start Ray at {address or 'this machine'}: {exc}".split())
@@ -178,25 +158,22 @@ def _ray_results(
 
 
 PROBE_SECONDS = 5.0
-"""How long to wait for a cluster's address to take a connection, and then to answer as Ray
-does, before saying it does not."""
+"""How long to wait for a cluster's address to take a connection, and then to answer."""
 
 HTTP2_HELLO = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes((0, 0, 0, 4, 0, 0, 0, 0, 0))
-"""An HTTP/2 client's opening (its preface and an empty SETTINGS frame): Ray's GCS and its
-client server speak gRPC, over HTTP/2, and answer it with a SETTINGS frame of their own."""
+"""An HTTP/2 client's preface and an empty SETTINGS frame, which gRPC (Ray's GCS and client
+server) answers with a SETTINGS frame."""
 
 
 def unreachable(address: str) -> str | None:
     """Why ``address`` (``host:port`` or ``ray://host:port``) is no Ray to join: nothing takes
-    a connection there, or what does is not gRPC, as Ray's GCS and client server are (the
-    dashboard's HTTP port, say, where ``ray.init`` would wait for minutes). None if it
-    answers as gRPC does, or if ``address`` is another of Ray's forms (``auto``, another
-    scheme, no port): those are left to Ray. With ``RAY_USE_TLS`` set, the answer is Ray's
-    TLS handshake, not checked here: only the connection is."""
+    a connection there, or what does is not gRPC. None if it answers as gRPC does, or if
+    ``address`` is another of Ray's forms (``auto``, another scheme, no port). With
+    ``RAY_USE_TLS`` set only the connection is checked."""
     where = address.removeprefix("ray://")
     host, colon, port = where.rpartition(":")
     if "://" in where or not (colon and host and port.isdigit()):
-        return None  # Ray's other forms (auto, another scheme): Ray says what it makes of them
+        return None  # left to Ray
     host = host.removeprefix("[").removesuffix("]")  # [::1]:6379
     if not 0 < int(port) < 1 << 16:
         return f"{port} is no port (ports are 1 to 65535)"
@@ -234,7 +211,7 @@ def _answers_http2(connection: socket.socket) -> bool:
 
 
 def import_ray() -> Any:
-    """The ``ray`` module, or an :class:`ExecutorError` saying how to get it."""
+    """The ``ray`` module, or an :class:`ExecutorUnavailable` saying how to get it."""
     try:
         import ray
     except ImportError:
@@ -258,7 +235,7 @@ def run_tasks(
             raise ExecutorUnavailable("--address is for the ray executor; the local one runs here")
         return run_local(fn, tasks, workers)
     if executor == "ray":
-        return run_ray(fn, tasks, workers, address)  # started now, not at the first result
+        return run_ray(fn, tasks, workers, address)
     raise ValueError(f'"executor" must be one of {EXECUTORS}, got {executor!r}.')
 
 
@@ -272,9 +249,8 @@ PARENT_CHECK_SECONDS = 0.5
 
 
 def _start_worker(parent: int) -> None:
-    """In a local worker: leave Ctrl-C to the parent, which cancels what has not started, and
-    end when the parent is gone, however it went (a worker left behind would hold the
-    sweep's folder lock, and its files, for ever)."""
+    """In a local worker: leave Ctrl-C to the parent, and end when the parent is gone (a worker
+    left behind would hold the sweep's folder lock)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_end_with, args=(parent,), daemon=True).start()
 

@@ -1,10 +1,7 @@
 """Run or train a method on a fleet through the PettingZoo API only.
 
-One policy object per robot (each with its own generator, drawn from the run's seed as the
-single robot's is); learners may share one table (parameter sharing). Every step: each live
-robot's policy reads its percept and acts, the env steps, and each policy learns from its own
-transition. With one robot and an instant charger this is exactly
-:func:`arp_agent.runner.run_method`, record for record.
+One policy per robot, each with its own generator; learners may share one table. With one robot
+and an instant charger this is exactly :func:`arp_agent.runner.run_method`, record for record.
 """
 
 from __future__ import annotations
@@ -114,20 +111,16 @@ def policy_episode(
 
 
 Actor = Callable[[dict[str, np.ndarray], dict[str, dict]], dict[str, int]]
-"""Any controller of the whole fleet: this step's observations and infos of the live robots
-in, an action for each of them out (a trained network, a script, a human)."""
+"""Any controller of the whole fleet: the live robots' observations and infos in, an action
+for each of them out."""
 
 
 def play_episode(env: FleetEnv, actor: Actor, index: int, seed: int | None) -> dict:
-    """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord`.
-
-    The same records :func:`policy_episode` makes, for controllers that are not our policies.
-    """
+    """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord`."""
     observations, infos = env.reset(seed=seed)
     traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
     while env.agents:
-        # The step's dicts also hold the robots that finished on it: the actor sees the live.
-        live = env.agents
+        live = env.agents  # the step's dicts also hold the robots that finished on it
         actions = actor({a: observations[a] for a in live}, {a: infos[a] for a in live})
         observations, rewards, terminations, _, infos = env.step(actions)
         for agent, action in actions.items():
@@ -152,11 +145,7 @@ def make_fleet_policies(
 class Training:
     """``method`` on every robot of ``scenario``, one episode at a time: :func:`train`'s loop
     as an object, so a caller can stop between episodes, save it and carry on
-    (:mod:`fleet.experiments.checkpoint`).
-
-    Everything that carries from one episode to the next is here: the policies (tables, step
-    counters, generators), the env's generator, the episodes run and each robot's successes.
-    """
+    (:mod:`fleet.experiments.checkpoint`)."""
 
     def __init__(
         self,
@@ -167,7 +156,7 @@ class Training:
         share: bool = False,
         max_cycles: int | None = None,
     ) -> None:
-        scenario = load_scenario(scenario)  # (a YAML file with one scenario, or a mapping)
+        scenario = load_scenario(scenario)
         n = len(scenario.robots)
         self.scenario = scenario
         self.method = method
@@ -184,9 +173,7 @@ class Training:
             route_info=any(p.needs_routes for p in policies),
             agents=agents,
         )
-        self.policies: dict[str, Policy] = dict(
-            zip(self.env.possible_agents, policies, strict=True)
-        )
+        self.policies = dict(zip(self.env.possible_agents, policies, strict=True))
         self.learners = [a for a, p in self.policies.items() if p.stochastic]
         """Robots whose episodes can differ: they run until their successes."""
         self.wanted = {
@@ -203,11 +190,10 @@ class Training:
 
     @property
     def finished(self) -> bool:
-        """Whether :func:`train` would stop here: the budget spent, or every learner (every
-        robot, for a fleet of baselines) with its successes."""
-        if self.episodes >= self.budget:
-            return True
-        return self.episodes > 0 and all(self.wins[a] >= self.wanted[a] for a in self.learners)
+        """Whether :func:`train` would stop here: the budget spent, or every learner with its
+        successes."""
+        done = self.episodes > 0 and all(self.wins[a] >= self.wanted[a] for a in self.learners)
+        return self.episodes >= self.budget or done
 
     def run_episode(self) -> dict[str, EpisodeRecord]:
         """One more episode; each robot's record. The env is seeded at the first episode only,
@@ -251,11 +237,10 @@ def train(
 ) -> FleetRun:
     """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``).
 
-    Learners (and ``random``) run episodes until every one of them has ``training.successes``
-    successes or ``training.max_episodes`` episodes ran; a fleet of deterministic baselines
-    runs one episode. ``share`` gives the learners of one method one table. In lifelong mode a
-    robot's episode succeeds when it lasts to the horizon. ``on_episode(index, budget,
-    records)`` is called after every episode (progress lines, say).
+    Learners (and ``random``) run episodes until each has ``training.successes`` successes or
+    ``training.max_episodes`` episodes ran; a fleet of deterministic baselines runs one episode.
+    ``share`` gives the learners of one method one table. ``on_episode(index, budget, records)``
+    is called after every episode.
     """
     training = Training(scenario, method, seed, share=share, max_cycles=max_cycles)
     while not training.finished:

@@ -1,9 +1,8 @@
 """What one fleet episode tells about contention: completions, queue waits, charger use, pace.
 
-Three pieces, so any command can use them: :func:`fleet_episode` runs a method on a scenario
-(learners train first, as :func:`fleet.experiments.fleet_runs.train` does) and keeps the last
-episode as an :class:`EpisodeResult`; :func:`episode_result` reads one from a finished env;
-:func:`summarise` turns it into the flat numbers of :data:`METRICS`, one CSV row's worth.
+:func:`fleet_episode` runs a method on a scenario and keeps the last episode as an
+:class:`EpisodeResult`; :func:`episode_result` reads one from a finished env; :func:`summarise`
+turns it into the flat numbers of :data:`METRICS`.
 """
 
 from __future__ import annotations
@@ -17,20 +16,9 @@ from fleet.experiments.fleet_runs import train
 from fleet.scenario.model import Scenario
 from stations.stats import StationSummary, nearest_rank
 
-METRICS: tuple[str, ...] = (
-    "robots",
-    "episodes",
-    "completion_rate",
-    "depleted",
-    "wait_mean",
-    "wait_p95",
-    "wait_max",
-    "queued_at_end",
-    "utilisation",
-    "final_bl_mean",
-    "steps_per_task",
-    "makespan",
-    "throughput",
+METRICS: tuple[str, ...] = tuple(
+    "robots episodes completion_rate depleted wait_mean wait_p95 wait_max queued_at_end "
+    "utilisation final_bl_mean steps_per_task makespan throughput".split()
 )
 """The keys of :func:`summarise`, in the order a table shows them."""
 
@@ -55,8 +43,7 @@ class EpisodeResult:
     tasks: dict[str, int] | None = None
     """Destinations each robot reached (lifelong mode reaches several); None: one per success."""
     queued_at_end: int = 0
-    """Robots still waiting for a charger when the episode ended: their waits are counted up
-    to that tick, and the rest is not seen."""
+    """Robots still waiting for a charger when the episode ended (their waits count up to it)."""
 
 
 def episode_result(
@@ -64,13 +51,12 @@ def episode_result(
 ) -> EpisodeResult:
     """The :class:`EpisodeResult` of the episode ``env`` just finished, whose records are
     ``records`` (what :func:`fleet.experiments.fleet_runs.policy_episode` returned)."""
-    ticks = int(env.sim.now)
     return EpisodeResult(
         records=dict(records),
         waits={name: float(env.robots[name].wait) for name in records},
-        stations=tuple(station.summary() for station in env.stations),  # at ticks: now
+        stations=tuple(station.summary() for station in env.stations),
         chargers=tuple(station.capacity for station in env.stations),
-        ticks=ticks,
+        ticks=int(env.sim.now),
         episodes=episodes,
         tasks={name: env.robots[name].tasks_done for name in records} if env.lifelong else None,
         queued_at_end=sum(
@@ -89,14 +75,7 @@ def fleet_episode(
     max_cycles: int | None = None,
 ) -> EpisodeResult:
     """Run ``method`` on ``scenario`` as :func:`fleet.experiments.fleet_runs.train` does, and keep
-    its last
-    episode: a baseline's one episode, or a learner's last training episode (the one its
-    training stopped after, whether it converged or ran out of episodes).
-
-    The episodes, seeds and generators are exactly :func:`~fleet.experiments.fleet_runs.train`'s, so
-    the records are the ones it returns; this keeps the env too, which the station statistics live
-    in.
-    """
+    its last episode (a baseline's only one, or a learner's last training episode)."""
     run = train(scenario, method, seed, share=share, max_cycles=max_cycles)
     assert run.env is not None
     return episode_result(run.env, run.last, episodes=run.episodes)

@@ -1,15 +1,14 @@
 """Reproduce the paper's section 6: every scenario x method x seed, then results.csv and figures.
 
-:func:`reproduce` loads a scenario file and hands it to :func:`reproduce_scenarios`, which runs
-:func:`run_robot` (the single robot's loop, or the fleet's runner where they would differ) for
-each combination, times the whole batch, writes ``results.csv`` (one row per run, the reported
-episode's numbers) and the figures into the output folder, and returns a
+:func:`reproduce` loads a scenario file; :func:`reproduce_scenarios` makes each run
+(:func:`run_robot`), writes ``results.csv`` and the figures, and returns a
 :class:`ReproductionReport` that :mod:`fleet.reports.tables` prints beside the paper's Tables 2-5.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import re
 import sys
 import time
@@ -23,28 +22,17 @@ from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
 
-CSV_COLUMNS: tuple[str, ...] = (
-    "scenario",
-    "method",
-    "seed",
-    "epochs",
-    "final_bl",
-    "steps",
-    "a1",
-    "a2",
-    "converged",
-    "outcome",
-    "total_reward",
-    "charges",
-    "bumps",
-    "episodes",
-    "run_reward",
-    "table_bytes",
+CSV_COLUMNS: tuple[str, ...] = tuple(
+    "scenario method seed epochs final_bl steps a1 a2 converged outcome total_reward charges "
+    "bumps episodes run_reward table_bytes".split()
 )
 """Columns of ``results.csv``; the episode columns describe the reported (5th successful)
 episode, ``episodes`` and ``run_reward`` the whole run."""
 
 _PAPER_NAME = re.compile(r"paper-0*(\d+)$")
+
+_EPISODE_FIELDS = ("final_bl", "steps", "a1", "a2", "outcome", "total_reward", "charges", "bumps")
+"""The columns taken from the reported episode."""
 
 
 class ScenarioLike(Protocol):
@@ -120,46 +108,24 @@ class ResultRow:
     @classmethod
     def from_run(cls, scenario: str, run: RunResult) -> ResultRow:
         """The row of ``run``, its episode columns taken from the reported episode."""
-        shown = run.reported
         return cls(
             scenario=scenario,
             method=run.method,
             seed=run.seed,
             epochs=run.epochs if run.learns else None,
-            final_bl=shown.final_bl,
-            steps=shown.steps,
-            a1=shown.a1,
-            a2=shown.a2,
             converged=run.converged,
-            outcome=shown.outcome,
-            total_reward=shown.total_reward,
-            charges=shown.charges,
-            bumps=shown.bumps,
             episodes=len(run.episodes),
             run_reward=sum(e.total_reward for e in run.episodes),
             table_bytes=run.table_bytes,
+            **{name: getattr(run.reported, name) for name in _EPISODE_FIELDS},
         )
 
     def as_csv(self) -> dict[str, str | int | float]:
         """The row as CSV fields: empty epochs for non-learners, floats rounded against noise."""
-        return {
-            "scenario": self.scenario,
-            "method": self.method,
-            "seed": self.seed,
-            "epochs": "" if self.epochs is None else self.epochs,
-            "final_bl": round(self.final_bl, 4),
-            "steps": self.steps,
-            "a1": self.a1,
-            "a2": self.a2,
-            "converged": self.converged,
-            "outcome": self.outcome,
-            "total_reward": round(self.total_reward, 4),
-            "charges": self.charges,
-            "bumps": self.bumps,
-            "episodes": self.episodes,
-            "run_reward": round(self.run_reward, 4),
-            "table_bytes": self.table_bytes,
-        }
+        row = dataclasses.asdict(self)
+        for name in ("final_bl", "total_reward", "run_reward"):
+            row[name] = round(row[name], 4)
+        return row | {"epochs": "" if self.epochs is None else self.epochs}
 
 
 @dataclass
@@ -183,19 +149,13 @@ class ReproductionReport:
 
 
 def paper_numbers(names: Sequence[str]) -> list[int] | None:
-    """The paper's scenario numbers if ``names`` are paper-01 .. paper-15 in order, else None.
-
-    The paper's scenario k is the k-th scenario of the file; checking the names as well keeps
-    a different file of 15 scenarios from being printed beside the paper's numbers.
-    """
-    numbers = list(range(1, len(names) + 1))
-    if len(names) != 15:
-        return None
-    for k, name in zip(numbers, names, strict=True):
-        match = _PAPER_NAME.match(name)
-        if match is None or int(match.group(1)) != k:
-            return None
-    return numbers
+    """The paper's scenario numbers if ``names`` are paper-01 .. paper-15 in order, else None."""
+    matches = [_PAPER_NAME.match(name) for name in names]
+    if len(names) == 15 and all(
+        match and int(match.group(1)) == k for k, match in enumerate(matches, start=1)
+    ):
+        return list(range(1, 16))
+    return None
 
 
 def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
@@ -212,15 +172,10 @@ def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
 
 
 def run_robot(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
-    """One robot's training run.
-
-    A scenario that the fleet env runs exactly as the single robot does
-    (:meth:`~fleet.scenario.model.Scenario.runs_as_single_robot`) runs on the single robot's own
-    loop, :func:`arp_agent.runner.run_method`: the same run record for record, the same table and
-    the same draws as through the fleet env (``tests/test_fleet_equivalence.py`` checks every paper
-    scenario, method and three seeds), at less than half the cost. Any other scenario runs through
-    the fleet env (:func:`run_robot_in_fleet`).
-    """
+    """One robot's training run: on the single robot's loop
+    (:func:`arp_agent.runner.run_method`) where the fleet env would run it exactly the same
+    (:meth:`~fleet.scenario.model.Scenario.runs_as_single_robot`), else through the fleet env
+    (:func:`run_robot_in_fleet`)."""
     if not scenario.runs_as_single_robot():
         return run_robot_in_fleet(scenario, method, seed)
     from arp_agent.runner import run_method
@@ -229,23 +184,10 @@ def run_robot(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
 
 
 def run_robot_in_fleet(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
-    """One robot's training run through the fleet env and the PettingZoo API (the fleet's
-    runner, which with one robot and an instant charger gives exactly the single-robot run)."""
-    from fleet.experiments.fleet_runs import train  # the env stack, only when runs are made
+    """One robot's training run through the fleet env and the PettingZoo API."""
+    from fleet.experiments.fleet_runs import train  # (the env stack only when it runs)
 
     return train(scenario, method, seed).robots["robot_0"]  # type: ignore[arg-type]
-
-
-def _run_scenario(
-    scenario: ScenarioLike,
-    world: World,
-    number: int | None,
-    methods: Sequence[str],
-    seeds: int,
-    run: Callable[[ScenarioLike, str, int], RunResult],
-) -> ScenarioRuns:
-    runs = {method: [run(scenario, method, seed) for seed in range(seeds)] for method in methods}
-    return ScenarioRuns(scenario.name, number, world, scenario.agent, scenario.training, runs)
 
 
 RunKey = tuple[int, str, int]
@@ -262,7 +204,7 @@ def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
     return key, run(scenario, key[1], key[2])
 
 
-def _run_on_workers(
+def _run_all(
     scenarios: Sequence[ScenarioLike],
     worlds: Sequence[World],
     numbers: list[int] | None,
@@ -273,12 +215,7 @@ def _run_on_workers(
     progress: bool,
     start: float,
 ) -> list[ScenarioRuns]:
-    """Every run on ``workers`` local processes, then put back in the order of the file.
-
-    Each run is a function of its scenario, method and seed alone (a worker's planners only
-    remember plans, which are pure), so the results are those of one process. The scenarios
-    travel to the workers by pickle (spawned workers also import their class).
-    """
+    """Every run on ``workers`` local processes (this one if 1), in the order of the file."""
     from fleet.experiments.executors import run_local
 
     tasks: list[RunTask] = [
@@ -295,13 +232,13 @@ def _run_on_workers(
         if progress and not left[key[0]]:
             _report_done(scenarios[key[0]], start)
     return [
-        _run_scenario(
-            scenario,
-            worlds[k],
+        ScenarioRuns(
+            scenario.name,
             numbers[k] if numbers else None,
-            methods,
-            seeds,
-            lambda _, method, seed, k=k: results[(k, method, seed)],  # (made already)
+            worlds[k],
+            scenario.agent,
+            scenario.training,
+            {method: [results[(k, method, seed)] for seed in range(seeds)] for method in methods},
         )
         for k, scenario in enumerate(scenarios)
     ]
@@ -334,11 +271,9 @@ def reproduce_scenarios(
 ) -> ReproductionReport:
     """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
 
-    ``progress`` prints one line per finished scenario to stderr (stdout stays the tables').
-    ``via_fleet`` runs every robot through the fleet env (:func:`run_robot_in_fleet`), even where
-    the single robot's loop gives the same run faster (:func:`run_robot`). ``workers`` above 1 makes
-    the runs on that many local processes (:func:`fleet.experiments.executors.run_local`): the same
-    results, sooner when there are many seeds; the scenarios must pickle.
+    ``progress`` prints one line per finished scenario to stderr. ``via_fleet`` runs every robot
+    through the fleet env (:func:`run_robot_in_fleet`). ``workers`` above 1 makes the runs on that
+    many local processes (the same results; the scenarios must pickle).
 
     Raises ``ValueError`` before any run if a scenario has more than one robot or station.
     """
@@ -349,18 +284,8 @@ def reproduce_scenarios(
     worlds = [s.to_world() for s in scenarios]  # one robot and one station each, or raise now
     run = run_robot_in_fleet if via_fleet else run_robot
     numbers = paper_numbers([s.name for s in scenarios])
-    done: list[ScenarioRuns] = []
     start = time.perf_counter()
-    if workers > 1:
-        done = _run_on_workers(
-            scenarios, worlds, numbers, chosen, seeds, run, workers, progress, start
-        )
-    else:
-        for k, scenario in enumerate(scenarios):
-            number = numbers[k] if numbers else None
-            done.append(_run_scenario(scenario, worlds[k], number, chosen, seeds, run))
-            if progress:
-                _report_done(scenario, start)
+    done = _run_all(scenarios, worlds, numbers, chosen, seeds, run, workers, progress, start)
     seconds = time.perf_counter() - start
 
     out = Path(out_dir)
@@ -380,8 +305,7 @@ def reproduce_scenarios(
         csv_path=write_results_csv(rows, out / "results.csv"),
     )
     if figures and done:
-        # Imported here so that runs without figures never load matplotlib.
-        from fleet.reports.figures import write_figures
+        from fleet.reports.figures import write_figures  # (matplotlib only when needed)
 
         report.figures = write_figures(done, out)
     return report
@@ -406,9 +330,7 @@ def reproduce(
 
     Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems.
     """
-    # Imported here: reproduce_scenarios needs only the agent, so in-memory scenarios
-    # (tests, notebooks) run without the YAML schema stack.
-    from fleet.scenario.loader import ScenarioError, load_scenarios
+    from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
 
     scenarios = load_scenarios(Path(path), overrides)
     if crowded := [s for s in scenarios if len(s.robots) != 1 or len(s.stations) != 1]:
@@ -420,14 +342,12 @@ def reproduce(
                 for s in crowded
             ]
         )
-    # The heading names the overrides, so printed tables say which settings made them.
-    source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     return reproduce_scenarios(
         scenarios,
         out_dir,
         seeds,
         methods,
-        source=source,
+        source=" ".join([str(path), *(f"--set {o}" for o in overrides)]),
         figures=figures,
         progress=progress,
         via_fleet=via_fleet,

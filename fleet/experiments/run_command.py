@@ -1,12 +1,9 @@
 """``fleet run FILE``: one scenario, trained as :func:`fleet.experiments.fleet_runs.train` does,
 reported.
 
-:func:`run_scenario` runs the episodes of :func:`~fleet.experiments.fleet_runs.train` (same
-policies, seeds and stopping rule, so the records are the ones it returns) but keeps the env, where
-the station statistics of the last episode live. There is no greedy evaluation: the reported episode
-is the last training episode (a baseline fleet's only one). :func:`write_outputs` writes
-``episodes.csv``, ``robots.csv``, ``summary.json`` and the figures of
-:mod:`fleet.reports.run_figures`.
+:func:`run_scenario` runs it and keeps the last episode (the reported one) with its station
+statistics; :func:`write_outputs` writes ``episodes.csv``, ``robots.csv``, ``summary.json`` and
+the figures of :mod:`fleet.reports.run_figures`.
 """
 
 from __future__ import annotations
@@ -27,27 +24,12 @@ from fleet.experiments.metrics import EpisodeResult, episode_result, summarise
 from fleet.scenario.model import Scenario
 from stations.stats import Sample, SessionRecord
 
-EPISODE_COLUMNS: tuple[str, ...] = (
-    "episode",
-    "robot",
-    "outcome",
-    "steps",
-    "final_bl",
-    "a1",
-    "a2",
-    "total_reward",
-    "charges",
-    "bumps",
+EPISODE_COLUMNS: tuple[str, ...] = tuple(
+    "episode robot outcome steps final_bl a1 a2 total_reward charges bumps".split()
 )
 """The columns of ``episodes.csv``: one row per episode and robot."""
 
-ROBOT_COLUMNS: tuple[str, ...] = (
-    "robot",
-    "method",
-    *EPISODE_COLUMNS[2:],
-    "wait",
-    "converged",
-)
+ROBOT_COLUMNS: tuple[str, ...] = ("robot", "method", *EPISODE_COLUMNS[2:], "wait", "converged")
 """The columns of ``robots.csv``: the reported episode, one row per robot."""
 
 REPORTED = "last episode"
@@ -76,8 +58,8 @@ class RunReport:
     converged: dict[str, bool]
     """Whether each robot reached its wanted number of successes."""
     trained: bool = False
-    """Whether some robot's method runs episodes until its successes (a learner, random); a
-    deterministic baseline runs one episode, and its "converged" is "reached D"."""
+    """Whether some robot's method runs episodes until its successes (a learner, random); else
+    "converged" means "reached D"."""
     occupancy: list[list[Sample]] = field(default_factory=list)
     """Each station's ``(t, queue_length, in_use)`` samples in the reported episode."""
     sessions: list[list[SessionRecord]] = field(default_factory=list)
@@ -144,16 +126,8 @@ def run_scenario(
 
 
 def _row(record: EpisodeRecord) -> dict[str, Any]:
-    return {
-        "outcome": record.outcome,
-        "steps": record.steps,
-        "final_bl": round(record.final_bl, 6),
-        "a1": record.a1,
-        "a2": record.a2,
-        "total_reward": round(record.total_reward, 6),
-        "charges": record.charges,
-        "bumps": record.bumps,
-    }
+    row = {key: getattr(record, key) for key in EPISODE_COLUMNS[2:]}
+    return row | {key: round(row[key], 6) for key in ("final_bl", "total_reward")}
 
 
 def _json_number(value: float) -> float | None:
@@ -195,29 +169,33 @@ _STATION_FIELDS = ("sessions", "mean_wait", "p95_wait", "max_wait", "utilisation
 def write_tables(report: RunReport, out: Path) -> list[Path]:
     """``episodes.csv`` and ``robots.csv`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    episodes = out / "episodes.csv"
-    with episodes.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, EPISODE_COLUMNS)
+    episodes = [
+        {"episode": history[index].episode, "robot": robot, **_row(history[index])}
+        for index in range(report.episodes)
+        for robot, history in report.history.items()
+    ]
+    robots = [
+        {
+            "robot": robot,
+            "method": report.methods[robot],
+            **_row(record),
+            "wait": report.result.waits[robot],
+            "converged": report.converged[robot],
+        }
+        for robot, record in report.reported.items()
+    ]
+    return [
+        _write_csv(out / "episodes.csv", EPISODE_COLUMNS, episodes),
+        _write_csv(out / "robots.csv", ROBOT_COLUMNS, robots),
+    ]
+
+
+def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict[str, Any]]) -> Path:
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, columns)
         writer.writeheader()
-        for index in range(report.episodes):
-            for robot, history in report.history.items():
-                record = history[index]
-                writer.writerow({"episode": record.episode, "robot": robot, **_row(record)})
-    robots = out / "robots.csv"
-    with robots.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, ROBOT_COLUMNS)
-        writer.writeheader()
-        for robot, record in report.reported.items():
-            writer.writerow(
-                {
-                    "robot": robot,
-                    "method": report.methods[robot],
-                    **_row(record),
-                    "wait": report.result.waits[robot],
-                    "converged": report.converged[robot],
-                }
-            )
-    return [episodes, robots]
+        writer.writerows(rows)
+    return path
 
 
 def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> list[Path]:

@@ -1,9 +1,7 @@
 """QL tables in a checkpoint as their written states only.
 
-A QL table holds Q(s, a) for all 101^3 states, 16 MB, and a training run writes a few
-thousand of them at most; compressing the zeros made every checkpoint cost about 0.15 s. A
-checkpoint keeps, for each state whose Q is not all zero, its table, its state index and its
-two values, and reading puts them back into zero tables: the same bits (a -0.0 is kept).
+For each state whose Q is not all zero a checkpoint keeps its table, its state index and its
+values; reading puts them back into zero tables, bit for bit (a -0.0 is kept).
 """
 
 from __future__ import annotations

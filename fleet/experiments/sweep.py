@@ -1,12 +1,9 @@
 """Running a sweep: every run of a :class:`~fleet.experiments.sweep_spec.Sweep` on an executor,
 one CSV row written as each run finishes.
 
-What a sweep is (its file, its runs and their seeds) is :mod:`fleet.experiments.sweep_spec`; the
-results file :mod:`fleet.experiments.sweep_results`; where the runs execute
-:mod:`fleet.experiments.executors`; the figures :mod:`fleet.reports.sweep_plots`. Here: results go
-to ``DIR/results.csv``, a row appended and flushed as each run finishes, and ``DIR/manifest.json``;
-a resumed sweep skips the runs already in the CSV, so a stop loses at most the runs in flight. A
-lock keeps a second sweep out of the folder.
+Results go to ``DIR/results.csv`` (:mod:`fleet.experiments.sweep_results`), a row appended and
+flushed per run, beside ``DIR/manifest.json``; a resumed sweep skips the runs already in the CSV.
+A lock keeps a second sweep out of the folder.
 """
 
 from __future__ import annotations
@@ -25,8 +22,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 try:
-    import fcntl  # POSIX: the lock that keeps two sweeps out of one folder
-except ImportError:  # pragma: no cover - Windows runs without it
+    import fcntl
+except ImportError:  # pragma: no cover - Windows runs without the lock
     fcntl = None  # type: ignore[assignment]
 
 import fleet
@@ -106,9 +103,8 @@ def run_sweep(
 ) -> SweepReport:
     """Make every run of ``sweep`` not yet in ``out/results.csv``, appending one row each.
 
-    Rows are written by this process only, as the results arrive; when every run is in, the
-    file is rewritten in the sweep's run order (only the wall times then differ between two
-    sweeps). ``progress`` gets one line per finished run.
+    When every run is in, the file is rewritten in the sweep's run order. ``progress`` gets one
+    line per finished run.
 
     Raises:
         SweepError: the results exist and ``resume`` is off, or they are another sweep's, or
@@ -146,14 +142,11 @@ def _run_locked(
     started = _now()
     _write_manifest(out, sweep, header, report, executor, workers, started, codes)
     try:
-        # Nothing left (a resume of a sweep that was done): no executor to start, Ray least.
         outcomes = run_tasks(executor, run_task, todo, workers, address) if todo else _none()
         with results.open("a", encoding="utf-8", newline="") as file, closing(outcomes):
             if file.tell() == 0:
                 file.write(csv_line(header))
-            # Flushed before the first result is asked for, which starts the workers: a forked
-            # worker holds a copy of this file object, and nothing may wait in its buffer.
-            file.flush()
+            file.flush()  # before the workers start: a forked one holds a copy of the buffer
             for outcome in outcomes:
                 run = by_id[outcome.run_id]
                 if outcome.error is not None:
@@ -182,8 +175,7 @@ def _run_locked(
 
 @contextmanager
 def _lock(out: Path) -> Iterator[None]:
-    """Hold ``out/.lock`` for the sweep: a second sweep into the same folder would write the
-    same runs again. The system drops the lock when its process ends, however it ends."""
+    """Hold ``out/.lock`` for the sweep (the system drops it when the process ends)."""
     with (out / LOCK).open("a") as file:
         if fcntl is not None:
             try:
@@ -205,7 +197,7 @@ def _existing(
         raise SweepError(
             [f"{results}: exists: pass --resume to go on with it, or choose another --out"]
         )
-    if not manifest.is_file():  # (a sweep writes it before its first row)
+    if not manifest.is_file():
         raise SweepError(
             [
                 f"{results}: no {MANIFEST} beside it, so nothing says which sweep made it; "
@@ -228,8 +220,6 @@ def _existing(
     rows = read_results(results, header)
     planned = {run.run_id for run in sweep.runs}
     if stale := [row for rid, row in rows.items() if rid not in planned]:
-        # A resumed sweep may add runs (another seed, a policy), never drop any: its figures
-        # and counts would mix in results of runs it no longer has.
         params = header[1 : header.index("run_seed")]
         first = " ".join(f"{k}={v}" for k, v in zip(params, stale[0][1:], strict=False))
         raise SweepError(
@@ -241,7 +231,7 @@ def _existing(
         )
     if not rows:
         return rows, []
-    if codes is None:  # a manifest from before manifests said
+    if codes is None:
         return rows, ["an older fleet"]
     return rows, [codes] if isinstance(codes, str) else list(codes)
 
@@ -280,8 +270,8 @@ def _write_manifest(
 
 
 def code_digest() -> str:
-    """16 hex digits of the simulator's own source (``arp_agent``, ``stations``, ``fleet``): a
-    resumed sweep says when its earlier rows came from other code, whose runs may differ."""
+    """16 hex digits of a hash of the simulator's source (``arp_agent``, ``stations``,
+    ``fleet``)."""
     import arp_agent
     import stations
 

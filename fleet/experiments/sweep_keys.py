@@ -23,9 +23,7 @@ def canonical_key(key: str) -> str | None:
     """``key`` in the one spelling used for columns and seeds (``stations[0].chargers``), or
     ``None`` if it is no field path."""
     key = key.strip()
-    if not _KEY.fullmatch(key):
-        return None
-    return format_path(parse_key(key))
+    return format_path(parse_key(key)) if _KEY.fullmatch(key) else None
 
 
 def parse_key(key: str) -> FieldPath:

@@ -35,10 +35,8 @@ def result_row(sweep: Sweep, run: Run, metrics: dict[str, float], wall_time: flo
 
 
 def read_results(path: Path, header: list[str]) -> dict[str, list[str]]:
-    """The rows already in ``path``, by run id, after dropping a partly written last line.
-
-    A line without its newline was cut short by a stop in the middle of a write: it is cut
-    off the file here, so appending goes on from a whole line.
+    """The rows already in ``path``, by run id; a last line without its newline (cut short by a
+    stop) is cut off the file, so appending goes on from a whole line.
 
     Raises:
         SweepError: the header is not this sweep's, or a whole line has the wrong fields.

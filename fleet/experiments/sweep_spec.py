@@ -18,12 +18,9 @@ A sweep file (YAML)::
 Keys are field paths (:mod:`fleet.experiments.sweep_keys`). ``policy`` (the method; required),
 ``seed`` (a replicate number) and ``share`` (learners share one table) are the run's own axes.
 
-Each run's seed comes from the sweep's seed and the run's values (a hash of their canonical
-JSON), never from its position, so every executor and worker count gives the same rows. The
-run-side axes ``policy`` and ``share`` are left out of that hash: the runs of one cell that
-differ only in them are *paired*, they meet the same environment (the same env seed and the
-same robot generators), so their difference is the policy's and not the draw's. ``seed``, like
-every scenario axis, is in the hash: two replicates differ.
+Each run's seed is drawn from the sweep's seed and a hash of the run's values, so every executor
+and worker count gives the same rows. ``policy`` and ``share`` are left out of that hash: runs
+that differ only in them are *paired* (they meet the same environment).
 """
 
 from __future__ import annotations
@@ -39,15 +36,7 @@ from typing import Any, Self
 
 import numpy as np
 import yaml
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Field,
-    StrictInt,
-    StrictStr,
-    ValidationError,
-    model_validator,
-)
+from pydantic import Field, StrictInt, StrictStr, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from arp_agent.policies.factory import METHODS, has_table
@@ -60,7 +49,7 @@ from fleet.experiments.sweep_keys import (
     parse_key,
 )
 from fleet.scenario import file_text, yaml_text
-from fleet.scenario.base import FolderName
+from fleet.scenario.base import Extensible, FolderName
 from fleet.scenario.loader import (
     ScenarioError,
     duplicate_key_problems,
@@ -80,8 +69,8 @@ PAIRED_AXES = ("policy", "share")
 (:func:`run_seed`)."""
 
 SEEDING = "paired"
-"""How run seeds are drawn, part of :attr:`Sweep.fingerprint`: results drawn another way (before
-runs were paired, every value was hashed) are not resumed into."""
+"""How run seeds are drawn, part of :attr:`Sweep.fingerprint`: results drawn another way are not
+resumed into."""
 
 MAX_RUNS = 1_000_000
 """Most runs a sweep may make: a grid past this is a typo, and fails before anything runs."""
@@ -94,10 +83,8 @@ class SweepError(ScenarioError):
 # --- the file ----------------------------------------------------------------------------
 
 
-class SweepSpec(BaseModel):
+class SweepSpec(Extensible):
     """A sweep file as written, checked. Keys starting with ``x-`` are ignored (anchors)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     name: FolderName | None = None
     """Shown in the manifest, and names the default output folder; default: the file's stem."""
@@ -112,13 +99,6 @@ class SweepSpec(BaseModel):
     """Fields fixed for every run, keyed as the grid."""
     grid: dict[str, list[Any]] = Field(min_length=1)
     """Each axis and its values; the runs are their cartesian product."""
-
-    @model_validator(mode="before")
-    @classmethod
-    def _drop_extension_keys(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            return {k: v for k, v in data.items() if not str(k).startswith("x-")}
-        return data
 
     @model_validator(mode="after")
     def _check(self) -> Self:
@@ -189,8 +169,7 @@ class Run:
     run_id: str
     """A short hash of the cell: the run's key in the results."""
     seed: int
-    """The seed the run is made with, from the sweep's seed and the cell without its paired
-    axes (:func:`run_seed`)."""
+    """The seed the run is made with (:func:`run_seed`)."""
     scenario: Scenario
 
     @property
@@ -222,9 +201,8 @@ class Sweep:
 
     @property
     def share_changes_nothing_for(self) -> tuple[str, ...]:
-        """The policies of a grid with ``share: true`` that have no table to share: their runs
-        with it are the runs they would be without it (paired with them, if the grid has
-        ``share: false`` too)."""
+        """The policies of a grid with ``share: true`` that have no table to share (for them
+        sharing changes nothing)."""
         if True not in self.axes.get("share", ()):
             return ()
         return tuple(p for p in self.axes.get("policy", ()) if not has_table(p))
@@ -237,8 +215,7 @@ def cell_digest(cell: Mapping[str, Any]) -> bytes:
 
 def run_seed(sweep_seed: int, cell: Mapping[str, Any]) -> int:
     """The seed of the run ``cell`` (63 bits), from the sweep's seed and the hash of the cell
-    without its :data:`PAIRED_AXES`: every policy of a cell gets the same seed, every
-    replicate (``seed``) and scenario value its own."""
+    without its :data:`PAIRED_AXES`."""
     environment = {key: value for key, value in cell.items() if key not in PAIRED_AXES}
     words = [int(w) for w in np.frombuffer(cell_digest(environment)[:16], dtype="<u4")]
     state = np.random.SeedSequence([sweep_seed, *words]).generate_state(1, np.uint64)
@@ -257,7 +234,6 @@ def is_sweep_file(path: str | Path) -> bool:
         data = yaml_text.load(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError):
         return False
-    # A scenario has neither key, so a grid beside one is a sweep, even a malformed one.
     return (
         isinstance(data, dict)
         and ("base" in data or "scenario" in data)
@@ -290,9 +266,8 @@ def load_sweep(path: str | Path) -> Sweep:
     try:
         spec = SweepSpec.model_validate(data)
     except ValidationError as exc:
-        found = validation_problems(exc, SweepSpec)
-        lines = [(line_of(root, loc), loc, msg) for loc, msg in found]
-        lines.sort(key=lambda item: item[0] or 0)
+        found = [(line_of(root, loc), loc, m) for loc, m in validation_problems(exc, SweepSpec)]
+        lines = sorted(found, key=lambda item: item[0] or 0)
         problems = [_problem(name, line, format_loc(loc), m) for line, loc, m in lines]
         raise SweepError(problems) from None
     return _build(spec, name, root, Path(path).parent)
@@ -331,14 +306,13 @@ def _build(spec: SweepSpec, name: str, root: Any, folder: Path) -> Sweep:
         raise SweepError(problems)
     made_of = json.dumps([base, spec.seed, SEEDING], sort_keys=True, default=str)
     fingerprint = hashlib.sha256(made_of.encode()).hexdigest()[:16]
-    title = spec.name or Path(name).stem
-    return Sweep(title, name, spec.seed, axes, tuple(runs), fingerprint)
+    return Sweep(spec.name or Path(name).stem, name, spec.seed, axes, tuple(runs), fingerprint)
 
 
 def _base_mapping(spec: SweepSpec, name: str, root: Any, folder: Path) -> dict[str, Any]:
     """The scenario as a mapping; a ``base`` file is checked on its own, so that its problems
     name its lines."""
-    if spec.scenario is not None:  # checked with `set` applied (its lines are this file's)
+    if spec.scenario is not None:
         return copy.deepcopy(spec.scenario)
     path = folder / str(spec.base)
     line = line_of(root, ("base",))

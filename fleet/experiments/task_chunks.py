@@ -1,13 +1,8 @@
 """Tasks sent to workers in chunks, each chunk sized from what the tasks have cost so far.
 
-Sending a task to a worker process costs its pickling and a round trip through a pipe, about a
-millisecond: more than a short sweep run takes. A chunk pays that once for many tasks (and
-pickles a scenario shared by its runs once). Chunks are sized to about
-:data:`TARGET_SECONDS` of work from the mean time of the tasks done so far (a single task until
-one is timed), so long runs still go one by one and results keep streaming; near the end they
-shrink, so that every worker finishes at about the same time. A stop loses the chunks in flight,
-at most ``workers`` x :data:`IN_FLIGHT_PER_WORKER` x :data:`TARGET_SECONDS` of work. The chunks
-change where tasks run, never what a task computes.
+A chunk holds about :data:`TARGET_SECONDS` of work at the mean time of the tasks done so far (a
+single task until one is timed); near the end chunks shrink, so that the workers finish together.
+Chunks change where tasks run, never what a task computes.
 """
 
 from __future__ import annotations
@@ -15,19 +10,17 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterator
-from itertools import islice
+from itertools import islice, takewhile
 from typing import TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
 
 TARGET_SECONDS = 0.2
-"""Work per chunk aimed at: long enough that sending it costs little beside it, short enough
-that results stream and a stop (or Ctrl-C, which waits for the chunks running) loses little."""
+"""Work per chunk aimed at."""
 
 IN_FLIGHT_PER_WORKER = 2
-"""Chunks handed out ahead per worker: one running, one waiting, so no worker idles between
-chunks and a stop cancels the rest at once."""
+"""Chunks handed out ahead per worker: one running, one waiting."""
 
 
 def run_chunk(fn: Callable[[T], R], chunk: list[T]) -> tuple[list[R], float]:
@@ -49,7 +42,7 @@ class ChunkSizer:
         self.timed = 0
         """Tasks whose time is known."""
         self.seconds = 0.0
-        """Their total time, measured in the workers."""
+        """Their total time."""
 
     @property
     def in_flight(self) -> int:
@@ -77,11 +70,7 @@ class ChunkSizer:
 
     def chunks(self, count: int) -> Iterator[list[T]]:
         """Up to ``count`` more chunks, fewer when the tasks run out."""
-        for _ in range(count):
-            chunk = self.take()
-            if not chunk:
-                return
-            yield chunk
+        return takewhile(bool, (self.take() for _ in range(count)))
 
     def record(self, tasks: int, seconds: float) -> None:
         """A chunk of ``tasks`` took ``seconds``."""

@@ -1,10 +1,9 @@
 """``fleet train``: our learners on a scenario, with a learning curve and checkpoints.
 
 :func:`train_scenario` runs a :class:`~fleet.experiments.fleet_runs.Training` episode by episode,
-appends a row to ``curve.csv`` (flushed) after each, and writes ``checkpoint.npz`` every
-``checkpoint_every`` episodes and at the end. Resumed from a checkpoint, it rewrites the curve up to
-the checkpoint's episode (dropping rows a killed run wrote after it) and continues exactly as the
-unbroken run would have: the same tables, the same curve.
+appends a row to ``curve.csv`` after each, and writes ``checkpoint.npz`` every
+``checkpoint_every`` episodes and at the end. Resumed from a checkpoint, it rewrites the curve up
+to the checkpoint's episode and continues exactly as the unbroken run would have.
 """
 
 from __future__ import annotations
@@ -48,7 +47,7 @@ class TrainReport:
     wall_time: float
     """Seconds the command took: the episodes, the checkpoints and the plot."""
     episode_time: float = 0.0
-    """Seconds in the episodes alone (this run's, not the resumed checkpoint's)."""
+    """Seconds in this run's episodes alone."""
     stopped: bool = False
     """Whether ``stop`` ended it early (its checkpoint holds every episode run)."""
 
@@ -152,7 +151,7 @@ def train_scenario(
             index = training.episodes
             if progress is not None and (should_report(index, total) or index == total):
                 progress(_progress_line(training, row, total))
-            if stop is not None and more() and stop():  # (asked in the last one: it is done)
+            if stop is not None and more() and stop():  # (not asked after the last one)
                 stopped = True
                 break
     save_checkpoint(training, out / CHECKPOINT, curve)

@@ -1,8 +1,7 @@
 """The paper's Figures 3-7 drawn from our runs, as PNG files (seed 0 of every scenario).
 
-Matplotlib is imported inside the functions, and figures are drawn on ``matplotlib.figure.Figure``
-objects (the Agg canvas) rather than through pyplot: importing this module stays cheap, no GUI
-backend is ever chosen, and no global figure state is left behind.
+Matplotlib is imported inside the functions and figures are drawn on ``matplotlib.figure.Figure``
+objects, never through pyplot: no GUI backend is chosen and no global state is left behind.
 """
 
 from __future__ import annotations
@@ -52,10 +51,6 @@ def _run(s: ScenarioRuns, method: str, seed: int) -> RunResult | None:
     return runs[seed] if seed < len(runs) else None
 
 
-def _labels(scenarios: Sequence[ScenarioRuns]) -> list[str]:
-    return [s.label for s in scenarios]
-
-
 def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
     """Fig. 3: epochs to five successes per scenario, FQL and QL bars (mean over seeds).
 
@@ -63,29 +58,29 @@ def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
     """
     fig = new_figure(8, 3.5)
     ax = fig.add_subplot()
-    x = range(len(scenarios))
     shown = [m for m in ("fql", "ql") if any(m in s.runs for s in scenarios)]
     width = 0.8 / max(len(shown), 1)
     for j, method in enumerate(shown):
         runs = [s.runs.get(method, []) for s in scenarios]
         means = [sum(r.epochs for r in rs) / len(rs) if rs else 0.0 for rs in runs]
-        offsets = [i + (j - (len(shown) - 1) / 2) * width for i in x]
+        offsets = [i + (j - (len(shown) - 1) / 2) * width for i in range(len(scenarios))]
         ax.bar(offsets, means, width, label=method.upper())
         for xi, mean, rs in zip(offsets, means, runs, strict=True):
             if rs and not all(r.converged for r in rs):
                 # Rotated: neighbouring bars are narrower than the label.
                 ax.annotate("n.c.", (xi, mean), ha="center", va="bottom", rotation=90, fontsize=7)
-    _scenario_axis(ax, scenarios)
-    ax.set_ylabel("epochs to 5 successes")
-    ax.set_title("Fig. 3: epochs until the 5th successful episode")
+    title = "Fig. 3: epochs until the 5th successful episode"
+    _scenario_axis(ax, scenarios, "epochs to 5 successes", title)
     if shown:
         ax.legend()
     return save_figure(fig, path)
 
 
-def _scenario_axis(ax: Axes, scenarios: Sequence[ScenarioRuns]) -> None:
-    ax.set_xticks(range(len(scenarios)), _labels(scenarios))
+def _scenario_axis(ax: Axes, scenarios: Sequence[ScenarioRuns], ylabel: str, title: str) -> None:
+    ax.set_xticks(range(len(scenarios)), [s.label for s in scenarios])
     ax.set_xlabel("scenario")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
 
 
 def fig4_battery(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -> Path:
@@ -102,8 +97,7 @@ def fig4_battery(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -
             # No 5th success: its last episode is shown, dashed, and the legend says so.
             style = {"marker": "."} if run.converged else {"linestyle": "--"}
             label = s.label if run.converged else f"{s.label} (n.c.)"
-            colour = colours(k % 20)
-            ax.plot(range(len(battery)), battery, label=label, color=colour, **style)
+            ax.plot(range(len(battery)), battery, label=label, color=colours(k % 20), **style)
     ax.set_xlabel("step")
     ax.set_ylabel("battery level (%)")
     ax.set_ylim(0, 105)
@@ -126,9 +120,8 @@ def fig5_actions(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) -
         if r is not None and not r.converged:  # no 5th success: its last episode is shown
             top = r.reported.a1 + r.reported.a2
             ax.annotate("n.c.", (xi, top), ha="center", va="bottom", rotation=90, fontsize=7)
-    _scenario_axis(ax, scenarios)
-    ax.set_ylabel("times chosen")
-    ax.set_title("Fig. 5: actions in the 5th successful FQL episode (n.c.: the last episode)")
+    title = "Fig. 5: actions in the 5th successful FQL episode (n.c.: the last episode)"
+    _scenario_axis(ax, scenarios, "times chosen", title)
     ax.legend()
     return save_figure(fig, path)
 
@@ -143,9 +136,8 @@ def fig6_reward(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) ->
     for xi, (r, total) in enumerate(zip(runs, totals, strict=True)):
         if r is not None and not r.converged:  # trained to the episode cap, never converging
             ax.annotate("n.c.", (xi, max(total, 0.0)), ha="center", va="bottom", fontsize=7)
-    _scenario_axis(ax, scenarios)
-    ax.set_ylabel("accumulated reward")
-    ax.set_title("Fig. 6: reward accumulated over FQL training (n.c.: to the episode cap)")
+    title = "Fig. 6: reward accumulated over FQL training (n.c.: to the episode cap)"
+    _scenario_axis(ax, scenarios, "accumulated reward", title)
     return save_figure(fig, path)
 
 
@@ -165,14 +157,19 @@ def draw_route(ax: Axes, s: ScenarioRuns, episode: EpisodeRecord | None, title: 
         *world.destination, marker="*", color="tab:orange", label="D", **{**style, "markersize": 13}
     )
     ax.plot(*world.start, marker="o", mfc="none", color="k", label="start", **style)
-    ax.set_xlim(-0.5, world.size - 0.5)
-    ax.set_ylim(-0.5, world.size - 0.5)
-    ax.set_xticks(range(world.size))
-    ax.set_yticks(range(world.size))
+    grid_axes(ax, world.size)
+    ax.set_title(title, fontsize=9)
+
+
+def grid_axes(ax: Axes, size: int, step: int = 1) -> None:
+    """Fit ``ax`` to a square grid of ``size`` cells a side, ticks every ``step`` cells."""
+    ax.set_xlim(-0.5, size - 0.5)
+    ax.set_ylim(-0.5, size - 0.5)
+    ax.set_xticks(range(0, size, step))
+    ax.set_yticks(range(0, size, step))
     ax.tick_params(labelsize=6)
     ax.grid(True, linewidth=0.3)
     ax.set_aspect("equal")
-    ax.set_title(title, fontsize=9)
 
 
 def _route_method(s: ScenarioRuns) -> str | None:
@@ -210,9 +207,7 @@ def fig7_routes(
 
 def _panel_grid(columns: int, rows: int, width: float = 3.2, height: float = 3.4) -> Figure:
     """A figure for ``columns`` x ``rows`` map panels of ``width`` x ``height`` inches, with
-    fixed margins in inches (a title above each panel, tick labels, the legend below):
-    constrained layout would measure every tick label of every panel, over half the time
-    of a 15-panel figure."""
+    fixed margins in inches for a title above each panel, tick labels and the legend below."""
     legend, title, ticks, side = 0.45, 0.3, 0.3, 0.1  # inches
     fig_width, fig_height = width * columns, height * rows + legend
     fig = new_figure(fig_width, fig_height, layout=None)
@@ -233,12 +228,11 @@ def write_figures(
     """Write Figures 3-7 into ``out_dir``; Fig. 7 shows the first ``showcase`` scenarios like the
     paper, and its overview all of them. Returns the files written."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    names = FIGURE_NAMES
     return [
-        fig3_epochs(scenarios, out_dir / names["fig3"]),
-        fig4_battery(scenarios, out_dir / names["fig4"], seed),
-        fig5_actions(scenarios, out_dir / names["fig5"], seed),
-        fig6_reward(scenarios, out_dir / names["fig6"], seed),
-        fig7_routes(scenarios[:showcase], out_dir / names["fig7"], seed),
-        fig7_routes(scenarios, out_dir / names["fig7_all"], seed, columns=5),
+        fig3_epochs(scenarios, out_dir / FIGURE_NAMES["fig3"]),
+        fig4_battery(scenarios, out_dir / FIGURE_NAMES["fig4"], seed),
+        fig5_actions(scenarios, out_dir / FIGURE_NAMES["fig5"], seed),
+        fig6_reward(scenarios, out_dir / FIGURE_NAMES["fig6"], seed),
+        fig7_routes(scenarios[:showcase], out_dir / FIGURE_NAMES["fig7"], seed),
+        fig7_routes(scenarios, out_dir / FIGURE_NAMES["fig7_all"], seed, columns=5),
     ]

@@ -1,9 +1,7 @@
-"""The paper's published results (Tables 2-5), transcribed cell by cell into a CSV file.
+"""The paper's published results (Tables 2-5), read from ``fleet/reports/data/paper_tables.csv``.
 
-``fleet/reports/data/paper_tables.csv`` is the single source, one row per cell
-(``table,scenario,method,metric,value``), Table 2's FIS column kept as ``NA`` (FIS does not
-learn, so it has no epochs). This module reads it into :class:`PaperTables` so the reproduction
-can print the paper's numbers beside ours.
+The CSV has one row per cell (``table,scenario,method,metric,value``), Table 2's FIS column
+``NA`` (FIS does not learn, so it has no epochs).
 """
 
 from __future__ import annotations
@@ -56,17 +54,9 @@ class PaperTables:
             )
         return self.cells[key]
 
-    def has(self, method: str) -> bool:
-        """Whether the paper reports ``method`` (FIS, QL and FQL only)."""
-        return method.upper() in PAPER_METHODS
-
     def scenarios(self, table: int) -> list[int]:
         """The scenario numbers present in ``table``, sorted."""
         return sorted({s for t, s, _m, _k in self.cells if t == table})
-
-
-def _parse_value(text: str) -> float | None:
-    return None if text.strip().upper() == "NA" else float(text)
 
 
 def parse_paper_tables(text: str) -> PaperTables:
@@ -80,7 +70,8 @@ def parse_paper_tables(text: str) -> PaperTables:
                 raise ValueError(f"unknown method or metric for table {key[0]}")
             if key in cells:
                 raise ValueError("duplicate cell")
-            cells[key] = _parse_value(row["value"])
+            value = row["value"]
+            cells[key] = None if value.strip().upper() == "NA" else float(value)
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{_CSV_NAME} line {line}: {err}") from err
     return PaperTables(cells)

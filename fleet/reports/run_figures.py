@@ -1,8 +1,5 @@
 """The figures of ``fleet run``: routes, battery, station occupancy, a charging Gantt chart, and
-an optional GIF of the robots moving.
-
-Like :mod:`fleet.reports.figures`, matplotlib is imported inside the functions and figures are drawn
-on ``matplotlib.figure.Figure`` objects, never through pyplot.
+an optional GIF of the robots moving (drawn like :mod:`fleet.reports.figures`, without pyplot).
 """
 
 from __future__ import annotations
@@ -10,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from fleet.reports.figures import new_figure, save_figure
+from fleet.reports.figures import grid_axes, new_figure, save_figure
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -48,14 +45,7 @@ def _grid(ax: Axes, report: RunReport) -> None:
         ax.plot(*robot.start, marker="o", mfc="none", color=_colour(i), **style)
         for cell in robot.destinations():
             ax.plot(*cell, marker="*", color=_colour(i), **{**style, "markersize": 12})
-    ax.set_xlim(-0.5, size - 0.5)
-    ax.set_ylim(-0.5, size - 0.5)
-    step = max(size // 10, 1)
-    ax.set_xticks(range(0, size, step))
-    ax.set_yticks(range(0, size, step))
-    ax.tick_params(labelsize=6)
-    ax.grid(True, linewidth=0.3)
-    ax.set_aspect("equal")
+    grid_axes(ax, size, step=max(size // 10, 1))
 
 
 def trajectories(report: RunReport, path: Path) -> Path:
@@ -114,8 +104,7 @@ def stations(report: RunReport, path: Path) -> Path:
         ax.stairs(in_use, ts, label="chargers in use", color="tab:blue", linewidth=1.5)
         chargers = report.result.chargers[k]
         ax.axhline(chargers, color="0.5", linestyle=":", linewidth=1, label="chargers")
-        position = report.scenario.stations[k].position
-        ax.set_title(f"station {k} at {tuple(position)}", fontsize=8)
+        ax.set_title(f"station {k} at {tuple(report.scenario.stations[k].position)}", fontsize=8)
         ax.set_ylabel("robots")
         ax.set_ylim(bottom=0)
         if k == 0:
@@ -131,22 +120,20 @@ def gantt(report: RunReport, path: Path) -> Path:
     robots = list(report.reported)
     end = report.result.ticks
     for k, records in enumerate(report.sessions):
+        colour = _colour(k)
         for r in records:
             y = robots.index(r.robot) if r.robot in robots else 0
-            start = r.started if r.started is not None else r.finished
+            band = (y - 0.3, 0.6)
             stop = r.finished if r.finished is not None else end
-            queued_until = start if start is not None else stop
+            queued_until = r.started if r.started is not None else stop
             if queued_until > r.arrived:
                 ax.broken_barh(
-                    [(r.arrived, queued_until - r.arrived)],
-                    (y - 0.3, 0.6),
-                    color=_colour(k),
-                    alpha=0.3,
+                    [(r.arrived, queued_until - r.arrived)], band, color=colour, alpha=0.3
                 )
             if r.started is not None and stop > r.started:
-                ax.broken_barh([(r.started, stop - r.started)], (y - 0.3, 0.6), color=_colour(k))
+                ax.broken_barh([(r.started, stop - r.started)], band, color=colour)
             if r.arrived == stop:
-                ax.plot(r.arrived, y, marker="|", color=_colour(k), markersize=10)
+                ax.plot(r.arrived, y, marker="|", color=colour, markersize=10)
     for k in range(len(report.sessions)):
         ax.bar(0, 0, color=_colour(k), label=f"station {k} charging")
     ax.bar(0, 0, color="0.5", alpha=0.3, label="queued")
@@ -175,8 +162,7 @@ def write_animation(report: RunReport, path: Path, fps: int = 5) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    # No constrained layout: laying out every frame again would take most of the time.
-    fig = Figure(figsize=(4, 4.2))
+    fig = Figure(figsize=(4, 4.2))  # fixed margins: a layout would be redone every frame
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.06, top=0.93)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()

@@ -3,9 +3,8 @@
 Read from a sweep's ``results.csv`` alone, so any finished or partial sweep can be drawn
 again. The fleet size (``robots.count``) is the x axis, a ``...chargers`` axis gives one line
 per charger count, ``policy`` one column per method, and every other axis of the grid (a
-queue discipline, a charge rate) one row per value or combination; ``seed`` is averaged over,
-never faceted. Like :mod:`fleet.reports.figures`, matplotlib is imported inside the functions and no
-pyplot state is used.
+queue discipline, a charge rate) one row per value or combination; ``seed`` is averaged over.
+Drawn like :mod:`fleet.reports.figures`, without pyplot.
 """
 
 from __future__ import annotations
@@ -31,8 +30,7 @@ FLEET_SIZE = "robots.count"
 """The axis every contention figure is drawn against."""
 
 DEPLETION_RATE = "depletion_rate"
-"""Robots that ran out over robots: ``depleted`` / ``robots`` of each row, so fleets of every
-size compare (a count grows with the fleet whatever happens)."""
+"""``depleted`` / ``robots`` of each row, so that fleets of every size compare."""
 
 CONTENTION_METRICS: tuple[str, ...] = (
     "wait_mean",
@@ -51,8 +49,7 @@ DPI = 100
 """Small files: the study's figures are kept in the repository."""
 
 PALETTE = 128
-"""Colours of a saved figure: enough for its lines and their anti-aliased edges, and a third
-of the bytes of a full-colour PNG."""
+"""Colours of a saved figure: enough for its lines and their anti-aliased edges."""
 
 _STYLES = ("-", "--", ":", "-.")
 """Line styles of the overview's row facets; with more combinations than this it averages."""

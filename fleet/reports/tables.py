@@ -9,6 +9,7 @@ files only our columns are printed.
 
 from __future__ import annotations
 
+import itertools
 import statistics
 import textwrap
 from collections.abc import Callable, Sequence
@@ -45,18 +46,15 @@ class Column:
 def render(title: str, columns: Sequence[Column], notes: Sequence[str] = ()) -> str:
     """Lay ``columns`` out under ``title``: a group line, a header line, a rule, the rows."""
     widths = [max([len(c.header), *(len(x) for x in c.cells)]) for c in columns]
-    blocks: list[list[int]] = []
-    for i, column in enumerate(columns):
-        if blocks and columns[blocks[-1][0]].group == column.group:
-            blocks[-1].append(i)
-        else:
-            blocks.append([i])
+    groups = itertools.groupby(range(len(columns)), key=lambda i: columns[i].group)
+    blocks = [list(block) for _, block in groups]
 
-    def line(texts: Sequence[str], lefts: Sequence[bool]) -> str:
+    def line(texts: Sequence[str]) -> str:
         parts = []
         for block in blocks:
             cells = [
-                texts[i].ljust(widths[i]) if lefts[i] else texts[i].rjust(widths[i]) for i in block
+                texts[i].ljust(widths[i]) if columns[i].left else texts[i].rjust(widths[i])
+                for i in block
             ]
             parts.append("  ".join(cells))
         return " | ".join(parts).rstrip()
@@ -65,11 +63,8 @@ def render(title: str, columns: Sequence[Column], notes: Sequence[str] = ()) -> 
     group_line = " | ".join(
         columns[b[0]].group.center(w) for b, w in zip(blocks, spans, strict=True)
     ).rstrip()
-    header = line([c.header for c in columns], [c.left for c in columns])
-    rows = [
-        line([c.cells[r] for c in columns], [c.left for c in columns])
-        for r in range(len(columns[0].cells))
-    ]
+    header = line([c.header for c in columns])
+    rows = [line([c.cells[r] for c in columns]) for r in range(len(columns[0].cells))]
     out = [title, group_line, header, "-" * len(header), *rows]
     wrapped = [
         textwrap.fill(n, _WIDTH, initial_indent="  ", subsequent_indent="    ") for n in notes
@@ -80,9 +75,7 @@ def render(title: str, columns: Sequence[Column], notes: Sequence[str] = ()) -> 
 def counts(run: RunResult) -> bool:
     """Whether ``run`` has the episode the paper reports (its wanted successes, or its one
     baseline episode reaching D)."""
-    if not run.reported.success:
-        return False
-    return run.converged or len(run.episodes) == 1
+    return run.reported.success and (run.converged or len(run.episodes) == 1)
 
 
 def _missing(runs: Sequence[RunResult]) -> str:
@@ -104,15 +97,16 @@ def stat_cell(values: Sequence[float], total: int, digits: int, missing: str = "
     return text
 
 
-def _metric(run: RunResult, metric: str) -> float:
-    return float(run.epochs) if metric == "epochs" else float(getattr(run.reported, metric))
+def _values(runs: Sequence[RunResult], metric: str) -> list[float]:
+    """``metric`` of the runs that count for it (epochs: those that converged)."""
+    if metric == "epochs":
+        return [float(r.epochs) for r in runs if r.converged]
+    return [float(getattr(r.reported, metric)) for r in runs if counts(r)]
 
 
 def our_cell(runs: Sequence[RunResult], metric: str) -> str:
     """Our cell for ``metric`` over the seeds of one scenario and method."""
-    ok = [r for r in runs if (r.converged if metric == "epochs" else counts(r))]
-    values = [_metric(r, metric) for r in ok]
-    return stat_cell(values, len(runs), _DIGITS[metric], _missing(runs))
+    return stat_cell(_values(runs, metric), len(runs), _DIGITS[metric], _missing(runs))
 
 
 def paper_cell(paper: PaperTables, table: int, number: int, method: str, metric: str) -> str:
@@ -138,18 +132,24 @@ def learners(report: ReproductionReport) -> list[str]:
 def _columns(
     report: ReproductionReport,
     table: int,
-    metric: str,
+    metrics: Sequence[str],
     ours: Sequence[str],
-    paper: PaperTables,
+    paper: PaperTables | None,
 ) -> list[Column]:
-    scen = report.scenarios
-    cols = [Column("", "Scenario", [s.label for s in scen], left=True)]
+    """A row per scenario and metric: the labels (and the metric, if more than one), the
+    paper's columns (for the paper's file), then ours."""
+    paper = paper or load_paper_tables()
+    keys = [(s, k) for s in report.scenarios for k in metrics]
+    labels = [s.label if k == metrics[0] else "" for s, k in keys]
+    cols = [Column("", "Scenario", labels, left=True)]
+    if len(metrics) > 1:
+        cols.append(Column("", "Action", [k for _s, k in keys], left=True))
     if report.paper:
         cols += [
-            Column("paper", m, [paper_cell(paper, table, s.number or 0, m, metric) for s in scen])
+            Column("paper", m, [paper_cell(paper, table, s.number or 0, m, k) for s, k in keys])
             for m in PAPER_METHODS
         ]
-    cols += [Column("ours", m.upper(), [our_cell(s.runs[m], metric) for s in scen]) for m in ours]
+    cols += [Column("ours", m.upper(), [our_cell(s.runs[m], k) for s, k in keys]) for m in ours]
     return cols
 
 
@@ -162,16 +162,14 @@ def _legend(report: ReproductionReport) -> str:
 
 def table2(report: ReproductionReport, paper: PaperTables | None = None) -> str:
     """Table 2: epochs to five successful episodes (FIS does not learn: NA)."""
-    paper = paper or load_paper_tables()
-    cols = _columns(report, 2, "epochs", learners(report), paper)
+    cols = _columns(report, 2, ["epochs"], learners(report), paper)
     title = "Table 2. Epochs until the 5th successful episode"
     return render(title, cols, [_legend(report)])
 
 
 def table3(report: ReproductionReport, paper: PaperTables | None = None) -> str:
     """Table 3: battery level (%) at the end of the 5th successful episode."""
-    paper = paper or load_paper_tables()
-    cols = _columns(report, 3, "final_bl", ordered_methods(report.methods), paper)
+    cols = _columns(report, 3, ["final_bl"], ordered_methods(report.methods), paper)
     notes = [_legend(report)]
     if report.paper:
         notes.append(
@@ -183,36 +181,19 @@ def table3(report: ReproductionReport, paper: PaperTables | None = None) -> str:
 
 def table4(report: ReproductionReport, paper: PaperTables | None = None) -> str:
     """Table 4: steps of the 5th successful episode."""
-    paper = paper or load_paper_tables()
-    cols = _columns(report, 4, "steps", ordered_methods(report.methods), paper)
+    cols = _columns(report, 4, ["steps"], ordered_methods(report.methods), paper)
     return render("Table 4. Steps of the 5th successful episode", cols, [_legend(report)])
 
 
 def table5(report: ReproductionReport, paper: PaperTables | None = None) -> str:
     """Table 5: how often a1 (go to D) and a2 (go to the station) were chosen, two rows each."""
-    paper = paper or load_paper_tables()
-    keys = [(s, a) for s in report.scenarios for a in ("a1", "a2")]
-    cols = [
-        Column("", "Scenario", [s.label if a == "a1" else "" for s, a in keys], left=True),
-        Column("", "Action", [a for _s, a in keys], left=True),
-    ]
-    if report.paper:
-        cols += [
-            Column("paper", m, [paper_cell(paper, 5, s.number or 0, m, a) for s, a in keys])
-            for m in PAPER_METHODS
-        ]
-    cols += [
-        Column("ours", m.upper(), [our_cell(s.runs[m], a) for s, a in keys])
-        for m in ordered_methods(report.methods)
-    ]
+    cols = _columns(report, 5, ["a1", "a2"], ordered_methods(report.methods), paper)
     title = "Table 5. Times a1 (go to D) and a2 (go to the BCS) were chosen in the 5th success"
     return render(title, cols, [_legend(report)])
 
 
 def _pooled(report: ReproductionReport, method: str, metric: str) -> list[float]:
-    keep: Callable[[RunResult], bool] = (lambda r: r.converged) if metric == "epochs" else counts
-    runs = [r for s in report.scenarios for r in s.runs.get(method, []) if keep(r)]
-    return [_metric(r, metric) for r in runs]
+    return _values([r for s in report.scenarios for r in s.runs.get(method, [])], metric)
 
 
 def _paper_pooled(paper: PaperTables, table: int, method: str, metric: str) -> list[float]:
@@ -254,9 +235,7 @@ def oracle_gaps(report: ReproductionReport) -> str:
     if "oracle" not in report.methods:
         return "Step gap to the oracle: the oracle was not run"
     parts = []
-    for method in ordered_methods(report.methods):
-        if method == "oracle":
-            continue
+    for method in [m for m in ordered_methods(report.methods) if m != "oracle"]:
         gaps = [
             mine.reported.steps - best.reported.steps
             for s in report.scenarios
@@ -264,9 +243,8 @@ def oracle_gaps(report: ReproductionReport) -> str:
             if counts(mine) and counts(best)
         ]
         parts.append(f"{method} {statistics.fmean(gaps):+.1f}" if gaps else f"{method} n/a")
-    return "Mean step gap to the oracle (shortest feasible route, a lower bound): " + ", ".join(
-        parts
-    )
+    head = "Mean step gap to the oracle (shortest feasible route, a lower bound): "
+    return head + ", ".join(parts)
 
 
 def _plural(n: int, word: str) -> str:
@@ -307,8 +285,8 @@ def memory(report: ReproductionReport) -> str:
 
 
 def _charged(s: ScenarioRuns, method: str, counted_only: bool = True) -> bool:
-    # Only runs whose reported episode counts (the tables show the others as n.c. or fail),
-    # unless every run is wanted.
+    """Whether a reported episode of ``method`` charged (of a run that counts, if
+    ``counted_only``: the tables show the others as n.c. or fail)."""
     return any((counts(r) or not counted_only) and r.reported.charges > 0 for r in s.runs[method])
 
 
@@ -369,16 +347,8 @@ def format_report(report: ReproductionReport, paper: PaperTables | None = None) 
     head = f"Reproduction of {report.source}: {run_time(report)}"
     if not report.paper:
         head += " (not the paper's scenarios: our columns only)"
-    tables = [table2(report, paper), table3(report, paper), table4(report, paper)]
-    tables.append(table5(report, paper))
-    closing = [
-        summary(report, paper),
-        oracle_gaps(report),
-        memory(report),
-        charging(report),
-        accounting(report),
-        settings(report),
-        _written(report),
-    ]
+    tables = [table(report, paper) for table in (table2, table3, table4, table5)]
+    others = (oracle_gaps, memory, charging, accounting, settings, _written)
+    closing = [summary(report, paper), *(closing_line(report) for closing_line in others)]
     wrapped = [textwrap.fill(line, _WIDTH, subsequent_indent="  ") for line in closing]
     return "\n\n".join([head, *tables, "\n".join(wrapped)])

@@ -1,6 +1,5 @@
 """Scenario files: the typed schema (:mod:`.model` and its parts) and the loader that turns
-YAML into checked :class:`Scenario` objects, with one-line problems naming the file, line
-and field."""
+YAML into checked :class:`Scenario` objects."""
 
 from fleet.scenario.model import Scenario, ScenarioSuite
 

@@ -1,8 +1,8 @@
 """The pieces every part of the scenario schema shares: field paths, problems, frozen models.
 
-A check that spans fields cannot be a plain pydantic error (pydantic keeps one per validator),
-so the schema collects :class:`Problem` records, each naming the field it is about, and raises
-them together; :mod:`fleet.scenario.loader` unpacks them and points at the YAML line of every one.
+Checks that span fields collect :class:`Problem` records, each naming its field, and raise
+them together (:func:`raise_problems`); :mod:`fleet.scenario.loader` points at the YAML line
+of every one.
 """
 
 from __future__ import annotations
@@ -56,18 +56,13 @@ class Problem:
     message: str
     """What is wrong, in one line."""
     error: ErrorDetails | None = field(default=None, compare=False)
-    """The pydantic error this problem relays (a merged per-robot agent config), if any: the
-    loader words it as it words every pydantic error; :attr:`message` is pydantic's text."""
+    """The pydantic error this problem relays (from a merged per-robot agent), if any."""
 
 
 @dataclass(frozen=True)
 class MappingForm:
-    """Field metadata: the field may be written as a mapping that :attr:`model` validates.
-
-    ``robots`` is a list of robots or a generator mapping; a robot's ``agent`` is a partial
-    :class:`~arp_agent.config.AgentConfig`. The loader follows it to name the allowed keys of
-    an unknown one.
-    """
+    """Field metadata: the field may be written as a mapping that :attr:`model` validates
+    (the loader names that model's keys when a key is unknown)."""
 
     model: type[BaseModel]
     """The model a mapping written in this field is validated as."""
@@ -85,11 +80,7 @@ def format_loc(loc: Loc) -> str:
 
 
 def raise_problems(problems: list[Problem]) -> None:
-    """Raise all ``problems`` at once as one pydantic error that still holds each field path.
-
-    Pydantic keeps one error per validator; packing the list into ``ctx`` lets the loader
-    report every problem on its own line, while a plain ``ValidationError`` still reads well.
-    """
+    """Raise all ``problems`` (if any) as one pydantic error that keeps each field path."""
     if not problems:
         return
     summary = "; ".join(
@@ -132,9 +123,7 @@ class Extensible(Frozen):
     @classmethod
     def _drop_extension_keys(cls, data: Any) -> Any:
         if isinstance(data, dict):
-            return {k: v for k, v in data.items() if not _is_extension(k)}
+            return {
+                k: v for k, v in data.items() if not (isinstance(k, str) and k.startswith("x-"))
+            }
         return data
-
-
-def _is_extension(key: object) -> bool:
-    return isinstance(key, str) and key.startswith("x-")

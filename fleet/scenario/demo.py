@@ -1,7 +1,5 @@
-"""A small built-in fleet scenario, so ``parallel_env()`` works with no file at hand.
-
-PettingZoo's own tests build environments with no arguments but ``max_cycles``.
-"""
+"""A small built-in fleet scenario, so ``parallel_env()`` works with no file at hand (as
+PettingZoo's own tests build environments)."""
 
 from __future__ import annotations
 

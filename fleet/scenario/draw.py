@@ -1,18 +1,13 @@
 """Drawing a scenario's random parts: obstacles, generated robots, lifelong tasks.
 
-Every draw takes its own ``np.random.Generator`` (made from a seed of the file by the schema,
-or by the env at reset), so the same file always gives the same world. Cells are drawn from a
-sorted list, so the result does not depend on set order.
-
-Connectivity is checked with one breadth-first search from a cell, stopping as soon as the
-question is answered: a draw is re-made up to :data:`ATTEMPTS` times, and building a networkx
-graph per attempt would be needlessly slow on a large grid.
+Every draw takes its own ``np.random.Generator``, so the same file always gives the same
+world; cells are drawn from sorted lists.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Collection, Iterable, Sequence
+from collections.abc import Callable, Collection, Sequence
 
 import numpy as np
 
@@ -27,47 +22,32 @@ def all_cells(size: int) -> list[Cell]:
     return [(x, y) for x in range(size) for y in range(size)]
 
 
-def _neighbours(cell: Cell, size: int) -> Iterable[Cell]:
-    x, y = cell
-    for nx_, ny in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
-        if 0 <= nx_ < size and 0 <= ny < size:
-            yield nx_, ny
-
-
 def area(
     size: int, blocked: Collection[Cell], source: Cell, enough: Callable[[set[Cell]], bool]
 ) -> set[Cell]:
-    """The free cells 4-connected to ``source``, searched until ``enough(found)`` holds.
-
-    ``enough`` is asked after each new cell; ``lambda found: False`` gives the whole area.
-    """
+    """The free cells 4-connected to ``source``, searched until ``enough(found)`` holds
+    (``lambda found: False``: the whole area)."""
     found = {source}
     queue = deque([source])
     while queue and not enough(found):
-        for cell in _neighbours(queue.popleft(), size):
-            if cell not in found and cell not in blocked:
+        x, y = queue.popleft()
+        for cell in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
+            inside = 0 <= cell[0] < size and 0 <= cell[1] < size
+            if inside and cell not in found and cell not in blocked:
                 found.add(cell)
                 queue.append(cell)
     return found
 
 
-def connected(size: int, blocked: Collection[Cell], cells: Collection[Cell]) -> bool:
-    """Whether all ``cells`` (free, at least one) lie in one area of the free grid."""
+def connected(size: int, blocked: Collection[Cell], cells: Collection[Cell], room: int = 0) -> bool:
+    """Whether all ``cells`` (free, at least one) lie in one area of the free grid that has
+    at least ``room`` more free cells."""
     wanted = set(cells)
-    found = area(size, blocked, next(iter(wanted)), wanted.issubset)
-    return wanted <= found
 
+    def enough(found: set[Cell]) -> bool:
+        return wanted <= found and len(found) - len(wanted) >= room
 
-def room(size: int, blocked: Collection[Cell], stations: Sequence[Cell], cells: int) -> bool:
-    """Whether the stations lie in one area with at least ``cells`` more free cells."""
-    wanted = set(stations)
-    found = area(
-        size,
-        blocked,
-        stations[0],
-        lambda found: wanted <= found and len(found) - len(wanted) >= cells,
-    )
-    return wanted <= found and len(found) - len(wanted) >= cells
+    return enough(area(size, blocked, next(iter(cells)), enough))
 
 
 def draw_obstacles(

@@ -1,8 +1,6 @@
-"""Reading the files a command is given, in the same words for every file.
+"""Reading the files a command is given, with the same problem lines for every file.
 
-A scenario file, a sweep file and the files a command checks before it starts all report a
-path that is missing, a folder, unreadable or not UTF-8 text alike. Light on imports: the
-command line checks its paths with it before it loads the scenario machinery.
+Light on imports: the command line checks its paths with it before loading the schema.
 """
 
 from __future__ import annotations

@@ -1,9 +1,7 @@
 """The grid of a scenario: its size and its obstacles, as coordinates, an ASCII map or a draw.
 
-Random obstacles (``random: {count: 12, seed: 3}``) depend on where the robots and stations
-are, so the grid alone cannot draw them: the scenario draws them once, when it is validated,
-and keeps them in its own copy of the grid (:meth:`GridSpec.with_drawn`). From then on
-:meth:`GridSpec.cells` and :meth:`GridSpec.free_graph` give the drawn map like any other.
+Random obstacles depend on where the robots and stations are, so the scenario draws them when
+it is validated and keeps them in its own copy of the grid (:meth:`GridSpec.with_drawn`).
 """
 
 from __future__ import annotations
@@ -18,8 +16,7 @@ from arp_agent.world import Cell
 from fleet.scenario.base import Frozen, GridCell, Problem, Seed, outside, raise_problems
 
 MAX_SIZE = 256
-"""Largest grid side accepted: the reachability check builds a networkx graph of every cell,
-and a typo such as ``size: 100000`` should fail at once rather than exhaust memory."""
+"""Largest grid side accepted (the checks build a graph of every cell)."""
 
 FREE = "."
 """An ASCII-map cell a robot can enter."""
@@ -33,17 +30,13 @@ OBSTACLE_FORMS = ("obstacles", "ascii", "random")
 class RandomObstacles(Frozen):
     """``random: {count: 12, seed: 3}``: obstacles drawn by ``np.random.default_rng(seed)``.
 
-    Drawn before generated robots, over the cells that are no start, destination, task cell
-    or station; drawn again (the next draws of the same generator) until every robot reaches
-    its destinations and every station, or, with generated robots, until the stations are
-    connected with room for the robots. A scenario gives up after
-    :data:`fleet.scenario.draw.ATTEMPTS` draws.
+    Drawn off the starts, destinations, task cells and stations, again until every robot
+    reaches its destinations and every station (generated robots: until the stations are
+    connected with room for the robots), at most :data:`fleet.scenario.draw.ATTEMPTS` times.
     """
 
     count: StrictInt = Field(ge=0)
-    """How many obstacle cells."""
     seed: Seed
-    """Seed of the draw."""
 
 
 class GridSpec(Frozen):

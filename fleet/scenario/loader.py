@@ -1,12 +1,8 @@
 """Read scenario files: YAML in, checked :class:`~fleet.scenario.model.Scenario` objects out.
 
-Whatever is wrong with a file comes back as one :class:`ScenarioError` listing every problem
-found, one line each, ``<file>:<line>: <field path>: <what is wrong>``, the way compilers
-report, so an editor can jump to it. No traceback escapes for bad input.
-
-Overrides (``--set agent.apf.rho0=1.0``) change a field of every scenario of a file without
-editing it. A problem they cause has no line (the value is not in the file) and ends with
-``(from --set KEY=VALUE)``.
+Whatever is wrong with a file comes back as one :class:`ScenarioError` listing every problem,
+one line each, ``<file>:<line>: <field path>: <what is wrong>``. A problem an override
+(``--set agent.apf.rho0=1.0``) causes has no line and ends with ``(from --set KEY=VALUE)``.
 """
 
 from __future__ import annotations
@@ -56,9 +52,7 @@ class Override:
     path: tuple[str, ...]
     """The dotted key split at the dots: ``("agent", "apf", "rho0")``."""
     value: Any
-    """``VALUE`` read as YAML (:func:`fleet.scenario.yaml_text.load`), so ``1e-3``, ``true``, ``[1,
-    2]`` and
-    ``fifo`` work."""
+    """``VALUE`` read as YAML (:func:`~fleet.scenario.yaml_text.load`): ``1e-3``, ``[1, 2]``."""
 
 
 _Written = dict[Loc, str]
@@ -100,11 +94,9 @@ def parse_overrides(texts: Sequence[str]) -> list[Override]:
 def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scenario]:
     """Load the scenarios of a YAML file: one scenario at the top level, or ``scenarios: [...]``.
 
-    Top-level keys starting with ``x-`` are ignored, so they can hold YAML anchors shared by
-    the scenarios (``x-paper: &paper`` ... ``<<: *paper``).
-
-    Each of ``overrides`` (``dotted.key=value``, see :func:`parse_overrides`) sets that field
-    of every scenario before validation, creating the mappings on its path that are missing.
+    Top-level keys starting with ``x-`` are ignored (room for shared YAML anchors). Each of
+    ``overrides`` (``dotted.key=value``, see :func:`parse_overrides`) sets that field of every
+    scenario before validation, creating the mappings missing on its path.
 
     Raises:
         ScenarioError: listing every problem, one line each, if the file cannot be used.
@@ -114,9 +106,8 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
     text = file_text.read_text(path, name, ScenarioError)
     try:
         data = _parse(text, name)
-        # Composed separately from loading: construction flattens merge keys in place.
-        root = yaml_text.compose(text)
-        found = [(line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
+        root = yaml_text.compose(text)  # apart from loading, which flattens merge keys
+        found: list[tuple[int | None, Loc, str]] = list(_duplicate_keys(root, ()))
     except RecursionError:
         raise ScenarioError([too_deep(name)]) from None
     model: type[Scenario | ScenarioSuite] = ScenarioSuite if "scenarios" in data else Scenario
@@ -133,13 +124,11 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
                 found.append((line_of(root, loc), loc, msg))
             else:
                 found.append((None, loc, f"{msg} (from --set {source})"))
-    except RecursionError:
-        # A YAML alias that contains itself (&a [*a]) makes a cyclic structure.
+    except RecursionError:  # an alias that contains itself (&a [*a])
         found.append((None, (), "the document refers to itself (a cyclic alias)"))
-    if found:
-        # In file order, as a compiler reports; a stable sort keeps pydantic's order per line.
+    if found:  # in file order; the sort is stable, so pydantic's order stays within a line
         found.sort(key=lambda item: item[0] if item[0] is not None else 1 << 30)
-        raise ScenarioError([_line(name, line, loc, msg) for line, loc, msg in found])
+        raise ScenarioError([_line(name, *problem) for problem in found])
     return scenarios
 
 
@@ -150,7 +139,7 @@ def too_deep(name: str) -> str:
 
 def duplicate_key_problems(root: Node | None, name: str) -> list[str]:
     """One line per key given twice in one mapping of the composed document ``root``."""
-    return [_line(name, line, loc, msg) for loc, line, msg in _duplicate_keys(root, ())]
+    return [_line(name, *problem) for problem in _duplicate_keys(root, ())]
 
 
 def _line(file: str, line: int | None, loc: Loc, message: str) -> str:
@@ -171,12 +160,11 @@ def _parse(text: str, name: str) -> dict[Any, Any]:
     if data is None:
         raise ScenarioError([f"{name}: the file is empty: expected a scenario or 'scenarios:'"])
     if not isinstance(data, dict):
-        raise ScenarioError(
-            [
-                f"{name}:1: the top level must be a mapping (a scenario, or 'scenarios:' with "
-                f"a list of them), got {_kind(data)}"
-            ]
+        message = (
+            f"{name}:1: the top level must be a mapping (a scenario, or 'scenarios:' with "
+            f"a list of them), got {_kind(data)}"
         )
+        raise ScenarioError([message])
     return data
 
 
@@ -195,14 +183,9 @@ def yaml_problem(exc: yaml.MarkedYAMLError, name: str) -> str:
 
 def _kind(value: object) -> str:
     """A YAML reader's name for the type of ``value``."""
-    names = {
-        list: "a list",
-        str: "a string",
-        int: "a number",
-        float: "a number",
-        bool: "a bool",
-        type(None): "null",
-    }
+    if value is None:
+        return "null"
+    names = {list: "a list", str: "a string", int: "a number", float: "a number", bool: "a bool"}
     return names.get(type(value), type(value).__name__)
 
 
@@ -212,12 +195,10 @@ def _kind(value: object) -> str:
 def _with_overrides(
     data: dict[Any, Any], suite: bool, overrides: Sequence[Override]
 ) -> tuple[dict[Any, Any], list[_Written], list[tuple[Loc, str]]]:
-    """``data`` with ``overrides`` applied to each scenario mapping, and what they did.
+    """A copy of ``data`` with ``overrides`` applied to each scenario mapping, per scenario
+    what they wrote, and ``(field path, message)`` for each that could not be applied.
 
-    Returns the new data, per scenario what the overrides wrote (to name them in problems),
-    and ``(field path, message)`` for each override that could not be applied. Every scenario
-    is a deep copy: merge keys and aliases share dicts between scenarios, which must not see
-    each other's changes. ``data`` itself is left as it was.
+    Each scenario is a deep copy: aliases share dicts between scenarios.
     """
     items = data.get("scenarios") if suite else [data]
     if not overrides or not isinstance(items, list):
@@ -296,11 +277,8 @@ def validation_problems(exc: ValidationError, model: type[BaseModel]) -> Iterato
 
 
 def _echo_of_item_errors(error: ErrorDetails) -> bool:
-    """Whether ``error`` only repeats its items' errors.
-
-    Pydantic checks a tuple's ``min_length`` after dropping the items that failed, so a list
-    with one bad item is also reported "too short"; the file's list was long enough.
-    """
+    """Whether ``error`` only repeats its items' errors: pydantic checks ``min_length`` after
+    dropping the failed items, so a long enough list with a bad item is also "too short"."""
     if error["type"] != "too_short":
         return False
     written = error.get("input")
@@ -333,8 +311,7 @@ def _message(error: ErrorDetails, model: type[BaseModel], loc: Loc) -> str:
 
 
 _Place = tuple[Any, type[BaseModel] | None]
-"""Where a field path has got to: the annotation there, and the model of its mapping form
-(:class:`~fleet.scenario.model.MappingForm`), if the field has one."""
+"""Where a field path has got to: the annotation there, and its :class:`MappingForm` model."""
 
 
 def _fields_at(model: type[BaseModel], loc: Loc) -> list[str]:
@@ -344,31 +321,29 @@ def _fields_at(model: type[BaseModel], loc: Loc) -> list[str]:
         current = _inner_model(current, step)
         if current is None:
             return []
-    annotation, form = current
-    if not _is_model(annotation) and form is not None:
-        annotation = form  # an unknown key of a field written as its mapping form
-    return list(annotation.model_fields) if _is_model(annotation) else []
+    found = _model_at(current)
+    return list(found.model_fields) if found is not None else []
 
 
 def _inner_model(place: _Place, step: str | int) -> _Place | None:
     """The annotation (and mapping form) one step of a field path below ``place``."""
-    annotation, form = place
-    if isinstance(step, str) and not _is_model(annotation) and form is not None:
-        annotation = form  # a key below a field written as its mapping form
-    if _is_model(annotation):
-        if isinstance(step, int) or step not in annotation.model_fields:
-            return None
-        info = annotation.model_fields[step]
-        forms = [m.model for m in info.metadata if isinstance(m, MappingForm)]
-        return _strip_optional(info.annotation), (forms[0] if forms else None)
     if isinstance(step, int):  # an item of tuple[X, ...] or list[X]
-        args = [a for a in typing.get_args(annotation) if a is not Ellipsis]
+        args = [a for a in typing.get_args(place[0]) if a is not Ellipsis]
         return (_strip_optional(args[0]), None) if len(args) == 1 else None
-    return None
+    model = _model_at(place)
+    if model is None or step not in model.model_fields:
+        return None
+    info = model.model_fields[step]
+    forms = [m.model for m in info.metadata if isinstance(m, MappingForm)]
+    return _strip_optional(info.annotation), (forms[0] if forms else None)
 
 
-def _is_model(annotation: Any) -> bool:
-    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
+def _model_at(place: _Place) -> type[BaseModel] | None:
+    """The model of the mapping at ``place``: its annotation's, else its mapping form's."""
+    annotation, form = place
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    return form
 
 
 def _strip_optional(annotation: Any) -> Any:
@@ -383,11 +358,8 @@ def _strip_optional(annotation: Any) -> Any:
 
 
 def line_of(root: Node | None, loc: Loc) -> int | None:
-    """The 1-based line of the deepest node of ``loc`` found in the composed document.
-
-    A mapping key points at the key's line (that is where a reader looks for the field);
-    a list item at the item.
-    """
+    """The 1-based line of the deepest node of ``loc`` found in the composed document: a
+    mapping's key (where a reader looks for the field) or a list's item."""
     if root is None:
         return None
     node, line = root, root.start_mark.line + 1
@@ -408,13 +380,9 @@ def _child(node: Node, step: str | int) -> tuple[Node, Node] | None:
         return None
     if not isinstance(node, MappingNode):
         return None
-    explicit = [
-        (key, value)
-        for key, value in node.value
-        if isinstance(key, ScalarNode) and key.tag != _MERGE_TAG and key.value == str(step)
-    ]
-    if explicit:
-        return explicit[-1]  # the last of duplicate keys is the one loading keeps
+    for key, value in reversed(node.value):  # the last of duplicate keys is the one loaded
+        if isinstance(key, ScalarNode) and key.tag != _MERGE_TAG and key.value == str(step):
+            return key, value
     for key, value in node.value:  # a key not written here may come from a merged anchor
         if key.tag == _MERGE_TAG:
             sources = value.value if isinstance(value, SequenceNode) else [value]
@@ -427,11 +395,9 @@ def _child(node: Node, step: str | int) -> tuple[Node, Node] | None:
 
 def _duplicate_keys(
     node: Node | None, loc: Loc, seen: set[int] | None = None
-) -> Iterator[tuple[Loc, int, str]]:
-    """``(field path, line, message)`` for each key written twice in one mapping.
-
-    YAML keeps the last silently, which hides a mistake; an anchor's node is walked once.
-    """
+) -> Iterator[tuple[int, Loc, str]]:
+    """``(line, field path, message)`` for each key written twice in one mapping (YAML would
+    keep the last silently); an anchor's node is walked once."""
     seen = set() if seen is None else seen
     if node is None or id(node) in seen:
         return
@@ -446,7 +412,7 @@ def _duplicate_keys(
                 line = key.start_mark.line + 1
                 if key.value in first_line:
                     message = f"duplicate key (first at line {first_line[key.value]})"
-                    yield (*loc, key.value), line, message
+                    yield line, (*loc, key.value), message
                 else:
                     first_line[key.value] = line
                 yield from _duplicate_keys(value, (*loc, key.value), seen)

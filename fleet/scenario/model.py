@@ -1,19 +1,11 @@
 """The typed scenario schema: the one place where a scenario file becomes checked Python objects.
 
-A scenario is a static world (a square grid and its obstacles), the robots' tasks (start and
-destination, and more destinations in lifelong mode), the charging stations, the single-robot
-:class:`~arp_agent.config.AgentConfig` and :class:`~arp_agent.config.TrainingConfig`, embedded
-unchanged, and how a fleet runs in it (policies, episodes, seeds, outputs). Pydantic checks
-each field; the checks that span fields (on the grid, off the obstacles, reachable) are
-collected as :class:`Problem` records that name the field they are about, so
-:mod:`fleet.scenario.loader` can point at the YAML line of every one of them.
-
-Random parts are drawn once, at validation, in a fixed order: random obstacles first (around
-the robots and stations the file lists), then generated robots (off the obstacles and
-stations). After validation :attr:`Scenario.robots` is always a tuple of :class:`RobotSpec`
-and :meth:`Scenario.obstacle_cells` the drawn map, so downstream code never sees a draw.
-
-The parts live in ``fleet.schema_*`` modules; their public names are all importable from here.
+A scenario is a grid and its obstacles, the robots' tasks, the charging stations, the
+single-robot :class:`~arp_agent.config.AgentConfig` and :class:`~arp_agent.config.TrainingConfig`,
+and how a fleet runs in it. Random parts are drawn at validation, obstacles first, then
+generated robots: afterwards :attr:`Scenario.robots` is a tuple of :class:`RobotSpec` and
+:meth:`Scenario.obstacle_cells` the drawn map. The public names of the parts
+(``fleet.scenario.grid``, ``.robots``, ``.stations``) are all importable from here.
 """
 
 from __future__ import annotations
@@ -99,7 +91,6 @@ class Scenario(Extensible):
     name: FolderName
     """Identifier used in results, output folders and on the command line (``paper-01``)."""
     description: StrictStr | None = None
-    """Free text for people."""
     grid: GridSpec
     """The grid and its obstacles (random ones drawn: see :meth:`obstacle_cells`)."""
     robots: Annotated[tuple[RobotSpec, ...], MappingForm(RobotGenerator)] = Field(min_length=1)
@@ -121,7 +112,6 @@ class Scenario(Extensible):
     seeds: tuple[Seed, ...] = Field((0,), min_length=1)
     """The run seeds, distinct: one run of each method per seed."""
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
-    """Where results go."""
 
     @field_validator("robots", mode="wrap")
     @classmethod
@@ -148,7 +138,6 @@ class Scenario(Extensible):
             grid, world = listed_world(self.grid, self.robots, self.stations)
         object.__setattr__(self, "grid", grid)
         if not world and self.episode.mode == "lifelong" and (n := len(self.task_cells())) < 2:
-            # A robot at its destination is given another one: a cell it does not stand on.
             message = (
                 f"a lifelong robot needs two task cells to go between (free, reachable, no "
                 f"station); this map has {n}"
@@ -183,11 +172,8 @@ class Scenario(Extensible):
         return self.grid.free_graph()
 
     def agent_for(self, i: int) -> AgentConfig:
-        """Robot ``i``'s agent config: its ``agent`` merged onto the scenario's ``agent``.
-
-        Merged on each call, from the scenario's current ``agent``: a copy made with another
-        ``agent`` (``model_copy(update=...)``) passes it on to every robot.
-        """
+        """Robot ``i``'s agent config: its ``agent`` merged onto the scenario's current
+        ``agent`` (so a ``model_copy`` with another ``agent`` passes it on to every robot)."""
         return merged_agent(self.agent, self.robots[i].agent)
 
     def policy_for(self, i: int) -> PolicyName:

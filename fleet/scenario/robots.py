@@ -1,11 +1,7 @@
 """The fleet parts of a scenario: generated robots, per-robot agents and policies, episodes.
 
-A robot may carry a partial :class:`~arp_agent.config.AgentConfig` (``agent: {battery:
-{drain_per_step: 3}}``), merged field by field onto the scenario's ``agent``; the result is
-checked as a whole :class:`~arp_agent.config.AgentConfig`, and its errors are located at the
-robot's ``agent`` field. The merge is made again whenever it is asked for
-(``Scenario.agent_for``), so a scenario whose ``agent`` is replaced (``model_copy``) passes the
-new one on to every robot.
+A robot's partial :class:`~arp_agent.config.AgentConfig` (``agent: {battery: {drain_per_step:
+3}}``) is merged field by field onto the scenario's ``agent`` and checked as a whole.
 """
 
 from __future__ import annotations
@@ -57,16 +53,13 @@ class RobotSpec(Frozen):
 class RobotGenerator(Frozen):
     """``robots: {count: 20, seed: 1}``: robots with random starts and destinations.
 
-    Drawn after the obstacles (random ones included), from the free cells connected to the
-    stations, off the station cells: ``2 * count`` distinct cells from
-    ``np.random.default_rng(seed)``, the first ``count`` the starts, the rest the destinations
-    in the same order. So every robot reaches its destination and every station.
+    ``2 * count`` distinct cells drawn by ``np.random.default_rng(seed)`` after the obstacles,
+    from the free cells connected to the stations, off the stations: the first ``count`` the
+    starts, the rest the destinations in the same order.
     """
 
     count: StrictInt = Field(ge=1)
-    """How many robots."""
     seed: Seed
-    """Seed of the draw."""
     agent: AgentPatch = None
     """Part of an agent config, merged onto the scenario's ``agent`` for every robot."""
     policy: PolicyName | None = None

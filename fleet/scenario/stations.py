@@ -1,7 +1,6 @@
 """The charging stations of a scenario: where they are, how many chargers, how fast they fill.
 
-A station's ``charge_model`` is a mapping chosen by its ``model`` key (``instant``, ``linear``,
-``cccv``); each spec builds the matching model of :mod:`stations`.
+Each charge model spec builds the matching model of :mod:`stations`.
 """
 
 from __future__ import annotations
@@ -56,14 +55,12 @@ class CcCvChargeSpec(Frozen):
 
     @model_validator(mode="after")
     def _check(self) -> Self:
-        problems = []
         if self.slow_rate > self.fast_rate:
             message = (
                 f"Input should be less than or equal to fast_rate ({self.fast_rate:g}), "
                 f"got {self.slow_rate:g}"
             )
-            problems.append(Problem(("slow_rate",), message))
-        raise_problems(problems)
+            raise_problems([Problem(("slow_rate",), message)])
         return self
 
     def build(self) -> CcCvCharge:
@@ -88,7 +85,6 @@ class StationSpec(Frozen):
     """A battery charging station (BCS)."""
 
     position: GridCell
-    """The station's cell."""
     chargers: StrictInt = Field(1, ge=1)
     """How many robots can charge there at once."""
     charge_model: ChargeModelSpec = Field(default_factory=InstantChargeSpec)
@@ -96,22 +92,16 @@ class StationSpec(Frozen):
     discipline: DisciplineName = "fifo"
     """Which waiting robot gets the next free charger (see :mod:`stations.disciplines`)."""
     critical: StrictFloat = Field(10.0, ge=0, le=100)
-    """Charge under which a robot is critical, in % of its own battery's capacity: the
-    ``preemptive`` discipline lets it displace a non-critical robot from a charger. The other
-    disciplines ignore it. (``lowest_battery_first`` also orders robots by that share, while
-    a charge model's rates and knee are in BL points: the two differ only for a battery whose
-    ``capacity`` is under 100.)"""
+    """Charge under which a robot is critical, in % of its own battery's capacity (the share
+    ``lowest_battery_first`` orders by; a charge model's rates and knee are in BL points): the
+    ``preemptive`` discipline lets it displace a non-critical robot from a charger; the other
+    disciplines ignore it."""
 
     @field_validator("charge_model", mode="wrap")
     @classmethod
     def _charge_model_by_name(cls, value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
-        """Validate a mapping as the spec its ``model`` names.
-
-        Pydantic's discriminated union would put the tag in each error's path
-        (``charge_model.linear.rate``), which is no path in the file; validating the chosen
-        spec here keeps the paths as written (``charge_model.rate``). Anything but a mapping
-        (a spec object, a number) is left to the union.
-        """
+        """Validate a mapping as the spec its ``model`` names, so errors keep the file's paths
+        (``charge_model.rate``, not the union's ``charge_model.linear.rate``)."""
         if not isinstance(value, dict):
             return handler(value)
         known = ", ".join(_CHARGE_SPECS)

@@ -1,14 +1,13 @@
 """Where things are: the checks on positions and paths, and the draws of random parts.
 
-The order of a scenario's world is fixed: first the obstacles (written, or drawn around the
-robots and stations written in the file), then the generated robots (drawn from the free cells
-connected to the stations, off the station cells). Each function returns the problems it found
-as :class:`~fleet.scenario.base.Problem` records located relative to the scenario.
+First the obstacles (written, or drawn around the robots and stations the file lists), then
+the generated robots (drawn from the free cells connected to the stations, off the stations).
+Problems are located relative to the scenario.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Collection, Iterator, Sequence
 from itertools import pairwise
 
 import networkx as nx
@@ -16,15 +15,7 @@ import numpy as np
 
 from arp_agent.world import Cell
 from fleet.scenario.base import Loc, Problem, duplicates, outside
-from fleet.scenario.draw import (
-    ATTEMPTS,
-    all_cells,
-    area,
-    connected,
-    draw_obstacles,
-    draw_tasks,
-    room,
-)
+from fleet.scenario.draw import ATTEMPTS, all_cells, area, connected, draw_obstacles, draw_tasks
 from fleet.scenario.grid import GridSpec
 from fleet.scenario.robots import RobotGenerator, RobotSpec
 from fleet.scenario.stations import StationSpec
@@ -40,9 +31,8 @@ def listed_world(
 ) -> tuple[GridSpec, list[Problem]]:
     """The grid with its random obstacles drawn, and the problems of the robots of a list.
 
-    Positions already reported (off the grid, on an obstacle) are not checked for paths: one
-    problem per mistake. Random obstacles are only drawn around valid positions.
-    """
+    Positions already reported are not checked for paths; obstacles are drawn only around
+    valid positions."""
     placed = list(placement_problems(grid, robots, stations))
     if grid.random is not None:
         if placed:
@@ -58,15 +48,16 @@ def listed_world(
 def generated_world(
     grid: GridSpec, generator: RobotGenerator, stations: Sequence[StationSpec]
 ) -> tuple[GridSpec, tuple[RobotSpec, ...] | None, list[Problem]]:
-    """The grid with its random obstacles drawn, the generated robots, and the problems.
-
-    The robots are ``None`` when there is a problem.
-    """
+    """The grid with its random obstacles drawn, the generated robots (``None`` if there is a
+    problem), and the problems."""
     problems = list(placement_problems(grid, (), stations))
     if not problems:
         problems = _room_problems(grid, generator.count, len(stations))
     if not problems and grid.random is not None:
-        drawn, problems = _draw_for_generated(grid, generator.count, stations)
+        count = generator.count
+        plural = "s" if count != 1 else ""
+        keeping = f"keeping every station reachable with room for {count} robot{plural}"
+        drawn, problems = _draw(grid, [s.position for s in stations], 2 * count, keeping)
         if drawn is not None:
             grid = grid.with_drawn(drawn)
     if problems:
@@ -129,13 +120,9 @@ def placement_problems(
 
 
 def _reachability_problems(
-    grid: GridSpec,
-    robots: Sequence[RobotSpec],
-    stations: Sequence[StationSpec],
-    bad_locs: set[Loc],
+    grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec], bad_locs: set[Loc]
 ) -> Iterator[Problem]:
     """Each robot reaches its destinations and every station on the true map."""
-    # One pass over the components, not one search per robot.
     graph = grid.free_graph()
     part = {cell: k for k, cells in enumerate(nx.connected_components(graph)) for cell in cells}
     for i, robot in enumerate(robots):
@@ -166,43 +153,35 @@ def _draw_around(
     keep = {s.position for s in stations}
     for robot in robots:
         keep.update((robot.start, *robot.destinations()))
-    candidates = [cell for cell in all_cells(grid.size) if cell not in keep]
-    count, seed = grid.random.count, grid.random.seed
-    if count > len(candidates):
-        message = (
-            f"{count} random obstacles need {count} cells off the starts, destinations, "
-            f"task cells and stations, the grid has {len(candidates)}"
-        )
-        return None, [Problem(RANDOM_COUNT, message)]
-    rng = np.random.default_rng(seed)
-    drawn = draw_obstacles(candidates, count, rng, lambda d: connected(grid.size, d, keep))
-    if drawn is None:
-        message = (
-            f"could not place {count} random obstacles keeping every destination and station "
-            f"reachable ({ATTEMPTS} draws from seed {seed})"
-        )
-        return None, [Problem(RANDOM_COUNT, message)]
-    return drawn, []
+    count, cells = grid.random.count, grid.size * grid.size - len(keep)
+    if count > cells:
+        return None, _no_room(count, "the starts, destinations, task cells and stations", cells)
+    return _draw(grid, keep, 0, "keeping every destination and station reachable")
 
 
-def _draw_for_generated(
-    grid: GridSpec, count: int, stations: Sequence[StationSpec]
+def _no_room(count: int, off: str, cells: int) -> list[Problem]:
+    """The problem of ``count`` random obstacles on a grid of ``cells`` cells off ``off``."""
+    message = f"{count} random obstacles need {count} cells off {off}, the grid has {cells}"
+    return [Problem(RANDOM_COUNT, message)]
+
+
+def _draw(
+    grid: GridSpec, keep: Collection[Cell], room: int, keeping: str
 ) -> tuple[frozenset[Cell] | None, list[Problem]]:
-    """Random obstacles off the stations, keeping them in one area with room for the robots."""
+    """The grid's random obstacles, off ``keep`` and leaving it in one area with ``room`` more
+    free cells; or the problem of giving up (``could not place N random obstacles <keeping>``).
+    """
     assert grid.random is not None
-    at = [s.position for s in stations]
-    candidates = [cell for cell in all_cells(grid.size) if cell not in set(at)]
-    obstacles, seed = grid.random.count, grid.random.seed
+    count, seed = grid.random.count, grid.random.seed
+    candidates = [cell for cell in all_cells(grid.size) if cell not in keep]
     rng = np.random.default_rng(seed)
-    drawn = draw_obstacles(candidates, obstacles, rng, lambda d: room(grid.size, d, at, 2 * count))
-    if drawn is None:
-        message = (
-            f"could not place {obstacles} random obstacles keeping every station reachable "
-            f"with room for {count} robot{'s' if count != 1 else ''} "
-            f"({ATTEMPTS} draws from seed {seed})"
-        )
-        return None, [Problem(RANDOM_COUNT, message)]
-    return drawn, []
+    drawn = draw_obstacles(candidates, count, rng, lambda d: connected(grid.size, d, keep, room))
+    if drawn is not None:
+        return drawn, []
+    message = (
+        f"could not place {count} random obstacles {keeping} ({ATTEMPTS} draws from seed {seed})"
+    )
+    return None, [Problem(RANDOM_COUNT, message)]
 
 
 # --- generated robots ------------------------------------------------------------------------
@@ -212,11 +191,7 @@ def _room_problems(grid: GridSpec, count: int, stations: int) -> list[Problem]:
     """Whether the grid has ``2 * count`` free cells (off obstacles and stations) at all."""
     cells = grid.size * grid.size - stations
     if grid.random is not None and grid.random.count > cells:
-        message = (
-            f"{grid.random.count} random obstacles need {grid.random.count} cells off the "
-            f"stations, the grid has {cells}"
-        )
-        return [Problem(RANDOM_COUNT, message)]
+        return _no_room(grid.random.count, "the stations", cells)
     obstacles = grid.random.count if grid.random is not None else len(grid.fixed_cells())
     free = cells - obstacles
     if 2 * count > free:

@@ -1,10 +1,7 @@
 """YAML as our files are read: PyYAML's safe loader, with ``1e-3`` read as a number.
 
-PyYAML follows YAML 1.1, whose floats need a dot and a signed exponent, so it reads
-``alpha: 1e-3`` and ``rate: 1.5e3`` as the texts ``'1e-3'`` and ``'1.5e3'``; YAML 1.2, most other
-YAML readers and most readers of a scenario file take them for numbers. This loader adds those
-forms (an exponent, with or without a dot or a sign) to the safe loader's numbers and is
-otherwise the safe loader: no tags that build Python objects.
+PyYAML follows YAML 1.1, which reads ``1e-3`` and ``1.5e3`` as texts; like YAML 1.2, this
+loader reads an exponent, with or without a dot or a sign, as a float.
 """
 
 from __future__ import annotations
@@ -29,7 +26,7 @@ NumbersLoader.add_implicit_resolver(
 
 def load(text: str) -> Any:
     """``yaml.safe_load(text)``, reading ``1e-3`` as a number."""
-    return yaml.load(text, Loader=NumbersLoader)  # a SafeLoader: safe_load with more numbers
+    return yaml.load(text, Loader=NumbersLoader)  # a SafeLoader
 
 
 def compose(text: str) -> Node | None:
