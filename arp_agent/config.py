@@ -1,8 +1,5 @@
-"""Typed, validated parameters of the single robot, with the readings of ``docs/design.md``.
-
-Every knob the paper leaves open lives here once. The scenario schema of :mod:`fleet` embeds
-these models unchanged, so a YAML file and Python code set the same fields with the same checks.
-"""
+"""Typed, validated parameters of the single robot, with the readings of ``docs/design.md``;
+every knob the paper leaves open lives here once, and the scenario schema embeds them."""
 
 from __future__ import annotations
 
@@ -10,14 +7,7 @@ import itertools
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import (
-    BaseModel,
-    BeforeValidator,
-    ConfigDict,
-    Field,
-    field_validator,
-    model_validator,
-)
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
 
 def _not_a_bool(value: object) -> object:
@@ -45,11 +35,8 @@ _DEFAULT_SETS = ((0.0, 0.0, 15.0, 35.0), (15.0, 35.0, 55.0, 75.0), (55.0, 75.0, 
 
 
 class FuzzyConfig(_Frozen):
-    """The membership functions of Fig. 2 (not published as numbers: these are our defaults).
-
-    Each input has three sets on [0, 100]; adjacent sets cross at 0.5 so every input value
-    fires at least one rule.
-    """
+    """The membership functions of Fig. 2 (not published as numbers: these are our defaults):
+    three sets per input on [0, 100], adjacent ones crossing at 0.5, so a rule always fires."""
 
     battery: dict[Literal["VLB", "LB", "FB"], Trapezoid] = Field(
         default_factory=lambda: dict(zip(("VLB", "LB", "FB"), _DEFAULT_SETS, strict=True))
@@ -78,11 +65,8 @@ class FuzzyConfig(_Frozen):
 
 
 def _uncovered(sets: list[Trapezoid]) -> float | None:
-    """A value in [0, 100] where every set's membership is 0, if there is one.
-
-    Each membership is positive on ``(a, d)`` and on ``[b, c]``, so between two neighbouring
-    breakpoints coverage cannot change: the breakpoints and the midpoints between them decide.
-    """
+    """A value in [0, 100] where every set's membership is 0, if any: memberships are positive
+    on ``(a, d)`` and ``[b, c]``, so the breakpoints and the midpoints between them decide."""
     points = sorted({0.0, 100.0, *(p for points in sets for p in points)})
     candidates = [*points, *((x + y) / 2 for x, y in itertools.pairwise(points))]
     for x in sorted(candidates):
@@ -134,8 +118,7 @@ class RewardConfig(_Frozen):
     """Added to eq 12's reward on the step the battery runs out; 0 (none) in the paper."""
     reached: Real = Field(0.0, ge=0.0)
     """Added to eq 12's reward on the step the robot reaches D; 0 (none) in the paper, where
-    eq 12's +1 a step near D is all there is, and standing by at the station (+0.1 a step)
-    can be worth more to a learner than finishing."""
+    standing by at the station (+0.1 a step) can be worth more to a learner than finishing."""
 
 
 class PolicyConfig(_Frozen):
@@ -144,9 +127,8 @@ class PolicyConfig(_Frozen):
     threshold: Real = Field(30.0, ge=0.0, le=100.0)
     """Threshold policy: go to the station when BL < threshold."""
     charge_to: Real = Field(100.0, ge=0.0, le=100.0)
-    """Threshold policy: once at the station, stay until BL >= this (Open-RMF's
-    ``recharge_soc``). With the paper's instant charger it makes no difference; with a slow one
-    it keeps the robot from leaving at ``threshold`` and coming straight back."""
+    """Threshold policy: once at the station, stay until BL >= this (Open-RMF's ``recharge_soc``):
+    with a slow charger, the robot does not leave at ``threshold`` and come straight back."""
     reserve_threshold: Real = Field(10.0, ge=0.0, le=100.0)
     """Reserve policy: the battery that must be left after D and then the nearest charger..."""
     reserve_safety: Real = Field(1.2, ge=1.0)
@@ -181,7 +163,6 @@ class TrainingConfig(_Frozen):
     """When an episode and a training run end."""
 
     max_steps: Whole = Field(100, gt=0)
-    """Steps before an episode is truncated."""
     successes: Whole = Field(5, gt=0)
     """Training stops at this many successful episodes (the paper trains until five)."""
     max_episodes: Whole = Field(500, gt=0)

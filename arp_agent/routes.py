@@ -8,25 +8,20 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from arp_agent.config import ApfConfig
+from arp_agent.config import ApfConfig, FuzzyConfig
 from arp_agent.core.planner import UNREACHABLE, field, plan
 from arp_agent.core.world_arrays import world_arrays
 from arp_agent.world import Cell
 
 
 def _world(size: int, obstacles: Iterable[Cell], apf: ApfConfig, method: str) -> tuple:
-    from arp_agent.config import FuzzyConfig
-
-    return world_arrays(size, (), [(apf, method)], [FuzzyConfig()]), _mask(size, obstacles)
-
-
-def _mask(size: int, obstacles: Iterable[Cell]) -> np.ndarray:
+    """The world of one planner on a bare grid, and ``obstacles`` as a known-map mask."""
     mask = np.zeros(size * size, np.bool_)
     for x, y in obstacles:
         if not (0 <= x < size and 0 <= y < size):
             raise ValueError(f"obstacle {(x, y)} is outside the {size}x{size} grid.")
         mask[x * size + y] = True
-    return mask
+    return world_arrays(size, (), [(apf, method)], [FuzzyConfig()]), mask
 
 
 def plan_route(

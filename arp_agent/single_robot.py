@@ -1,11 +1,7 @@
 """One robot in a :class:`~arp_agent.world.World`, with the paper's instant recharge at its
-station: a fleet of one on the core's arrays (:mod:`arp_agent.core`).
-
-:meth:`SingleRobot.run_episode` runs a whole episode of one of our methods compiled, a
-thousand steps a call (what training does); :meth:`SingleRobot.step` carries out one decision
-from Python (what a hand-written loop or a test does). Both step the robot by the same rules
-as a fleet's robots.
-"""
+station: a fleet of one on the core's arrays. :meth:`SingleRobot.run_episode` runs a whole
+episode of one of our methods compiled; :meth:`SingleRobot.step` carries out one decision from
+Python. Both step the robot by the same rules as a fleet's robots."""
 
 from __future__ import annotations
 
@@ -29,18 +25,16 @@ LOG_STEPS = 1024
 
 
 class StepResult(NamedTuple):
-    """What one decision did."""
+    """What one decision did: its ``kind`` (``move``; ``standby``, a2 at the station;
+    ``stuck``, no known route), the obstacles found on the way (costing no step), and whether
+    the robot ``charged`` at the station, ``reached`` D with charge left (a success) or ran out
+    (``depleted``, a failure)."""
 
     kind: str
-    """``move``; ``standby`` (a2 while at the station); ``stuck`` (no known route: stays)."""
     bumps: int
-    """Obstacles discovered during this step (they cost no step)."""
     charged: bool
-    """Whether the robot arrived at the station and recharged there."""
     reached: bool
-    """Whether the robot is now at D with charge left: a success."""
     depleted: bool
-    """Whether the battery ran out during this step: a failure."""
 
     @property
     def terminated(self) -> bool:

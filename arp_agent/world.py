@@ -23,16 +23,12 @@ def neighbours(cell: Cell, size: int) -> Iterator[Cell]:
 
 @dataclass(frozen=True)
 class World:
-    """The ground truth of one single-robot scenario.
-
-    The robot does not see ``obstacles``: it discovers them by bumping (Algorithm 1), unless
-    its sensing is set to the full map.
-    """
+    """The ground truth of one single-robot scenario; the robot discovers ``obstacles`` by
+    bumping (Algorithm 1), unless its sensing is set to the full map."""
 
     size: int
     """Side of the square grid, in cells."""
     obstacles: frozenset[Cell]
-    """Cells no robot can enter."""
     start: Cell
     """Where the robot starts every episode, with a full battery."""
     destination: Cell
@@ -43,8 +39,7 @@ class World:
     def __post_init__(self) -> None:
         if self.size <= 0:
             raise ValueError(f'"size" must be > 0, got {self.size}.')
-        outside = sorted(cell for cell in self.obstacles if not self.inside(cell))
-        if outside:
+        if outside := sorted(cell for cell in self.obstacles if not self.inside(cell)):
             raise ValueError(
                 f'"obstacles" {outside[0]} is outside the {self.size}x{self.size} grid.'
             )
@@ -63,12 +58,7 @@ class World:
 
     @classmethod
     def build(
-        cls,
-        size: int,
-        obstacles: Iterable[Cell],
-        start: Cell,
-        destination: Cell,
-        station: Cell,
+        cls, size: int, obstacles: Iterable[Cell], start: Cell, destination: Cell, station: Cell
     ) -> World:
         """Make a world from plain sequences (lists from YAML, say)."""
         return cls(

@@ -1,7 +1,7 @@
 """One checkout's side of ``python -m benchmarks compare``: robot-steps per second of its
 ``fleet.env.FleetEnv`` on a given scenario, with uniformly random actions through the dict
 API, in windows after a warm-up. Run as a script with the checkout first on ``PYTHONPATH``
-(it imports nothing from ``benchmarks``, which the checkout may not have in this form):
+and as the working folder (it imports the checkout's env and its own benchmarks' warm-up):
 
     python compare_worker.py SCENARIO.json --warmup N --window N --windows K [--state]
 
@@ -20,11 +20,9 @@ import numpy as np
 
 def warm() -> None:
     """Load the checkout's compiled code before timing, as its own benchmarks do."""
-    try:
-        from arp_agent.core.jit import warm_up
-    except ImportError:  # a checkout from before the one core: its compiled loop and planner
-        from arp_agent.compiled_episodes import start_compiled_loop as warm_up
-    warm_up()
+    from benchmarks.fleet_step import warm as its_own
+
+    its_own()
 
 
 def run(env, rng: np.random.Generator, robot_steps: int, state: bool) -> int:

@@ -142,11 +142,19 @@ def draw_grid(
     return obstacles, sorted(largest)
 
 
-def warm() -> None:
-    """Load the core's machine code before any timing (about 0.3 s from numba's cache, once a
-    process): the single robot's episodes, and a few steps of the demo fleet."""
-    from arp_agent.core.jit import warm_up
+def warm_up() -> None:
+    """Load (or, the first time, compile) the machine code of the single robot's episodes:
+    about 0.3 s from numba's cache, once a process."""
+    from arp_agent.runner import run_method
+    from arp_agent.world import World
 
+    for method in ("fql", "ql", "fis", "reserve", "random"):
+        run_method(World(2, frozenset(), (0, 0), (1, 1), (0, 1)), method, 0)
+
+
+def warm() -> None:
+    """Load the core's machine code before any timing: the single robot's episodes, and a
+    few steps of the demo fleet."""
     warm_up()
     env = FleetEnv(route_info=True)
     env.reset(seed=0)

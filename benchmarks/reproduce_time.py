@@ -18,8 +18,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from arp_agent.core.jit import warm_up
 from arp_agent.runner import METHODS
+from benchmarks.fleet_step import warm_up
 from fleet.experiments.reproduce import reproduce_scenarios
 from fleet.scenario.loader import load_scenarios
 

@@ -1,9 +1,7 @@
 """Charging stations on SimPy: chargers, queue disciplines, charge models, statistics.
 
-A :class:`ChargingStation` is a cell, a SimPy resource of chargers, a charge model and a queue
-discipline. Robots ``arrive`` with a battery level and get a :class:`ChargingSession` handle;
-they ``leave`` when they want. The package knows nothing of the agents or the fleet env.
-"""
+Robots ``arrive`` at a :class:`ChargingStation` with a battery level, get a session handle and
+``leave`` when they want; the package knows nothing of the agents or the fleet env."""
 
 from stations.charge_models import (
     CcCvCharge,

@@ -1,16 +1,8 @@
 """How fast a battery fills on a charger: pure functions of the level and the ticks charged.
 
-``charge`` gives the level after charging for some ticks, ``ticks_to_full`` the whole ticks
-until full. Levels are in the battery's own unit (% with the default capacity of 100).
-
-- :class:`InstantCharge` is the paper's recharge: full on arrival, in 0 ticks.
-- :class:`LinearCharge` adds ``rate`` per tick; ``rate=inf`` is the instant charge again.
-- :class:`CcCvCharge` charges at ``fast_rate`` up to the ``knee`` and at ``slow_rate`` after
-  it; time is continuous inside a tick, so a tick crossing the knee uses both rates.
-
-Every model satisfies ``charge(level, ticks_to_full(level)) == capacity`` exactly, and charging
-in pieces equals charging at once (up to rounding), so a preempted robot loses nothing.
-"""
+Levels are in the battery's own unit (% with the default capacity of 100). Every model satisfies
+``charge(level, ticks_to_full(level)) == capacity`` exactly, and charging in pieces equals
+charging at once (up to rounding), so a preempted robot loses nothing."""
 
 from __future__ import annotations
 
@@ -25,19 +17,14 @@ _EPS = 1e-9
 
 
 class ChargeModel(Protocol):
-    """What a charging station needs of a charge model.
-
-    ``charge`` must not fall as ``ticks`` grow. The station remembers the first full tick for
-    the models of this module (frozen: equal models answer alike); any other is asked anew.
-    """
+    """What a charging station needs of a charge model; ``charge`` must not fall as ``ticks``
+    grow. The first full tick is remembered for this module's (frozen) models only."""
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
         """The level after charging for ``ticks`` from ``level`` (never above ``capacity``)."""
-        ...
 
     def ticks_to_full(self, level: float, capacity: float = 100.0) -> int:
         """Whole ticks of charging until full from ``level``: 0 when already full."""
-        ...
 
 
 def _check(level: float, capacity: float, ticks: float = 0.0) -> None:
@@ -69,7 +56,7 @@ def _whole_ticks(t_full: float) -> int:
 
 @dataclass(frozen=True, slots=True)
 class InstantCharge:
-    """The paper's recharge: the battery is full the moment the robot gets a charger."""
+    """The paper's recharge: the battery is full the moment the robot gets a charger (0 ticks)."""
 
     def charge(self, level: float, ticks: float, capacity: float = 100.0) -> float:
         """Always ``capacity``, even for 0 ticks."""
@@ -87,7 +74,6 @@ class LinearCharge:
     """A constant ``rate`` in level units (%) per tick; ``inf`` charges instantly."""
 
     rate: float
-    """Charge added per tick."""
 
     def __post_init__(self) -> None:
         _positive("rate", self.rate)
@@ -111,7 +97,8 @@ class LinearCharge:
 
 @dataclass(frozen=True, slots=True)
 class CcCvCharge:
-    """Constant current to the ``knee`` at ``fast_rate``, then a ``slow_rate`` taper to full."""
+    """Constant current to the ``knee`` at ``fast_rate``, then a ``slow_rate`` taper to full;
+    time is continuous inside a tick, so a tick crossing the knee uses both rates."""
 
     fast_rate: float
     """Charge per tick below the knee."""
@@ -153,12 +140,8 @@ class CcCvCharge:
 
 
 def make_charge_model(name: ChargeModelName, **params: Any) -> ChargeModel:
-    """Build a charge model by name: ``"instant"``, ``"linear"`` (``rate``) or ``"cccv"``
-    (``fast_rate``, ``slow_rate``, ``knee``). Unknown parameters raise ``TypeError``."""
-    if name == "instant":
-        return InstantCharge(**params)
-    if name == "linear":
-        return LinearCharge(**params)
-    if name == "cccv":
-        return CcCvCharge(**params)
+    """A charge model by name, from its fields (unknown ones raise ``TypeError``)."""
+    for kind, model in (("instant", InstantCharge), ("linear", LinearCharge), ("cccv", CcCvCharge)):
+        if name == kind:
+            return model(**params)
     raise ValueError(f'unknown charge model "name": {name!r} (known: instant, linear, cccv).')

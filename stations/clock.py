@@ -6,12 +6,8 @@ import simpy
 
 
 class TickClock(simpy.Environment):
-    """A SimPy environment with :meth:`tick`: exactly ``run(until=now + 1)``, cheaper.
-
-    ``tick`` steps the events due before ``now + 1`` itself and then sets the clock through
-    SimPy's private ``_queue`` and ``_now`` (``tests/test_clock.py`` checks both give the same
-    runs).
-    """
+    """A SimPy environment with :meth:`tick`: exactly ``run(until=now + 1)``, cheaper, through
+    SimPy's private ``_queue`` and ``_now`` (``tests/test_clock.py`` checks both run alike)."""
 
     def tick(self) -> None:
         """Process every event due before ``now + 1``, then stand at ``now + 1``."""

@@ -1,12 +1,5 @@
-"""A charging session: the handle of one robot's visit to a station, readable at any time.
-
-A session is ``"queued"`` (waiting for a charger), ``"charging"`` (on one), ``"done"`` (full;
-the charger is already released) or ``"left"`` (gone before full). ``state`` changes by SimPy
-events, driven by the station; ``level``, ``wait`` and ``charge_time`` are functions of the
-clock, so they are exact at any ``env.now``, even between two ``env.run`` calls: after
-``env.run(until=t)`` a robot that got its charger at ``g`` shows
-``charge_model.charge(level_at_g, t - g)``.
-"""
+"""A charging session: the handle of one robot's visit to a station, readable at any time (its
+``level``, ``wait`` and ``charge_time`` are functions of the clock, exact at any ``env.now``)."""
 
 from __future__ import annotations
 
@@ -31,8 +24,7 @@ NEVER = 1 << 53
 
 
 def _first_full_tick(model: ChargeModel, level: float, charged: SimTime, capacity: float) -> int:
-    """Ticks until full after ``charged`` ticks from ``level`` (see
-    :meth:`ChargingSession.ticks_until_full`)."""
+    """Ticks until full after ``charged`` ticks from ``level`` (see ``ticks_until_full``)."""
 
     def full_after(ticks: int) -> bool:
         return model.charge(level, charged + ticks, capacity) >= capacity
@@ -80,12 +72,9 @@ class ChargingSession:
         """The robot's full level."""
         self.initial_level = level
         self.arrived: SimTime = env.now
-        self.started: SimTime | None = None
-        """When it first got a charger."""
+        self.started: SimTime | None = None  # these three as in SessionRecord
         self.finished: SimTime | None = None
-        """When it was full (``"done"``) or left (``"left"``)."""
         self.preemptions = 0
-        """How many times it was displaced from a charger."""
         self.process: Process | None = None
         """The SimPy process driving the visit; ``yield session.process`` waits for its end."""
         self.request: Request | None = None
@@ -102,7 +91,7 @@ class ChargingSession:
 
     @property
     def state(self) -> SessionState:
-        """``"queued"``, ``"charging"``, ``"done"`` or ``"left"``."""
+        """``"queued"``, ``"charging"``, ``"done"`` (full; the charger released) or ``"left"``."""
         return self._state
 
     @property
@@ -132,9 +121,8 @@ class ChargingSession:
         return self.level >= self.capacity
 
     def ticks_until_full(self) -> int:
-        """Ticks from now until ``full``, as reading it once a tick would find them (0 unless
-        charging, or if never full): the model's ``ticks_to_full`` when it is right, else the
-        first full tick by bisection."""
+        """Ticks from now until ``full`` as a reading once a tick finds them (0 unless charging,
+        or if never full): the model's ``ticks_to_full`` when right, else found by bisection."""
         if self._state != "charging":
             return 0
         model = self._model
@@ -151,16 +139,14 @@ class ChargingSession:
     @property
     def wait(self) -> SimTime:
         """Time spent queued so far, over every queueing spell."""
-        if self._state == "queued":
-            return self._waited + self._env.now - self._since
-        return self._waited
+        queued = self._state == "queued"
+        return self._waited + self._env.now - self._since if queued else self._waited
 
     @property
     def charge_time(self) -> SimTime:
         """Time spent on a charger so far."""
-        if self._state == "charging":
-            return self._charged + self._env.now - self._since
-        return self._charged
+        charging = self._state == "charging"
+        return self._charged + self._env.now - self._since if charging else self._charged
 
     @property
     def queue_position(self) -> int | None:

@@ -1,30 +1,19 @@
 """A charging station: a cell, a SimPy resource of chargers, a charge model and a discipline.
 
-Each arriving robot gets a :class:`~stations.session.ChargingSession` driven by a SimPy
-process: request a charger (per the discipline), charge until full (one timeout for the ticks
-the charge model needs), then release the charger at once (state ``"done"``; the robot stays
-at the station until it calls :meth:`ChargingStation.leave`).
+Each arriving robot gets a :class:`~stations.session.ChargingSession` whose SimPy process
+requests a charger, charges until full (one timeout) and releases it at once (``"done"``; the
+robot stays until :meth:`~ChargingStation.leave`). Timing, with SimPy run one tick per step:
 
-Timing, for a fleet env that calls ``env.run(until=env.now + 1)`` once per step:
-
-- ``arrive`` and ``leave`` act at ``env.now``, and ``queue_length`` and ``chargers_in_use``
-  follow at once. ``leave`` interrupts the visit's process, which cancels the request or
-  releases the charger when SimPy next runs, at the same instant (before the timeouts and
-  grants due then).
-- Until SimPy next runs, an arrived robot is ``"queued"`` without a request
-  (``queue_position`` is None); it requests at the same instant.
-- The instant charge takes 0 ticks: a robot that gets a free charger is ``"done"``, full, at
-  that same time. A robot that arrives full is ``"done"`` at once and takes no charger.
-- A charge of ``n`` ticks from time ``g`` ends with the release at ``g + n``: right after
-  ``env.run(until=g + n)``, which stops before the events due then, the session still shows
-  ``"charging"`` with a full ``level``; the release and the next robot's start come in the next
-  run, and a robot leaving in between is recorded as ``"done"``. ``level``, ``wait`` and
-  ``charge_time`` read the clock, so they never lag.
-- SimPy grants a free charger to the first request, and robots arriving at one instant request
-  in the order of the ``arrive`` calls: :meth:`ChargingStation.arrive_all` calls them in the
-  discipline's order, so the robot it serves first gets the charger.
-- Preemption (``"preemptive"`` only): the displaced robot keeps its partial charge and queues
-  again (see :mod:`stations.disciplines`); ``wait`` and ``charge_time`` add up over its spells.
+- ``arrive`` and ``leave`` act at ``env.now``, and ``queue_length`` and ``chargers_in_use`` at
+  once; the request (``queue_position`` is None until then), its cancelling or the release
+  happen when SimPy next runs, at the same instant, before the timeouts and grants due then.
+- An instant charge takes 0 ticks: a robot is ``"done"``, full, the instant it gets a free
+  charger; one arriving full is ``"done"`` at once and takes no charger.
+- A charge of ``n`` ticks from ``g`` releases at ``g + n``: right after ``env.run(until=g + n)``
+  it shows ``"charging"``, full; the release and the next robot's start come in the next run
+  (leaving in between is ``"done"``). ``level``, ``wait`` and ``charge_time`` never lag.
+- :meth:`~ChargingStation.arrive_all` makes simultaneous arrivals request in the discipline's
+  order; a preempted robot keeps its charge and queues again, its spells adding up.
 """
 
 from __future__ import annotations
@@ -74,22 +63,18 @@ class ChargingStation:
         self.position = position
         """The station's cell ``(x, y)``, carried as data."""
         self.charge_model: ChargeModel = charge_model or InstantCharge()
-        """How fast a battery fills on a charger."""
         if isinstance(discipline, str):
             discipline = make_discipline(discipline, critical)
         self.discipline: Discipline = discipline
-        """Who gets the next free charger."""
         self.chargers: simpy.Resource = discipline.make_resource(env, chargers)
         """The SimPy resource whose ``capacity`` is the number of chargers."""
         self.stats = StationStats(chargers, start=env.now)
-        """Visits, event log and occupancy series."""
         self._present: dict[Hashable, ChargingSession] = {}
         self._counts: Counter[SessionState] = Counter()
         """How many present sessions are in each state."""
 
     def check_copyable(self) -> None:
-        """Raise a ``TypeError`` that says why, while a visit's SimPy process runs: a process
-        is a Python generator, which no pickle or deep copy can take."""
+        """Raise a ``TypeError`` saying why while a visit's SimPy process (a generator) runs."""
         running = [s.robot for s in self.stats.sessions if s.process and s.process.is_alive]
         if running:
             raise TypeError(
@@ -106,8 +91,6 @@ class ChargingStation:
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self.chargers = self.discipline.make_resource(self.env, state["chargers"])
-
-    # -- the robots' side ------------------------------------------------------------------
 
     def arrive(self, robot: Hashable, level: float, capacity: float = 100.0) -> ChargingSession:
         """Robot ``robot`` arrives with ``level`` (of ``capacity``) and queues for a charger;
@@ -131,16 +114,16 @@ class ChargingStation:
     def arrive_all(
         self, arrivals: Sequence[tuple[Hashable, float, float]]
     ) -> list[ChargingSession]:
-        """Robots arriving at the same instant, each ``(robot, level, capacity)``: they
-        :meth:`arrive` in the discipline's order (its ``admission_key``; ties keep the order
-        given), so a free charger goes to the one it serves first, not to the first listed.
-        Nothing arrives unless every arrival is valid. The sessions, in the order given."""
+        """Robots arriving at one instant, each ``(robot, level, capacity)``, :meth:`arrive` in
+        the discipline's order (``admission_key``, ties as given), so a free charger goes to the
+        one served first; none arrives unless all are valid. The sessions, in the order given."""
         for i, (robot, level, capacity) in enumerate(arrivals):
             self._check_arrival(robot, level, capacity)
             if any(robot == other for other, _, _ in arrivals[:i]):
                 raise ValueError(f"robot {robot!r} arrives twice.")
-        key = self.discipline.admission_key
-        order = sorted(range(len(arrivals)), key=lambda i: key(_percent(*arrivals[i][1:])))
+        key = self.discipline.admission_key  # of the level in %, as ChargingSession.percent
+        keys = [key(100.0 * level / capacity) for _, level, capacity in arrivals]
+        order = sorted(range(len(arrivals)), key=keys.__getitem__)
         sessions: dict[int, ChargingSession] = {i: self._admit(*arrivals[i]) for i in order}
         return [sessions[i] for i in range(len(arrivals))]
 
@@ -163,8 +146,6 @@ class ChargingStation:
             if session.process is not None and session.process.is_alive:
                 session.process.interrupt(_LEAVE)
         return session
-
-    # -- what anyone can read --------------------------------------------------------------
 
     @property
     def capacity(self) -> int:
@@ -221,8 +202,6 @@ class ChargingStation:
             f"queued={self.queue_length})"
         )
 
-    # -- the SimPy side --------------------------------------------------------------------
-
     def _visit(self, session: ChargingSession) -> Generator[Event, Any, None]:
         """Queue and charge until full, queueing again after each preemption; stop on leave."""
         try:
@@ -274,10 +253,4 @@ class ChargingStation:
         self._sample()
 
     def _sample(self) -> None:
-        counts = self._counts
-        self.stats.series.record(self.env.now, counts["queued"], counts["charging"])
-
-
-def _percent(level: float, capacity: float) -> float:
-    """A level as % of its capacity, as :attr:`ChargingSession.percent` works it out."""
-    return 100.0 * level / capacity
+        self.stats.series.record(self.env.now, self.queue_length, self.chargers_in_use)

@@ -1,11 +1,5 @@
-"""Station statistics: one record per robot visit, occupancy over time, and a summary.
-
-The occupancy is a step function: :class:`OccupancySeries` holds ``(t, queue_length, in_use)``
-samples, one whenever a value changes (several changes at the same instant keep the last), and
-its integral over time is exact. Utilisation is the charger-busy time over
-``chargers * elapsed``; by construction the busy integral equals the sum of the sessions'
-``charge_time`` and the queue integral the sum of their ``wait``.
-"""
+"""Station statistics: one record per robot visit, occupancy over time (a step function whose
+busy and queue integrals are the sums of the visits' ``charge_time`` and ``wait``), a summary."""
 
 from __future__ import annotations
 
@@ -32,7 +26,6 @@ class SessionRecord:
     wait: SimTime
     """Time spent queued, over every queueing spell."""
     charge_time: SimTime
-    """Time spent on a charger."""
     energy: float
     """Charge added (level now minus level on arrival)."""
     preemptions: int
@@ -44,7 +37,6 @@ class Recordable(Protocol):
 
     def record(self) -> SessionRecord:
         """A snapshot of the visit so far."""
-        ...
 
 
 Sample = tuple[SimTime, int, int]
@@ -52,7 +44,8 @@ Sample = tuple[SimTime, int, int]
 
 
 class OccupancySeries:
-    """Queue length and chargers in use as right-continuous step functions of time."""
+    """Queue length and chargers in use as right-continuous step functions of time: a sample
+    at each change (several at one instant keep the last)."""
 
     def __init__(self, start: SimTime = 0) -> None:
         self.start = start
@@ -110,7 +103,6 @@ class StationSummary:
     elapsed: SimTime
     """``until - start``."""
     energy: float
-    """Total charge added."""
 
 
 def nearest_rank(values: Iterable[float], q: float) -> float:
@@ -150,7 +142,6 @@ class StationStats:
         self.chargers = chargers
         """Chargers at the station, the denominator of the utilisation."""
         self.series = OccupancySeries(start)
-        """Queue length and chargers in use over time."""
         self.events: list[tuple[SimTime, Hashable, str]] = []
         """``(t, robot, what)``, what in arrived, charging, preempted, done, left."""
         self.sessions: list[Recordable] = []
@@ -165,6 +156,5 @@ class StationStats:
         return [session.record() for session in self.sessions]
 
     def summary(self, until: SimTime) -> StationSummary:
-        """The summary over ``[series.start, until]``; ``until`` must be the current time, as
-        the visits are read as they are now."""
+        """The summary over ``[series.start, until]``, ``until`` being now (visits are read now)."""
         return summarise(self.records(), self.series, self.chargers, until)

@@ -14,8 +14,8 @@ from arp_agent.config import FuzzyConfig, LearningConfig
 from arp_agent.core.navigation import A1, A2
 from arp_agent.policies.base import Percept
 from arp_agent.policies.fql import FuzzyQLearning
-from arp_agent.policies.greedy import Greedy
 from arp_agent.policies.ql import TabularQLearning
+from arp_agent.policies.rules import Greedy
 from fleet.cli.commands import main
 from fleet.env import load_scenario
 from fleet.experiments.checkpoint import save_checkpoint

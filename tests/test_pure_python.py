@@ -126,7 +126,7 @@ add("fleet", (env.cycles, env.robots_array.tobytes(), env.known.tobytes()))
 
 print(json.dumps({
     "numba imported": "numba" in sys.modules,
-    "compiled": jit.COMPILED and jit.is_compiled(episode.run_steps),
+    "compiled": jit.COMPILED and bool(getattr(episode.run_steps, "signatures", ())),
     "digests": {part: sha.hexdigest() for part, sha in digests.items()},
 }))
 """

@@ -1,15 +1,9 @@
 """Every method's decision, and the learners' updates: FQL (eq 4-9), QL, and the baselines.
 
-A learner is one :data:`LEARNER` record (its settings, and for FQL its traces and the fuzzy Q
-of its last choice, for QL its last state and action) and a table ``(q, steps)``: ``q`` the
-flat table (FQL's ``q(i, j)`` at ``2 i + j``, QL's ``Q(s, a)`` at ``2 s + a``) and ``steps``
-T, the decisions taken on it since training began (one entry, shared by the robots that
-share the table). Uniforms come from a block drawn ahead (``draws``, ``drawn`` of them taken).
-
-FQL: each firing rule picks a local action (eps-greedy, eps = c / (c + T)), the rules vote
-with their strengths for the global action (eq 5), and the fuzzy Q of the local choices
-(eq 6) is kept for the update: after the step, dQ = r + gamma V(x') - Q(x, a) (eq 9, V of eq
-4, 0 at a terminal state) and q += alpha dQ e (eq 8), with the traces of eq 7.
+A learner is a :data:`LEARNER` record and a table ``(q, steps)``: ``q`` flat (FQL's
+``q(i, j)`` at ``2 i + j``, QL's ``Q(s, a)`` at ``2 s + a``), ``steps`` T, the decisions taken
+on it since training began (shared by robots sharing the table). Uniforms come from a block
+drawn ahead (``draws``, of which the learner took ``drawn``).
 """
 
 from __future__ import annotations
@@ -20,6 +14,7 @@ import numpy as np
 
 from arp_agent.core.fuzzy import N_RULES, firing, pairwise_sum, strengths
 from arp_agent.core.jit import jit
+from arp_agent.core.record import record
 
 FQL, QL, RANDOM, FIS, THRESHOLD, RESERVE, ORACLE = range(7)
 """The methods, by their number in :data:`LEARNER`'s ``kind``."""
@@ -32,26 +27,15 @@ MOST_DRAWS = 2 * N_RULES
 QL_LEVELS = 101
 """Integer values 0..100 of each of QL's inputs: 101^3 = 1,030,301 states, as the paper counts."""
 
-LEARNER = np.dtype(
-    [
-        ("kind", np.int64),
-        ("alpha", np.float64),
-        ("gamma", np.float64),
-        ("decay", np.float64),
-        ("scale", np.float64),
-        ("threshold", np.float64),
-        ("charge_to", np.float64),
-        ("reserve_threshold", np.float64),
-        ("safety", np.float64),
-        ("capacity", np.float64),
-        ("last_q", np.float64),
-        ("last", np.int64),
-        ("drawn", np.int64),
-        ("sets", np.float64, (2, 3, 4)),
-        ("outputs", np.int64, (N_RULES,)),
-        ("traces", np.float64, (2 * N_RULES,)),
-        ("touched", np.uint8, (2 * N_RULES,)),
-    ]
+LEARNER = record(
+    (np.int64, "kind"),
+    (np.float64, "alpha gamma decay scale threshold charge_to reserve_threshold safety capacity"),
+    (np.float64, "last_q"),
+    (np.int64, "last drawn"),
+    (np.float64, "sets", (2, 3, 4)),
+    (np.int64, "outputs", (N_RULES,)),
+    (np.float64, "traces", (2 * N_RULES,)),
+    (np.uint8, "touched", (2 * N_RULES,)),
 )
 """One robot's decision maker: ``kind``; alpha, gamma, ``decay`` = gamma lambda and eps's
 ``scale`` c (learners); the threshold rule's ``threshold`` and ``charge_to``; the reserve

@@ -1,11 +1,7 @@
 """The single robot's episodes: a fleet of one robot with an instant charger, stepped by the
-same rules as the fleet, without what one robot does not need (move conflicts, SimPy).
-
-Every step the robot's method decides on the paper's inputs (and route lengths, for the
-methods that read them), the robot looks ahead along its route (learning the obstacles in the
-way) and moves, drains, and fills up on arriving at the station; eq 12 on the state after the
-step, plus the outcome's penalty or bonus, is the reward its learner learns from.
-"""
+same rules as the fleet, without what one robot does not need (move conflicts, SimPy): decide,
+look ahead and move (learning the obstacles in the way), drain, fill up at the station, and
+learn from the step's reward."""
 
 from __future__ import annotations
 
@@ -23,6 +19,7 @@ from arp_agent.core.navigation import (
     route_lengths,
     target_of,
 )
+from arp_agent.core.record import record
 from arp_agent.core.reward import step_reward
 from arp_agent.core.robots import charge_to, inputs, restart
 from arp_agent.core.routes import Cache
@@ -32,28 +29,17 @@ RUNNING, SUCCESS, DEPLETION, TRUNCATED = range(4)
 """How an episode stands: under way, D reached, battery at 0, the step cap."""
 OUTCOMES: tuple[str, ...] = ("running", "success", "depleted", "truncated")
 
-LOG = np.dtype(
-    [
-        ("action", np.int64),
-        ("cell", np.int64),
-        ("level", np.float64),
-        ("reward", np.float64),
-        ("bumps", np.int64),
-        ("charged", np.bool_),
-    ]
+LOG = record(
+    (np.int64, "action cell"),
+    (np.float64, "level reward"),
+    (np.int64, "bumps"),
+    (np.bool_, "charged"),
 )
 """One step of an episode (row 0: the start, before any step): the action, the cell and
 battery level after it, its reward, the obstacles found and whether the robot charged."""
 
-EPISODE = np.dtype(
-    [
-        ("steps", np.int64),
-        ("max_steps", np.int64),
-        ("outcome", np.int64),
-        ("reward", np.float64),
-        ("bumps", np.int64),
-        ("charges", np.int64),
-    ]
+EPISODE = record(
+    (np.int64, "steps max_steps outcome"), (np.float64, "reward"), (np.int64, "bumps charges")
 )
 """Where an episode is: steps taken, the cap, :data:`RUNNING` or how it ended, and its sums
 so far: rewards (added step by step), obstacles found, charges."""

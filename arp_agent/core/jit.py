@@ -1,18 +1,14 @@
 """Compiled or not: one process-wide choice, made when this module is first imported.
 
-Every rule of the core is plain Python written in the subset numba compiles. Where numba is
-installed, :func:`jit` compiles it (``numba.njit(cache=True)``: the machine code is kept in
-``__pycache__`` and loaded by later processes); without numba, or with
-``ARP_FLEET_PURE_PYTHON=1``, :func:`jit` hands the function back unchanged and the same source
-runs as Python. Nothing else ever switches between the two.
-
-numba checks a cached function against its own file only, while the core's functions call
-each other across files: :class:`_CoreLocator` stamps every cached function with a digest of
-all the core's sources, so a change to any of them compiles everything again.
+With numba installed, :func:`jit` compiles the core's functions and caches their machine code
+in ``__pycache__``; without numba, or with ``ARP_FLEET_PURE_PYTHON=1``, it hands them back and
+the same source runs as Python. Cached code is stamped with a digest of every source a
+function may call (numba checks only its own file), so any change compiles it again.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import os
@@ -48,24 +44,19 @@ _F = TypeVar("_F", bound=Callable[..., Any])
 _SOURCES: dict[Path, tuple[Path, ...]] = {}
 """Each folder of jitted modules, and the folders whose functions it calls (itself too)."""
 
-_DIGESTS: dict[Path, str] = {}
-
-
 def register_sources(folder: Path, *calls: Path) -> None:
     """Declare ``folder`` as holding jitted modules that call those of ``calls`` (before any
     of its functions is compiled): a change to any of them recompiles its functions."""
     _SOURCES[folder.resolve()] = (folder.resolve(), *(c.resolve() for c in calls))
 
 
+@functools.cache
 def _digest(folder: Path) -> str:
-    found = _DIGESTS.get(folder)
-    if found is None:
-        sha = hashlib.sha256()
-        for root in _SOURCES[folder]:
-            for path in sorted(root.glob("*.py")):
-                sha.update(path.name.encode() + b"\0" + path.read_bytes())
-        found = _DIGESTS[folder] = sha.hexdigest()
-    return found
+    sha = hashlib.sha256()
+    for root in _SOURCES[folder]:
+        for path in sorted(root.glob("*.py")):
+            sha.update(path.name.encode() + b"\0" + path.read_bytes())
+    return sha.hexdigest()
 
 
 register_sources(Path(__file__).parent)
@@ -113,29 +104,8 @@ if COMPILED:
         """``function`` compiled by numba, its machine code cached on disk."""
         return numba.njit(cache=True)(function)  # type: ignore[return-value]
 
-    def is_compiled(function: Any) -> bool:
-        """Whether ``function`` has machine code loaded or compiled in this process."""
-        return bool(getattr(function, "signatures", ()))
-
 else:
 
     def jit(function: _F) -> _F:
         """``function`` itself: the core runs as Python in this process."""
         return function
-
-    def is_compiled(function: Any) -> bool:
-        """Always False: the core runs as Python in this process."""
-        return False
-
-
-def warm_up() -> None:
-    """Load (or, the first time, compile) the machine code of the single robot's episodes
-    now, so that a timed run or an interactive session does not pay it later: about 0.3 s
-    from numba's cache. Nothing without numba."""
-    if not COMPILED:
-        return
-    from arp_agent.runner import run_method
-    from arp_agent.world import World
-
-    for method in ("fql", "ql", "fis", "reserve", "random"):
-        run_method(World(2, frozenset(), (0, 0), (1, 1), (0, 1)), method, 0)

@@ -1,10 +1,8 @@
 """Algorithm 1, one decision at a time: a1 follows the route to D, a2 the route to the station.
 
-:func:`intend` finds the next cell of a decision: a robot that finds an obstacle in its next
-cell records it, does not move, replans both routes and tries again in the same step (bumps
-are neither steps nor moves and drain nothing: the paper's step counts equal its action
-counts). Nothing moves yet: a fleet settles who may enter which cell first. :func:`advance`
-then makes the move: the next cell, one move's drain, and what the robot arrived at.
+:func:`intend` finds a decision's next cell: an obstacle found there is recorded, both routes
+are replanned and the robot tries again in the same step (a bump is no step and drains
+nothing). Nothing moves yet, so a fleet can settle its conflicts; :func:`advance` moves.
 """
 
 from __future__ import annotations

@@ -1,19 +1,11 @@
 """Route planning on a robot's known map: the APF of eq 1-3 and Algorithm 2, always ending.
 
-The field's score of a free cell q is ``-xi * rho(q, g) - sum_j eta * (1/d_j - 1/rho0)`` over
-the known obstacles j with ``0 < d_j < rho0`` (eq 1 plus Khatib's repulsion, our reading of the
-garbled eq 2). Algorithm 2 steps to the 4-neighbour with the highest score, the first in
-:data:`~arp_agent.world.MOVES` order among equals; scores are compared rounded to 9 digits
-(:func:`rounded`), so that two scores equal but for float noise tie. A greedy field has local
-minima and cycles on a grid: the moment the walk would revisit a cell or has no free
-neighbour, the rest of the route is a shortest path on the known map (networkx's
-bidirectional breadth-first search, its fronts and its neighbour order), and the cycles the
-walk made are cut out (:func:`loop_erased`). Every plan ends, with a simple route or
-:data:`UNREACHABLE`, in at most ``size**2`` greedy steps.
-
-Cells are numbers, ``x * size + y``. The grid's tables (:mod:`arp_agent.core.world_arrays`)
-hold each cell's neighbours in both orders, the distance of every offset and each planner's
-repulsion offsets (``world`` = ``(cells, planners, repulsion, distance, sets)``).
+A free cell q scores ``-xi * rho(q, g) - sum_j eta * (1/d_j - 1/rho0)`` over the known
+obstacles j with ``0 < d_j < rho0`` (Khatib's repulsion: our reading of eq 2). The walk steps
+to the best 4-neighbour (the first in MOVES order among scores equal to 9 digits); on a
+revisit or a dead end the rest is networkx's bidirectional shortest path on the known map and
+the walk's cycles are cut out, so every plan ends. Cells are numbers, ``x * size + y``; the
+``world`` is ``(cells, planners, repulsion, distance, sets)`` (:mod:`.world_arrays`).
 """
 
 from __future__ import annotations

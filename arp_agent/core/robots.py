@@ -1,13 +1,8 @@
-"""A robot as a record: where it is, its task, its battery, what it knows and the routes it
-holds. A single robot is one row of :data:`ROBOT`; a fleet is one row per robot.
-
-Cells are numbers, ``x * size + y``. A robot's known obstacles are its row of a boolean
-``known`` array (one column per cell), and ``map`` numbers that set for the route cache
-(:mod:`arp_agent.core.routes`). Its two route slots hold the route to D (slot 0) and to its
-station (slot 1; slot 0 too when the station is on D): each as how to plan it again (on which
-map, from where, around which cell), how far along it the robot is, and where its cells are
-in the cache's ring.
-"""
+"""A robot as a record (:data:`ROBOT`): where it is, its task, its battery, what it knows and
+the routes it holds; a single robot is one row, a fleet one row a robot. Cells are numbers,
+``x * size + y``; a robot's known obstacles are its row of a boolean ``known`` array, which
+``map`` numbers for the route cache. Slot 0 holds the route to D, slot 1 the one to the
+station (slot 0 too when the station is on D)."""
 
 from __future__ import annotations
 
@@ -17,44 +12,21 @@ import numpy as np
 
 from arp_agent.config import AgentConfig
 from arp_agent.core.jit import jit
+from arp_agent.core.record import record
 from arp_agent.core.routes import ALL_KNOWN, NOTHING_KNOWN
 
 NOT_HELD, NO_ROUTE, HELD_ROUTE = 0, 1, 2
 """A route slot: none since the robot last moved off it or learnt an obstacle; planned, and
 there is no route; a route."""
 
-ROBOT = np.dtype(
-    [
-        ("position", np.int64),
-        ("destination", np.int64),
-        ("station", np.int64),
-        ("start", np.int64),
-        ("moves", np.int64),
-        ("level", np.float64),
-        ("charged", np.float64),
-        ("drain", np.float64),
-        ("capacity", np.float64),
-        ("initial_to_destination", np.float64),
-        ("initial_to_station", np.float64),
-        ("map", np.int64),
-        ("planner", np.int64),
-        ("rules", np.int64),
-        ("penalty", np.float64),
-        ("bonus", np.float64),
-        ("instant_charge", np.bool_),
-        ("full_sensing", np.bool_),
-        ("home", np.int64),
-        ("home_destination", np.int64),
-        ("home_station", np.int64),
-        ("route_state", np.int64, (2,)),
-        ("route_map", np.int64, (2,)),
-        ("route_origin", np.int64, (2,)),
-        ("route_avoid", np.int64, (2,)),
-        ("route_step", np.int64, (2,)),
-        ("route_length", np.int64, (2,)),
-        ("route_offset", np.int64, (2,)),
-        ("route_wrap", np.int64, (2,)),
-    ]
+ROBOT = record(
+    (np.int64, "position destination station start moves map planner rules"),
+    (np.int64, "home home_destination home_station"),
+    (np.float64, "level charged drain capacity initial_to_destination initial_to_station"),
+    (np.float64, "penalty bonus"),
+    (np.bool_, "instant_charge full_sensing"),
+    (np.int64, "route_state route_map route_origin route_avoid route_step route_length", (2,)),
+    (np.int64, "route_offset route_wrap", (2,)),
 )
 """One robot. ``start``: where its current task began (eq 10-11 measure from there);
 ``moves``: moves since its last charge, which left it at ``charged`` (the battery is

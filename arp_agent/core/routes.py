@@ -1,18 +1,11 @@
-"""Planned routes kept for reuse, in bounded memory: plans are pure, so a cache may forget.
+"""Planned routes kept for reuse in bounded memory: plans are pure, so the cache may forget.
 
-A plan is a function of the known obstacle map, the planner, its two ends and (for a detour)
-one cell avoided. Maps are numbers: 0 is the map of a robot that knows nothing, 1 the true
-map (full sensing), and the map a robot knows after finding one more obstacle (or avoiding
-one cell) is :func:`grown_map` of the two, numbered anew the first time it is asked for, so
-that robots finding the same obstacles in the same order share their plans. (A map reached
-by two ways may have two numbers: its plans are the same, only kept twice.)
-
-The cache is ``(entries, grown, pool, meta)``: a hash table of plans (:data:`ENTRY`), one of
-grown maps (:data:`GROWN`), each probed over :data:`WINDOW` slots and overwritten when full,
-and a ring of route cells that new plans are written into, round and round (:data:`META`
-holds its cursor and how many times it wrapped). A robot holds a route as a
-:data:`~arp_agent.core.navigation.HELD` record, which says how to plan it again should the
-ring have overwritten it.
+A plan is a function of the known obstacle map, the planner, its ends and (a detour) one cell
+avoided. Maps are numbers: 0 knows nothing, 1 is the true map (full sensing), and
+:func:`grown_map` numbers a map with one more cell, so that robots finding the same obstacles
+share plans. The cache is ``(entries, grown, pool, meta)``: two hash tables probed over
+:data:`WINDOW` slots and overwritten when full, and a ring of route cells new plans are
+written into; a robot's held route says how to plan it again should the ring overwrite it.
 """
 
 from __future__ import annotations
@@ -21,25 +14,16 @@ import numpy as np
 
 from arp_agent.core.jit import jit
 from arp_agent.core.planner import UNREACHABLE, plan
+from arp_agent.core.record import record
 
-ENTRY = np.dtype(
-    [
-        ("map", np.int64),
-        ("planner", np.int64),
-        ("origin", np.int64),
-        ("target", np.int64),
-        ("length", np.int64),
-        ("offset", np.int64),
-        ("wrap", np.int64),
-    ]
-)
+ENTRY = record((np.int64, "map planner origin target length offset wrap"))
 """A plan: its map (-1: a free slot), planner and ends; its length (-1: no route) and where
 its cells are in the ring, written in which round."""
 
-GROWN = np.dtype([("map", np.int64), ("cell", np.int64), ("number", np.int64)])
+GROWN = record((np.int64, "map cell number"))
 """A grown map: ``number`` is map ``map`` with ``cell`` added (``map`` -1: a free slot)."""
 
-META = np.dtype([("cursor", np.int64), ("wrap", np.int64), ("maps", np.int64)])
+META = record((np.int64, "cursor wrap maps"))
 """The ring's next free cell and its rounds so far, and the map numbers given out."""
 
 NOTHING_KNOWN, ALL_KNOWN = 0, 1

@@ -18,22 +18,16 @@ from arp_agent.config import ApfConfig, FuzzyConfig
 from arp_agent.core.fuzzy import BATTERY_SETS, DISTANCE_SETS
 from arp_agent.core.jit import jit
 from arp_agent.core.planner import APF, SHORTEST
+from arp_agent.core.record import record
 from arp_agent.world import MOVES, Cell
 
-CELL = np.dtype(
-    [
-        ("obstacle", np.bool_),
-        ("shared", np.bool_),
-        ("walk", np.int64, (4,)),
-        ("search", np.int64, (4,)),
-    ]
-)
+CELL = record((np.bool_, "obstacle shared"), (np.int64, "walk search", (4,)))
 """One cell: whether it holds an obstacle; whether robots may share it (a station or a
 destination: the fleet's); its in-grid neighbours in :data:`~arp_agent.world.MOVES` order
 (Algorithm 2's tie order) and in networkx's order (the shortest-path search's), padded
 with -1."""
 
-PLANNER = np.dtype([("method", np.int64), ("minus_xi", np.float64), ("pushes", np.int64)])
+PLANNER = record((np.int64, "method"), (np.float64, "minus_xi"), (np.int64, "pushes"))
 """One planner: :data:`~arp_agent.core.planner.APF` or ``SHORTEST``, ``-xi``, and how many
 of its row of ``repulsion`` an obstacle pushes."""
 

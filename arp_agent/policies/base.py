@@ -72,6 +72,36 @@ class Policy(Protocol):
         """Memory of the learned table, in bytes (0 without one)."""
 
 
+class LearnedTable:
+    """A learner's table and T, the decisions taken on it since training began by every robot
+    that uses it: robots sharing a table (parameter sharing) learn into one ``q``, and a
+    shared table's eps = c / (c + T) decays with the fleet's experience, whichever robots
+    took the decisions."""
+
+    __slots__ = ("_flat", "_steps", "q")
+
+    def __init__(self, shape: tuple[int, ...]) -> None:
+        # np.zeros maps the pages lazily: only the states visited cost memory in practice.
+        self.q = np.zeros(shape)
+        """The table, all zero at the start of training."""
+        self._flat = self.q.reshape(-1)
+        self._steps = np.zeros(1, np.int64)
+
+    @property
+    def steps(self) -> int:
+        """T: decisions since training began, summed over the robots using the table."""
+        return int(self._steps[0])
+
+    @steps.setter
+    def steps(self, value: int) -> None:
+        self._steps[0] = value
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, steps)`` for the compiled decisions, ``q`` flat (action last)."""
+        return self._flat, self._steps
+
+
 NO_TABLE = (np.zeros(0), np.zeros(1, np.int64))
 """The ``(q, steps)`` of a method without a table."""
 NO_DRAWS = np.zeros(0)

@@ -1,12 +1,7 @@
-"""Uniform draws for the decisions, a block at a time: the same numbers as one call each.
-
-A learner draws two uniforms per firing rule at every decision, and one numpy call costs more
-than the rest of the decision, so they are drawn ahead in blocks that the compiled decisions
-take from (``rng.random(a)`` then ``rng.random(b)`` is ``rng.random(a + b)`` cut in two). The
-generator is read through :attr:`Draws.rng`, which first puts it where drawing one call per
-decision would have left it: a checkpoint saves that state, and a state set through it is
-drawn from next.
-"""
+"""Uniform draws for the decisions, a block at a time: the same numbers as one call each
+(``rng.random(a)`` then ``rng.random(b)`` is ``rng.random(a + b)`` cut in two), since one numpy
+call costs more than the rest of a decision. The generator is read through :attr:`Draws.rng`,
+which first puts it where one call per decision would have left it."""
 
 from __future__ import annotations
 

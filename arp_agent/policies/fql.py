@@ -13,38 +13,16 @@ from arp_agent.core import decisions
 from arp_agent.core.decisions import FQL, MOST_DRAWS
 from arp_agent.core.fuzzy import N_RULES
 from arp_agent.core.world_arrays import rule_sets
-from arp_agent.policies.base import Drawing, Percept
+from arp_agent.policies.base import Drawing, LearnedTable, Percept
 
 
-class FqlTable:
-    """The learned part of FQL: q(i, j) of the 27 rules and T, shareable by several robots.
+class FqlTable(LearnedTable):
+    """The learned part of FQL: q(2 i + j) of the 27 rules and T, shareable by several robots."""
 
-    ``steps`` (T) counts the decisions taken on this table since training began, by every robot
-    that uses it, so a shared table's eps = c / (c + T) decays with the fleet's experience: a
-    table that has seen a thousand decisions explores as little as it would after a thousand
-    decisions of one robot, whichever robots took them.
-    """
-
-    __slots__ = ("_steps", "q")
+    __slots__ = ()
 
     def __init__(self) -> None:
-        self.q = np.zeros(2 * N_RULES)
-        """q(2 i + j), all zero at the start of training."""
-        self._steps = np.zeros(1, np.int64)
-
-    @property
-    def steps(self) -> int:
-        """T: decisions since training began, summed over the robots using the table."""
-        return int(self._steps[0])
-
-    @steps.setter
-    def steps(self, value: int) -> None:
-        self._steps[0] = value
-
-    @property
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(q, steps)`` for the compiled decisions."""
-        return self.q, self._steps
+        super().__init__((2 * N_RULES,))
 
     def as_array(self) -> np.ndarray:
         """q(i, j) as a 27 x 2 read-only copy."""

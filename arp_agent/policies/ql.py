@@ -11,39 +11,20 @@ import numpy as np
 from arp_agent.config import LearningConfig
 from arp_agent.core import decisions
 from arp_agent.core.decisions import QL, QL_LEVELS
-from arp_agent.policies.base import Drawing, Percept
+from arp_agent.policies.base import Drawing, LearnedTable, Percept
 
 LEVELS = QL_LEVELS
 """Integer values 0..100 of each input: 101^3 = 1,030,301 states, as the paper counts."""
 
 
-class QTable:
-    """The learned part of QL: Q(s, a) over the 101^3 states and T, shareable by several robots
-    (``steps``, T, counts every robot's decisions on it, as :class:`~arp_agent.policies.fql.
-    FqlTable` does)."""
+class QTable(LearnedTable):
+    """The learned part of QL: Q(BL, DRD, DRC, a) over the 101^3 states and T, shareable by
+    several robots."""
 
-    __slots__ = ("_flat", "_steps", "q")
+    __slots__ = ()
 
     def __init__(self) -> None:
-        # np.zeros maps the pages lazily: only the states visited cost memory in practice.
-        self.q = np.zeros((LEVELS, LEVELS, LEVELS, 2))
-        """Q(BL, DRD, DRC, a), all zero at the start of training."""
-        self._flat = self.q.reshape(-1)
-        self._steps = np.zeros(1, np.int64)
-
-    @property
-    def steps(self) -> int:
-        """T: decisions since training began, summed over the robots using the table."""
-        return int(self._steps[0])
-
-    @steps.setter
-    def steps(self, value: int) -> None:
-        self._steps[0] = value
-
-    @property
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(q, steps)`` for the compiled decisions, ``q`` flat: ``2 s + a``."""
-        return self._flat, self._steps
+        super().__init__((LEVELS, LEVELS, LEVELS, 2))
 
 
 class TabularQLearning(Drawing):

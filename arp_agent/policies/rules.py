@@ -1,9 +1,10 @@
-"""Rule-of-thumb baselines: a battery threshold, a reserve rule, an oracle, and coin flips.
-
-Their rules are :func:`arp_agent.core.decisions.rule_act` and ``random_act``.
-"""
+"""Rule-of-thumb baselines (a battery threshold, a reserve rule, an oracle, coin flips) over
+:func:`arp_agent.core.decisions.rule_act` and ``random_act``, and a trained learner acting
+greedily on its table, as evaluations run it."""
 
 from __future__ import annotations
+
+from typing import Protocol
 
 import numpy as np
 
@@ -83,3 +84,27 @@ class RandomChoice(Drawing):
     def act(self, percept: Percept) -> int:
         self.draws.ensure(1)
         return decisions.random_act(self.learner, self.draws.block)
+
+
+class Learner(Protocol):
+    """A learner that can act greedily on its table (FQL, QL)."""
+
+    name: str
+
+    def greedy_action(self, percept: Percept) -> int:
+        """The best action by the table, without exploring or learning."""
+
+
+class Greedy(Method):
+    """``learner``'s greedy action at every step: no exploration, no learning, no draws.
+
+    The table stays the learner's (shared tables stay shared); evaluating never changes it.
+    """
+
+    def __init__(self, learner: Learner) -> None:
+        super().__init__()
+        self.learner_of = learner
+        self.name = f"{learner.name} (greedy)"
+
+    def act(self, percept: Percept) -> int:
+        return self.learner_of.greedy_action(percept)

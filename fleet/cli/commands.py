@@ -1,7 +1,5 @@
-"""The ``fleet`` command line: ``reproduce``, ``validate``, ``sweep``, ``run``, ``train``, ``eval``.
-
-Commands import what they need when they run, so ``fleet validate`` loads no runner.
-"""
+"""The ``fleet`` command line: ``reproduce``, ``validate``, ``sweep``, ``run``, ``train``, ``eval``
+(each imports what it needs when it runs, so ``fleet validate`` loads no runner)."""
 
 from __future__ import annotations
 
@@ -51,37 +49,22 @@ def build_parser() -> argparse.ArgumentParser:
     rep = commands.add_parser(
         "reproduce", help="run the paper's experiment and print Tables 2-5 beside the paper's"
     )
-    rep.add_argument(
-        "file",
-        nargs="?",
-        type=Path,
-        metavar="FILE",
-        help=f"scenario file (default: {DEFAULT_SCENARIOS})",
-    )
+    help_text = f"scenario file (default: {DEFAULT_SCENARIOS})"
+    rep.add_argument("file", nargs="?", type=Path, metavar="FILE", help=help_text)
     add_out_option(rep, "folder for results.csv and the figures (default: out)", Path("out"))
     rep.add_argument(
         "--seeds", type=positive_int, default=1, metavar="N", help="run seeds 0..N-1 (default: 1)"
     )
-    rep.add_argument(
-        "--methods",
-        type=method_list,
-        metavar="M1,M2",
-        help="comma-separated methods (default: all)",
-    )
+    help_text = "comma-separated methods (default: all)"
+    rep.add_argument("--methods", type=method_list, metavar="M1,M2", help=help_text)
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    rep.add_argument(
-        "--via-fleet",
-        action="store_true",
-        help="run each robot through the fleet env and the PettingZoo API (the same results, "
-        "slower; by default a one-robot scenario runs on the single robot's own loop)",
+    help_text = (
+        "run each robot through the fleet env and the PettingZoo API (the same results, "
+        "slower; by default a one-robot scenario runs on the single robot's own loop)"
     )
-    rep.add_argument(
-        "--workers",
-        type=positive_int,
-        default=1,
-        metavar="N",
-        help="make the runs on N local processes (the same results; default: 1)",
-    )
+    rep.add_argument("--via-fleet", action="store_true", help=help_text)
+    help_text = "make the runs on N local processes (the same results; default: 1)"
+    rep.add_argument("--workers", type=positive_int, default=1, metavar="N", help=help_text)
     add_set_option(rep)
     rep.set_defaults(handler=_cmd_reproduce)
 
@@ -103,12 +86,8 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
     add_scenario_arguments(run)
     add_out_option(run, "folder for the results (default: the scenario's outputs.dir)")
     run.add_argument("--seed", type=seed_value, metavar="N", help="(default: the first of seeds)")
-    run.add_argument(
-        "--method",
-        type=method_name,
-        metavar="M",
-        help="every robot's method (default: each robot's own policy)",
-    )
+    help_text = "every robot's method (default: each robot's own policy)"
+    run.add_argument("--method", type=method_name, metavar="M", help=help_text)
     run.add_argument(
         "--animate", action="store_true", help="also write animation.gif (needs pillow)"
     )
@@ -124,12 +103,8 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
     add_out_option(
         swp, "folder for results.csv, manifest.json and the figures (default: out/sweeps/NAME)"
     )
-    swp.add_argument(
-        "--workers",
-        type=positive_int,
-        metavar="N",
-        help="runs at once (default: the CPUs this process may use)",
-    )
+    help_text = "runs at once (default: the CPUs this process may use)"
+    swp.add_argument("--workers", type=positive_int, metavar="N", help=help_text)
     swp.add_argument(
         "--executor", choices=("local", "ray"), default="local", help="(default: local)"
     )
@@ -205,12 +180,7 @@ _GO_ON = "go on with --resume"
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from fleet.experiments.executors import (
-        ExecutorError,
-        ExecutorUnavailable,
-        import_ray,
-        unreachable,
-    )
+    from fleet.experiments import executors
     from fleet.experiments.sweep import run_sweep
     from fleet.experiments.sweep_results import RESULTS
     from fleet.experiments.sweep_spec import load_sweep
@@ -222,12 +192,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     try:
         sweep = load_sweep(args.file)
         if args.executor == "ray":
-            import_ray()
+            executors.import_ray()
     except ScenarioError as err:
         return report_problems(err.problems)
-    except ExecutorError as err:
+    except executors.ExecutorError as err:
         return report_problems([f"fleet sweep: {err}"])
-    if args.address and (problem := unreachable(args.address)):  # before anything is written
+    if args.address and (problem := executors.unreachable(args.address)):  # nothing written yet
         return report_problems([f"fleet sweep: cannot start Ray at {args.address}: {problem}"])
     out = args.out if args.out is not None else Path("out") / "sweeps" / sweep.name
     if problems := out_problems(out):
@@ -255,9 +225,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     except ScenarioError as err:
         return report_problems(err.problems)
-    except ExecutorUnavailable as err:  # before any run: no results file, the manifest says failed
+    except executors.ExecutorUnavailable as err:  # before any run: no results file, manifest failed
         return report_problems([f"fleet sweep: {err}"])
-    except ExecutorError as err:
+    except executors.ExecutorError as err:
         print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
@@ -278,20 +248,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from fleet.experiments.run_command import (
-        format_summary,
-        pillow_available,
-        run_scenario,
-        write_outputs,
-    )
+    from fleet.experiments import run_command
 
-    if args.animate and not pillow_available():
+    if args.animate and not run_command.pillow_available():
         return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if scenario is None:
         return report_problems(problems)
     animate = args.animate or scenario.outputs.animate
-    if animate and not pillow_available():
+    if animate and not run_command.pillow_available():
         print(
             f"fleet run: {args.file} asks for an animation, which needs pillow: skipped",
             file=sys.stderr,
@@ -304,9 +269,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     progress(
         f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}"
     )
-    report = run_scenario(scenario, args.method, seed, progress=progress)
-    write_outputs(report, out, animate=animate)
-    print(format_summary(report, out))
+    report = run_command.run_scenario(scenario, args.method, seed, progress=progress)
+    run_command.write_outputs(report, out, animate=animate)
+    print(run_command.format_summary(report, out))
     return 0
 
 

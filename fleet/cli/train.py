@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import signal
 import sys
 import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -31,31 +33,22 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
         "train", help="train FQL or QL on a scenario: learning curve and checkpoints"
     )
     add_scenario_arguments(trn)
-    trn.add_argument(
-        "--episodes",
-        type=positive_int,
-        metavar="N",
-        help="episodes in all, counting a resumed checkpoint's (default: until "
-        "training.successes per robot, at most training.max_episodes)",
+    help_text = (
+        "episodes in all, counting a resumed checkpoint's (default: until "
+        "training.successes per robot, at most training.max_episodes)"
     )
+    trn.add_argument("--episodes", type=positive_int, metavar="N", help=help_text)
     add_out_option(
         trn, "folder for curve.csv, curve.png and checkpoint.npz (default: out/train/NAME)"
     )
     trn.add_argument("--resume", type=Path, metavar="CHECKPOINT", help="go on from a checkpoint")
-    trn.add_argument(
-        "--method",
-        type=method_name,
-        metavar="M",
-        help="every robot's learner, fql or ql (default: each robot's own policy)",
-    )
+    help_text = "every robot's learner, fql or ql (default: each robot's own policy)"
+    trn.add_argument("--method", type=method_name, metavar="M", help=help_text)
     trn.add_argument("--seed", type=seed_value, metavar="N", help="(default: the first of seeds)")
     trn.add_argument("--share", action="store_true", help="one table for all robots of a learner")
+    help_text = "write the checkpoint every K episodes, and at the end (default: 10)"
     trn.add_argument(
-        "--checkpoint-every",
-        type=positive_int,
-        default=10,
-        metavar="K",
-        help="write the checkpoint every K episodes, and at the end (default: 10)",
+        "--checkpoint-every", type=positive_int, default=10, metavar="K", help=help_text
     )
     trn.set_defaults(handler=_cmd_train)
 
@@ -68,12 +61,8 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     evl.add_argument(
         "--seed", type=seed_value, default=0, metavar="N", help="seed of the episodes (default: 0)"
     )
-    evl.add_argument(
-        "--baselines",
-        type=_baselines,
-        metavar="M1,M2",
-        help="methods to compare with, or 'none' (default: fis,threshold,reserve,oracle,random)",
-    )
+    help_text = "methods to compare with, or 'none' (default: fis,threshold,reserve,oracle,random)"
+    evl.add_argument("--baselines", type=_baselines, metavar="M1,M2", help=help_text)
     add_out_option(evl, "also write eval.csv")
     evl.set_defaults(handler=_cmd_eval)
 
@@ -83,13 +72,8 @@ def _baselines(text: str) -> tuple[str, ...]:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    from fleet.experiments import train_command
     from fleet.experiments.checkpoint import CheckpointError
-    from fleet.experiments.train_command import (
-        CHECKPOINT,
-        format_report,
-        start_training,
-        train_scenario,
-    )
 
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if problems:
@@ -99,7 +83,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if problems := out_problems(out) or _kept_checkpoint(out, args.resume):
         return report_problems(problems)
     try:
-        training, curve = start_training(
+        training, curve = train_command.start_training(
             scenario, args.method, seed, share=args.share, resume=args.resume
         )
     except CheckpointError as err:
@@ -118,8 +102,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         + (f", from episode {training.episodes} of {args.resume}" if args.resume else "")
     )
     try:
-        with _StopAfterEpisode() as stop:
-            report = train_scenario(
+        with _stop_after_episode() as stop:
+            report = train_command.train_scenario(
                 training,
                 curve,
                 out,
@@ -129,7 +113,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
                 stop=stop,
             )
     except KeyboardInterrupt:  # a second Ctrl-C: the episode under way is lost
-        last = out / CHECKPOINT
+        last = out / train_command.CHECKPOINT
         print(
             f"fleet train: interrupted; go on with --resume {last}"
             if last.exists()
@@ -144,7 +128,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    print(format_report(report))
+    print(train_command.format_report(report))
     return 0
 
 
@@ -158,45 +142,32 @@ def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
     return [f"{existing}: exists: go on with it with --resume {existing}, or choose another --out"]
 
 
-class _StopAfterEpisode:
+@contextlib.contextmanager
+def _stop_after_episode() -> Iterator[Callable[[], bool]]:
     """While entered, the first Ctrl-C asks training to stop after the episode under way (and
     write its checkpoint); a second one interrupts at once."""
+    asked = False
 
-    def __init__(self) -> None:
-        self.asked = False
-        self._installed = False
-        self._before: Any = None
-
-    def __call__(self) -> bool:
-        return self.asked
-
-    def _on_sigint(self, signum: int, frame: Any) -> None:
-        if self.asked:
+    def on_sigint(signum: int, frame: Any) -> None:
+        nonlocal asked
+        if asked:
             raise KeyboardInterrupt
-        self.asked = True
+        asked = True
         print("fleet train: stopping after this episode (Ctrl-C again: now)", file=sys.stderr)
 
-    def __enter__(self) -> _StopAfterEpisode:
-        # Only the main thread may set a handler (elsewhere Ctrl-C reaches the main thread).
-        if threading.current_thread() is threading.main_thread():
-            self._before = signal.signal(signal.SIGINT, self._on_sigint)
-            self._installed = True
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._installed:  # (the handler before may be None: set outside Python)
-            signal.signal(signal.SIGINT, self._before or signal.SIG_DFL)
+    # Only the main thread may set a handler (elsewhere Ctrl-C reaches the main thread).
+    installed = threading.current_thread() is threading.main_thread()
+    before = signal.signal(signal.SIGINT, on_sigint) if installed else None
+    try:
+        yield lambda: asked
+    finally:
+        if installed:  # (the handler before may be None: set outside Python)
+            signal.signal(signal.SIGINT, before or signal.SIG_DFL)
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
+    from fleet.experiments import evaluation
     from fleet.experiments.checkpoint import CheckpointError, load_checkpoint, training_from
-    from fleet.experiments.evaluation import (
-        BASELINES,
-        COLUMNS,
-        compare,
-        evaluate_training,
-        format_table,
-    )
 
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if not problems and args.out is not None:
@@ -210,21 +181,22 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             training = training_from(checkpoint, scenario, same_scenario=False)
         except CheckpointError as err:
             return report_problems(err.problems)
-        first.append(evaluate_training(training, episodes=args.episodes, seed=args.seed))
-    baselines = args.baselines if args.baselines is not None else BASELINES
+        first.append(evaluation.evaluate_training(training, episodes=args.episodes, seed=args.seed))
+    baselines = args.baselines if args.baselines is not None else evaluation.BASELINES
     if not first and not baselines:
         return report_problems(["fleet eval: nothing to evaluate: give --checkpoint or baselines"])
-    rows = compare(
+    rows = evaluation.compare(
         scenario, first, baselines, episodes=args.episodes, seed=args.seed, progress=progress
     )
     print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
-    print(format_table(rows))
+    print(evaluation.format_table(rows))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         path = args.out / "eval.csv"
         with path.open("w", newline="") as file:
             writer = csv.writer(file)
-            writer.writerow(["method", *COLUMNS])
-            writer.writerows([row.label, *(repr(row.mean[key]) for key in COLUMNS)] for row in rows)
+            columns = evaluation.COLUMNS
+            writer.writerow(["method", *columns])
+            writer.writerows([row.label, *(repr(row.mean[key]) for key in columns)] for row in rows)
         print(f"wrote {path}")
     return 0

@@ -4,17 +4,19 @@ stations as the step's choice of station reads them."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import networkx as nx
 import numpy as np
 
 from arp_agent.config import AgentConfig
 from arp_agent.core.robots import ROBOT, configure
 from arp_agent.core.routes import Cache, new_cache
 from arp_agent.core.world_arrays import World, world_arrays
+from arp_agent.world import Cell
 from fleet.env.kernel.step import FLEET, STATION
-from fleet.env.scenarios import nearest_station, station_distances
 from fleet.scenario import Scenario
 
 
@@ -76,3 +78,13 @@ def _row(rows: dict[str, AgentConfig], key: str, agent: AgentConfig) -> int:
     if key not in rows:
         rows[key] = agent
     return list(rows).index(key)
+
+
+def station_distances(graph: nx.Graph, stations: list[Cell]) -> list[dict[Cell, int]]:
+    """Route length from each station to every cell (one search per station, not per robot)."""
+    return [nx.single_source_shortest_path_length(graph, cell) for cell in stations]
+
+
+def nearest_station(distances: list[dict[Cell, int]], start: Cell) -> int:
+    """The station with the shortest route from ``start`` (the first of equals)."""
+    return min(range(len(distances)), key=lambda k: distances[k].get(start, math.inf))

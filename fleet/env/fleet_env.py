@@ -17,32 +17,19 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from arp_agent.config import AgentConfig
+from arp_agent.core import robots as core
 from arp_agent.core.navigation import DEPLETED, REACHED, STEP_KINDS
-from arp_agent.core.robots import (
-    assign_task,
-    charge_robot,
-    charge_robots,
-    restart_all,
-)
 from arp_agent.policies.base import Percept, RouteLengths
 from fleet.env.actions import checked_actions
 from fleet.env.arrays import fleet_arrays
+from fleet.env.kernel import step as kernel
 from fleet.env.kernel.conflicts import STEP
-from fleet.env.kernel.step import (
-    COUNTS,
-    SEEN_COUNTS,
-    SEEN_VALUES,
-    STATUSES,
-    VALUES,
-    act,
-    all_route_lengths,
-    observe,
-)
+from fleet.env.kernel.step import SEEN_COUNTS, SEEN_VALUES, STATUSES
 from fleet.env.render import render_ansi, render_rgb
-from fleet.env.scenarios import load_scenario
 from fleet.env.views import RobotView
 from fleet.env.visits import Visits, station_load, station_view
 from fleet.scenario.draw import next_task
+from fleet.scenario.loader import load_scenario
 from stations import ChargingStation
 from stations.clock import TickClock
 
@@ -140,7 +127,8 @@ class FleetEnv(ParallelEnv):
         self.shared_cells = frozenset(self.station_cells) | {
             r.destination for r in self.scenario.robots
         }
-        self._cells = [(x, y) for x in range(self.size) for y in range(self.size)]
+        self.cells = [(x, y) for x in range(self.size) for y in range(self.size)]
+        """The cell of each cell number (``x * size + y``), as the arrays number them."""
         self._task_cells = self.scenario.task_cells() if self.lifelong else ()
         arrays = fleet_arrays(self.scenario, self.robot_agents)
         self.robots_array, self.fleet, self.known = arrays.robots, arrays.fleet, arrays.known
@@ -218,7 +206,7 @@ class FleetEnv(ParallelEnv):
             )
             for spec in self.scenario.stations
         ]
-        restart_all(self.robots_array, self.known, self.world)
+        core.restart_all(self.robots_array, self.known, self.world)
         self.fleet[:] = 0
         self.fleet["station"] = self._home_stations
         self.visits = Visits(self.possible_agents, self.fleet, self.stations)
@@ -246,7 +234,7 @@ class FleetEnv(ParallelEnv):
         if self.least_queued:  # (the loads the choices read: as the step began)
             self._stations[0]["load"] = [station_load(s) for s in self.stations]
         events = self._events[: 3 * len(step)]
-        leaving, arriving, settling = act(
+        leaving, arriving, settling = kernel.act(
             self.robots_array,
             self.fleet,
             self.known,
@@ -294,7 +282,7 @@ class FleetEnv(ParallelEnv):
                 charged.append(i)
                 charges.append(charge)
         if charged:
-            charge_robots(self.robots_array, np.array(charged), np.array(charges))
+            core.charge_robots(self.robots_array, np.array(charged), np.array(charges))
 
     def _outputs(self, step: np.ndarray, truncate: bool, reset: bool) -> tuple:
         """The step's (or the reset's) five dicts; the live robots after it."""
@@ -305,22 +293,22 @@ class FleetEnv(ParallelEnv):
         m = len(step)
         out = self._counts[:m], self._values[:m], np.empty((m, OBSERVATION_SIZE), np.float32)
         ends = DEPLETED if self.lifelong else REACHED | DEPLETED
-        observe(self.robots_array, self.fleet, step, self._rules, views, ends, out)
+        kernel.observe(self.robots_array, self.fleet, step, self._rules, views, ends, out)
         if self.lifelong and not reset:
             self._next_tasks(step, views, ends, out)
         names = self.agents
         observations = dict(zip(names, out[2], strict=False))  # (not strict: 1.2 us a step)
         rewards, terminations, truncations, infos = {}, {}, {}, {}
-        cells, drains, sessions, still = self._cells, self._drains, self.visits.sessions, []
+        cells, drains, sessions, still = self.cells, self._drains, self.visits.sessions, []
         kinds = ("reset",) * len(STEP_KINDS) if reset else STEP_KINDS
         robots = zip(
             names,
             self._id_list,
-            out[0].view(np.int64).reshape(m, len(COUNTS)).tolist(),  # (rows: quicker to read)
-            out[1].view(np.float64).reshape(m, len(VALUES)).tolist(),
+            out[0].view(np.int64).reshape(m, len(SEEN_COUNTS)).tolist(),  # (rows: quicker to read)
+            out[1].view(np.float64).reshape(m, len(SEEN_VALUES)).tolist(),
             strict=True,
         )
-        for name, i, counts, values in robots:  # (in the order of COUNTS and VALUES)
+        for name, i, counts, values in robots:  # (in the order of SEEN_COUNTS, SEEN_VALUES)
             cell, at_station, ended, status, arrivals, done, k, visiting, result, bumps = counts
             bl, drd, drc, reward, waited = values
             rewards[name] = reward
@@ -363,9 +351,9 @@ class FleetEnv(ParallelEnv):
             return
         for j in reached:
             i = self._id_list[j]
-            here = self._cells[int(self.robots_array[i]["position"])]
+            here = self.cells[int(self.robots_array[i]["position"])]
             destination = self._next_destination(i, here)
-            assign_task(self.robots_array, i, self._number(destination), self.size)
+            core.assign_task(self.robots_array, i, self._number(destination), self.size)
             self.visits.begin_task(i)
         counts, values, rows = out
         again = (
@@ -373,7 +361,9 @@ class FleetEnv(ParallelEnv):
             np.empty(len(reached), SEEN_VALUES),
             np.empty((len(reached), OBSERVATION_SIZE), np.float32),
         )
-        observe(self.robots_array, self.fleet, step[reached], self._rules, views, ends, again)
+        kernel.observe(
+            self.robots_array, self.fleet, step[reached], self._rules, views, ends, again
+        )
         rewards = values["reward"][reached]  # (the reward stays the one for reaching the old D)
         counts[reached], values[reached], rows[reached] = again
         values["reward"][reached] = rewards
@@ -389,7 +379,7 @@ class FleetEnv(ParallelEnv):
     def _route_lengths(self, step: np.ndarray) -> list[RouteLengths]:
         """Every live robot's route lengths, for the infos of an env with ``route_info``."""
         out = np.empty((len(step), 3), np.int64)
-        all_route_lengths(self.robots_array, self.known, step, self.world, self.cache, out)
+        kernel.all_route_lengths(self.robots_array, self.known, step, self.world, self.cache, out)
         return [RouteLengths(*(None if k < 0 else k for k in row)) for row in out.tolist()]
 
     # --- what a caller may read and do -----------------------------------------------------
@@ -420,7 +410,7 @@ class FleetEnv(ParallelEnv):
     def charge_robot(self, name: str, level: float) -> None:
         """Set robot ``name``'s battery to ``level`` between steps, as a charger would leave
         it (for tests and what-if studies: the robot's episode goes on from there)."""
-        charge_robot(self.robots_array, self.possible_agents.index(name), float(level))
+        core.charge_robot(self.robots_array, self.possible_agents.index(name), float(level))
 
     def render(self) -> str | np.ndarray | None:
         if self.render_mode is None:

@@ -41,7 +41,7 @@ class RobotView:
         raise AttributeError(f"{self.name}'s {name} cannot be deleted: a view is read-only")
 
     def _cell(self, field: str) -> tuple[int, int]:
-        return self._env._cells[int(self._env.robots_array[self._i][field])]
+        return self._env.cells[int(self._env.robots_array[self._i][field])]
 
     @property
     def position(self) -> tuple[int, int]:
@@ -101,7 +101,7 @@ class RobotView:
     @property
     def known(self) -> frozenset[tuple[int, int]]:
         """The obstacles it knows of."""
-        cells = self._env._cells
+        cells = self._env.cells
         return frozenset(cells[c] for c in np.flatnonzero(self._env.known[self._i]).tolist())
 
     def __repr__(self) -> str:

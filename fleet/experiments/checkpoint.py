@@ -1,12 +1,8 @@
 """Checkpoints of a training run: an ``.npz`` of plain arrays, read with ``allow_pickle=False``.
 
-A checkpoint holds what carries from one episode to the next in a
-:class:`~fleet.experiments.fleet_runs.Training` (tables and step counters, traces, generator
-states, episodes run, successes), the learning curve, the scenario (as JSON) and a format version.
-Restored into a fresh ``Training`` of the same scenario and seed, it continues exactly as the
-unbroken run would have. QL tables are kept as their written states
-(:mod:`fleet.experiments.sparse_tables`; version 1 files, with whole tables, also load).
-A file that is damaged, foreign or inconsistent is a one-line :class:`CheckpointError`.
+What carries between episodes of a ``Training`` (:mod:`fleet.experiments.fleet_runs`), the
+curve, the scenario and a format version (docs/training.md lists them); restored into a fresh
+``Training`` of the same scenario and seed, it continues exactly as the unbroken run would have.
 """
 
 from __future__ import annotations
@@ -33,16 +29,14 @@ VERSION = 2
 READS = (1, 2)
 """The versions this arp-fleet loads: 1 kept QL tables whole, 2 keeps their written states."""
 SPARSE = "ql"
-"""The kind of table kept sparse (as ``ql_positions`` and ``ql_values``)."""
+"""The kind of table kept as its written states (``ql_positions``, ``ql_values``)."""
 
 TABLE_SHAPES: dict[str, tuple[int, ...]] = {"fql": (N_RULES, 2), "ql": (LEVELS,) * 3 + (2,)}
 """The shape of one table of each learner: 27 rules x 2 actions; 101^3 states x 2 actions."""
 
-CURVE_COLUMNS: tuple[str, ...] = tuple(
-    "episode success_rate depleted return_mean steps_mean epsilon".split()
-)
-"""The learning curve, one row per episode: the share of robots that reached D, the robots
-that ran out, the mean return and steps over robots, the learners' mean eps after it."""
+CURVE_COLUMNS = tuple("episode success_rate depleted return_mean steps_mean epsilon".split())
+"""The learning curve, one row per episode: the share of robots at D, the robots that ran out,
+the mean return and steps over robots, the learners' mean eps after it."""
 
 
 class CheckpointError(ScenarioError):
@@ -98,9 +92,6 @@ class Checkpoint:
         return [dict(zip(CURVE_COLUMNS, row, strict=True)) for row in zip(*columns, strict=True)]
 
 
-# --- writing -----------------------------------------------------------------------------
-
-
 def save_checkpoint(training: Training, path: Path, curve: list[dict[str, float]]) -> None:
     """Write ``training`` (between episodes) and its ``curve`` to ``path``, atomically."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -113,8 +104,7 @@ def save_checkpoint(training: Training, path: Path, curve: list[dict[str, float]
 
 
 def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict[str, np.ndarray]:
-    """The arrays a checkpoint of ``training`` holds (see the module docstring); ``curve``
-    has one row per episode run."""
+    """The arrays a checkpoint of ``training`` holds; ``curve`` has one row per episode run."""
     if len(curve) != training.episodes:
         raise ValueError(f"a curve of {len(curve)} rows for {training.episodes} episodes.")
     agents = training.env.possible_agents
@@ -143,9 +133,7 @@ def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict
         if kind == SPARSE:
             arrays[f"{kind}_positions"], arrays[f"{kind}_values"] = _sparse(found, shape)
         else:
-            arrays[f"{kind}_q"] = (
-                np.stack([_q_of(t) for t in found]) if found else np.zeros((0, *shape))
-            )
+            arrays[f"{kind}_q"] = np.array([_q_of(t) for t in found]).reshape(-1, *shape)
     for name in CURVE_COLUMNS:
         arrays[f"curve_{name}"] = np.array([row[name] for row in curve], dtype=float)
     return arrays
@@ -162,8 +150,7 @@ def _sparse(tables: list[Any], shape: tuple[int, ...]) -> tuple[np.ndarray, np.n
 
 
 def _tables(training: Training) -> tuple[dict[str, list[Any]], list[int]]:
-    """Each kind's distinct tables in robot order, and the index of each robot's (-1: none);
-    robots sharing a table share its index."""
+    """Each kind's distinct tables in robot order, and each robot's index into them (-1: none)."""
     tables: dict[str, list[Any]] = {kind: [] for kind in TABLE_SHAPES}
     index = []
     for agent in training.env.possible_agents:
@@ -202,8 +189,6 @@ def _rng_state(policy: object) -> dict[str, Any] | None:
     return rng.bit_generator.state if isinstance(rng, np.random.Generator) else None
 
 
-# --- reading -----------------------------------------------------------------------------
-
 _SCALARS: dict[str, str] = {
     "format": "U",
     "version": "i",
@@ -229,28 +214,23 @@ def load_checkpoint(path: Path) -> Checkpoint:
         raise _error(path, "no such file") from None
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
         reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise _error(
-            path, f"not a readable .npz checkpoint (damaged or foreign: {reason})"
-        ) from None
+        why = f"damaged or foreign: {reason}"
+        raise _error(path, f"not a readable .npz checkpoint ({why})") from None
     if "format" not in arrays:
-        raise _error(
-            path, f"not an arp-fleet checkpoint (no 'format' entry; it has {_names(arrays)})"
-        )
+        found = _names(arrays)
+        raise _error(path, f"not an arp-fleet checkpoint (no 'format' entry; it has {found})")
     if arrays["format"].dtype.kind != "U" or str(arrays["format"]) != FORMAT:
         raise _error(path, f"not an arp-fleet checkpoint (format {arrays['format']!s:.40})")
     _check_scalar(path, arrays, "version")
     version = int(arrays["version"])
     if version not in READS:
-        raise _error(
-            path,
-            f"checkpoint format version {version}; this arp-fleet reads "
-            + " and ".join(map(str, READS)),
-        )
+        reads = " and ".join(map(str, READS))
+        raise _error(path, f"checkpoint format version {version}; this arp-fleet reads {reads}")
     for name in _SCALARS:
         _check_scalar(path, arrays, name)
     if version >= 2:
         arrays[f"{SPARSE}_q"] = _dense(path, arrays)
-    _check_shapes(path, arrays)
+    _check_entries(path, arrays)
     return Checkpoint(path, arrays)
 
 
@@ -281,25 +261,22 @@ def _check_scalar(path: Path, arrays: dict[str, np.ndarray], name: str) -> None:
     _require(path, arrays, [name])
     value = arrays[name]
     if value.shape != () or value.dtype.kind != _SCALARS[name]:
-        raise _error(
-            path, f"entry '{name}' is {_describe(value)}, not a single {_KINDS[_SCALARS[name]]}"
-        )
+        kind = _KINDS[_SCALARS[name]]
+        raise _error(path, f"entry '{name}' is {_describe(value)}, not a single {kind}")
 
 
 _KINDS = {"U": "text", "i": "integer", "b": "boolean"}
+_PLURALS = {"U": "text", "i": "integers", "f": "floats", "b": "booleans"}
 
 
-def _check_shapes(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Every array entry present, of the kind and shape the fleet size and tables imply."""
-    _require(path, arrays, ["methods", "wins", "table", "traces", "last_q"])
+def _check_entries(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Every array entry present, of the kind and shape the fleet size and tables imply; each
+    robot's table index points at a table of its method; the JSON entries parse."""
+    kinds = {"methods": "U", "wins": "i", "table": "i", "traces": "f", "last_q": "f"}
+    _require(path, arrays, list(kinds))
     n = len(arrays["methods"])
-    expected: dict[str, tuple[tuple[int, ...], str]] = {
-        "methods": ((n,), "U"),
-        "wins": ((n,), "i"),
-        "table": ((n,), "i"),
-        "traces": ((n, N_RULES, 2), "f"),
-        "last_q": ((n,), "f"),
-    }
+    expected = {name: ((n,), kind) for name, kind in kinds.items()}
+    expected["traces"] = ((n, N_RULES, 2), "f")
     for kind, shape in TABLE_SHAPES.items():
         q, steps = f"{kind}_q", f"{kind}_steps"
         _require(path, arrays, [q, steps])
@@ -313,24 +290,8 @@ def _check_shapes(path: Path, arrays: dict[str, np.ndarray]) -> None:
         _require(path, arrays, [name])
         value = arrays[name]
         if value.shape != shape or value.dtype.kind != kind:
-            raise _error(
-                path,
-                f"entry '{name}' is {_describe(value)}; "
-                f"expected {_shape_text(shape, kind)}{_WHY.get(name, '')}",
-            )
-    _check_links(path, arrays)
-
-
-_WHY = {
-    "fql_q": f" (FQL has {N_RULES} rules x 2 actions)",
-    "ql_q": f" (QL has {LEVELS}^3 states x 2 actions)",
-    "traces": f" (one {N_RULES} x 2 trace per robot)",
-}
-"""What the expected shape of an entry means, where it is not plain."""
-
-
-def _check_links(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Each robot's table index points at a table of its method; the JSON entries parse."""
+            wanted = f"{_PLURALS[kind]} of shape {shape}{_WHY.get(name, '')}"
+            raise _error(path, f"entry '{name}' is {_describe(value)}; expected {wanted}")
     for robot, (method, index) in enumerate(zip(arrays["methods"], arrays["table"], strict=True)):
         count = len(arrays[f"{method}_q"]) if method in TABLE_SHAPES else 0
         if method in TABLE_SHAPES and not 0 <= index < count:
@@ -347,46 +308,34 @@ def _check_links(path: Path, arrays: dict[str, np.ndarray]) -> None:
         raise _error(path, "entry 'rngs' does not hold one generator state per robot")
 
 
-# --- restoring ---------------------------------------------------------------------------
+_WHY = {
+    "fql_q": f" (FQL has {N_RULES} rules x 2 actions)",
+    "ql_q": f" (QL has {LEVELS}^3 states x 2 actions)",
+    "traces": f" (one {N_RULES} x 2 trace per robot)",
+}
+"""What the expected shape of an entry means, where it is not plain."""
 
 
 def training_from(checkpoint: Checkpoint, scenario: Scenario, *, same_scenario: bool) -> Training:
-    """A :class:`Training` of ``scenario`` in the state ``checkpoint`` left it.
-
-    ``same_scenario`` (resuming): the scenario must be the one trained on, field for field.
-    Otherwise (evaluating elsewhere) only the fleet must fit: as many robots, same methods.
-    """
+    """A :class:`Training` of ``scenario`` in the state ``checkpoint`` left it. ``same_scenario``
+    (resuming): the scenario must be the one trained on, field for field; otherwise only the
+    fleet must fit (as many robots, same methods)."""
     path = checkpoint.path
     if len(scenario.robots) != checkpoint.robots:
-        raise _error(
-            path,
-            f"trained for {checkpoint.robots} robots; scenario '{scenario.name}' has "
-            f"{len(scenario.robots)}",
-        )
-    if same_scenario and (
-        where := _first_difference(checkpoint.scenario, json.loads(scenario.model_dump_json()))
-    ):
-        raise _error(
-            path,
-            f"trained on another scenario than '{scenario.name}' (they differ at {where}): "
-            "resume with the scenario it was trained on",
-        )
+        has = f"scenario '{scenario.name}' has {len(scenario.robots)}"
+        raise _error(path, f"trained for {checkpoint.robots} robots; {has}")
+    as_json = json.loads(scenario.model_dump_json())
+    if same_scenario and (where := _first_difference(checkpoint.scenario, as_json)):
+        why = f"trained on another scenario than '{scenario.name}' (they differ at {where})"
+        raise _error(path, f"{why}: resume with the scenario it was trained on")
     try:
-        training = Training(
-            scenario,
-            checkpoint.method,
-            checkpoint.seed,
-            share=checkpoint.share,
-            max_cycles=checkpoint.max_cycles,
-        )
+        options = {"share": checkpoint.share, "max_cycles": checkpoint.max_cycles}
+        training = Training(scenario, checkpoint.method, checkpoint.seed, **options)
     except ValueError as exc:
         raise _error(path, f"cannot rebuild its policies: {exc}") from None
     if training.methods != checkpoint.methods:
-        raise _error(
-            path,
-            f"its robots run {', '.join(checkpoint.methods)}; scenario '{scenario.name}' gives "
-            f"them {', '.join(training.methods)}",
-        )
+        given = f"scenario '{scenario.name}' gives them {', '.join(training.methods)}"
+        raise _error(path, f"its robots run {', '.join(checkpoint.methods)}; {given}")
     restore(training, checkpoint)
     return training
 
@@ -403,7 +352,12 @@ def restore(training: Training, checkpoint: Checkpoint) -> None:
         kind, table = _table_of(policy)
         if kind is not None and id(table) not in restored:
             index = int(arrays["table"][robot])
-            _load_table(table, arrays[f"{kind}_q"][index], int(arrays[f"{kind}_steps"][index]))
+            q = arrays[f"{kind}_q"][index]
+            if isinstance(table, FqlTable):
+                table.load(q)
+            else:
+                table.q[...] = q
+            table.steps = int(arrays[f"{kind}_steps"][index])
             restored.add(id(table))
         if isinstance(policy, FuzzyQLearning):
             policy.traces = arrays["traces"][robot]
@@ -418,22 +372,11 @@ def restore(training: Training, checkpoint: Checkpoint) -> None:
     training.episodes = checkpoint.episodes
 
 
-def _load_table(table: FqlTable | QTable, q: np.ndarray, steps: int) -> None:
-    if isinstance(table, FqlTable):
-        table.load(q)
-    else:
-        table.q[...] = q
-    table.steps = steps
-
-
 def _set_state(path: Path, rng: np.random.Generator, state: Any) -> None:
     try:
         rng.bit_generator.state = state
     except (TypeError, ValueError, KeyError) as exc:
         raise _error(path, f"a generator state does not fit: {exc}") from None
-
-
-# --- small helpers -----------------------------------------------------------------------
 
 
 def _error(path: Path, message: str) -> CheckpointError:
@@ -467,8 +410,3 @@ def _names(arrays: dict[str, np.ndarray]) -> str:
 
 def _describe(value: np.ndarray) -> str:
     return f"{value.dtype.name} of shape {value.shape}"
-
-
-def _shape_text(shape: tuple[int, ...], kind: str) -> str:
-    names = {"U": "text", "i": "integers", "f": "floats", "b": "booleans"}
-    return f"{names[kind]} of shape {shape}"

@@ -1,9 +1,8 @@
 """Greedy evaluation: a trained fleet, a baseline or any controller, over the same episodes.
 
 Episode e resets the env with the e-th seed of :func:`episode_seeds`, so every method plays the
-same paired episodes. Learners act greedily on their tables
-(:class:`~arp_agent.policies.greedy.Greedy`). A method's row is the mean over the episodes of
-:func:`fleet.experiments.metrics.summarise`.
+same paired episodes; learners act greedily (:class:`~arp_agent.policies.rules.Greedy`). A
+method's row is the mean of :func:`fleet.experiments.metrics.summarise` over the episodes.
 """
 
 from __future__ import annotations
@@ -11,22 +10,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from arp_agent.policies.base import Policy
-from arp_agent.policies.greedy import Greedy
+from arp_agent.policies.rules import Greedy
 from arp_agent.records import EpisodeRecord
 from fleet.env import FleetEnv, load_scenario
-from fleet.experiments.fleet_runs import (
-    Actor,
-    Training,
-    make_fleet_policies,
-    play_episode,
-    policy_episode,
-)
+from fleet.experiments import fleet_runs
 from fleet.experiments.metrics import METRICS, episode_result, summarise
 from fleet.scenario.model import Scenario
 
@@ -37,6 +31,8 @@ COLUMNS: tuple[str, ...] = tuple(
     "completion_rate depleted final_bl_mean steps_per_task wait_mean utilisation throughput".split()
 )
 """The metrics an evaluation table shows, of :data:`fleet.experiments.metrics.METRICS`."""
+
+_Play = Callable[[int, int], dict[str, EpisodeRecord]]
 
 
 @dataclass(frozen=True)
@@ -60,7 +56,7 @@ def episode_seeds(seed: int, episodes: int) -> list[int]:
 
 def evaluate_actor(
     scenario: Scenario,
-    actor: Actor,
+    actor: fleet_runs.Actor,
     *,
     episodes: int,
     seed: int,
@@ -71,7 +67,7 @@ def evaluate_actor(
     """``actor`` (see :data:`fleet.experiments.fleet_runs.Actor`) on ``scenario`` for ``episodes``
     paired episodes, in ``env`` if given (else one built from ``scenario`` and ``max_cycles``)."""
     env = env if env is not None else FleetEnv(scenario, max_cycles=max_cycles)
-    return _evaluate(env, lambda i, s: play_episode(env, actor, i, s), episodes, seed, label)
+    return _evaluate(env, partial(fleet_runs.play_episode, env, actor), episodes, seed, label)
 
 
 def evaluate_policies(
@@ -86,14 +82,10 @@ def evaluate_policies(
 ) -> Evaluation:
     """One policy per robot (with the robot's agent config) for ``episodes`` paired episodes;
     the policies are used as they are: wrap learners in ``Greedy`` first."""
-    env = FleetEnv(
-        scenario,
-        max_cycles=max_cycles,
-        route_info=any(p.needs_routes for p in policies),
-        agents=list(agents),
-    )
+    routes = any(p.needs_routes for p in policies)
+    env = FleetEnv(scenario, max_cycles=max_cycles, route_info=routes, agents=list(agents))
     by_agent = dict(zip(env.possible_agents, policies, strict=True))
-    return _evaluate(env, lambda i, s: policy_episode(env, by_agent, i, s), episodes, seed, label)
+    return _evaluate(env, partial(fleet_runs.policy_episode, env, by_agent), episodes, seed, label)
 
 
 def evaluate_method(
@@ -108,32 +100,24 @@ def evaluate_method(
     ``scenario`` (or of the one scenario of a YAML file, or a mapping)."""
     scenario = load_scenario(scenario)
     methods = [method] * len(scenario.robots)
-    policies, agents = make_fleet_policies(scenario, methods, seed, share=False)
+    policies, agents = fleet_runs.make_fleet_policies(scenario, methods, seed, share=False)
+    greedy = [_greedy(p) for p in policies]
     return evaluate_policies(
-        scenario,
-        [_greedy(p) for p in policies],
-        agents,
-        episodes=episodes,
-        seed=seed,
-        label=method,
-        max_cycles=max_cycles,
+        scenario, greedy, agents, episodes=episodes, seed=seed, label=method, max_cycles=max_cycles
     )
 
 
 def evaluate_training(
-    training: Training, *, episodes: int, seed: int, label: str | None = None
+    training: fleet_runs.Training, *, episodes: int, seed: int, label: str | None = None
 ) -> Evaluation:
-    """The fleet a :class:`~fleet.experiments.fleet_runs.Training` has trained, greedy, on its
-    own scenario."""
+    """The fleet a ``Training`` has trained, greedy, on its own scenario."""
     agents = training.env.possible_agents
+    greedy = [_greedy(training.policies[a]) for a in agents]
+    configs = [training.env.robots[a].config for a in agents]
+    label = label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)"
+    scenario, cycles = training.scenario, training.max_cycles
     return evaluate_policies(
-        training.scenario,
-        [_greedy(training.policies[a]) for a in agents],
-        [training.env.robots[a].config for a in agents],
-        episodes=episodes,
-        seed=seed,
-        label=label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)",
-        max_cycles=training.max_cycles,
+        scenario, greedy, configs, episodes=episodes, seed=seed, label=label, max_cycles=cycles
     )
 
 
@@ -149,12 +133,11 @@ def compare(
 ) -> list[Evaluation]:
     """``first`` (trained fleets, other controllers), then each baseline on the same episodes."""
     rows = list(first)
+    options = {"episodes": episodes, "seed": seed, "max_cycles": max_cycles}
     for method in baselines:
         if progress is not None:
             progress(f"evaluating {method} over {episodes} episodes")
-        rows.append(
-            evaluate_method(scenario, method, episodes=episodes, seed=seed, max_cycles=max_cycles)
-        )
+        rows.append(evaluate_method(scenario, method, **options))
     return rows
 
 
@@ -168,13 +151,7 @@ def format_table(evaluations: Sequence[Evaluation], columns: Sequence[str] = COL
     return "\n".join("| " + " | ".join(cells) + " |" for cells in rows)
 
 
-def _evaluate(
-    env: FleetEnv,
-    play: Callable[[int, int], dict[str, EpisodeRecord]],
-    episodes: int,
-    seed: int,
-    label: str,
-) -> Evaluation:
+def _evaluate(env: FleetEnv, play: _Play, episodes: int, seed: int, label: str) -> Evaluation:
     """``play(index, env_seed)`` for each paired episode, and each one's metrics."""
     seeds = enumerate(episode_seeds(seed, episodes), start=1)
     return Evaluation(label, [summarise(episode_result(env, play(i, s))) for i, s in seeds])
@@ -193,15 +170,5 @@ def _cell(value: float) -> str:
     return "-" if math.isnan(value) else f"{value:.3g}" if abs(value) < 10 else f"{value:.1f}"
 
 
-__all__ = [
-    "BASELINES",
-    "COLUMNS",
-    "Evaluation",
-    "compare",
-    "episode_seeds",
-    "evaluate_actor",
-    "evaluate_method",
-    "evaluate_policies",
-    "evaluate_training",
-    "format_table",
-]
+__all__ = ["BASELINES", "COLUMNS", "Evaluation", "compare", "episode_seeds", "evaluate_actor"]
+__all__ += ["evaluate_method", "evaluate_policies", "evaluate_training", "format_table"]

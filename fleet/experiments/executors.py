@@ -1,12 +1,9 @@
 """Where a sweep's runs execute: local processes, or Ray tasks on this machine or a cluster.
 
-An executor takes a top-level (picklable) function and its tasks and yields the results as they
-complete, in any order; the results do not depend on the executor, start method or number of
-workers. Tasks travel in chunks (:mod:`fleet.experiments.task_chunks`). Stopping the iteration
-(or Ctrl-C) cancels the chunks not yet started; the results of those in flight are lost.
-
-Local workers are forked where that is safe (Linux, no other Python thread, Ray not loaded), else
-spawned. A local worker ends when the process that started it does, however that ends.
+An executor takes a top-level (picklable) function and its tasks and yields the results as their
+chunks (:mod:`fleet.experiments.task_chunks`) complete, in any order; they do not depend on the
+executor or the workers. Stopping (or Ctrl-C) cancels the chunks not yet started; those in flight
+are lost. Local workers are forked where safe, else spawned, and end with their parent.
 """
 
 from __future__ import annotations
@@ -19,8 +16,9 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Generator, Iterable, Sized
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from functools import partial
 from typing import Any, Literal, TypeVar
 
 from fleet.experiments.task_chunks import ChunkSizer, run_chunk
@@ -32,19 +30,13 @@ ExecutorName = Literal["local", "ray"]
 EXECUTORS: tuple[ExecutorName, ...] = ("local", "ray")
 
 StartMethod = Literal["fork", "spawn"]
-"""How local worker processes start (see the module docstring)."""
 
 
 def start_method() -> StartMethod:
     """``fork`` where it is safe (Linux, no other Python thread, no Ray loaded), else ``spawn``."""
-    if (
-        sys.platform.startswith("linux")
-        and "fork" in multiprocessing.get_all_start_methods()
-        and threading.active_count() == 1
-        and "ray" not in sys.modules
-    ):
-        return "fork"
-    return "spawn"
+    linux = sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
+    alone = threading.active_count() == 1 and "ray" not in sys.modules
+    return "fork" if linux and alone else "spawn"
 
 
 class ExecutorError(Exception):
@@ -57,16 +49,10 @@ class ExecutorUnavailable(ExecutorError):
 
 
 def run_local(
-    fn: Callable[[T], R],
-    tasks: Iterable[T],
-    workers: int,
-    start: StartMethod | None = None,
+    fn: Callable[[T], R], tasks: Iterable[T], workers: int, start: StartMethod | None = None
 ) -> Generator[R, None, None]:
-    """``fn(task)`` for each task on ``workers`` processes, yielded as each chunk completes.
-
-    One worker runs the tasks in this process, in order (no pool, no pickling). ``start``
-    forces a start method; by default :func:`start_method` picks one.
-    """
+    """``fn(task)`` for each task on ``workers`` processes, yielded as each chunk completes; one
+    worker runs them here, in order (no pool). ``start`` forces a start method."""
     if workers < 1:
         raise ValueError(f'"workers" must be >= 1, got {workers}.')
     if workers == 1:
@@ -80,19 +66,10 @@ def run_local(
     pool = ProcessPoolExecutor(
         workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(),)
     )
-    sizer = ChunkSizer(iter(tasks), workers, _length(tasks))
+    submit = partial(pool.submit, run_chunk, fn)
+    wait_some = partial(wait, return_when=FIRST_COMPLETED)
     try:
-        pending = {pool.submit(run_chunk, fn, chunk) for chunk in sizer.chunks(sizer.in_flight)}
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            finished = [future.result() for future in done]
-            for results, seconds in finished:
-                sizer.record(len(results), seconds)
-            # Refilled before the caller gets the results: no worker idles while it writes.
-            more = sizer.chunks(sizer.in_flight - len(pending))
-            pending |= {pool.submit(run_chunk, fn, chunk) for chunk in more}
-            for results, _ in finished:
-                yield from results
+        yield from _chunked(submit, wait_some, Future.result, tasks, workers, pending=[])
     except BrokenProcessPool as exc:
         raise ExecutorError(f"a worker process died ({exc})") from exc
     finally:
@@ -102,15 +79,11 @@ def run_local(
 def run_ray(
     fn: Callable[[T], R], tasks: Iterable[T], workers: int, address: str | None = None
 ) -> Generator[R, None, None]:
-    """``fn(task)`` for each task, a Ray task per chunk, yielded as each chunk completes.
-
-    With ``address`` it joins that cluster (whose workers must have this package installed);
-    without, it starts a local Ray with ``num_cpus=workers``, shut down at the end of the
-    iteration. Ray starts in this call, which raises :class:`ExecutorUnavailable` if it cannot.
-    """
+    """``fn(task)`` for each task, a Ray task per chunk, yielded as each chunk completes: on the
+    cluster at ``address`` (its workers need this package), else on a local Ray of ``workers``
+    CPUs shut down at the end. Ray starts in this call (:class:`ExecutorUnavailable` if not)."""
     ray = import_ray()
-    started = _start_ray(ray, workers, address)
-    return _ray_results(ray, fn, tasks, workers, started)
+    return _ray_results(ray, fn, tasks, workers, started=_start_ray(ray, workers, address))
 
 
 def _start_ray(ray: Any, workers: int, address: str | None) -> bool:
@@ -134,20 +107,11 @@ def _start_ray(ray: Any, workers: int, address: str | None) -> bool:
 def _ray_results(
     ray: Any, fn: Callable[[T], R], tasks: Iterable[T], workers: int, started: bool
 ) -> Generator[R, None, None]:
-    remote = ray.remote(run_chunk)
-    sizer = ChunkSizer(iter(tasks), workers, _length(tasks))
+    submit = partial(ray.remote(run_chunk).remote, fn)
+    wait_some = partial(ray.wait, num_returns=1)
     pending: list[Any] = []
     try:
-        pending = [remote.remote(fn, chunk) for chunk in sizer.chunks(sizer.in_flight)]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            finished = [ray.get(ref) for ref in done]
-            for results, seconds in finished:
-                sizer.record(len(results), seconds)
-            more = sizer.chunks(sizer.in_flight - len(pending))
-            pending += [remote.remote(fn, chunk) for chunk in more]
-            for results, _ in finished:
-                yield from results
+        yield from _chunked(submit, wait_some, ray.get, tasks, workers, pending)
     except ray.exceptions.RayError as exc:
         raise ExecutorError(" ".join(f"a Ray task failed: {exc}".split())) from exc
     finally:
@@ -155,6 +119,29 @@ def _ray_results(
             ray.cancel(ref)
         if started:
             ray.shutdown()
+
+
+def _chunked(
+    submit: Callable[[list[T]], Any],
+    wait_some: Callable[[list[Any]], tuple[Iterable[Any], Iterable[Any]]],
+    result: Callable[[Any], tuple[list[R], float]],
+    tasks: Iterable[T],
+    workers: int,
+    pending: list[Any],
+) -> Generator[R, None, None]:
+    """The results of the chunks ``submit`` starts, as ``wait_some`` finds them done (and the
+    rest still running); ``pending`` holds the chunks in flight, for the caller to cancel."""
+    sizer = ChunkSizer(iter(tasks), workers, len(tasks) if isinstance(tasks, Sized) else None)
+    pending += map(submit, sizer.chunks(sizer.in_flight))
+    while pending:
+        done, pending[:] = wait_some(pending)
+        finished = [result(chunk) for chunk in done]
+        for results, seconds in finished:
+            sizer.record(len(results), seconds)
+        # Refilled before the caller gets the results: no worker idles while it writes.
+        pending += map(submit, sizer.chunks(sizer.in_flight - len(pending)))
+        for results, _ in finished:
+            yield from results
 
 
 PROBE_SECONDS = 5.0
@@ -190,13 +177,11 @@ def unreachable(address: str) -> str | None:
     except TimeoutError:
         return f"no answer there within {PROBE_SECONDS:g} s"
     except OSError as exc:  # refused, unknown host, no route
-        reason = exc.strerror or exc
-        return f"nothing takes a connection there ({reason})"
+        return f"nothing takes a connection there ({exc.strerror or exc})"
 
 
 def _answers_http2(connection: socket.socket) -> bool:
-    """Whether the other end answers :data:`HTTP2_HELLO` with an HTTP/2 SETTINGS frame (type 4,
-    stream 0) within :data:`PROBE_SECONDS`."""
+    """Whether the other end answers :data:`HTTP2_HELLO` with an HTTP/2 SETTINGS frame (type 4)."""
     try:
         connection.sendall(HTTP2_HELLO)
         answer = b""
@@ -215,10 +200,9 @@ def import_ray() -> Any:
     try:
         import ray
     except ImportError:
-        raise ExecutorUnavailable(
-            "the ray executor needs Ray, which is not installed: install the [ray] extra "
-            "(pip install 'arp-fleet[ray]')"
-        ) from None
+        how = "install the [ray] extra (pip install 'arp-fleet[ray]')"
+        message = f"the ray executor needs Ray, which is not installed: {how}"
+        raise ExecutorUnavailable(message) from None
     return ray
 
 
@@ -237,11 +221,6 @@ def run_tasks(
     if executor == "ray":
         return run_ray(fn, tasks, workers, address)
     raise ValueError(f'"executor" must be one of {EXECUTORS}, got {executor!r}.')
-
-
-def _length(tasks: Iterable[Any]) -> int | None:
-    """How many tasks there are, if ``tasks`` can tell without being consumed."""
-    return len(tasks) if isinstance(tasks, Sized) else None
 
 
 PARENT_CHECK_SECONDS = 0.5

@@ -34,13 +34,10 @@ class FleetRun:
     env: FleetEnv | None = field(default=None, repr=False)
     """The env as the last episode left it: its stations hold that episode's statistics."""
     last: dict[str, EpisodeRecord] = field(default_factory=dict)
-    """Each robot's record of the last episode."""
     methods: dict[str, str] = field(default_factory=dict)
-    """Each robot's method."""
 
     @property
     def episodes(self) -> int:
-        """Episodes the fleet ran."""
         return next(iter(self.robots.values())).epochs
 
     @property
@@ -56,8 +53,7 @@ class EpisodeTrace:
         self.trajectory = [info["position"]]
         self.battery = [info["battery"]]
         self.actions: list[int] = []
-        self.reward = 0.0
-        self.bumps = 0
+        self.reward, self.bumps = 0.0, 0
         self.outcome: Outcome = "truncated"
         self.info = info
 
@@ -111,8 +107,7 @@ def policy_episode(
 
 
 Actor = Callable[[dict[str, np.ndarray], dict[str, dict]], dict[str, int]]
-"""Any controller of the whole fleet: the live robots' observations and infos in, an action
-for each of them out."""
+"""Any controller of the fleet: the live robots' observations and infos in, their actions out."""
 
 
 def play_episode(env: FleetEnv, actor: Actor, index: int, seed: int | None) -> dict:
@@ -143,9 +138,8 @@ def make_fleet_policies(
 
 
 class Training:
-    """``method`` on every robot of ``scenario``, one episode at a time: :func:`train`'s loop
-    as an object, so a caller can stop between episodes, save it and carry on
-    (:mod:`fleet.experiments.checkpoint`)."""
+    """``method`` on every robot of ``scenario``, one episode at a time: :func:`train`'s loop as
+    an object, to stop between episodes, save (:mod:`fleet.experiments.checkpoint`), carry on."""
 
     def __init__(
         self,
@@ -158,46 +152,34 @@ class Training:
     ) -> None:
         scenario = load_scenario(scenario)
         n = len(scenario.robots)
-        self.scenario = scenario
-        self.method = method
-        self.seed = seed
-        self.share = share
+        self.scenario, self.method, self.seed, self.share = scenario, method, seed, share
         self.max_cycles = max_cycles
         """The ``max_cycles`` asked for (None: the scenario's)."""
         self.methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
-        """Each robot's method."""
         policies, agents = make_fleet_policies(scenario, self.methods, seed, share)
-        self.env = FleetEnv(
-            scenario,
-            max_cycles=max_cycles,
-            route_info=any(p.needs_routes for p in policies),
-            agents=agents,
-        )
+        routes = any(p.needs_routes for p in policies)
+        self.env = FleetEnv(scenario, max_cycles=max_cycles, route_info=routes, agents=agents)
         self.policies = dict(zip(self.env.possible_agents, policies, strict=True))
         self.learners = [a for a, p in self.policies.items() if p.stochastic]
         """Robots whose episodes can differ: they run until their successes."""
-        self.wanted = {
-            a: scenario.training.successes if a in self.learners else 1 for a in self.policies
-        }
+        wanted = scenario.training.successes
+        self.wanted = {a: wanted if a in self.learners else 1 for a in self.policies}
         self.budget = scenario.training.max_episodes if self.learners else 1
         """Episodes :func:`train` runs at most."""
         self.history: dict[str, list[EpisodeRecord]] = {a: [] for a in self.env.possible_agents}
         self.wins = dict.fromkeys(self.env.possible_agents, 0)
         """Successful episodes of each robot so far."""
         self.episodes = 0
-        """Episodes run so far."""
         self.last: dict[str, EpisodeRecord] = {}
 
     @property
     def finished(self) -> bool:
-        """Whether :func:`train` would stop here: the budget spent, or every learner with its
-        successes."""
+        """Whether :func:`train` stops here: budget spent, or every learner has its successes."""
         done = self.episodes > 0 and all(self.wins[a] >= self.wanted[a] for a in self.learners)
         return self.episodes >= self.budget or done
 
     def run_episode(self) -> dict[str, EpisodeRecord]:
-        """One more episode; each robot's record. The env is seeded at the first episode only,
-        so later ones continue its generator."""
+        """One more episode, each robot's record; the env is seeded at the first one only."""
         self.episodes += 1
         seed = self.seed if self.episodes == 1 else None
         self.last = policy_episode(self.env, self.policies, self.episodes, seed)
@@ -207,7 +189,6 @@ class Training:
         return self.last
 
     def result(self) -> FleetRun:
-        """The run so far as a :class:`FleetRun`."""
         robots = {
             agent: RunResult(
                 method=self.methods[i],
@@ -235,13 +216,10 @@ def train(
     max_cycles: int | None = None,
     on_episode: Callable[[int, int, dict[str, EpisodeRecord]], None] | None = None,
 ) -> FleetRun:
-    """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``).
-
-    Learners (and ``random``) run episodes until each has ``training.successes`` successes or
-    ``training.max_episodes`` episodes ran; a fleet of deterministic baselines runs one episode.
-    ``share`` gives the learners of one method one table. ``on_episode(index, budget, records)``
-    is called after every episode.
-    """
+    """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``):
+    learners (and ``random``) until each has ``training.successes`` successes or
+    ``training.max_episodes`` ran, deterministic baselines one episode. ``share`` gives the
+    learners of one method one table; ``on_episode(index, budget, records)`` follows each."""
     training = Training(scenario, method, seed, share=share, max_cycles=max_cycles)
     while not training.finished:
         records = training.run_episode()

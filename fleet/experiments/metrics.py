@@ -1,8 +1,7 @@
 """What one fleet episode tells about contention: completions, queue waits, charger use, pace.
 
-:func:`fleet_episode` runs a method on a scenario and keeps the last episode as an
-:class:`EpisodeResult`; :func:`episode_result` reads one from a finished env; :func:`summarise`
-turns it into the flat numbers of :data:`METRICS`.
+:func:`fleet_episode` keeps a method's last episode on a scenario as an :class:`EpisodeResult`;
+:func:`summarise` turns one into the flat numbers of :data:`METRICS`.
 """
 
 from __future__ import annotations
@@ -25,11 +24,9 @@ METRICS: tuple[str, ...] = tuple(
 
 @dataclass(frozen=True)
 class EpisodeResult:
-    """The last episode of a method on a fleet: each robot's record and wait, each station's
-    summary."""
+    """A method's last episode on a fleet: each robot's record and wait, each station's summary."""
 
     records: dict[str, EpisodeRecord]
-    """Each robot's episode, by agent name."""
     waits: dict[str, float]
     """Ticks each robot spent in station queues this episode, over all its visits."""
     stations: tuple[StationSummary, ...]
@@ -49,8 +46,8 @@ class EpisodeResult:
 def episode_result(
     env: FleetEnv, records: dict[str, EpisodeRecord], episodes: int = 1
 ) -> EpisodeResult:
-    """The :class:`EpisodeResult` of the episode ``env`` just finished, whose records are
-    ``records`` (what :func:`fleet.experiments.fleet_runs.policy_episode` returned)."""
+    """The :class:`EpisodeResult` of the episode ``env`` just finished, ``records`` its records."""
+    robots = [env.robots[name] for name in records]
     return EpisodeResult(
         records=dict(records),
         waits={name: float(env.robots[name].wait) for name in records},
@@ -59,10 +56,7 @@ def episode_result(
         ticks=int(env.sim.now),
         episodes=episodes,
         tasks={name: env.robots[name].tasks_done for name in records} if env.lifelong else None,
-        queued_at_end=sum(
-            robot.session is not None and robot.session.state == "queued"
-            for robot in (env.robots[name] for name in records)
-        ),
+        queued_at_end=sum(r.session is not None and r.session.state == "queued" for r in robots),
     )
 
 
@@ -84,20 +78,15 @@ def fleet_episode(
 def summarise(result: EpisodeResult) -> dict[str, float]:
     """The episode's numbers, keyed as :data:`METRICS`; NaN where one is undefined.
 
-    - ``completion_rate``: robots that reached D over robots; in lifelong mode, where D is
-      only the end of one task, robots that lasted to the horizon without running out (their
-      tasks count in ``throughput``). ``depleted``: robots that ran out.
-    - ``wait_mean``, ``wait_p95`` (nearest rank), ``wait_max``: ticks queued, over every robot
-      (0 for one that never queued). ``queued_at_end``: robots still queued when the episode
-      ended, whose waits stop there: with any, the three are lower bounds.
-    - ``utilisation``: charger-busy time over chargers x ticks, all stations together (so each
-      station weighs by its chargers).
-    - ``final_bl_mean``: the battery level each robot ended with, averaged.
-    - ``steps_per_task``: mean steps of the robots that reached D (NaN if none did); in
-      lifelong mode, all robots' steps over all destinations reached.
-    - ``makespan``: ticks until the last robot finished, or the episode's cap if one did not.
-    - ``throughput``: tasks done per 100 ticks, tasks x 100 / makespan; a task is a robot at D
-      (episodic) or a destination reached (lifelong).
+    - ``completion_rate``: robots at D over robots; in lifelong mode, robots that lasted to the
+      horizon without running out. ``depleted``: robots that ran out.
+    - ``wait_mean``, ``wait_p95`` (nearest rank), ``wait_max``: ticks queued over every robot (0
+      if it never queued); lower bounds if ``queued_at_end`` (robots still queued at the end) > 0.
+    - ``utilisation``: charger-busy time over chargers x ticks, all stations together.
+    - ``steps_per_task``: mean steps of the robots at D (NaN if none); in lifelong mode, all
+      robots' steps over all destinations reached. ``makespan``: ticks until the last robot
+      finished (or the cap). ``throughput``: tasks (robots at D; in lifelong mode, destinations
+      reached) x 100 / makespan.
     """
     records = list(result.records.values())
     waits = list(result.waits.values())

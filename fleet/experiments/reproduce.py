@@ -1,14 +1,14 @@
 """Reproduce the paper's section 6: every scenario x method x seed, then results.csv and figures.
 
-:func:`reproduce` loads a scenario file; :func:`reproduce_scenarios` makes each run
-(:func:`run_robot`), writes ``results.csv`` and the figures, and returns a
-:class:`ReproductionReport` that :mod:`fleet.reports.tables` prints beside the paper's Tables 2-5.
+:func:`reproduce_scenarios` makes each run (:func:`run_robot`), writes ``results.csv`` and the
+figures, and returns a :class:`ReproductionReport` for :mod:`fleet.reports.tables` to print.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
 import re
 import sys
 import time
@@ -39,27 +39,17 @@ class ScenarioLike(Protocol):
     """What the reproduction needs of a scenario (``fleet.scenario.model.Scenario`` has it)."""
 
     @property
-    def name(self) -> str:
-        """Unique name within its file."""
-        ...
-
+    def name(self) -> str: ...
     @property
-    def agent(self) -> AgentConfig:
-        """The robot's parameters."""
-        ...
-
+    def agent(self) -> AgentConfig: ...
     @property
-    def training(self) -> TrainingConfig:
-        """When episodes and training runs end."""
-        ...
+    def training(self) -> TrainingConfig: ...
 
     def to_world(self) -> World:
         """The single-robot world of the scenario."""
-        ...
 
     def runs_as_single_robot(self) -> bool:
         """Whether the fleet env runs it exactly as the single robot does."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -151,11 +141,8 @@ class ReproductionReport:
 def paper_numbers(names: Sequence[str]) -> list[int] | None:
     """The paper's scenario numbers if ``names`` are paper-01 .. paper-15 in order, else None."""
     matches = [_PAPER_NAME.match(name) for name in names]
-    if len(names) == 15 and all(
-        match and int(match.group(1)) == k for k, match in enumerate(matches, start=1)
-    ):
-        return list(range(1, 16))
-    return None
+    found = [int(match.group(1)) if match else None for match in matches]
+    return list(range(1, 16)) if found == list(range(1, 16)) else None
 
 
 def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
@@ -165,17 +152,15 @@ def check_request(seeds: int, methods: Iterable[str]) -> tuple[str, ...]:
     chosen = tuple(methods)
     if not chosen:
         raise ValueError('"methods" must name at least one method.')
-    unknown = [m for m in chosen if m not in METHODS]
-    if unknown:
+    if unknown := [m for m in chosen if m not in METHODS]:
         raise ValueError(f"unknown method(s) {unknown}; choose from {list(METHODS)}.")
     return chosen
 
 
 def run_robot(scenario: ScenarioLike, method: str, seed: int) -> RunResult:
-    """One robot's training run: on the single robot's loop
-    (:func:`arp_agent.runner.run_method`) where the fleet env would run it exactly the same
-    (:meth:`~fleet.scenario.model.Scenario.runs_as_single_robot`), else through the fleet env
-    (:func:`run_robot_in_fleet`)."""
+    """One robot's training run: on the single robot's loop (:func:`arp_agent.runner.run_method`)
+    where the fleet env would run it exactly the same (``runs_as_single_robot``), else through
+    the fleet env (:func:`run_robot_in_fleet`)."""
     if not scenario.runs_as_single_robot():
         return run_robot_in_fleet(scenario, method, seed)
     from arp_agent.runner import run_method
@@ -204,50 +189,6 @@ def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
     return key, run(scenario, key[1], key[2])
 
 
-def _run_all(
-    scenarios: Sequence[ScenarioLike],
-    worlds: Sequence[World],
-    numbers: list[int] | None,
-    methods: Sequence[str],
-    seeds: int,
-    run: Callable[[ScenarioLike, str, int], RunResult],
-    workers: int,
-    progress: bool,
-    start: float,
-) -> list[ScenarioRuns]:
-    """Every run on ``workers`` local processes (this one if 1), in the order of the file."""
-    from fleet.experiments.executors import run_local
-
-    tasks: list[RunTask] = [
-        ((k, method, seed), scenario, run)
-        for k, scenario in enumerate(scenarios)
-        for method in methods
-        for seed in range(seeds)
-    ]
-    results: dict[RunKey, RunResult] = {}
-    left = [len(methods) * seeds] * len(scenarios)  # runs still out, per scenario
-    for key, result in run_local(_run_task, tasks, workers):
-        results[key] = result
-        left[key[0]] -= 1
-        if progress and not left[key[0]]:
-            _report_done(scenarios[key[0]], start)
-    return [
-        ScenarioRuns(
-            scenario.name,
-            numbers[k] if numbers else None,
-            worlds[k],
-            scenario.agent,
-            scenario.training,
-            {method: [results[(k, method, seed)] for seed in range(seeds)] for method in methods},
-        )
-        for k, scenario in enumerate(scenarios)
-    ]
-
-
-def _report_done(scenario: ScenarioLike, start: float) -> None:
-    print(f"  {scenario.name}: done ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
-
-
 def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
     """Write ``rows`` to ``path`` with :data:`CSV_COLUMNS`; return the path."""
     with path.open("w", newline="", encoding="utf-8") as handle:
@@ -270,13 +211,11 @@ def reproduce_scenarios(
     workers: int = 1,
 ) -> ReproductionReport:
     """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
+    ``progress`` prints a line per finished scenario to stderr; ``via_fleet`` runs every robot
+    through the fleet env; ``workers`` above 1 runs on that many processes (the scenarios must
+    pickle). ``ValueError`` before any run if a scenario has more than one robot or station."""
+    from fleet.experiments.executors import run_local
 
-    ``progress`` prints one line per finished scenario to stderr. ``via_fleet`` runs every robot
-    through the fleet env (:func:`run_robot_in_fleet`). ``workers`` above 1 makes the runs on that
-    many local processes (the same results; the scenarios must pickle).
-
-    Raises ``ValueError`` before any run if a scenario has more than one robot or station.
-    """
     chosen = check_request(seeds, methods)
     if workers < 1:
         raise ValueError(f'"workers" must be >= 1, got {workers}.')
@@ -285,14 +224,32 @@ def reproduce_scenarios(
     run = run_robot_in_fleet if via_fleet else run_robot
     numbers = paper_numbers([s.name for s in scenarios])
     start = time.perf_counter()
-    done = _run_all(scenarios, worlds, numbers, chosen, seeds, run, workers, progress, start)
+    keys = itertools.product(range(len(scenarios)), chosen, range(seeds))
+    tasks: list[RunTask] = [(key, scenarios[key[0]], run) for key in keys]
+    results: dict[RunKey, RunResult] = {}
+    left = [len(chosen) * seeds] * len(scenarios)  # runs still out, per scenario
+    for key, result in run_local(_run_task, tasks, workers):
+        results[key] = result
+        left[key[0]] -= 1
+        if progress and not left[key[0]]:
+            elapsed = time.perf_counter() - start
+            print(f"  {scenarios[key[0]].name}: done ({elapsed:.1f} s)", file=sys.stderr)
     seconds = time.perf_counter() - start
+    done = [
+        ScenarioRuns(
+            scenario.name,
+            numbers[k] if numbers else None,
+            worlds[k],
+            scenario.agent,
+            scenario.training,
+            {m: [results[(k, m, seed)] for seed in range(seeds)] for m in chosen},
+        )
+        for k, scenario in enumerate(scenarios)
+    ]
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rows = [
-        ResultRow.from_run(s.name, run) for s in done for method in chosen for run in s.runs[method]
-    ]
+    rows = [ResultRow.from_run(s.name, run) for s in done for m in chosen for run in s.runs[m]]
     report = ReproductionReport(
         source=source,
         methods=chosen,
@@ -323,33 +280,17 @@ def reproduce(
     via_fleet: bool = False,
     workers: int = 1,
 ) -> ReproductionReport:
-    """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`).
-
-    ``overrides`` (``agent.apf.rho0=1.0``, as ``fleet reproduce --set``) change every scenario
-    of the file, see :func:`fleet.scenario.loader.load_scenarios`.
-
-    Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems.
-    """
+    """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`);
+    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file.
+    Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems."""
     from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
 
     scenarios = load_scenarios(Path(path), overrides)
     if crowded := [s for s in scenarios if len(s.robots) != 1 or len(s.stations) != 1]:
-        raise ScenarioError(
-            [
-                f"{path}: scenario {s.name!r}: fleet reproduce runs one robot and one station "
-                f"per scenario, this one has {len(s.robots)} and {len(s.stations)} "
-                "(run a fleet with fleet run or fleet train)"
-                for s in crowded
-            ]
-        )
-    return reproduce_scenarios(
-        scenarios,
-        out_dir,
-        seeds,
-        methods,
-        source=" ".join([str(path), *(f"--set {o}" for o in overrides)]),
-        figures=figures,
-        progress=progress,
-        via_fleet=via_fleet,
-        workers=workers,
-    )
+        rule = "fleet reproduce runs one robot and one station per scenario, this one has"
+        how = "(run a fleet with fleet run or fleet train)"
+        problems = [f"{s.name!r}: {rule} {len(s.robots)} and {len(s.stations)}" for s in crowded]
+        raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
+    source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
+    options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
+    return reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)

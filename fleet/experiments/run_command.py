@@ -1,9 +1,8 @@
-"""``fleet run FILE``: one scenario, trained as :func:`fleet.experiments.fleet_runs.train` does,
-reported.
+"""``fleet run FILE``: one scenario, trained as :func:`fleet.experiments.fleet_runs.train` does.
 
-:func:`run_scenario` runs it and keeps the last episode (the reported one) with its station
-statistics; :func:`write_outputs` writes ``episodes.csv``, ``robots.csv``, ``summary.json`` and
-the figures of :mod:`fleet.reports.run_figures`.
+:func:`run_scenario` keeps the last episode (the reported one) with its station statistics;
+:func:`write_outputs` writes ``episodes.csv``, ``robots.csv``, ``summary.json`` and the figures of
+:mod:`fleet.reports.run_figures`.
 """
 
 from __future__ import annotations
@@ -49,7 +48,6 @@ class RunReport:
     method: str | None
     """The ``--method`` given, or None: each robot's own ``policy``."""
     methods: dict[str, str]
-    """Each robot's method, by agent name."""
     seed: int
     history: dict[str, list[EpisodeRecord]]
     """Each robot's episodes, in order (the last one is the reported one)."""
@@ -136,16 +134,13 @@ def _json_number(value: float) -> float | None:
 
 def summary(report: RunReport, files: list[str] | None = None) -> dict[str, Any]:
     """What ``summary.json`` holds."""
-    metrics = {k: _json_number(v) for k, v in summarise(report.result).items()}
+    result = report.result
+    metrics = {k: _json_number(v) for k, v in summarise(result).items()}
+    found = zip(report.scenario.stations, result.chargers, result.stations, strict=True)
     stations = [
-        {
-            "position": list(spec.position),
-            "chargers": chargers,
-            **{k: _json_number(float(getattr(s, k))) for k in _STATION_FIELDS},
-        }
-        for spec, chargers, s in zip(
-            report.scenario.stations, report.result.chargers, report.result.stations, strict=True
-        )
+        {"position": list(spec.position), "chargers": chargers}
+        | {k: _json_number(float(getattr(s, k))) for k in _STATION_FIELDS}
+        for spec, chargers, s in found
     ]
     return {
         "scenario": report.scenario.name,
@@ -175,13 +170,8 @@ def write_tables(report: RunReport, out: Path) -> list[Path]:
         for robot, history in report.history.items()
     ]
     robots = [
-        {
-            "robot": robot,
-            "method": report.methods[robot],
-            **_row(record),
-            "wait": report.result.waits[robot],
-            "converged": report.converged[robot],
-        }
+        {"robot": robot, "method": report.methods[robot], **_row(record)}
+        | {"wait": report.result.waits[robot], "converged": report.converged[robot]}
         for robot, record in report.reported.items()
     ]
     return [

@@ -24,23 +24,16 @@ def to_dense(
     ``positions`` and ``values`` for; ``ValueError`` saying what does not fit."""
     *states, actions = shape
     if positions.ndim != 2 or positions.shape[1] != 1 + len(states) or positions.dtype.kind != "i":
-        raise ValueError(
-            f"positions are {positions.dtype.name} of shape {positions.shape}, not integers of "
-            f"shape (k, {1 + len(states)})"
-        )
+        found = f"{positions.dtype.name} of shape {positions.shape}"
+        raise ValueError(f"positions are {found}, not integers of shape (k, {1 + len(states)})")
     if values.shape != (len(positions), actions) or values.dtype.kind != "f":
-        raise ValueError(
-            f"values are {values.dtype.name} of shape {values.shape}, not floats of shape "
-            f"({len(positions)}, {actions})"
-        )
-    bounds = np.array([count, *states])
-    outside = (positions < 0) | (positions >= bounds)
+        found = f"{values.dtype.name} of shape {values.shape}"
+        raise ValueError(f"values are {found}, not floats of shape ({len(positions)}, {actions})")
+    outside = (positions < 0) | (positions >= np.array([count, *states]))
     if outside.any():
         row = int(np.flatnonzero(outside.any(axis=1))[0])
-        raise ValueError(
-            f"position {positions[row].tolist()} is outside {count} table(s) of "
-            f"{'x'.join(map(str, states))} states"
-        )
+        where, grid = positions[row].tolist(), "x".join(map(str, states))
+        raise ValueError(f"position {where} is outside {count} table(s) of {grid} states")
     if len(np.unique(positions, axis=0)) != len(positions):
         raise ValueError("a state is listed twice")
     tables = np.zeros((count, *shape))

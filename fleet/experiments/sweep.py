@@ -1,8 +1,7 @@
-"""Running a sweep: every run of a :class:`~fleet.experiments.sweep_spec.Sweep` on an executor,
-one CSV row written as each run finishes.
+"""Running a sweep: every run of a :class:`~fleet.experiments.sweep_spec.Sweep` on an executor.
 
-Results go to ``DIR/results.csv`` (:mod:`fleet.experiments.sweep_results`), a row appended and
-flushed per run, beside ``DIR/manifest.json``; a resumed sweep skips the runs already in the CSV.
+A row is appended and flushed to ``DIR/results.csv`` (:mod:`fleet.experiments.sweep_results`) as
+each run finishes, beside ``DIR/manifest.json``; a resumed sweep skips the runs already in the CSV.
 A lock keeps a second sweep out of the folder.
 """
 
@@ -16,7 +15,7 @@ import platform
 import time
 import traceback
 from collections.abc import Callable, Iterator
-from contextlib import closing, contextmanager
+from contextlib import closing
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -27,25 +26,14 @@ except ImportError:  # pragma: no cover - Windows runs without the lock
     fcntl = None  # type: ignore[assignment]
 
 import fleet
+from fleet.experiments import sweep_results as results
 from fleet.experiments.executors import ExecutorError, ExecutorName, run_tasks
 from fleet.experiments.metrics import fleet_episode, summarise
-from fleet.experiments.sweep_results import (
-    RESULTS,
-    cell_text,
-    columns,
-    csv_line,
-    read_results,
-    result_row,
-    sort_results,
-)
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
 
 MANIFEST = "manifest.json"
 """The manifest's name in a sweep's output folder: what was run, how, and how far it got."""
 LOCK = ".lock"
-
-
-# --- one run -----------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -60,8 +48,7 @@ class Outcome:
 
 
 def run_task(run: Run) -> Outcome:
-    """Run one sweep run (top level, so every executor can pickle it); errors come back as
-    one line, so one bad run does not stop a sweep."""
+    """One sweep run (top level: executors pickle it); an error comes back as a line, not raised."""
     start = time.perf_counter()
     try:
         metrics = summarise(fleet_episode(run.scenario, run.method, run.seed, share=run.share))
@@ -71,9 +58,6 @@ def run_task(run: Run) -> Outcome:
         error = " ".join(f"{type(exc).__name__}: {exc} (at {where})".split())
         return Outcome(run.run_id, None, time.perf_counter() - start, error)
     return Outcome(run.run_id, metrics, time.perf_counter() - start)
-
-
-# --- the sweep ---------------------------------------------------------------------------
 
 
 @dataclass
@@ -101,134 +85,92 @@ def run_sweep(
     resume: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> SweepReport:
-    """Make every run of ``sweep`` not yet in ``out/results.csv``, appending one row each.
-
-    When every run is in, the file is rewritten in the sweep's run order. ``progress`` gets one
-    line per finished run.
-
-    Raises:
-        SweepError: the results exist and ``resume`` is off, or they are another sweep's, or
-            another sweep is writing to ``out`` now.
-        ExecutorError: the executor cannot start, or broke down (the rows written stand).
-        KeyboardInterrupt: passed on, after the manifest says ``interrupted``.
-    """
+    """Make every run of ``sweep`` not yet in ``out/results.csv``, appending one row each, then
+    (all in) rewrite it in run order. ``progress`` gets one line per finished run. Raises
+    ``SweepError`` if the results exist and ``resume`` is off, or are another sweep's, or another
+    sweep is writing to ``out``; ``ExecutorError`` if the executor cannot start or broke down (the
+    rows written stand); a ``KeyboardInterrupt`` is passed on after the manifest says so."""
     out.mkdir(parents=True, exist_ok=True)
-    with _lock(out):
-        return _run_locked(sweep, out, executor, workers, address, resume, progress)
-
-
-def _run_locked(
-    sweep: Sweep,
-    out: Path,
-    executor: ExecutorName,
-    workers: int,
-    address: str | None,
-    resume: bool,
-    progress: Callable[[str], None] | None,
-) -> SweepReport:
-    results, header = out / RESULTS, columns(sweep)
-    done, codes = _existing(sweep, out, header, resume)
-    now = code_digest()
-    if progress is not None and (other := [code for code in codes if code != now]):
-        progress(
-            f"note: runs already in {results} were made by other code ({', '.join(other)}; "
-            f"now {now}): theirs and this code's may differ"
-        )
-    if now not in codes:
-        codes.append(now)
-    report = SweepReport(planned=len(sweep.runs), skipped=len(done))
-    todo = [run for run in sweep.runs if run.run_id not in done]
-    by_id = {run.run_id: run for run in todo}
-    started = _now()
-    _write_manifest(out, sweep, header, report, executor, workers, started, codes)
-    try:
-        outcomes = run_tasks(executor, run_task, todo, workers, address) if todo else _none()
-        with results.open("a", encoding="utf-8", newline="") as file, closing(outcomes):
-            if file.tell() == 0:
-                file.write(csv_line(header))
-            file.flush()  # before the workers start: a forked one holds a copy of the buffer
-            for outcome in outcomes:
-                run = by_id[outcome.run_id]
-                if outcome.error is not None:
-                    report.failed.append((run, outcome.error))
-                else:
-                    assert outcome.metrics is not None
-                    row = result_row(sweep, run, outcome.metrics, outcome.wall_time)
-                    file.write(csv_line(row))
-                    file.flush()
-                    report.done += 1
-                if progress is not None:
-                    progress(_progress_line(report, run, outcome))
-        report.status = "incomplete" if report.failed else "complete"
-    except KeyboardInterrupt:
-        report.status = "interrupted"
-        raise
-    except ExecutorError:
-        report.status = "failed"
-        raise
-    finally:
-        _write_manifest(out, sweep, header, report, executor, workers, started, codes)
-    if report.status == "complete":
-        sort_results(results, header, [run.run_id for run in sweep.runs])
-    return report
-
-
-@contextmanager
-def _lock(out: Path) -> Iterator[None]:
-    """Hold ``out/.lock`` for the sweep (the system drops it when the process ends)."""
-    with (out / LOCK).open("a") as file:
+    with (out / LOCK).open("a") as lock:  # held for the sweep; the system drops it at exit
         if fcntl is not None:
             try:
-                fcntl.flock(file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 raise SweepError([f"{out}: another fleet sweep is writing here"]) from None
-        yield
+        csv_path, header = out / results.RESULTS, results.columns(sweep)
+        done, codes = _existing(sweep, out, header, resume)
+        now = code_digest()
+        if progress is not None and (other := [code for code in codes if code != now]):
+            made = f"were made by other code ({', '.join(other)}; now {now})"
+            progress(f"note: runs already in {csv_path} {made}: theirs and this code's may differ")
+        if now not in codes:
+            codes.append(now)
+        report = SweepReport(planned=len(sweep.runs), skipped=len(done))
+        todo = [run for run in sweep.runs if run.run_id not in done]
+        by_id = {run.run_id: run for run in todo}
+        how = {"executor": executor, "workers": workers, "started": _now()}
+        _write_manifest(out, sweep, header, report, how, codes)
+        try:
+            outcomes = run_tasks(executor, run_task, todo, workers, address) if todo else _none()
+            with csv_path.open("a", encoding="utf-8", newline="") as file, closing(outcomes):
+                if file.tell() == 0:
+                    file.write(results.csv_line(header))
+                file.flush()  # before the workers start: a forked one holds a copy of the buffer
+                for outcome in outcomes:
+                    run = by_id[outcome.run_id]
+                    if outcome.error is not None:
+                        report.failed.append((run, outcome.error))
+                    else:
+                        assert outcome.metrics is not None
+                        row = results.result_row(sweep, run, outcome.metrics, outcome.wall_time)
+                        file.write(results.csv_line(row))
+                        file.flush()
+                        report.done += 1
+                    if progress is not None:
+                        progress(_progress_line(report, run, outcome))
+            report.status = "incomplete" if report.failed else "complete"
+        except KeyboardInterrupt:
+            report.status = "interrupted"
+            raise
+        except ExecutorError:
+            report.status = "failed"
+            raise
+        finally:
+            _write_manifest(out, sweep, header, report, how, codes)
+        if report.status == "complete":
+            results.sort_results(csv_path, header, [run.run_id for run in sweep.runs])
+        return report
 
 
 def _existing(
     sweep: Sweep, out: Path, header: list[str], resume: bool
 ) -> tuple[dict[str, list[str]], list[str]]:
-    """The rows already in ``out`` by run id, and the digests of the code that made them (see
-    :func:`code_digest`); refused if they are not this sweep's."""
-    results, manifest = out / RESULTS, out / MANIFEST
-    if not results.is_file() or results.stat().st_size == 0:
+    """Rows already in ``out`` by run id, and their code's digests; refused if another sweep's."""
+    csv_path, manifest = out / results.RESULTS, out / MANIFEST
+    if not csv_path.is_file() or csv_path.stat().st_size == 0:
         return {}, []
     if not resume:
-        raise SweepError(
-            [f"{results}: exists: pass --resume to go on with it, or choose another --out"]
-        )
+        message = f"{csv_path}: exists: pass --resume to go on with it, or choose another --out"
+        raise SweepError([message])
     if not manifest.is_file():
-        raise SweepError(
-            [
-                f"{results}: no {MANIFEST} beside it, so nothing says which sweep made it; "
-                "choose another --out"
-            ]
-        )
+        why = f"{csv_path}: no {MANIFEST} beside it, so nothing says which sweep made it"
+        raise SweepError([f"{why}; choose another --out"])
     try:
         written = json.loads(manifest.read_text(encoding="utf-8"))
         made_with, codes = written.get("fingerprint"), written.get("code")
     except (ValueError, AttributeError):
-        message = f"{manifest}: not a sweep's manifest; choose another --out"
-        raise SweepError([message]) from None
+        raise SweepError([f"{manifest}: not a sweep's manifest; choose another --out"]) from None
     if made_with != sweep.fingerprint:
-        raise SweepError(
-            [
-                f"{manifest}: made from another scenario, 'set' or seed than {sweep.source} "
-                "(or seeded by an older fleet); choose another --out"
-            ]
-        )
-    rows = read_results(results, header)
+        why = f"made from another scenario, 'set' or seed than {sweep.source}"
+        raise SweepError([f"{manifest}: {why} (or seeded by an older fleet); choose another --out"])
+    rows = results.read_results(csv_path, header)
     planned = {run.run_id for run in sweep.runs}
     if stale := [row for rid, row in rows.items() if rid not in planned]:
         params = header[1 : header.index("run_seed")]
         first = " ".join(f"{k}={v}" for k, v in zip(params, stale[0][1:], strict=False))
-        raise SweepError(
-            [
-                f"{results}: holds {len(stale)} runs that are not in {sweep.source} (the first: "
-                f"{first}); a resumed sweep may add runs, not drop them: choose another --out, "
-                "or put them back in the grid"
-            ]
-        )
+        why = f"holds {len(stale)} runs that are not in {sweep.source} (the first: {first})"
+        how = "choose another --out, or put them back in the grid"
+        raise SweepError([f"{csv_path}: {why}; a resumed sweep may add runs, not drop them: {how}"])
     if not rows:
         return rows, []
     if codes is None:
@@ -237,15 +179,9 @@ def _existing(
 
 
 def _write_manifest(
-    out: Path,
-    sweep: Sweep,
-    header: list[str],
-    report: SweepReport,
-    executor: str,
-    workers: int,
-    started: str,
-    codes: list[str],
+    out: Path, sweep: Sweep, header: list[str], report: SweepReport, how: dict, codes: list[str]
 ) -> None:
+    """``how``: the executor, the workers and when the sweep started."""
     manifest = {
         "sweep": sweep.name,
         "file": sweep.source,
@@ -257,9 +193,7 @@ def _write_manifest(
         "runs": report.planned,
         "written": report.skipped + report.done,
         "failed": [{"run_id": run.run_id, "error": error} for run, error in report.failed],
-        "executor": executor,
-        "workers": workers,
-        "started": started,
+        **how,
         "updated": _now(),
         "python": platform.python_version(),
         "code": codes,
@@ -270,8 +204,7 @@ def _write_manifest(
 
 
 def code_digest() -> str:
-    """16 hex digits of a hash of the simulator's source (``arp_agent``, ``stations``,
-    ``fleet``)."""
+    """16 hex digits of a hash of the simulator's source: ``arp_agent``, ``stations``, ``fleet``."""
     import arp_agent
     import stations
 
@@ -290,7 +223,7 @@ def _none() -> Iterator[Outcome]:
 
 def _progress_line(report: SweepReport, run: Run, outcome: Outcome) -> str:
     count = f"[{report.skipped + report.done + len(report.failed)}/{report.planned}]"
-    cell = " ".join(f"{key}={cell_text(value)}" for key, value in run.cell.items())
+    cell = " ".join(f"{key}={results.cell_text(value)}" for key, value in run.cell.items())
     if outcome.error is not None or outcome.metrics is None:
         return f"{count} {cell}: FAILED: {outcome.error}"
     m = outcome.metrics

@@ -1,9 +1,7 @@
-"""Field paths of a sweep file: how a key such as ``stations[0].chargers`` names a field of a
-scenario mapping, and how a value is written there.
-
-Keys are field paths as ``--set`` writes them, plus list items: ``stations[0].chargers`` (or
-``stations.0.chargers``), ``stations[*].chargers`` for every item, and ``robots.count`` (or any
-``LIST.count``) for the first N items of a list.
+"""Field paths of a sweep file: how a key names a field of a scenario mapping, and how a value is
+written there. Keys are field paths as ``--set`` writes them, plus list items:
+``stations[0].chargers`` (or ``stations.0.chargers``), ``stations[*].chargers`` for every item,
+and ``robots.count`` (or any ``LIST.count``) for the first N items of a list.
 """
 
 from __future__ import annotations
@@ -20,8 +18,7 @@ _KEY = re.compile(r"[^.\[\]]+(\[(\d+|\*)\])*(\.[^.\[\]]+(\[(\d+|\*)\])*)*")
 
 
 def canonical_key(key: str) -> str | None:
-    """``key`` in the one spelling used for columns and seeds (``stations[0].chargers``), or
-    ``None`` if it is no field path."""
+    """``key`` as columns and seeds spell it (``stations[0].chargers``); None if no field path."""
     key = key.strip()
     return format_path(parse_key(key)) if _KEY.fullmatch(key) else None
 
@@ -46,11 +43,9 @@ def canonical_json(value: Any) -> str:
 
 
 def assign(mapping: dict[str, Any], path: FieldPath, value: Any) -> str | None:
-    """Put ``value`` at ``path`` in ``mapping`` (in place), or say why it cannot be done.
-
-    Missing mappings on the way are made; list items must exist. ``"*"`` is every item of a
-    list; ``count`` at the end of a list keeps its first ``value`` items.
-    """
+    """Put ``value`` at ``path`` in ``mapping`` (in place), or say why it cannot be done. Missing
+    mappings on the way are made; list items must exist. ``"*"`` is every item of a list;
+    ``count`` at the end of a list keeps its first ``value`` items."""
     nodes: list[Any] = [mapping]
     for depth, step in enumerate(path[:-1]):
         here = format_path(path[:depth]) or "the scenario"

@@ -1,8 +1,7 @@
 """A sweep's results file: one CSV row per run, keyed by the run's id, written line by line.
 
-The header is the run id, the axes (and ``seed``), the run's seed, the metrics of
-:data:`fleet.experiments.metrics.METRICS` and the wall time. No field holds a line break, so a row
-is one line and a line without its newline is a row cut short by a stop: reading drops it.
+The header is the run id, the axes (and ``seed``), the run's seed, the metrics and the wall time.
+No field holds a line break, so a line without its newline is a row cut short by a stop.
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ from fleet.experiments.sweep_keys import canonical_json
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
 
 RESULTS = "results.csv"
-"""The results file's name in a sweep's output folder."""
 
 
 def columns(sweep: Sweep) -> list[str]:
@@ -36,11 +34,8 @@ def result_row(sweep: Sweep, run: Run, metrics: dict[str, float], wall_time: flo
 
 def read_results(path: Path, header: list[str]) -> dict[str, list[str]]:
     """The rows already in ``path``, by run id; a last line without its newline (cut short by a
-    stop) is cut off the file, so appending goes on from a whole line.
-
-    Raises:
-        SweepError: the header is not this sweep's, or a whole line has the wrong fields.
-    """
+    stop) is cut off the file, so appending goes on from a whole line. Raises ``SweepError`` if
+    the header is not this sweep's, or a whole line has the wrong fields."""
     data = path.read_bytes()
     end = data.rfind(b"\n") + 1
     try:  # before anything is cut: a file that is not ours stays as it is
@@ -59,16 +54,13 @@ def read_results(path: Path, header: list[str]) -> dict[str, list[str]]:
 
 
 def _rows(path: Path, header: list[str], lines: list[str]) -> dict[str, list[str]]:
-    found = next(csv.reader(lines[:1]))
-    if found != header:
-        raise SweepError(
-            [f"{path}:1: the columns are not this sweep's; choose another --out or remove it"]
-        )
+    if next(csv.reader(lines[:1])) != header:
+        why = "the columns are not this sweep's; choose another --out or remove it"
+        raise SweepError([f"{path}:1: {why}"])
     rows: dict[str, list[str]] = {}
     for number, row in enumerate(csv.reader(lines[1:]), start=2):
         if len(row) != len(header):
-            message = f"{path}:{number}: {len(row)} fields, expected {len(header)}"
-            raise SweepError([message])
+            raise SweepError([f"{path}:{number}: {len(row)} fields, expected {len(header)}"])
         rows.setdefault(row[0], row)
     return rows
 

@@ -1,26 +1,9 @@
-"""What a sweep is: a file naming a scenario and the values to vary, checked, and every run of
-its grid with its scenario built and its seed drawn.
+"""What a sweep is: a YAML file naming a scenario (``base: FILE`` or ``scenario:``) and a
+``grid`` of values to vary (e.g. ``scenarios/contention.yaml``), checked, and every run of it.
 
-A sweep file (YAML)::
-
-    name: contention            # optional; default: the file's stem
-    base: ../fleet.yaml         # a scenario file holding one scenario, relative to this file
-    # scenario: {...}           # or the scenario itself, inline
-    seed: 0                     # the sweep's seed (default 0)
-    set:                        # fields fixed for every run (optional)
-      training.max_steps: 60
-    grid:                       # the axes: every combination is one run
-      robots.count: [1, 2, 4]
-      stations[0].chargers: [1, 2]
-      policy: [fis, threshold]
-      seed: [0, 1, 2]
-
-Keys are field paths (:mod:`fleet.experiments.sweep_keys`). ``policy`` (the method; required),
-``seed`` (a replicate number) and ``share`` (learners share one table) are the run's own axes.
-
-Each run's seed is drawn from the sweep's seed and a hash of the run's values, so every executor
-and worker count gives the same rows. ``policy`` and ``share`` are left out of that hash: runs
-that differ only in them are *paired* (they meet the same environment).
+Keys are field paths (:mod:`fleet.experiments.sweep_keys`); ``policy`` (required), ``seed`` (a
+replicate) and ``share`` are the run's own axes. A run's seed is drawn from the sweep's seed and a
+hash of its values without ``policy`` and ``share``, so runs that differ only in them are paired.
 """
 
 from __future__ import annotations
@@ -37,50 +20,28 @@ from typing import Any, Self
 import numpy as np
 import yaml
 from pydantic import Field, StrictInt, StrictStr, ValidationError, model_validator
-from pydantic_core import PydanticCustomError
 
 from arp_agent.policies.factory import METHODS, has_table
-from fleet.experiments.sweep_keys import (
-    FieldPath,
-    assign,
-    canonical_json,
-    canonical_key,
-    format_path,
-    parse_key,
-)
-from fleet.scenario import file_text, yaml_text
-from fleet.scenario.base import Extensible, FolderName
-from fleet.scenario.loader import (
-    ScenarioError,
-    duplicate_key_problems,
-    line_of,
-    load_scenarios,
-    too_deep,
-    validation_problems,
-    yaml_problem,
-)
-from fleet.scenario.model import PROBLEMS_ERROR_TYPE, Loc, Problem, Scenario, format_loc
+from fleet.experiments import sweep_keys
+from fleet.scenario import file_text, loader, yaml_text
+from fleet.scenario.base import Extensible, FolderName, raise_problems
+from fleet.scenario.model import Loc, Problem, Scenario, format_loc
 
 RUN_AXES = ("policy", "seed", "share")
 """Axes that set how a scenario is run rather than a field of it."""
 
 PAIRED_AXES = ("policy", "share")
-"""Run axes left out of a run's seed, so the runs of a cell that differ only in them are paired
-(:func:`run_seed`)."""
+"""Run axes left out of a run's seed: runs differing only in them are paired (:func:`run_seed`)."""
 
 SEEDING = "paired"
-"""How run seeds are drawn, part of :attr:`Sweep.fingerprint`: results drawn another way are not
-resumed into."""
+"""How run seeds are drawn, in :attr:`Sweep.fingerprint`: results seeded otherwise are refused."""
 
 MAX_RUNS = 1_000_000
 """Most runs a sweep may make: a grid past this is a typo, and fails before anything runs."""
 
 
-class SweepError(ScenarioError):
+class SweepError(loader.ScenarioError):
     """A sweep file (or its output folder) that cannot be used, one line per problem."""
-
-
-# --- the file ----------------------------------------------------------------------------
 
 
 class SweepSpec(Extensible):
@@ -102,12 +63,7 @@ class SweepSpec(Extensible):
 
     @model_validator(mode="after")
     def _check(self) -> Self:
-        problems = list(self._problems())
-        if problems:
-            summary = "; ".join(f"{format_loc(p.loc)}: {p.message}" for p in problems)
-            raise PydanticCustomError(
-                PROBLEMS_ERROR_TYPE, "{summary}", {"summary": summary, "problems": problems}
-            )
+        raise_problems(list(self._problems()))
         return self
 
     def _problems(self) -> Iterator[Problem]:
@@ -116,7 +72,7 @@ class SweepSpec(Extensible):
         first: dict[str, str] = {}
         for section, keys in (("set", list(self.set)), ("grid", list(self.grid))):
             for key in keys:
-                canonical = canonical_key(key)
+                canonical = sweep_keys.canonical_key(key)
                 if canonical is None:
                     yield Problem((section, key), "not a field path (e.g. stations[0].chargers)")
                 elif canonical in first:
@@ -142,7 +98,7 @@ def _value_problems(key: str, values: list[Any]) -> Iterator[Problem]:
     for i, value in enumerate(values):
         loc = ("grid", key, i)
         try:
-            text = canonical_json(value)
+            text = sweep_keys.canonical_json(value)
         except (TypeError, ValueError):
             yield Problem(loc, f"{value!r} is not a number, string, bool, list or mapping")
             continue
@@ -155,9 +111,6 @@ def _value_problems(key: str, values: list[Any]) -> Iterator[Problem]:
             yield Problem(loc, f"a seed is a whole number >= 0, got {value!r}")
         elif key == "share" and not isinstance(value, bool):
             yield Problem(loc, f"share is true or false, got {value!r}")
-
-
-# --- runs and seeds ----------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -189,7 +142,6 @@ class Sweep:
 
     name: str
     source: str
-    """The sweep file, as given."""
     seed: int
     axes: dict[str, tuple[Any, ...]]
     """Each axis's values, by canonical key, in file order."""
@@ -201,8 +153,7 @@ class Sweep:
 
     @property
     def share_changes_nothing_for(self) -> tuple[str, ...]:
-        """The policies of a grid with ``share: true`` that have no table to share (for them
-        sharing changes nothing)."""
+        """Policies of a ``share: true`` grid with no table to share: sharing changes nothing."""
         if True not in self.axes.get("share", ()):
             return ()
         return tuple(p for p in self.axes.get("policy", ()) if not has_table(p))
@@ -210,12 +161,11 @@ class Sweep:
 
 def cell_digest(cell: Mapping[str, Any]) -> bytes:
     """SHA-256 of the cell's canonical JSON: keys sorted, so the axes' order does not count."""
-    return hashlib.sha256(canonical_json(dict(cell)).encode()).digest()
+    return hashlib.sha256(sweep_keys.canonical_json(dict(cell)).encode()).digest()
 
 
 def run_seed(sweep_seed: int, cell: Mapping[str, Any]) -> int:
-    """The seed of the run ``cell`` (63 bits), from the sweep's seed and the hash of the cell
-    without its :data:`PAIRED_AXES`."""
+    """The run's seed (63 bits), from the sweep's seed and the hash of ``cell`` less PAIRED_AXES."""
     environment = {key: value for key, value in cell.items() if key not in PAIRED_AXES}
     words = [int(w) for w in np.frombuffer(cell_digest(environment)[:16], dtype="<u4")]
     state = np.random.SeedSequence([sweep_seed, *words]).generate_state(1, np.uint64)
@@ -234,39 +184,34 @@ def is_sweep_file(path: str | Path) -> bool:
         data = yaml_text.load(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError):
         return False
-    return (
-        isinstance(data, dict)
-        and ("base" in data or "scenario" in data)
-        and isinstance(data.get("grid"), dict)
-    )
+    names_scenario = isinstance(data, dict) and ("base" in data or "scenario" in data)
+    return names_scenario and isinstance(data.get("grid"), dict)
 
 
 def load_sweep(path: str | Path) -> Sweep:
-    """Read and check a sweep file, and build and check the scenario of every run.
-
-    Raises:
-        ScenarioError: listing every problem, one line each (``<file>:<line>: <where>: <what>``):
-            a :class:`SweepError` for the sweep file, the loader's own for a ``base`` file.
-    """
+    """Read and check a sweep file, and build and check the scenario of every run. Raises a
+    ``ScenarioError`` listing every problem (``<file>:<line>: <where>: <what>``): a
+    :class:`SweepError` for the sweep file, the loader's own for a ``base`` file."""
     name = str(path)
     text = file_text.read_text(path, name, SweepError)
     try:
         data = yaml_text.load(text)
         root = yaml_text.compose(text)
-        if duplicates := duplicate_key_problems(root, name):
+        if duplicates := loader.duplicate_key_problems(root, name):
             raise SweepError(duplicates)
     except yaml.MarkedYAMLError as exc:
-        raise SweepError([yaml_problem(exc, name)]) from None
+        raise SweepError([loader.yaml_problem(exc, name)]) from None
     except yaml.YAMLError as exc:
-        raise SweepError([_one_line(f"{name}: YAML error: {exc}")]) from None
+        raise SweepError([_problem(name, None, "", f"YAML error: {exc}")]) from None
     except RecursionError:
-        raise SweepError([too_deep(name)]) from None
+        raise SweepError([loader.too_deep(name)]) from None
     if not isinstance(data, dict):
         raise SweepError([f"{name}:1: the top level must be a mapping with 'grid:' and 'base:'"])
     try:
         spec = SweepSpec.model_validate(data)
     except ValidationError as exc:
-        found = [(line_of(root, loc), loc, m) for loc, m in validation_problems(exc, SweepSpec)]
+        errors = loader.validation_problems(exc, SweepSpec)
+        found = [(loader.line_of(root, loc), loc, m) for loc, m in errors]
         lines = sorted(found, key=lambda item: item[0] or 0)
         problems = [_problem(name, line, format_loc(loc), m) for line, loc, m in lines]
         raise SweepError(problems) from None
@@ -281,7 +226,7 @@ def _build(spec: SweepSpec, name: str, root: Any, folder: Path) -> Sweep:
     fixed.check(base, None)
     if fixed.problems:
         raise SweepError(fixed.problems)
-    keys = {canonical_key(k) or k: k for k in spec.grid}
+    keys = {sweep_keys.canonical_key(k) or k: k for k in spec.grid}
     axes = {key: tuple(spec.grid[written]) for key, written in keys.items()}
     scenario_keys = [k for k in axes if k not in RUN_AXES]
     built: dict[str, Scenario | None] = {}
@@ -290,7 +235,7 @@ def _build(spec: SweepSpec, name: str, root: Any, folder: Path) -> Sweep:
     for values in itertools.product(*axes.values()):
         cell = dict(zip(axes, values, strict=True))
         cell.setdefault("seed", 0)
-        part = canonical_json({k: cell[k] for k in scenario_keys})
+        part = sweep_keys.canonical_json({k: cell[k] for k in scenario_keys})
         if part not in built:
             writer = _Writer(name, root)
             mapping = copy.deepcopy(base)
@@ -310,15 +255,14 @@ def _build(spec: SweepSpec, name: str, root: Any, folder: Path) -> Sweep:
 
 
 def _base_mapping(spec: SweepSpec, name: str, root: Any, folder: Path) -> dict[str, Any]:
-    """The scenario as a mapping; a ``base`` file is checked on its own, so that its problems
-    name its lines."""
+    """The scenario as a mapping; a ``base`` file is checked on its own, so its problems name it."""
     if spec.scenario is not None:
         return copy.deepcopy(spec.scenario)
     path = folder / str(spec.base)
-    line = line_of(root, ("base",))
+    line = loader.line_of(root, ("base",))
     if problems := file_text.missing_file(path):
         raise SweepError([_problem(name, line, "base", problems[0])])
-    scenarios = load_scenarios(path)  # its problems name that file's lines
+    scenarios = loader.load_scenarios(path)  # its problems name that file's lines
     if len(scenarios) != 1:
         message = f"{path} holds {len(scenarios)} scenarios; a sweep's base holds one"
         raise SweepError([_problem(name, line, "base", message)])
@@ -333,16 +277,17 @@ class _Writer:
     def __init__(self, name: str, root: Any) -> None:
         self.name, self.root = name, root
         self.root_keys = {key.value for key, _ in getattr(root, "value", ())}
-        self.written: list[tuple[FieldPath, Loc, str]] = []
+        self.written: list[tuple[sweep_keys.FieldPath, Loc, str]] = []
         """(field path, where in the sweep file, ``key=value``), in writing order."""
         self.problems: list[str] = []
 
     def write(self, mapping: dict[str, Any], loc: Loc, key: str, value: Any) -> None:
-        path = parse_key(key)
-        label = f"{loc[0]}.{format_path(path)}={canonical_json(value)}"
-        problem = assign(mapping, path, value)
+        path = sweep_keys.parse_key(key)
+        label = f"{loc[0]}.{sweep_keys.format_path(path)}={sweep_keys.canonical_json(value)}"
+        problem = sweep_keys.assign(mapping, path, value)
         if problem is not None:
-            self.problems.append(_problem(self.name, line_of(self.root, loc), label, problem))
+            line = loader.line_of(self.root, loc)
+            self.problems.append(_problem(self.name, line, label, problem))
         self.written.append((path[:-1] if path[-1] == "count" else path, loc, label))
 
     def check(self, mapping: dict[str, Any], cell: dict[str, Any] | None) -> Scenario | None:
@@ -352,7 +297,7 @@ class _Writer:
         try:
             return Scenario.model_validate(mapping)
         except ValidationError as exc:
-            for loc, message in validation_problems(exc, Scenario):
+            for loc, message in loader.validation_problems(exc, Scenario):
                 self.problems.append(self._blame(tuple(loc), message, cell))
         return None
 
@@ -360,24 +305,18 @@ class _Writer:
         for path, where, label in reversed(self.written):  # the last write wins
             pairs = zip(path, loc, strict=False)  # a path above the problem, or below it
             if loc and all(p == q or (p == "*" and isinstance(q, int)) for p, q in pairs):
-                line = line_of(self.root, where)
+                line = loader.line_of(self.root, where)
                 return _problem(self.name, line, label, f"{format_loc(loc)}: {message}")
         if cell is None:  # the scenario (with `set` applied) where no key wrote
             inline = ("scenario", *loc) if "scenario" in self.root_keys else ("base",)
-            line = line_of(self.root, inline)
+            line = loader.line_of(self.root, inline)
             return _problem(self.name, line, format_loc(inline), message)
-        where = f"grid (the run {canonical_json(cell)})"
-        line = line_of(self.root, ("grid",))
+        where = f"grid (the run {sweep_keys.canonical_json(cell)})"
+        line = loader.line_of(self.root, ("grid",))
         return _problem(self.name, line, where, f"{format_loc(loc)}: {message}")
-
-
-# --- small helpers -----------------------------------------------------------------------
 
 
 def _problem(file: str, line: int | None, where: str, message: str) -> str:
     place = f"{file}:{line}" if line is not None else file
-    return _one_line(f"{place}: {where}: {message}" if where else f"{place}: {message}")
-
-
-def _one_line(text: str) -> str:
+    text = f"{place}: {where}: {message}" if where else f"{place}: {message}"
     return " ".join(text.split())

@@ -1,7 +1,7 @@
 """Tasks sent to workers in chunks, each chunk sized from what the tasks have cost so far.
 
-A chunk holds about :data:`TARGET_SECONDS` of work at the mean time of the tasks done so far (a
-single task until one is timed); near the end chunks shrink, so that the workers finish together.
+A chunk holds about :data:`TARGET_SECONDS` of work at the mean time of the tasks done so far (one
+task until one is timed); near the end chunks shrink, so that the workers finish together.
 Chunks change where tasks run, never what a task computes.
 """
 
@@ -26,8 +26,7 @@ IN_FLIGHT_PER_WORKER = 2
 def run_chunk(fn: Callable[[T], R], chunk: list[T]) -> tuple[list[R], float]:
     """``fn`` over ``chunk`` in order, and the seconds it took (top level: workers pickle it)."""
     start = time.perf_counter()
-    results = [fn(task) for task in chunk]
-    return results, time.perf_counter() - start
+    return [fn(task) for task in chunk], time.perf_counter() - start
 
 
 class ChunkSizer:
@@ -36,13 +35,8 @@ class ChunkSizer:
     def __init__(self, tasks: Iterator[T], workers: int, total: int | None) -> None:
         """``total`` is the number of tasks in ``tasks`` if known (it lets the last chunks
         shrink so the workers finish together); ``None`` for an iterator of unknown length."""
-        self.tasks = tasks
-        self.workers = workers
-        self.remaining = total
-        self.timed = 0
-        """Tasks whose time is known."""
-        self.seconds = 0.0
-        """Their total time."""
+        self.tasks, self.workers, self.remaining = tasks, workers, total
+        self.timed, self.seconds = 0, 0.0  # tasks timed so far, and their total seconds
 
     @property
     def in_flight(self) -> int:

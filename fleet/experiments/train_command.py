@@ -1,9 +1,8 @@
 """``fleet train``: our learners on a scenario, with a learning curve and checkpoints.
 
-:func:`train_scenario` runs a :class:`~fleet.experiments.fleet_runs.Training` episode by episode,
-appends a row to ``curve.csv`` after each, and writes ``checkpoint.npz`` every
-``checkpoint_every`` episodes and at the end. Resumed from a checkpoint, it rewrites the curve up
-to the checkpoint's episode and continues exactly as the unbroken run would have.
+:func:`train_scenario` runs a ``Training`` episode by episode, appending a row to ``curve.csv``
+after each and writing ``checkpoint.npz`` every ``checkpoint_every`` episodes and at the end;
+resumed, it continues exactly as the unbroken run would have (docs/training.md).
 """
 
 from __future__ import annotations
@@ -15,20 +14,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from arp_agent.records import EpisodeRecord
-from fleet.experiments.checkpoint import (
-    CURVE_COLUMNS,
-    CheckpointError,
-    load_checkpoint,
-    save_checkpoint,
-    training_from,
-)
+from fleet.experiments import checkpoint
 from fleet.experiments.fleet_runs import Training
 from fleet.experiments.run_command import should_report
 from fleet.reports.figures import new_figure, save_figure
 from fleet.scenario.model import Scenario
 
 LEARNERS: tuple[str, ...] = ("fql", "ql")
-"""The methods ``fleet train`` trains."""
 
 CURVE = "curve.csv"
 CURVE_PLOT = "curve.png"
@@ -57,7 +49,7 @@ class TrainReport:
 
 
 def curve_row(training: Training, records: dict[str, EpisodeRecord]) -> dict[str, float]:
-    """The learning-curve row of the episode ``training`` just ran (see ``CURVE_COLUMNS``)."""
+    """The learning-curve row (``checkpoint.CURVE_COLUMNS``) of the episode just run."""
     runs = list(records.values())
     learners = [training.policies[a] for a in training.learners]
     epsilons = [p.epsilon for p in learners if hasattr(p, "epsilon")]
@@ -79,33 +71,25 @@ def start_training(
     share: bool = False,
     resume: Path | None = None,
 ) -> tuple[Training, list[dict[str, float]]]:
-    """A fresh training, or the one ``resume`` (a checkpoint) holds, and its curve so far.
-
-    Raises:
-        CheckpointError: a checkpoint that cannot be used, or a run with no learner in it.
-    """
+    """A fresh training, or the one ``resume`` (a checkpoint) holds, and its curve so far;
+    ``CheckpointError`` for a checkpoint that cannot be used, or a run with no learner in it."""
     if resume is not None:
-        checkpoint = load_checkpoint(resume)
-        asked = {"--method": (method, checkpoint.method), "--seed": (seed, checkpoint.seed)}
+        loaded = checkpoint.load_checkpoint(resume)
+        asked = {"--method": (method, loaded.method), "--seed": (seed, loaded.seed)}
         for option, (given, saved) in asked.items():
             if given is not None and given != saved:
-                raise CheckpointError(
-                    [f"{resume}: {option} {given} differs from the checkpoint's {saved}"]
-                )
-        if share and not checkpoint.share:
-            raise CheckpointError(
-                [f"{resume}: --share, but the checkpoint's tables are not shared"]
-            )
-        return training_from(checkpoint, scenario, same_scenario=True), checkpoint.curve
+                message = f"{resume}: {option} {given} differs from the checkpoint's {saved}"
+                raise checkpoint.CheckpointError([message])
+        if share and not loaded.share:
+            message = f"{resume}: --share, but the checkpoint's tables are not shared"
+            raise checkpoint.CheckpointError([message])
+        return checkpoint.training_from(loaded, scenario, same_scenario=True), loaded.curve
     training = Training(scenario, method, seed, share=share)
     if not set(training.methods) & set(LEARNERS):
-        raise CheckpointError(
-            [
-                f"scenario '{scenario.name}': fleet train trains {' or '.join(LEARNERS)}, and no "
-                f"robot runs one (methods: {', '.join(sorted(set(training.methods)))}); "
-                "pick one with --method"
-            ]
-        )
+        trains, methods = " or ".join(LEARNERS), ", ".join(sorted(set(training.methods)))
+        why = f"no robot runs one (methods: {methods}); pick one with --method"
+        message = f"scenario '{scenario.name}': fleet train trains {trains}, and {why}"
+        raise checkpoint.CheckpointError([message])
     return training, []
 
 
@@ -119,12 +103,9 @@ def train_scenario(
     progress: Callable[[str], None] | None = None,
     stop: Callable[[], bool] | None = None,
 ) -> TrainReport:
-    """Train until ``episodes`` episodes in all (None: the scenario's rule, ``training.successes``
-    per learner or ``training.max_episodes``), writing the curve and checkpoints into ``out``.
-
-    ``stop`` is asked after every episode: when it says True, training ends there, with a
-    checkpoint of every episode run (a Ctrl-C in ``fleet train``).
-    """
+    """Train until ``episodes`` episodes in all (None: the scenario's rule), writing the curve
+    and checkpoints into ``out``. ``stop`` is asked after every episode: True ends training
+    there, with a checkpoint of every episode run (a Ctrl-C in ``fleet train``)."""
     out.mkdir(parents=True, exist_ok=True)
     started, resumed_from = time.perf_counter(), training.episodes
     in_episodes, stopped = 0.0, False
@@ -134,7 +115,7 @@ def train_scenario(
         return training.episodes < total and (episodes is not None or not training.finished)
 
     with (out / CURVE).open("w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=CURVE_COLUMNS)
+        writer = csv.DictWriter(file, fieldnames=checkpoint.CURVE_COLUMNS)
         writer.writeheader()
         writer.writerows(_as_text(row) for row in curve)
         file.flush()
@@ -147,14 +128,14 @@ def train_scenario(
             writer.writerow(_as_text(row))
             file.flush()
             if training.episodes % checkpoint_every == 0:
-                save_checkpoint(training, out / CHECKPOINT, curve)
+                checkpoint.save_checkpoint(training, out / CHECKPOINT, curve)
             index = training.episodes
             if progress is not None and (should_report(index, total) or index == total):
                 progress(_progress_line(training, row, total))
             if stop is not None and more() and stop():  # (not asked after the last one)
                 stopped = True
                 break
-    save_checkpoint(training, out / CHECKPOINT, curve)
+    checkpoint.save_checkpoint(training, out / CHECKPOINT, curve)
     if curve:
         plot_curve(curve, out / CURVE_PLOT, title=training.scenario.name)
     wall = time.perf_counter() - started
@@ -177,10 +158,8 @@ def plot_curve(curve: list[dict[str, float]], path: Path, title: str = "") -> Pa
         ax.plot(episode, values, linewidth=0.8, color="tab:blue", alpha=0.5)
         window = max(1, len(values) // 20)
         if window > 1:
-            smooth = [
-                sum(values[max(0, i - window + 1) : i + 1]) / (i + 1 - max(0, i - window + 1))
-                for i in range(len(values))
-            ]
+            starts = [max(0, i - window + 1) for i in range(len(values))]
+            smooth = [sum(values[s : i + 1]) / (i + 1 - s) for i, s in enumerate(starts)]
             ax.plot(episode, smooth, linewidth=1.5, color="tab:blue", label=f"mean of {window}")
             ax.legend(loc="best", fontsize="small")
         ax.set_ylabel(label)
@@ -224,7 +203,4 @@ def _progress_line(training: Training, row: dict[str, float], total: int) -> str
 
 
 def _as_text(row: dict[str, float]) -> dict[str, str]:
-    return {
-        key: repr(float(value)) if key != "episode" else str(int(value))
-        for key, value in row.items()
-    }
+    return {k: repr(float(v)) if k != "episode" else str(int(v)) for k, v in row.items()}

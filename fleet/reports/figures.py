@@ -27,14 +27,12 @@ FIGURE_NAMES: dict[str, str] = {
     "fig7": "fig7_trajectories.png",
     "fig7_all": "fig7_overview.png",
 }
-"""File written for each figure."""
 
 _DPI = 120
 
 
 def new_figure(width: float, height: float, layout: str | None = "constrained") -> Figure:
-    """A matplotlib Figure with no pyplot (so no backend is chosen), laid out automatically
-    unless ``layout`` is None."""
+    """A matplotlib Figure made without pyplot (no backend chosen); ``layout=None``: no layout."""
     from matplotlib.figure import Figure
 
     return Figure(figsize=(width, height), layout=layout)
@@ -52,10 +50,8 @@ def _run(s: ScenarioRuns, method: str, seed: int) -> RunResult | None:
 
 
 def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
-    """Fig. 3: epochs to five successes per scenario, FQL and QL bars (mean over seeds).
-
-    Runs that did not converge count with the episodes they ran and are marked "n.c.".
-    """
+    """Fig. 3: epochs to five successes per scenario, FQL and QL bars (mean over seeds); runs
+    that did not converge count with the episodes they ran and are marked "n.c."."""
     fig = new_figure(8, 3.5)
     ax = fig.add_subplot()
     shown = [m for m in ("fql", "ql") if any(m in s.runs for s in scenarios)]
@@ -142,8 +138,7 @@ def fig6_reward(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) ->
 
 
 def draw_route(ax: Axes, s: ScenarioRuns, episode: EpisodeRecord | None, title: str) -> None:
-    """Fig. 7's five elements on ``ax``: obstacles (squares), BCS (cross), D (star), the start
-    (circle) and the route (a line with circles)."""
+    """Fig. 7's elements on ``ax``: obstacles (squares), BCS (cross), D (star), start (o), route."""
     world = s.world
     style: dict[str, Any] = {"linestyle": "none", "markersize": 9}
     if world.obstacles:
@@ -153,9 +148,8 @@ def draw_route(ax: Axes, s: ScenarioRuns, episode: EpisodeRecord | None, title: 
         tx, ty = zip(*episode.trajectory, strict=True)
         ax.plot(tx, ty, marker="o", markersize=4, color="tab:blue", label="route")
     ax.plot(*world.station, marker="X", color="tab:red", label="BCS", **style)
-    ax.plot(
-        *world.destination, marker="*", color="tab:orange", label="D", **{**style, "markersize": 13}
-    )
+    star = {**style, "markersize": 13}
+    ax.plot(*world.destination, marker="*", color="tab:orange", label="D", **star)
     ax.plot(*world.start, marker="o", mfc="none", color="k", label="start", **style)
     grid_axes(ax, world.size)
     ax.set_title(title, fontsize=9)
@@ -170,11 +164,6 @@ def grid_axes(ax: Axes, size: int, step: int = 1) -> None:
     ax.tick_params(labelsize=6)
     ax.grid(True, linewidth=0.3)
     ax.set_aspect("equal")
-
-
-def _route_method(s: ScenarioRuns) -> str | None:
-    """FQL's route like the paper; another method's when FQL was not run."""
-    return "fql" if "fql" in s.runs else next(iter(s.runs), None)
 
 
 def _route_title(s: ScenarioRuns, method: str | None, episode: EpisodeRecord | None) -> str:
@@ -195,7 +184,7 @@ def fig7_routes(
     fig = _panel_grid(columns, rows)
     for i, s in enumerate(scenarios):
         ax = fig.add_subplot(rows, columns, i + 1)
-        method = _route_method(s)
+        method = "fql" if "fql" in s.runs else next(iter(s.runs), None)  # FQL's, like the paper
         run = _run(s, method, seed) if method else None
         episode = run.reported if run else None
         draw_route(ax, s, episode, _route_title(s, method, episode))

@@ -43,15 +43,11 @@ class PaperTables:
 
     def value(self, table: int, scenario: int, method: str, metric: str) -> float | None:
         """The published value, ``None`` for NA; ``method`` in any case ("fql" or "FQL").
-
-        Raises ``KeyError`` naming the cell when the paper has no such cell.
-        """
+        Raises ``KeyError`` naming the cell when the paper has no such cell."""
         key = (table, scenario, method.upper(), metric)
         if key not in self.cells:
-            raise KeyError(
-                f"the paper has no cell table={table} scenario={scenario} "
-                f"method={method!r} metric={metric!r}"
-            )
+            cell = f"table={table} scenario={scenario} method={method!r} metric={metric!r}"
+            raise KeyError(f"the paper has no cell {cell}")
         return self.cells[key]
 
     def scenarios(self, table: int) -> list[int]:
@@ -62,8 +58,7 @@ class PaperTables:
 def parse_paper_tables(text: str) -> PaperTables:
     """Read the CSV text; a malformed row raises ``ValueError`` naming its line."""
     cells: dict[tuple[int, int, str, str], float | None] = {}
-    reader = csv.DictReader(io.StringIO(text))
-    for line, row in enumerate(reader, start=2):
+    for line, row in enumerate(csv.DictReader(io.StringIO(text)), start=2):
         try:
             key = (int(row["table"]), int(row["scenario"]), row["method"], row["metric"])
             if key[2] not in PAPER_METHODS or key[3] not in TABLE_METRICS.get(key[0], ()):

@@ -14,13 +14,7 @@ if TYPE_CHECKING:
 
     from fleet.experiments.run_command import RunReport
 
-FIGURES: dict[str, str] = {
-    "trajectories": "trajectories.png",
-    "battery": "battery.png",
-    "stations": "stations.png",
-    "gantt": "gantt.png",
-}
-"""File written for each figure."""
+FIGURES = {name: f"{name}.png" for name in ("trajectories", "battery", "stations", "gantt")}
 
 _DPI = 110
 _GIF_DPI = 70
@@ -35,8 +29,7 @@ def _grid(ax: Axes, report: RunReport) -> None:
     scenario = report.scenario
     size = scenario.grid.size
     style: dict[str, Any] = {"linestyle": "none", "markersize": 9}
-    obstacles = sorted(scenario.obstacle_cells())
-    if obstacles:
+    if obstacles := sorted(scenario.obstacle_cells()):
         ox, oy = zip(*obstacles, strict=True)
         ax.plot(ox, oy, marker="s", color="0.3", label="obstacle", **style)
     sx, sy = zip(*(s.position for s in scenario.stations), strict=True)
@@ -59,14 +52,9 @@ def trajectories(report: RunReport, path: Path) -> Path:
             # A small offset per robot keeps shared cells' routes apart.
             off = (i - (n - 1) / 2) * 0.08
             tx, ty = zip(*record.trajectory, strict=True)
-            ax.plot(
-                [x + off for x in tx],
-                [y + off for y in ty],
-                marker="o",
-                markersize=3,
-                color=_colour(i),
-                label=f"{robot} ({report.methods[robot]}, {record.outcome})",
-            )
+            xs, ys = [x + off for x in tx], [y + off for y in ty]
+            label = f"{robot} ({report.methods[robot]}, {record.outcome})"
+            ax.plot(xs, ys, marker="o", markersize=3, color=_colour(i), label=label)
     ax.set_title(f"{report.scenario.name}: routes ({_reported(report)})", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.06), ncols=2)
     return save_figure(fig, path, dpi=_DPI)
@@ -127,9 +115,8 @@ def gantt(report: RunReport, path: Path) -> Path:
             stop = r.finished if r.finished is not None else end
             queued_until = r.started if r.started is not None else stop
             if queued_until > r.arrived:
-                ax.broken_barh(
-                    [(r.arrived, queued_until - r.arrived)], band, color=colour, alpha=0.3
-                )
+                queued = [(r.arrived, queued_until - r.arrived)]
+                ax.broken_barh(queued, band, color=colour, alpha=0.3)
             if r.started is not None and stop > r.started:
                 ax.broken_barh([(r.started, stop - r.started)], band, color=colour)
             if r.arrived == stop:

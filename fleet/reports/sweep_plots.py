@@ -1,10 +1,9 @@
-"""The figures of a contention sweep: its metrics against fleet size, faceted by the other axes.
+"""The figures of a contention sweep (docs/contention.md): metrics against fleet size.
 
-Read from a sweep's ``results.csv`` alone, so any finished or partial sweep can be drawn
-again. The fleet size (``robots.count``) is the x axis, a ``...chargers`` axis gives one line
-per charger count, ``policy`` one column per method, and every other axis of the grid (a
-queue discipline, a charge rate) one row per value or combination; ``seed`` is averaged over.
-Drawn like :mod:`fleet.reports.figures`, without pyplot.
+Read from a sweep's ``results.csv`` alone, so any finished or partial sweep can be drawn again.
+The fleet size (``robots.count``) is the x axis, a ``...chargers`` axis gives a line per charger
+count, ``policy`` a column per method, every other axis a row per value or combination; ``seed``
+is averaged over. Drawn like :mod:`fleet.reports.figures`, without pyplot.
 """
 
 from __future__ import annotations
@@ -32,15 +31,8 @@ FLEET_SIZE = "robots.count"
 DEPLETION_RATE = "depletion_rate"
 """``depleted`` / ``robots`` of each row, so that fleets of every size compare."""
 
-CONTENTION_METRICS: tuple[str, ...] = (
-    "wait_mean",
-    "wait_p95",
-    DEPLETION_RATE,
-    "completion_rate",
-    "utilisation",
-)
-"""What the figures show: :data:`fleet.experiments.metrics.METRICS` names, and
-:data:`DEPLETION_RATE`."""
+CONTENTION_METRICS = ("wait_mean", "wait_p95", DEPLETION_RATE, "completion_rate", "utilisation")
+"""What the figures show: :data:`fleet.experiments.metrics.METRICS` and :data:`DEPLETION_RATE`."""
 
 OVERVIEW = "contention.png"
 """Every metric (rows) for every policy (columns) in one figure."""
@@ -93,10 +85,8 @@ def plot_contention(
     results: Path, out: Path, metrics: Sequence[str] = CONTENTION_METRICS
 ) -> list[Path]:
     """Draw ``out/contention.png`` (the overview) and ``out/contention_<metric>.png`` for each
-    metric (a panel per policy and row facet); the paths written.
-
-    Nothing (``[]``) unless the results have a ``robots.count`` column and a row.
-    """
+    metric (a panel per policy and row facet); the paths written, ``[]`` unless the results
+    have a ``robots.count`` column and a row."""
     axes, rows = read_rows(results)
     if FLEET_SIZE not in axes or not rows:
         return []
@@ -141,8 +131,7 @@ def metric_figure(rows: Sequence[Row], facets: Facets, metric: str) -> Figure:
 
 def overview_figure(rows: Sequence[Row], facets: Facets, metrics: Sequence[str]) -> Figure:
     """Every metric (a row each) against fleet size, a column per policy, a colour per charger
-    count and a line style per combination of the row facets (averaged over them when there
-    are more than four)."""
+    count and a line style per combination of the row facets (averaged if more than four)."""
     columns = _values(rows, facets.columns)
     combos = _combinations(rows, facets.rows)
     if len(combos) > len(_STYLES):
@@ -172,13 +161,11 @@ def _lines(
     """``(label, fleet sizes, mean of metric)`` for each value of the ``group`` column."""
     found = []
     for label in _values(rows, group) or [""]:
-        mine = _select(rows, _pair(group, label))
         by_size: dict[float, list[float]] = {}
-        for row in mine:
+        for row in _select(rows, _pair(group, label)):
             by_size.setdefault(float(row[FLEET_SIZE]), []).append(_value(row, metric))
         sizes = sorted(by_size)
-        means = [_mean(by_size[size]) for size in sizes]
-        found.append((label, sizes, means))
+        found.append((label, sizes, [_mean(by_size[size]) for size in sizes]))
     return found
 
 
@@ -187,8 +174,7 @@ def _style_panel(panel: Axes, title: str, ylabel: str | None) -> None:
     if ylabel is not None:
         panel.set_ylabel(ylabel, fontsize=9)
     panel.set_xscale("log", base=2)
-    sizes = sorted({x for line in panel.get_lines() for x in line.get_xdata()})
-    if sizes:
+    if sizes := sorted({x for line in panel.get_lines() for x in line.get_xdata()}):
         panel.set_xticks(sizes, [f"{s:g}" for s in sizes])
     panel.set_xlabel("robots", fontsize=8)
     panel.tick_params(labelsize=7)

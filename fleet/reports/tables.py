@@ -1,10 +1,9 @@
 """Plain-text versions of the paper's Tables 2-5, the published columns beside ours.
 
-A cell of ours is one run's value with one seed, or ``mean ± sd`` over the seeds that count,
-with ``(k/N)`` when only k of N seeds count. A learner's seed counts once it reached its five
-successes (else ``n.c.``, not converged); a one-episode baseline's once its episode reached D
-(else ``fail``). The paper's scenario k is the k-th scenario of the paper's file; for other
-files only our columns are printed.
+A cell of ours is one seed's value, or ``mean ± sd`` over the seeds that count, ``(k/N)`` when
+only k of N do: a learner's once it reached its five successes (else ``n.c.``), a one-episode
+baseline's once it reached D (else ``fail``). The paper's scenario k is the k-th scenario of the
+paper's file; for other files only our columns are printed.
 """
 
 from __future__ import annotations
@@ -48,21 +47,15 @@ def render(title: str, columns: Sequence[Column], notes: Sequence[str] = ()) -> 
     widths = [max([len(c.header), *(len(x) for x in c.cells)]) for c in columns]
     groups = itertools.groupby(range(len(columns)), key=lambda i: columns[i].group)
     blocks = [list(block) for _, block in groups]
+    align = [str.ljust if c.left else str.rjust for c in columns]
 
     def line(texts: Sequence[str]) -> str:
-        parts = []
-        for block in blocks:
-            cells = [
-                texts[i].ljust(widths[i]) if columns[i].left else texts[i].rjust(widths[i])
-                for i in block
-            ]
-            parts.append("  ".join(cells))
+        parts = ["  ".join(align[i](texts[i], widths[i]) for i in block) for block in blocks]
         return " | ".join(parts).rstrip()
 
     spans = [sum(widths[i] for i in b) + 2 * (len(b) - 1) for b in blocks]
-    group_line = " | ".join(
-        columns[b[0]].group.center(w) for b, w in zip(blocks, spans, strict=True)
-    ).rstrip()
+    centred = [columns[b[0]].group.center(w) for b, w in zip(blocks, spans, strict=True)]
+    group_line = " | ".join(centred).rstrip()
     header = line([c.header for c in columns])
     rows = [line([c.cells[r] for c in columns]) for r in range(len(columns[0].cells))]
     out = [title, group_line, header, "-" * len(header), *rows]
@@ -73,13 +66,8 @@ def render(title: str, columns: Sequence[Column], notes: Sequence[str] = ()) -> 
 
 
 def counts(run: RunResult) -> bool:
-    """Whether ``run`` has the episode the paper reports (its wanted successes, or its one
-    baseline episode reaching D)."""
+    """Whether ``run`` has the episode the paper reports (its successes, or one episode at D)."""
     return run.reported.success and (run.converged or len(run.episodes) == 1)
-
-
-def _missing(runs: Sequence[RunResult]) -> str:
-    return "fail" if runs and all(len(r.episodes) == 1 for r in runs) else "n.c."
 
 
 def stat_cell(values: Sequence[float], total: int, digits: int, missing: str = "n.c.") -> str:
@@ -106,7 +94,8 @@ def _values(runs: Sequence[RunResult], metric: str) -> list[float]:
 
 def our_cell(runs: Sequence[RunResult], metric: str) -> str:
     """Our cell for ``metric`` over the seeds of one scenario and method."""
-    return stat_cell(_values(runs, metric), len(runs), _DIGITS[metric], _missing(runs))
+    missing = "fail" if runs and all(len(r.episodes) == 1 for r in runs) else "n.c."
+    return stat_cell(_values(runs, metric), len(runs), _DIGITS[metric], missing)
 
 
 def paper_cell(paper: PaperTables, table: int, number: int, method: str, metric: str) -> str:
@@ -136,8 +125,7 @@ def _columns(
     ours: Sequence[str],
     paper: PaperTables | None,
 ) -> list[Column]:
-    """A row per scenario and metric: the labels (and the metric, if more than one), the
-    paper's columns (for the paper's file), then ours."""
+    """A row per scenario and metric: labels, the paper's columns (for its file), then ours."""
     paper = paper or load_paper_tables()
     keys = [(s, k) for s in report.scenarios for k in metrics]
     labels = [s.label if k == metrics[0] else "" for s, k in keys]
@@ -163,8 +151,7 @@ def _legend(report: ReproductionReport) -> str:
 def table2(report: ReproductionReport, paper: PaperTables | None = None) -> str:
     """Table 2: epochs to five successful episodes (FIS does not learn: NA)."""
     cols = _columns(report, 2, ["epochs"], learners(report), paper)
-    title = "Table 2. Epochs until the 5th successful episode"
-    return render(title, cols, [_legend(report)])
+    return render("Table 2. Epochs until the 5th successful episode", cols, [_legend(report)])
 
 
 def table3(report: ReproductionReport, paper: PaperTables | None = None) -> str:

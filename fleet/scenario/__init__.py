@@ -1,5 +1,4 @@
-"""Scenario files: the typed schema (:mod:`.model` and its parts) and the loader that turns
-YAML into checked :class:`Scenario` objects."""
+"""Scenario files: the typed schema (:mod:`.model` and its parts) and the YAML loader."""
 
 from fleet.scenario.model import Scenario, ScenarioSuite
 

@@ -1,25 +1,14 @@
-"""The pieces every part of the scenario schema shares: field paths, problems, frozen models.
-
-Checks that span fields collect :class:`Problem` records, each naming its field, and raise
-them together (:func:`raise_problems`); :mod:`fleet.scenario.loader` points at the YAML line
-of every one.
-"""
+"""The pieces every part of the scenario schema shares: field paths, problems (raised together,
+:func:`raise_problems`, each pointed at its YAML line by the loader), frozen models."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Annotated, Any
 
-from pydantic import (
-    AfterValidator,
-    BaseModel,
-    ConfigDict,
-    Field,
-    StrictInt,
-    StrictStr,
-    model_validator,
-)
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr
+from pydantic.functional_validators import AfterValidator, model_validator
 from pydantic_core import ErrorDetails, PydanticCustomError
 
 from arp_agent.world import Cell
@@ -54,7 +43,6 @@ class Problem:
     loc: Loc
     """The field it is about, relative to the validated model (``()`` = the model itself)."""
     message: str
-    """What is wrong, in one line."""
     error: ErrorDetails | None = field(default=None, compare=False)
     """The pydantic error this problem relays (from a merged per-robot agent), if any."""
 
@@ -65,7 +53,6 @@ class MappingForm:
     (the loader names that model's keys when a key is unknown)."""
 
     model: type[BaseModel]
-    """The model a mapping written in this field is validated as."""
 
 
 def format_loc(loc: Loc) -> str:
@@ -99,15 +86,15 @@ def outside(cell: Cell, size: int) -> str | None:
     return f"{cell} is outside the {size}x{size} grid"
 
 
-def duplicates(items: str, field_name: str, cells: list[Cell]) -> Iterator[Problem]:
-    """A problem for every repeat of a cell in ``cells`` (``items[j].field_name``)."""
-    first_at: dict[Cell, int] = {}
-    for j, cell in enumerate(cells):
-        if cell in first_at:
-            message = f"{cell} is also the {field_name} of {items}[{first_at[cell]}]"
+def duplicates(items: str, field_name: str, values: Sequence[Hashable]) -> Iterator[Problem]:
+    """A problem for every repeat of a value in ``values`` (``items[j].field_name``)."""
+    first_at: dict[Hashable, int] = {}
+    for j, value in enumerate(values):
+        if value in first_at:
+            message = f"{value} is also the {field_name} of {items}[{first_at[value]}]"
             yield Problem((items, j, field_name), message)
         else:
-            first_at[cell] = j
+            first_at[value] = j
 
 
 class Frozen(BaseModel):

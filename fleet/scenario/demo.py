@@ -1,5 +1,4 @@
-"""A small built-in fleet scenario, so ``parallel_env()`` works with no file at hand (as
-PettingZoo's own tests build environments)."""
+"""A small built-in fleet scenario, so ``parallel_env()`` works with no file at hand."""
 
 from __future__ import annotations
 

@@ -1,8 +1,5 @@
-"""Drawing a scenario's random parts: obstacles, generated robots, lifelong tasks.
-
-Every draw takes its own ``np.random.Generator``, so the same file always gives the same
-world; cells are drawn from sorted lists.
-"""
+"""Drawing a scenario's random parts: obstacles, generated robots, lifelong tasks. Each draw
+takes its own ``np.random.Generator`` and sorted lists, so a file always gives the same world."""
 
 from __future__ import annotations
 
@@ -11,7 +8,7 @@ from collections.abc import Callable, Collection, Sequence
 
 import numpy as np
 
-from arp_agent.world import Cell
+from arp_agent.world import Cell, neighbours
 
 ATTEMPTS = 1000
 """Random obstacle draws tried before the schema gives up with a problem."""
@@ -30,18 +27,15 @@ def area(
     found = {source}
     queue = deque([source])
     while queue and not enough(found):
-        x, y = queue.popleft()
-        for cell in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
-            inside = 0 <= cell[0] < size and 0 <= cell[1] < size
-            if inside and cell not in found and cell not in blocked:
+        for cell in neighbours(queue.popleft(), size):
+            if cell not in found and cell not in blocked:
                 found.add(cell)
                 queue.append(cell)
     return found
 
 
 def connected(size: int, blocked: Collection[Cell], cells: Collection[Cell], room: int = 0) -> bool:
-    """Whether all ``cells`` (free, at least one) lie in one area of the free grid that has
-    at least ``room`` more free cells."""
+    """Whether all ``cells`` (free, at least one) lie in one free area with ``room`` more cells."""
     wanted = set(cells)
 
     def enough(found: set[Cell]) -> bool:
@@ -56,10 +50,8 @@ def draw_obstacles(
     rng: np.random.Generator,
     accept: Callable[[frozenset[Cell]], bool],
 ) -> frozenset[Cell] | None:
-    """``count`` distinct cells of ``candidates`` that ``accept`` takes, else ``None``.
-
-    Draws again from the same ``rng`` until ``accept`` holds, at most :data:`ATTEMPTS` times.
-    """
+    """``count`` distinct cells of ``candidates`` that ``accept`` takes, drawn again from ``rng``
+    until it does (at most :data:`ATTEMPTS` times), else ``None``."""
     for _ in range(ATTEMPTS):
         picks = rng.choice(len(candidates), size=count, replace=False)
         drawn = frozenset(candidates[int(k)] for k in picks)
@@ -78,11 +70,7 @@ def draw_tasks(
 
 def next_task(cells: Sequence[Cell], current: Cell, rng: np.random.Generator) -> Cell:
     """A new lifelong destination: one of ``cells`` (see ``Scenario.task_cells``), not
-    ``current``, uniformly.
-
-    Raises:
-        ValueError: if ``cells`` holds no cell but ``current``.
-    """
+    ``current``, uniformly; ``ValueError`` if ``cells`` holds no cell but ``current``."""
     choices = [cell for cell in cells if cell != current]
     if not choices:
         raise ValueError(f"no task cell besides {current}: the area has no other free cell")

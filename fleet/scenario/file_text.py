@@ -1,7 +1,5 @@
-"""Reading the files a command is given, with the same problem lines for every file.
-
-Light on imports: the command line checks its paths with it before loading the schema.
-"""
+"""Reading the files a command is given, with the same problem lines for every file; light on
+imports, so the command line checks its paths with it before loading the schema."""
 
 from __future__ import annotations
 

@@ -1,8 +1,5 @@
-"""The grid of a scenario: its size and its obstacles, as coordinates, an ASCII map or a draw.
-
-Random obstacles depend on where the robots and stations are, so the scenario draws them when
-it is validated and keeps them in its own copy of the grid (:meth:`GridSpec.with_drawn`).
-"""
+"""The grid of a scenario: its size and its obstacles, as coordinates, an ASCII map or a draw
+(made when the scenario is validated, around its robots and stations: ``GridSpec.with_drawn``)."""
 
 from __future__ import annotations
 
@@ -19,21 +16,16 @@ MAX_SIZE = 256
 """Largest grid side accepted (the checks build a graph of every cell)."""
 
 FREE = "."
-"""An ASCII-map cell a robot can enter."""
 OBSTACLE = "#"
-"""An ASCII-map cell no robot can enter."""
 
 OBSTACLE_FORMS = ("obstacles", "ascii", "random")
 """The ways to give a grid's obstacles; a grid uses exactly one."""
 
 
 class RandomObstacles(Frozen):
-    """``random: {count: 12, seed: 3}``: obstacles drawn by ``np.random.default_rng(seed)``.
-
-    Drawn off the starts, destinations, task cells and stations, again until every robot
-    reaches its destinations and every station (generated robots: until the stations are
-    connected with room for the robots), at most :data:`fleet.scenario.draw.ATTEMPTS` times.
-    """
+    """``random: {count: 12, seed: 3}``: obstacles drawn by ``np.random.default_rng(seed)`` off
+    the written positions, again until all of them are connected (generated robots: the stations,
+    with room for the robots), at most :data:`fleet.scenario.draw.ATTEMPTS` times."""
 
     count: StrictInt = Field(ge=0)
     seed: Seed
@@ -67,11 +59,8 @@ class GridSpec(Frozen):
         elif len(given) == 2:
             yield Problem((given[1],), f"give either {given[0]!r} or {given[1]!r}, not both")
         elif not given:
-            yield Problem(
-                (),
-                "give the obstacles, as 'obstacles: [[x, y], ...]', as 'ascii:' "
-                "or as 'random: {count: N, seed: S}'",
-            )
+            forms = "'obstacles: [[x, y], ...]', as 'ascii:' or as 'random: {count: N, seed: S}'"
+            yield Problem((), f"give the obstacles, as {forms}")
         elif self.ascii is not None:
             yield from self._ascii_problems(self.ascii)
         elif self.obstacles is not None:
@@ -84,24 +73,18 @@ class GridSpec(Frozen):
         for y, row in enumerate(rows):
             if len(row) != self.size:
                 yield Problem(("ascii",), f"row {y} has {len(row)} columns, expected {self.size}")
-            bad = sorted({ch for ch in row if ch not in (FREE, OBSTACLE)})
-            if bad:
-                yield Problem(
-                    ("ascii",),
-                    f"row {y} has {', '.join(repr(ch) for ch in bad)}: "
-                    f"use {FREE!r} for free and {OBSTACLE!r} for obstacle",
-                )
+            if bad := ", ".join(repr(ch) for ch in sorted(set(row) - {FREE, OBSTACLE})):
+                message = f"row {y} has {bad}: use {FREE!r} for free and {OBSTACLE!r} for obstacle"
+                yield Problem(("ascii",), message)
 
     def _obstacle_problems(self, obstacles: tuple[Cell, ...]) -> Iterator[Problem]:
         first_at: dict[Cell, int] = {}
         for i, cell in enumerate(obstacles):
-            off = outside(cell, self.size)
-            if off:
+            if off := outside(cell, self.size):
                 yield Problem(("obstacles", i), off)
             elif cell in first_at:
-                yield Problem(
-                    ("obstacles", i), f"{cell} is listed twice (also obstacles[{first_at[cell]}])"
-                )
+                message = f"{cell} is listed twice (also obstacles[{first_at[cell]}])"
+                yield Problem(("obstacles", i), message)
             else:
                 first_at[cell] = i
 
@@ -115,11 +98,7 @@ class GridSpec(Frozen):
         )
 
     def cells(self) -> frozenset[Cell]:
-        """The obstacle cells, from whichever form the file used.
-
-        Raises:
-            ValueError: for random obstacles no scenario has drawn (a bare ``GridSpec``).
-        """
+        """The obstacle cells; ``ValueError`` for random ones no scenario drew (a bare grid)."""
         if self.random is None:
             return self.fixed_cells()
         if self._drawn is None:

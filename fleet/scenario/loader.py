@@ -1,9 +1,6 @@
-"""Read scenario files: YAML in, checked :class:`~fleet.scenario.model.Scenario` objects out.
-
-Whatever is wrong with a file comes back as one :class:`ScenarioError` listing every problem,
-one line each, ``<file>:<line>: <field path>: <what is wrong>``. A problem an override
-(``--set agent.apf.rho0=1.0``) causes has no line and ends with ``(from --set KEY=VALUE)``.
-"""
+"""Read scenario files: YAML in, checked :class:`~fleet.scenario.model.Scenario` objects out; a
+:class:`ScenarioError` lists every problem, ``<file>:<line>: <field path>: <what is wrong>`` (one
+an override causes has no line and ends ``(from --set KEY=VALUE)``)."""
 
 from __future__ import annotations
 
@@ -21,15 +18,8 @@ from pydantic_core import ErrorDetails
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from fleet.scenario import file_text, yaml_text
-from fleet.scenario.model import (
-    PROBLEMS_ERROR_TYPE,
-    Loc,
-    MappingForm,
-    Problem,
-    Scenario,
-    ScenarioSuite,
-    format_loc,
-)
+from fleet.scenario.base import PROBLEMS_ERROR_TYPE, Loc, MappingForm, Problem, format_loc
+from fleet.scenario.model import Scenario, ScenarioSuite
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 
@@ -40,7 +30,6 @@ class ScenarioError(Exception):
     def __init__(self, problems: list[str]) -> None:
         super().__init__("\n".join(problems))
         self.problems: list[str] = problems
-        """One line per problem: ``<file>:<line>: <field path>: <what is wrong>``."""
 
 
 @dataclass(frozen=True)
@@ -60,11 +49,8 @@ _Written = dict[Loc, str]
 
 
 def parse_overrides(texts: Sequence[str]) -> list[Override]:
-    """Each ``KEY=VALUE`` of ``texts`` as an :class:`Override`, in order.
-
-    Raises:
-        ScenarioError: one line per malformed override, ``--set <text>: <what is wrong>``.
-    """
+    """Each ``KEY=VALUE`` of ``texts`` as an :class:`Override`, in order; a
+    :class:`ScenarioError` with one line per malformed one, ``--set <text>: <what is wrong>``."""
     overrides: list[Override] = []
     problems: list[str] = []
     for text in texts:
@@ -94,13 +80,9 @@ def parse_overrides(texts: Sequence[str]) -> list[Override]:
 def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scenario]:
     """Load the scenarios of a YAML file: one scenario at the top level, or ``scenarios: [...]``.
 
-    Top-level keys starting with ``x-`` are ignored (room for shared YAML anchors). Each of
-    ``overrides`` (``dotted.key=value``, see :func:`parse_overrides`) sets that field of every
-    scenario before validation, creating the mappings missing on its path.
-
-    Raises:
-        ScenarioError: listing every problem, one line each, if the file cannot be used.
-    """
+    Top-level ``x-`` keys are ignored (room for YAML anchors). Each of ``overrides``
+    (``dotted.key=value``) sets that field of every scenario before validation, creating the
+    mappings missing on its path. A :class:`ScenarioError` lists every problem, one a line."""
     changes = parse_overrides(overrides)
     name = str(path)
     text = file_text.read_text(path, name, ScenarioError)
@@ -119,8 +101,7 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
         scenarios = list(checked.scenarios) if isinstance(checked, ScenarioSuite) else [checked]
     except ValidationError as exc:
         for loc, msg in validation_problems(exc, model):
-            source = _override_of(loc, model is ScenarioSuite, written)
-            if source is None:
+            if (source := _override_of(loc, model is ScenarioSuite, written)) is None:
                 found.append((line_of(root, loc), loc, msg))
             else:
                 found.append((None, loc, f"{msg} (from --set {source})"))
@@ -189,17 +170,11 @@ def _kind(value: object) -> str:
     return names.get(type(value), type(value).__name__)
 
 
-# --- overrides -------------------------------------------------------------------------------
-
-
 def _with_overrides(
     data: dict[Any, Any], suite: bool, overrides: Sequence[Override]
 ) -> tuple[dict[Any, Any], list[_Written], list[tuple[Loc, str]]]:
-    """A copy of ``data`` with ``overrides`` applied to each scenario mapping, per scenario
-    what they wrote, and ``(field path, message)`` for each that could not be applied.
-
-    Each scenario is a deep copy: aliases share dicts between scenarios.
-    """
+    """``data`` with ``overrides`` applied to a deep copy of each scenario (aliases share dicts),
+    what they wrote per scenario, and ``(field path, message)`` for each not applied."""
     items = data.get("scenarios") if suite else [data]
     if not overrides or not isinstance(items, list):
         return data, [], []  # a suite that is not a list: validation reports it
@@ -255,9 +230,6 @@ def _override_of(loc: Loc, suite: bool, written: list[_Written]) -> str | None:
     return None
 
 
-# --- pydantic errors to problems -------------------------------------------------------------
-
-
 def validation_problems(exc: ValidationError, model: type[BaseModel]) -> Iterator[tuple[Loc, str]]:
     """Each error of ``exc`` as ``(full field path, message)``, cross-field lists unpacked."""
     for error in exc.errors():
@@ -287,8 +259,7 @@ def _echo_of_item_errors(error: ErrorDetails) -> bool:
 
 
 def _message(error: ErrorDetails, model: type[BaseModel], loc: Loc) -> str:
-    """Pydantic's message about the field at ``loc``, said for a file: unknown fields name the
-    allowed ones."""
+    """Pydantic's message about the field at ``loc``, said for a file (unknown fields: allowed)."""
     kind, msg, value = error["type"], error["msg"], error.get("input")
     if kind == "missing":
         return "required field is missing"
@@ -318,8 +289,7 @@ def _fields_at(model: type[BaseModel], loc: Loc) -> list[str]:
     """The field names of the model found by following ``loc`` from ``model`` (or ``[]``)."""
     current: _Place | None = (model, None)
     for step in loc:
-        current = _inner_model(current, step)
-        if current is None:
+        if (current := _inner_model(current, step)) is None:
             return []
     found = _model_at(current)
     return list(found.model_fields) if found is not None else []
@@ -354,12 +324,8 @@ def _strip_optional(annotation: Any) -> Any:
     return annotation
 
 
-# --- YAML lines ------------------------------------------------------------------------------
-
-
 def line_of(root: Node | None, loc: Loc) -> int | None:
-    """The 1-based line of the deepest node of ``loc`` found in the composed document: a
-    mapping's key (where a reader looks for the field) or a list's item."""
+    """The 1-based line of the deepest node of ``loc`` in the document: a key, or a list item."""
     if root is None:
         return None
     node, line = root, root.start_mark.line + 1
@@ -385,10 +351,8 @@ def _child(node: Node, step: str | int) -> tuple[Node, Node] | None:
             return key, value
     for key, value in node.value:  # a key not written here may come from a merged anchor
         if key.tag == _MERGE_TAG:
-            sources = value.value if isinstance(value, SequenceNode) else [value]
-            for source in sources:
-                found = _child(source, step)
-                if found is not None:
+            for source in value.value if isinstance(value, SequenceNode) else [value]:
+                if (found := _child(source, step)) is not None:
                     return found
     return None
 
@@ -431,12 +395,27 @@ def load_one_scenario(
     scenarios = load_scenarios(path, overrides)
     names = ", ".join(s.name for s in scenarios)
     if name is not None:
-        for scenario in scenarios:
-            if scenario.name == name:
-                return scenario
+        if named := [scenario for scenario in scenarios if scenario.name == name]:
+            return named[0]
         raise ScenarioError([f"{path}: no scenario named {name!r} (it has {names})"])
     if len(scenarios) != 1:
         raise ScenarioError(
             [f"{path}: holds {len(scenarios)} scenarios ({names}); pick one with --scenario NAME"]
         )
+    return scenarios[0]
+
+
+def load_scenario(scenario: Scenario | str | Path | dict[str, Any] | None) -> Scenario:
+    """A scenario from an object, a mapping, a YAML file with one scenario, or the demo."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if scenario is None:
+        from fleet.scenario.demo import DEMO
+
+        return Scenario.model_validate(DEMO)
+    if isinstance(scenario, dict):
+        return Scenario.model_validate(scenario)
+    scenarios = load_scenarios(scenario)
+    if len(scenarios) != 1:
+        raise ValueError(f"{scenario}: holds {len(scenarios)} scenarios; pick one and pass it.")
     return scenarios[0]

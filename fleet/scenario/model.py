@@ -1,12 +1,7 @@
 """The typed scenario schema: the one place where a scenario file becomes checked Python objects.
 
-A scenario is a grid and its obstacles, the robots' tasks, the charging stations, the
-single-robot :class:`~arp_agent.config.AgentConfig` and :class:`~arp_agent.config.TrainingConfig`,
-and how a fleet runs in it. Random parts are drawn at validation, obstacles first, then
-generated robots: afterwards :attr:`Scenario.robots` is a tuple of :class:`RobotSpec` and
-:meth:`Scenario.obstacle_cells` the drawn map. The public names of the parts
-(``fleet.scenario.grid``, ``.robots``, ``.stations``) are all importable from here.
-"""
+A scenario is a grid, the robots' tasks, the stations, the agent and training configs and how a
+fleet runs (README's scenario section, docs/fleet.md); random parts are drawn at validation."""
 
 from __future__ import annotations
 
@@ -14,31 +9,15 @@ from collections.abc import Iterator, Mapping
 from typing import Annotated, Any, Self
 
 import networkx as nx
-from pydantic import (
-    Field,
-    StrictStr,
-    ValidatorFunctionWrapHandler,
-    field_validator,
-    model_validator,
-)
+from pydantic import Field, StrictStr, field_validator, model_validator
+from pydantic_core.core_schema import ValidatorFunctionWrapHandler
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.world import Cell, World
-from fleet.scenario.base import (
-    PROBLEMS_ERROR_TYPE,
-    Extensible,
-    FolderName,
-    GridCell,
-    Loc,
-    MappingForm,
-    Problem,
-    Seed,
-    format_loc,
-    raise_problems,
-)
-from fleet.scenario.grid import FREE, MAX_SIZE, OBSTACLE, GridSpec, RandomObstacles
+from fleet.scenario import base
+from fleet.scenario.base import PROBLEMS_ERROR_TYPE, Loc, Problem, format_loc
+from fleet.scenario.grid import GridSpec
 from fleet.scenario.robots import (
-    EpisodeMode,
     EpisodeSpec,
     OutputsSpec,
     PolicyName,
@@ -48,68 +27,48 @@ from fleet.scenario.robots import (
     agent_problems,
     merged_agent,
 )
-from fleet.scenario.stations import (
-    CcCvChargeSpec,
-    ChargeModelSpec,
-    InstantChargeSpec,
-    LinearChargeSpec,
-    StationSpec,
-)
+from fleet.scenario.stations import CcCvChargeSpec, InstantChargeSpec, LinearChargeSpec, StationSpec
 from fleet.scenario.world import generated_world, listed_world, task_cells
 
 __all__ = [
-    "FREE",
-    "MAX_SIZE",
-    "OBSTACLE",
     "PROBLEMS_ERROR_TYPE",
     "CcCvChargeSpec",
-    "ChargeModelSpec",
-    "EpisodeMode",
-    "EpisodeSpec",
-    "GridCell",
     "GridSpec",
     "InstantChargeSpec",
     "LinearChargeSpec",
     "Loc",
-    "OutputsSpec",
     "PolicyName",
     "Problem",
-    "RandomObstacles",
-    "RobotGenerator",
     "RobotSpec",
     "Scenario",
     "ScenarioSuite",
-    "StationChoice",
     "StationSpec",
     "format_loc",
 ]
 
 
-class Scenario(Extensible):
+class Scenario(base.Extensible):
     """One scenario: a world, its robots and stations, and how the agents learn and run in it."""
 
-    name: FolderName
+    name: base.FolderName
     """Identifier used in results, output folders and on the command line (``paper-01``)."""
     description: StrictStr | None = None
     grid: GridSpec
-    """The grid and its obstacles (random ones drawn: see :meth:`obstacle_cells`)."""
-    robots: Annotated[tuple[RobotSpec, ...], MappingForm(RobotGenerator)] = Field(min_length=1)
+    robots: Annotated[tuple[RobotSpec, ...], base.MappingForm(RobotGenerator)] = Field(min_length=1)
     """The robots: a list in the file, or a :class:`RobotGenerator` mapping; after validation
     always the tuple of :class:`RobotSpec` (generated ones included)."""
     stations: tuple[StationSpec, ...] = Field(min_length=1)
     """The charging stations; the single-robot runner needs exactly one."""
     agent: AgentConfig = Field(default_factory=AgentConfig)
-    """Parameters of every robot's agent (the readings of ``docs/design.md``); a robot's own
-    ``agent`` is merged onto it (:meth:`agent_for`)."""
+    """Every robot's agent (readings of ``docs/design.md``); a robot's own ``agent`` is merged
+    onto it (:meth:`agent_for`)."""
     training: TrainingConfig = Field(default_factory=TrainingConfig)
-    """Episode and training-run limits."""
     policy: PolicyName = "fql"
     """Every robot's decision method, unless the robot names its own (:meth:`policy_for`)."""
     station_choice: StationChoice = "nearest"
     """How a robot picks its station when it decides a2 (see :data:`StationChoice`)."""
     episode: EpisodeSpec = Field(default_factory=EpisodeSpec)
-    """How long an episode lasts, episodic or lifelong."""
-    seeds: tuple[Seed, ...] = Field((0,), min_length=1)
+    seeds: tuple[base.Seed, ...] = Field((0,), min_length=1)
     """The run seeds, distinct: one run of each method per seed."""
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
 
@@ -138,20 +97,17 @@ class Scenario(Extensible):
             grid, world = listed_world(self.grid, self.robots, self.stations)
         object.__setattr__(self, "grid", grid)
         if not world and self.episode.mode == "lifelong" and (n := len(self.task_cells())) < 2:
-            message = (
-                f"a lifelong robot needs two task cells to go between (free, reachable, no "
-                f"station); this map has {n}"
-            )
+            between = "two task cells to go between (free, reachable, no station)"
+            message = f"a lifelong robot needs {between}; this map has {n}"
             problems.append(Problem(("episode", "mode"), message))
-        raise_problems(problems + world)
+        base.raise_problems(problems + world)
         return self
 
     def _own_problems(self) -> Iterator[Problem]:
         """Seeds distinct; task lists only in lifelong mode."""
         first_at: dict[int, int] = {}
         for j, seed in enumerate(self.seeds):
-            first = first_at.setdefault(seed, j)
-            if first != j:
+            if (first := first_at.setdefault(seed, j)) != j:
                 yield Problem(("seeds", j), f"{seed} is listed twice (also seeds[{first}])")
         if self.episode.mode == "lifelong" or isinstance(self.robots, RobotGenerator):
             return
@@ -181,23 +137,20 @@ class Scenario(Extensible):
         return self.robots[i].policy or self.policy
 
     def episode_length(self) -> int:
-        """Steps of an episode: lifelong ``horizon``, else ``max_cycles`` or
-        ``training.max_steps``."""
+        """Steps of an episode: lifelong ``horizon``, else ``max_cycles`` or ``max_steps``."""
         if self.episode.mode == "lifelong":
             assert self.episode.horizon is not None  # checked at validation
             return self.episode.horizon
         return self.episode.max_cycles or self.training.max_steps
 
     def task_cells(self) -> tuple[Cell, ...]:
-        """Cells a lifelong task may be drawn from: free, reachable from every start and
-        station, no station; sorted (``fleet.scenario.draw.next_task`` draws one)."""
+        """Cells a lifelong task may be drawn from (free, reachable, no station), sorted."""
         return task_cells(self.grid, self.stations)
 
     def runs_as_single_robot(self) -> bool:
-        """Whether the fleet env runs this scenario exactly as the single robot's own loop
-        (:func:`arp_agent.runner.run_method` on :meth:`to_world`) does: one robot with the
-        scenario's agent, one station with the paper's instant charger, episodes of
-        ``training.max_steps``."""
+        """Whether the fleet env runs this exactly as :func:`arp_agent.runner.run_method` on
+        :meth:`to_world`: one robot with the scenario's agent, one instant-charge station,
+        episodes of ``training.max_steps``."""
         return (
             len(self.robots) == 1
             and len(self.stations) == 1
@@ -208,40 +161,24 @@ class Scenario(Extensible):
         )
 
     def to_world(self) -> World:
-        """The single-robot :class:`~arp_agent.world.World` of this scenario.
-
-        Raises:
-            ValueError: unless the scenario has exactly one robot and one station.
-        """
+        """The single-robot ``World``; ``ValueError`` unless one robot and one station."""
         if len(self.robots) != 1 or len(self.stations) != 1:
             raise ValueError(
                 f"scenario {self.name!r} has {len(self.robots)} robots and "
                 f"{len(self.stations)} stations: the single-robot runner needs exactly one of each"
             )
-        robot = self.robots[0]
-        return World.build(
-            size=self.grid.size,
-            obstacles=self.obstacle_cells(),
-            start=robot.start,
-            destination=robot.destination,
-            station=self.stations[0].position,
-        )
+        robot, station = self.robots[0], self.stations[0].position
+        obstacles = self.obstacle_cells()
+        return World.build(self.grid.size, obstacles, robot.start, robot.destination, station)
 
 
-class ScenarioSuite(Extensible):
+class ScenarioSuite(base.Extensible):
     """A file of several scenarios: ``scenarios: [...]``, names distinct."""
 
     scenarios: tuple[Scenario, ...] = Field(min_length=1)
-    """The scenarios, in file order."""
 
     @model_validator(mode="after")
     def _check(self) -> Self:
-        first_at: dict[str, int] = {}
-        problems = []
-        for i, scenario in enumerate(self.scenarios):
-            first = first_at.setdefault(scenario.name, i)
-            if first != i:
-                message = f"{scenario.name!r} is also the name of scenarios[{first}]"
-                problems.append(Problem(("scenarios", i, "name"), message))
-        raise_problems(problems)
+        names = [repr(scenario.name) for scenario in self.scenarios]
+        base.raise_problems(list(base.duplicates("scenarios", "name", names)))
         return self

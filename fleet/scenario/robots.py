@@ -1,8 +1,5 @@
-"""The fleet parts of a scenario: generated robots, per-robot agents and policies, episodes.
-
-A robot's partial :class:`~arp_agent.config.AgentConfig` (``agent: {battery: {drain_per_step:
-3}}``) is merged field by field onto the scenario's ``agent`` and checked as a whole.
-"""
+"""The fleet parts of a scenario: generated robots, per-robot agents (merged field by field onto
+the scenario's, then checked whole) and policies, episodes."""
 
 from __future__ import annotations
 
@@ -19,9 +16,8 @@ PolicyName = Literal["fql", "ql", "fis", "threshold", "reserve", "oracle", "rand
 """A decision method (``arp_agent.policies.factory.METHODS``), the paper's three first."""
 
 StationChoice = Literal["nearest", "least_queued"]
-"""How a robot that decides to recharge (action a2) picks its station: ``nearest`` goes to the
-station with the shortest route from where it decides; ``least_queued`` to the station with the
-fewest robots charging or waiting there, the nearest of those on a tie."""
+"""How a robot deciding a2 picks its station: ``nearest`` by route from where it decides;
+``least_queued`` with the fewest robots charging or waiting there, the nearest on a tie."""
 
 EpisodeMode = Literal["episodic", "lifelong"]
 """``episodic``: each robot's episode ends at its destination (or when it runs out);
@@ -51,19 +47,14 @@ class RobotSpec(Frozen):
 
 
 class RobotGenerator(Frozen):
-    """``robots: {count: 20, seed: 1}``: robots with random starts and destinations.
-
-    ``2 * count`` distinct cells drawn by ``np.random.default_rng(seed)`` after the obstacles,
-    from the free cells connected to the stations, off the stations: the first ``count`` the
-    starts, the rest the destinations in the same order.
-    """
+    """``robots: {count: 20, seed: 1}``: ``2 * count`` distinct cells drawn by
+    ``np.random.default_rng(seed)`` after the obstacles, from the free cells connected to the
+    stations, off them: the first ``count`` the starts, the rest the destinations in order."""
 
     count: StrictInt = Field(ge=1)
     seed: Seed
-    agent: AgentPatch = None
-    """Part of an agent config, merged onto the scenario's ``agent`` for every robot."""
+    agent: AgentPatch = None  # these two as in RobotSpec, for every robot
     policy: PolicyName | None = None
-    """Every robot's decision method; the scenario's ``policy`` when not given."""
 
 
 class EpisodeSpec(Frozen):
@@ -72,7 +63,6 @@ class EpisodeSpec(Frozen):
     max_cycles: StrictInt | None = Field(None, ge=1)
     """Steps before an episodic run is truncated; ``None``: ``training.max_steps``."""
     mode: EpisodeMode = "episodic"
-    """``episodic`` or ``lifelong`` (see :data:`EpisodeMode`)."""
     horizon: StrictInt | None = Field(None, ge=1)
     """Ticks of a lifelong episode: required when :attr:`mode` is lifelong, refused otherwise."""
     task_seed: Seed = 0
@@ -103,7 +93,6 @@ class OutputsSpec(Frozen):
     dir: StrictStr = Field("out", min_length=1)
     """Directory of the results, relative to where the command runs."""
     animate: StrictBool = False
-    """Whether to write an animation of each run."""
 
 
 def merge(base: Mapping[str, Any], patch: Mapping[str, Any]) -> dict[str, Any]:
@@ -111,19 +100,13 @@ def merge(base: Mapping[str, Any], patch: Mapping[str, Any]) -> dict[str, Any]:
     merged = dict(base)
     for key, value in patch.items():
         below = merged.get(key)
-        if isinstance(below, Mapping) and isinstance(value, Mapping):
-            merged[key] = merge(below, value)
-        else:
-            merged[key] = value
+        both = isinstance(below, Mapping) and isinstance(value, Mapping)
+        merged[key] = merge(below, value) if both else value
     return merged
 
 
 def merged_agent(agent: AgentConfig, patch: Mapping[str, Any] | None) -> AgentConfig:
-    """``agent`` with ``patch`` merged onto it, validated; ``agent`` itself if no patch.
-
-    Raises:
-        pydantic.ValidationError: if the merged config is not a valid AgentConfig.
-    """
+    """``agent`` with ``patch`` merged on, validated (``ValidationError``); itself if no patch."""
     if not patch:
         return agent
     return AgentConfig.model_validate(merge(agent.model_dump(), patch))

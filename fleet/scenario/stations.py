@@ -1,20 +1,11 @@
-"""The charging stations of a scenario: where they are, how many chargers, how fast they fill.
-
-Each charge model spec builds the matching model of :mod:`stations`.
-"""
+"""The charging stations of a scenario: where, how many chargers, how fast (:mod:`stations`)."""
 
 from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Self
 
-from pydantic import (
-    Field,
-    StrictFloat,
-    StrictInt,
-    ValidatorFunctionWrapHandler,
-    field_validator,
-    model_validator,
-)
+from pydantic import Field, StrictFloat, StrictInt, field_validator, model_validator
+from pydantic_core.core_schema import ValidatorFunctionWrapHandler
 
 from fleet.scenario.base import Frozen, GridCell, Problem, raise_problems
 from stations import CcCvCharge, DisciplineName, InstantCharge, LinearCharge
@@ -26,7 +17,6 @@ class InstantChargeSpec(Frozen):
     model: Literal["instant"] = "instant"
 
     def build(self) -> InstantCharge:
-        """The :class:`~stations.InstantCharge` model."""
         return InstantCharge()
 
 
@@ -38,7 +28,6 @@ class LinearChargeSpec(Frozen):
     """Charge added per tick, in %."""
 
     def build(self) -> LinearCharge:
-        """The :class:`~stations.LinearCharge` model."""
         return LinearCharge(self.rate)
 
 
@@ -56,15 +45,11 @@ class CcCvChargeSpec(Frozen):
     @model_validator(mode="after")
     def _check(self) -> Self:
         if self.slow_rate > self.fast_rate:
-            message = (
-                f"Input should be less than or equal to fast_rate ({self.fast_rate:g}), "
-                f"got {self.slow_rate:g}"
-            )
-            raise_problems([Problem(("slow_rate",), message)])
+            bound = f"Input should be less than or equal to fast_rate ({self.fast_rate:g})"
+            raise_problems([Problem(("slow_rate",), f"{bound}, got {self.slow_rate:g}")])
         return self
 
     def build(self) -> CcCvCharge:
-        """The :class:`~stations.CcCvCharge` model."""
         return CcCvCharge(self.fast_rate, self.slow_rate, self.knee)
 
 
@@ -93,9 +78,8 @@ class StationSpec(Frozen):
     """Which waiting robot gets the next free charger (see :mod:`stations.disciplines`)."""
     critical: StrictFloat = Field(10.0, ge=0, le=100)
     """Charge under which a robot is critical, in % of its own battery's capacity (the share
-    ``lowest_battery_first`` orders by; a charge model's rates and knee are in BL points): the
-    ``preemptive`` discipline lets it displace a non-critical robot from a charger; the other
-    disciplines ignore it."""
+    ``lowest_battery_first`` orders by; rates and knee are in BL points): under ``preemptive``
+    it displaces a non-critical robot from a charger; the other disciplines ignore it."""
 
     @field_validator("charge_model", mode="wrap")
     @classmethod

@@ -1,9 +1,5 @@
-"""Where things are: the checks on positions and paths, and the draws of random parts.
-
-First the obstacles (written, or drawn around the robots and stations the file lists), then
-the generated robots (drawn from the free cells connected to the stations, off the stations).
-Problems are located relative to the scenario.
-"""
+"""Where things are: the checks on positions and paths, and the draws of random parts (the
+obstacles first, then generated robots). Problems are located relative to the scenario."""
 
 from __future__ import annotations
 
@@ -21,26 +17,21 @@ from fleet.scenario.robots import RobotGenerator, RobotSpec
 from fleet.scenario.stations import StationSpec
 
 RANDOM_COUNT: Loc = ("grid", "random", "count")
-"""Where a problem with drawing random obstacles is reported."""
 ROBOT_COUNT: Loc = ("robots", "count")
-"""Where a problem with generating robots is reported."""
 
 
 def listed_world(
     grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
 ) -> tuple[GridSpec, list[Problem]]:
-    """The grid with its random obstacles drawn, and the problems of the robots of a list.
-
-    Positions already reported are not checked for paths; obstacles are drawn only around
-    valid positions."""
+    """The grid with its random obstacles drawn (only around valid positions), and the problems
+    of a list of robots; positions already reported are not checked for paths."""
     placed = list(placement_problems(grid, robots, stations))
     if grid.random is not None:
         if placed:
             return grid, placed
-        drawn, problems = _draw_around(grid, robots, stations)
-        if drawn is None:
+        grid, problems = _draw_around(grid, robots, stations)
+        if problems:
             return grid, problems
-        grid = grid.with_drawn(drawn)
     bad = {p.loc for p in placed}
     return grid, placed + list(_reachability_problems(grid, robots, stations, bad))
 
@@ -48,8 +39,7 @@ def listed_world(
 def generated_world(
     grid: GridSpec, generator: RobotGenerator, stations: Sequence[StationSpec]
 ) -> tuple[GridSpec, tuple[RobotSpec, ...] | None, list[Problem]]:
-    """The grid with its random obstacles drawn, the generated robots (``None`` if there is a
-    problem), and the problems."""
+    """The grid with random obstacles drawn, the generated robots (or ``None``), the problems."""
     problems = list(placement_problems(grid, (), stations))
     if not problems:
         problems = _room_problems(grid, generator.count, len(stations))
@@ -57,9 +47,7 @@ def generated_world(
         count = generator.count
         plural = "s" if count != 1 else ""
         keeping = f"keeping every station reachable with room for {count} robot{plural}"
-        drawn, problems = _draw(grid, [s.position for s in stations], 2 * count, keeping)
-        if drawn is not None:
-            grid = grid.with_drawn(drawn)
+        grid, problems = _draw(grid, [s.position for s in stations], 2 * count, keeping)
     if problems:
         return grid, None, problems
     pool, problems = _robot_pool(grid, generator.count, stations)
@@ -78,9 +66,6 @@ def task_cells(grid: GridSpec, stations: Sequence[StationSpec]) -> tuple[Cell, .
     at = {s.position for s in stations}
     reached = area(grid.size, grid.cells(), stations[0].position, lambda found: False)
     return tuple(sorted(reached - at))
-
-
-# --- positions -------------------------------------------------------------------------------
 
 
 def _positions(
@@ -102,8 +87,7 @@ def placement_problems(
     every destination different from the one before it (or the start)."""
     blocked = grid.fixed_cells()
     for loc, cell in _positions(robots, stations):
-        off = outside(cell, grid.size)
-        if off:
+        if off := outside(cell, grid.size):
             yield Problem(loc, off)
         elif cell in blocked:
             yield Problem(loc, f"{cell} is on an obstacle")
@@ -142,20 +126,17 @@ def _reachability_problems(
                 yield Problem(loc, f"{what} {cell} is not reachable from {whose}")
 
 
-# --- random obstacles ------------------------------------------------------------------------
-
-
 def _draw_around(
     grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
-) -> tuple[frozenset[Cell] | None, list[Problem]]:
-    """Random obstacles off every written position, keeping them all in one area."""
+) -> tuple[GridSpec, list[Problem]]:
+    """The grid with random obstacles drawn off every written position, all kept in one area."""
     assert grid.random is not None
     keep = {s.position for s in stations}
     for robot in robots:
         keep.update((robot.start, *robot.destinations()))
     count, cells = grid.random.count, grid.size * grid.size - len(keep)
     if count > cells:
-        return None, _no_room(count, "the starts, destinations, task cells and stations", cells)
+        return grid, _no_room(count, "the starts, destinations, task cells and stations", cells)
     return _draw(grid, keep, 0, "keeping every destination and station reachable")
 
 
@@ -167,24 +148,20 @@ def _no_room(count: int, off: str, cells: int) -> list[Problem]:
 
 def _draw(
     grid: GridSpec, keep: Collection[Cell], room: int, keeping: str
-) -> tuple[frozenset[Cell] | None, list[Problem]]:
-    """The grid's random obstacles, off ``keep`` and leaving it in one area with ``room`` more
-    free cells; or the problem of giving up (``could not place N random obstacles <keeping>``).
-    """
+) -> tuple[GridSpec, list[Problem]]:
+    """The grid with random obstacles drawn off ``keep``, leaving it in one area with ``room``
+    more free cells; or the problem of giving up (``could not place N random obstacles ...``)."""
     assert grid.random is not None
     count, seed = grid.random.count, grid.random.seed
     candidates = [cell for cell in all_cells(grid.size) if cell not in keep]
     rng = np.random.default_rng(seed)
     drawn = draw_obstacles(candidates, count, rng, lambda d: connected(grid.size, d, keep, room))
     if drawn is not None:
-        return drawn, []
+        return grid.with_drawn(drawn), []
     message = (
         f"could not place {count} random obstacles {keeping} ({ATTEMPTS} draws from seed {seed})"
     )
-    return None, [Problem(RANDOM_COUNT, message)]
-
-
-# --- generated robots ------------------------------------------------------------------------
+    return grid, [Problem(RANDOM_COUNT, message)]
 
 
 def _room_problems(grid: GridSpec, count: int, stations: int) -> list[Problem]:
@@ -206,12 +183,9 @@ def _robot_pool(
     """The cells robots are drawn from (sorted), or why there are not enough of them."""
     first = stations[0].position
     reached = area(grid.size, grid.cells(), first, lambda found: False)
+    whence = f"station {first} of stations[0]: generated robots must reach every station"
     problems = [
-        Problem(
-            ("stations", k, "position"),
-            f"station {s.position} is not reachable from station {first} of stations[0]: "
-            "generated robots must reach every station",
-        )
+        Problem(("stations", k, "position"), f"station {s.position} is not reachable from {whence}")
         for k, s in enumerate(stations)
         if s.position not in reached
     ]

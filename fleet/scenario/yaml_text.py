@@ -1,8 +1,6 @@
 """YAML as our files are read: PyYAML's safe loader, with ``1e-3`` read as a number.
 
-PyYAML follows YAML 1.1, which reads ``1e-3`` and ``1.5e3`` as texts; like YAML 1.2, this
-loader reads an exponent, with or without a dot or a sign, as a float.
-"""
+PyYAML follows YAML 1.1, which reads ``1e-3`` as text; like YAML 1.2, this reads it as a float."""
 
 from __future__ import annotations
 

@@ -11,22 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from arp_agent.core.jit import jit
+from arp_agent.core.record import record
 
-STEP = np.dtype(
-    [
-        ("robot", np.int64),
-        ("action", np.int64),
-        ("order", np.int64),
-        ("kind", np.int64),
-        ("cell", np.int64),
-        ("slot", np.int64),
-        ("bumps", np.int64),
-        ("leaves", np.bool_),
-        ("chose", np.bool_),
-        ("granted", np.bool_),
-        ("result", np.int64),
-        ("ending", np.int64),
-    ]
+STEP = record(
+    (np.int64, "robot action order kind cell slot bumps"),
+    (np.bool_, "leaves chose granted"),
+    (np.int64, "result ending"),
 )
 """One live robot's part of a step, in the env's order of the live robots: its row, its
 action, which request is considered ``order``-th; its intent (``kind``, the next ``cell``,

@@ -1,13 +1,7 @@
-"""The fleet's step on the core's arrays: every live robot's decision carried out at once.
-
-:func:`act` is the part before SimPy's tick: each robot's intent (Algorithm 1's look ahead,
-:func:`arp_agent.core.navigation.intend`, after choosing a station where it heads for one), the
-conflicts between the moves (:func:`fleet.env.conflicts.grant`), the granted moves, and for a
-refused robot the standoff rule: after :data:`PATIENCE` ticks facing a robot that wants its
-cell, it plans around that robot. :func:`observe` is the part after it: eq 10-12 and each
-robot's observation. A robot's fleet state (its station, heading, standoff count, visit,
-status and counts) is a :data:`FLEET` record beside its :data:`~arp_agent.core.robots.ROBOT`.
-"""
+"""The fleet's step on the core's arrays, every live robot at once: :func:`act` before SimPy's
+tick (intents after a station choice, conflicts, moves, standoffs and detours), :func:`observe`
+after it (eq 10-12 and the observations). A robot's fleet state is a :data:`FLEET` record
+beside its :data:`~arp_agent.core.robots.ROBOT`."""
 
 from __future__ import annotations
 
@@ -26,6 +20,7 @@ from arp_agent.core.navigation import (
     route_lengths,
     target_of,
 )
+from arp_agent.core.record import record
 from arp_agent.core.reward import step_reward
 from arp_agent.core.robots import use_station
 from arp_agent.core.routes import Cache
@@ -42,24 +37,20 @@ STATUSES: tuple[str, ...] = ("moving", "queued", "charging", "charged", "done", 
 """Every robot is in exactly one: on its way (or waiting for a cell), in a station's queue, on
 a charger, at the station and full, at D (finished), out of charge (finished)."""
 
-FLEET = np.dtype(
-    [
-        ("station", np.int64),
-        ("heading", np.bool_),
-        ("blocked", np.int64),
-        ("visiting", np.bool_),
-        ("status", np.int64),
-        ("arrivals", np.int64),
-        ("tasks_done", np.int64),
-        ("waited", np.float64),
-    ]
+FLEET = record(
+    (np.int64, "station"),
+    (np.bool_, "heading"),
+    (np.int64, "blocked"),
+    (np.bool_, "visiting"),
+    (np.int64, "status arrivals tasks_done"),
+    (np.float64, "waited"),
 )
 """A robot's part of the fleet: the index of the station it charges at; whether it picked
 that station for its current trip there; the ticks in a row it has faced a robot wanting its
 cell; whether it is at a station (a SimPy visit); its status (of :data:`STATUSES`); and this
 episode's arrivals at stations, destinations reached and ticks queued in finished visits."""
 
-STATION = np.dtype([("cell", np.int64), ("load", np.int64)])
+STATION = record((np.int64, "cell load"))
 """A station: its cell, and (``least_queued``) its robots charging or queued as a step began."""
 
 
@@ -196,21 +187,9 @@ def act(
     return leaving, arriving, settling
 
 
-COUNTS = (
-    "position",
-    "at_station",
-    "ended",
-    "status",
-    "arrivals",
-    "tasks_done",
-    "station",
-    "visiting",
-    "result",
-    "bumps",
-)
-VALUES = ("bl", "drd", "drc", "reward", "waited")
-SEEN_COUNTS = np.dtype([(name, np.int64) for name in COUNTS])
-SEEN_VALUES = np.dtype([(name, np.float64) for name in VALUES])
+COUNTS = "position at_station ended status arrivals tasks_done station visiting result bumps"
+VALUES = "bl drd drc reward waited"
+SEEN_COUNTS, SEEN_VALUES = record((np.int64, COUNTS)), record((np.float64, VALUES))
 """What a live robot's dicts hold after a step, as two records of one type each (so that
 they read as rows of numbers): where it is (and whether at its station), whether its
 episode ended, its fleet record and its step's result; its inputs, reward and finished
