@@ -44,6 +44,7 @@ _F = TypeVar("_F", bound=Callable[..., Any])
 _SOURCES: dict[Path, tuple[Path, ...]] = {}
 """Each folder of jitted modules, and the folders whose functions it calls (itself too)."""
 
+
 def register_sources(folder: Path, *calls: Path) -> None:
     """Declare ``folder`` as holding jitted modules that call those of ``calls`` (before any
     of its functions is compiled): a change to any of them recompiles its functions."""
@@ -91,7 +92,7 @@ if COMPILED:
             if not self.said and folder in _SOURCES:
                 type(self).said = True
                 sys.stderr.write(
-                    "arp-fleet: numba is compiling the simulator's core, once (about 30 s; "
+                    "arp-fleet: numba is compiling the simulator's core, once (under a minute; "
                     f"later runs load it from __pycache__; {PURE_PYTHON}=1 runs it as Python)\n"
                 )
 
