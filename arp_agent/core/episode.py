@@ -19,11 +19,11 @@ from arp_agent.core.navigation import (
     route_lengths,
     target_of,
 )
+from arp_agent.core.planner import grid_size
 from arp_agent.core.record import record
 from arp_agent.core.reward import step_reward
 from arp_agent.core.robots import charge_to, inputs, restart
 from arp_agent.core.routes import Cache
-from arp_agent.core.world_arrays import grid_size
 
 RUNNING, SUCCESS, DEPLETION, TRUNCATED = range(4)
 """How an episode stands: under way, D reached, battery at 0, the step cap."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from arp_agent.core.jit import jit
-from arp_agent.core.robots import HELD_ROUTE, NO_ROUTE, NOT_HELD, drain
+from arp_agent.core.robots import HELD_ROUTE, NO_ROUTE, NOT_HELD, drain, drop_routes
 from arp_agent.core.routes import Cache, grown_map, planned, valid
 
 A1, A2 = 0, 1
@@ -35,6 +35,12 @@ def target_of(robot: np.void, action: int) -> tuple[int, int]:
 
 
 @jit
+def slot_target(robot: np.void, slot: int) -> int:
+    """The cell the route in ``slot`` goes to: D (slot 0), or the station (slot 1)."""
+    return robot["destination"] if slot == 0 else robot["station"]
+
+
+@jit
 def _hold(robot: np.void, slot: int, plan: tuple, found: tuple) -> None:
     """Robot holds in ``slot`` the route ``found`` = (length, offset, wrap) of ``plan`` =
     (map, origin, avoid)."""
@@ -51,7 +57,7 @@ def take_route(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, sl
     holds it (unless it holds one already)."""
     if robot["route_state"][slot] != NOT_HELD:
         return
-    target = robot["destination"] if slot == 0 else robot["station"]
+    target = slot_target(robot, slot)
     here, known_map = robot["position"], robot["map"]
     found = planned(cache, world, known, (known_map, robot["planner"], here, target), -1)
     _hold(robot, slot, (known_map, here, -1), found)
@@ -67,7 +73,7 @@ def route_cell(robot: np.void, known: np.ndarray, world: tuple, cache: Cache, sl
         robot["route_length"][slot],
     )
     if not valid(cache[3], offset, wrap, length):
-        target = robot["destination"] if slot == 0 else robot["station"]
+        target = slot_target(robot, slot)
         key = (robot["route_map"][slot], robot["planner"], robot["route_origin"][slot], target)
         _, offset, wrap = planned(cache, world, known, key, robot["route_avoid"][slot])
         robot["route_offset"][slot], robot["route_wrap"][slot] = offset, wrap
@@ -79,7 +85,7 @@ def discover(robot: np.void, known: np.ndarray, cache: Cache, cell: int) -> None
     """Algorithm 1: record the obstacle at ``cell`` and replan both routes."""
     known[cell] = True
     robot["map"] = grown_map(cache, robot["map"], cell)
-    robot["route_state"][0] = robot["route_state"][1] = NOT_HELD
+    drop_routes(robot)
 
 
 @jit
@@ -130,7 +136,7 @@ def detour(
     """Replan the route in ``slot`` around ``avoid`` (a cell another robot holds), as if it
     were an obstacle this once; the robot does not learn it as one. Where no route avoids it
     (or it is the target), the route stays."""
-    target = robot["destination"] if slot == 0 else robot["station"]
+    target = slot_target(robot, slot)
     if avoid == target:
         return
     around = grown_map(cache, robot["map"], avoid)
@@ -149,7 +155,7 @@ def route_lengths(
     a robot wants left after its task)."""
     lengths = [0, 0]
     for k in range(2):
-        slot = 0 if k == 0 or robot["station"] == robot["destination"] else 1
+        slot = target_of(robot, k)[1]  # (k = 0: a1's route, 1: a2's)
         take_route(robot, known, world, cache, slot)
         if robot["route_state"][slot] == NO_ROUTE:
             lengths[k] = -1

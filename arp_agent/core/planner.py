@@ -27,13 +27,20 @@ TIE = 1e-8
 
 
 @jit
+def grid_size(world: tuple) -> int:
+    """The side of the world's grid (its distance table spans ``2 size - 1`` offsets)."""
+    distance = world[3]
+    return (distance.shape[0] + 1) // 2
+
+
+@jit
 def field(goal: int, known: np.ndarray, world: tuple, planner: int) -> np.ndarray:
     """The field towards cell ``goal`` with the obstacles ``known`` (a mask): the attraction
     ``-xi * rho`` from the distance table, then each obstacle's repulsion, the obstacles in
     ascending order, so each cell's sum rounds the same however they were found. The last
     entry is scratch, where the repulsion meant for cells off the grid goes."""
     _, planners, repulsion, distance, _ = world
-    size = (distance.shape[0] + 1) // 2
+    size = grid_size(world)
     n_cells = size * size
     minus_xi = planners[planner]["minus_xi"]
     scores = np.empty(n_cells + 1)

@@ -12,6 +12,7 @@ import numpy as np
 
 from arp_agent.config import AgentConfig
 from arp_agent.core.jit import jit
+from arp_agent.core.planner import grid_size
 from arp_agent.core.record import record
 from arp_agent.core.routes import ALL_KNOWN, NOTHING_KNOWN
 
@@ -140,8 +141,7 @@ def configure(robot: np.void, agent: AgentConfig, home: tuple[int, int, int]) ->
 @jit
 def restart_all(robots: np.ndarray, known: np.ndarray, world: tuple) -> None:
     """:func:`restart` every robot of ``robots`` on ``world``."""
-    cells, _, _, distance, _ = world
-    obstacles, size = cells["obstacle"], (distance.shape[0] + 1) // 2
+    obstacles, size = world[0]["obstacle"], grid_size(world)
     for i in range(robots.size):
         restart(robots[i], known[i], obstacles, size)
 

@@ -16,7 +16,6 @@ import numpy as np
 
 from arp_agent.config import ApfConfig, FuzzyConfig
 from arp_agent.core.fuzzy import BATTERY_SETS, DISTANCE_SETS
-from arp_agent.core.jit import jit
 from arp_agent.core.planner import APF, SHORTEST
 from arp_agent.core.record import record
 from arp_agent.world import MOVES, Cell
@@ -108,10 +107,3 @@ def world_arrays(
         rows[k] = (SHORTEST if method == "shortest" else APF, -apf.xi, len(table))
     sets = np.array([rule_sets(f) for f in fuzzy], dtype=np.float64)
     return cells, rows, pushes, distance, sets
-
-
-@jit
-def grid_size(world: tuple) -> int:
-    """The side of the world's grid."""
-    distance = world[3]
-    return (distance.shape[0] + 1) // 2

@@ -158,9 +158,11 @@ _NO_ROUTES = RouteLengths(None, None, None)
 
 class Drawing(Method):
     """A method that draws uniforms from a generator of its own (see
-    :class:`~arp_agent.policies.draws.Draws`)."""
+    :class:`~arp_agent.policies.draws.Draws`), and a learner's table if it has one."""
 
     stochastic = True
+    table: LearnedTable | None = None
+    """The learners' q and T, possibly shared with other robots' learners."""
 
     def __init__(self, rng: np.random.Generator, **fields: float) -> None:
         from arp_agent.policies.draws import Draws
@@ -170,7 +172,14 @@ class Drawing(Method):
 
     @property
     def arrays(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
-        return self.learner, NO_TABLE, self.draws.block
+        table = NO_TABLE if self.table is None else self.table.arrays
+        return self.learner, table, self.draws.block
+
+    @property
+    def table_bytes(self) -> int:  # type: ignore[override]
+        """The table as the float64 array it is (robots sharing a table each report it:
+        count a shared table once); 0 without one."""
+        return 0 if self.table is None else self.table.q.nbytes
 
     @property
     def rng(self) -> np.random.Generator:

@@ -65,12 +65,7 @@ class FuzzyQLearning(Drawing):
         )
         self.learner[0]["sets"] = rule_sets(fuzzy)
         self.learning = learning
-        self.table = table if table is not None else FqlTable()
-        """q and T; possibly shared with other robots' learners."""
-
-    @property
-    def arrays(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
-        return self.learner, self.table.arrays, self.draws.block
+        self.table: FqlTable = table if table is not None else FqlTable()
 
     @property
     def q(self) -> np.ndarray:
@@ -107,12 +102,6 @@ class FuzzyQLearning(Drawing):
         """Exploration probability eps = c / (c + T) for the next decision."""
         c = self.learning.epsilon_scale
         return c / (c + self.table.steps)
-
-    @property
-    def table_bytes(self) -> int:
-        """The table as the float64 array it is: 27 x 2 x 8 bytes (robots sharing a table
-        each report it: count a shared table once)."""
-        return self.table.q.nbytes
 
     def act(self, percept: Percept) -> int:
         self.draws.ensure(MOST_DRAWS)

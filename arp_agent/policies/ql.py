@@ -43,22 +43,12 @@ class TabularQLearning(Drawing):
             rng, alpha=learning.alpha, gamma=learning.gamma, scale=learning.epsilon_scale
         )
         self.learning = learning
-        self.table = table if table is not None else QTable()
-        """Q and T; possibly shared with other robots' learners."""
-
-    @property
-    def arrays(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
-        return self.learner, self.table.arrays, self.draws.block
+        self.table: QTable = table if table is not None else QTable()
 
     @property
     def q(self) -> np.ndarray:
         """Q(BL, DRD, DRC, a): the table itself (writes go to every robot sharing it)."""
         return self.table.q
-
-    @property
-    def table_bytes(self) -> int:
-        """Size of the table; robots sharing a table each report it: count it once."""
-        return self.table.q.nbytes
 
     def act(self, percept: Percept) -> int:
         self.draws.ensure(2)

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 from typing import Protocol
 
-import numpy as np
-
 from arp_agent.core import decisions
 from arp_agent.core.decisions import ORACLE, RANDOM, RESERVE, THRESHOLD
 from arp_agent.policies.base import Drawing, Method, Percept
@@ -77,9 +75,6 @@ class RandomChoice(Drawing):
     name = "random"
     kind = RANDOM
     draws_each = 1
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        super().__init__(rng)
 
     def act(self, percept: Percept) -> int:
         self.draws.ensure(1)

@@ -124,9 +124,6 @@ class FleetEnv(ParallelEnv):
         self.obstacles = self.scenario.obstacle_cells()
         self.least_queued = self.scenario.station_choice == "least_queued"
         self.station_cells = [s.position for s in self.scenario.stations]
-        self.shared_cells = frozenset(self.station_cells) | {
-            r.destination for r in self.scenario.robots
-        }
         self.cells = [(x, y) for x in range(self.size) for y in range(self.size)]
         """The cell of each cell number (``x * size + y``), as the arrays number them."""
         self._task_cells = self.scenario.task_cells() if self.lifelong else ()
@@ -135,6 +132,9 @@ class FleetEnv(ParallelEnv):
         """Every robot's core record, its fleet record and its known obstacles (the arrays
         :mod:`fleet.env.kernel` steps)."""
         self.world, self.cache = arrays.world, arrays.cache
+        shared = np.flatnonzero(self.world[0]["shared"]).tolist()
+        self.shared_cells = frozenset(self.cells[c] for c in shared)
+        """The cells robots may share: the stations' and the destinations' (the world's)."""
         self._stations, self._home_stations = arrays.stations, arrays.home_stations
         self._rules = (self.world[4], self.size)  # (the rule bases' fuzzy sets, the grid's side)
         self._drains = self.robots_array["drain"].tolist()

@@ -116,7 +116,7 @@ class Visits:
             if charged > level:
                 charge = charged
             self._status[i] = _status_of(session)
-        elif self._status[i] != MOVING:
+        else:
             self._status[i] = MOVING
         if reached or depleted:
             if reached:

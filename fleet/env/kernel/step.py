@@ -20,11 +20,11 @@ from arp_agent.core.navigation import (
     route_lengths,
     target_of,
 )
+from arp_agent.core.planner import grid_size
 from arp_agent.core.record import record
 from arp_agent.core.reward import step_reward
 from arp_agent.core.robots import use_station
 from arp_agent.core.routes import Cache
-from arp_agent.core.world_arrays import grid_size
 from fleet.env.kernel.conflicts import grant
 
 STANDING = -1
