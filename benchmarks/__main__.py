@@ -5,7 +5,9 @@
 (:mod:`benchmarks.fleet_step`). ``python -m benchmarks sweep``: sweep runs per second on 1 and
 2 local workers (:mod:`benchmarks.sweep_scaling`). ``python -m benchmarks compare --baseline
 PATH``: this checkout's fleet step beside another checkout's, side by side
-(:mod:`benchmarks.compare`).
+(:mod:`benchmarks.compare`). ``python -m benchmarks dispatch``: a lifelong fleet with a
+task stream and a dispatcher beside the same fleet with its own tasks
+(:mod:`benchmarks.dispatch_speed`).
 """
 
 import sys
@@ -18,6 +20,10 @@ if __name__ == "__main__":  # worker processes may import this module: run nothi
         sys.exit(main(sys.argv[2:]))
     if command == ["compare"]:
         from benchmarks.compare import main
+
+        sys.exit(main(sys.argv[2:]))
+    if command == ["dispatch"]:
+        from benchmarks.dispatch_speed import main
 
         sys.exit(main(sys.argv[2:]))
     if command == ["fleet-step"]:

@@ -30,7 +30,15 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import decisions, first_episode, memory, numpy_floor, reproduce_time, station_visit
+from benchmarks import (
+    decisions,
+    dispatch_speed,
+    first_episode,
+    memory,
+    numpy_floor,
+    reproduce_time,
+    station_visit,
+)
 from benchmarks.fleet_step import Case, Figure, machine
 from benchmarks.peers import PeerRate, run_in
 from benchmarks.report import PEERS, Row, details, peer_block, table
@@ -77,6 +85,7 @@ SECTIONS = (
     "reproduce",
     "sweep",
     "memory",
+    "dispatch",
 )
 """What ``python -m benchmarks`` runs; ``peers`` too, last, with ``--peers PYTHON``."""
 
@@ -166,6 +175,8 @@ class Results:
     """The interpreter the peers are measured in (``--peers``)."""
     peers: list[PeerRate] = field(default_factory=list)
     """The peers measured in that interpreter (:mod:`benchmarks.peers`)."""
+    dispatch: dict[str, list[float]] = field(default_factory=dict)
+    """Robot-steps/s of each :mod:`benchmarks.dispatch_speed` variant, every round."""
 
 
 def run_fleet(results: Results) -> None:
@@ -235,6 +246,11 @@ def run_memory(results: Results) -> None:
     results.memory = {**fleet, **memory.measure("ql", results.seed)}
 
 
+def run_dispatch(results: Results) -> None:
+    budget = dispatch_speed.QUICK if results.budget is QUICK else dispatch_speed.FULL
+    results.dispatch = dispatch_speed.measure(budget, results.seed)
+
+
 def run_peers(results: Results) -> None:
     quick = results.budget is QUICK
     results.peers = run_in(results.peers_python, quick, results.seed)
@@ -251,6 +267,7 @@ RUNNERS: dict[str, Callable[[Results], None]] = {
     "reproduce": run_reproduce,
     "sweep": run_sweep,
     "memory": run_memory,
+    "dispatch": run_dispatch,
     "peers": run_peers,
 }
 
@@ -329,6 +346,7 @@ def main(argv: list[str] | None = None) -> int:
             ],
             "numpy": results.numpy,
             "station_visit": asdict(results.visit) if results.visit else None,
+            "dispatch": results.dispatch,
             "decisions": [{**asdict(d), "per_second": d.per_second} for d in results.decisions],
             "reproduce": (
                 {**asdict(results.reproduce), "seconds": results.reproduce.seconds}

@@ -10,6 +10,7 @@ from __future__ import annotations
 import statistics
 from typing import TYPE_CHECKING
 
+from benchmarks.dispatch_speed import CASE, TARGET, ratios
 from benchmarks.fleet_step import Figure
 from benchmarks.peers import LABELS, PeerRate
 from benchmarks.report import Row
@@ -53,6 +54,7 @@ def rows_of(results: Results) -> list[Row]:
         *memory_rows(results.memory),
         *floor_rows(results.floor, results.numpy),
         *visit_rows(results.visit),
+        *dispatch_rows(results.dispatch),
         *peer_rows(results.peers, results.fleet, results.floor),
     ]
 
@@ -429,6 +431,34 @@ def visit_rows(visit: VisitCost | None) -> list[Row]:
             "us/visit",
         ),
     ]
+
+
+def dispatch_rows(rates: dict[str, list[float]]) -> list[Row]:
+    """A lifelong fleet with a task stream and a dispatcher against the same fleet with its
+    own tasks, side by side (:mod:`benchmarks.dispatch_speed`)."""
+    if not rates:
+        return []
+    rows = [
+        Row(
+            "dispatch_own",
+            f"{CASE.grid} n={CASE.robots} lifelong, own tasks",
+            statistics.median(rates["own"]),
+            "robot-steps/s",
+            note="median of the rounds, side by side with the rows below",
+        )
+    ]
+    for variant, ratio in ratios(rates).items():
+        rows.append(
+            Row(
+                f"dispatch_{variant}_ratio",
+                f"the same fleet, a task stream and {variant}",
+                ratio,
+                "x own",
+                target=f">= {TARGET}",
+                met=ratio >= TARGET,
+            )
+        )
+    return rows
 
 
 def ours_by_n(results: Results) -> dict[str, dict[int, float]]:

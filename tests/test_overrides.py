@@ -145,7 +145,7 @@ def test_a_bad_value_is_reported_for_every_scenario(tmp_path: Path) -> None:
         (
             "colour=red",
             "colour: unknown field (allowed: name, description, grid, robots, stations, agent, "
-            "training, policy, station_choice, episode, seeds, outputs)",
+            "training, policy, station_choice, episode, tasks, dispatch, seeds, outputs)",
         ),
         (  # the misspelt block was made by the override: it is named, not its inner key
             "agent.apff.rho0=1",

@@ -95,7 +95,7 @@ def test_long_trip_needs_the_station() -> None:
 
 ALLOWED = (
     "allowed: name, description, grid, robots, stations, agent, training, policy, "
-    "station_choice, episode, seeds, outputs"
+    "station_choice, episode, tasks, dispatch, seeds, outputs"
 )
 CASES = {
     "unknown field": (
@@ -275,7 +275,8 @@ def test_ascii_bad_character_and_wrong_width(tmp_path: Path) -> None:
     ascii_map = "  ascii: |\n" + "    ..#..\n" * 3 + "    ..x..\n    ....\n"
     text = edited(("  obstacles: [[2, 0], [2, 1]]", ascii_map))
     assert problems_of(write(tmp_path, text)) == [
-        "FILE:4: grid.ascii: row 3 has 'x': use '.' for free and '#' for obstacle",
+        "FILE:4: grid.ascii: row 3 has 'x': use '.' for free, '#' for obstacle "
+        "and 'o' for open floor",
         "FILE:4: grid.ascii: row 4 has 4 columns, expected 5",
     ]
 

@@ -200,6 +200,14 @@ def fis_act(learner: np.ndarray, inputs: tuple) -> int:
 
 
 @jit
+def short_of_reserve(level: float, drain: float, moves: float, reserve: float) -> bool:
+    """Open-RMF's battery rule: whether ``moves`` more moves, at ``drain`` each, would leave
+    the battery below ``reserve`` (the reserve policy's and, on arrays of robots, the
+    battery-aware dispatcher's)."""
+    return level - drain * moves < reserve
+
+
+@jit
 def rule_act(learner: np.ndarray, percept: tuple) -> int:
     """The rule-based baselines on ``(BL, at_station, drain, to_d, d_to_s)`` (-1: no route):
 
@@ -223,8 +231,10 @@ def rule_act(learner: np.ndarray, percept: tuple) -> int:
             return 0  # charging more is impossible: go, whatever the prediction says
         if to_d < 0:
             return 1
-        predicted = bl - drain * (to_d + (d_to_s if d_to_s > 0 else 0))
-        return 1 if predicted < me["safety"] * me["reserve_threshold"] else 0
+        moves = to_d + (d_to_s if d_to_s > 0 else 0)
+        return (
+            1 if short_of_reserve(bl, drain, moves, me["safety"] * me["reserve_threshold"]) else 0
+        )
     if to_d >= 0 and bl - drain * to_d > 0:
         return 0
     if at_station:

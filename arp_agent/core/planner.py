@@ -121,6 +121,31 @@ def _grow_front(
 
 
 @jit
+def hops(source: int, blocked: np.ndarray, size: int) -> np.ndarray:
+    """Moves from cell ``source`` to every cell of a ``size`` x ``size`` grid over the cells
+    not ``blocked`` (a mask), by breadth-first search; :data:`UNREACHABLE` where none lead."""
+    moves = np.full(size * size, UNREACHABLE, np.int64)
+    queue = np.empty(size * size, np.int64)
+    moves[source], queue[0] = 0, source
+    head, tail = 0, 1
+    while head < tail:
+        cell = queue[head]
+        head += 1
+        x, y = cell // size, cell % size
+        for near, inside in (
+            (cell - size, x > 0),
+            (cell + size, x < size - 1),
+            (cell - 1, y > 0),
+            (cell + 1, y < size - 1),
+        ):
+            if inside and moves[near] == UNREACHABLE and not blocked[near]:
+                moves[near] = moves[cell] + 1
+                queue[tail] = near
+                tail += 1
+    return moves
+
+
+@jit
 def shortest(start: int, goal: int, known: np.ndarray, cells: np.ndarray, out: np.ndarray) -> int:
     """networkx's bidirectional breadth-first search from ``start`` to ``goal`` over the cells
     not in ``known``. The route (``start`` left out) goes into ``out``; returns its length, or

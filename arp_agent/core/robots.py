@@ -160,7 +160,7 @@ def charge_robots(robots: np.ndarray, rows: np.ndarray, levels: np.ndarray) -> N
 
 
 @jit
-def assign_task(robots: np.ndarray, i: int, destination: int, size: int) -> None:
-    """Robot ``i``'s next task, from where it stands to ``destination`` (a fleet's lifelong
-    mode): the obstacles found so far stay known."""
-    begin_task(robots[i], destination, robots[i]["station"], size)
+def assign_task(robots: np.ndarray, i: int, destination: int, station: int, size: int) -> None:
+    """Robot ``i``'s next task, from where it stands to ``destination``, charging at
+    ``station`` (a fleet's lifelong mode): the obstacles found so far stay known."""
+    begin_task(robots[i], destination, station, size)

@@ -37,11 +37,22 @@ def method_list(text: str) -> tuple[str, ...]:
     """argparse type: comma-separated method names, each one of ``METHODS``."""
     from arp_agent.runner import METHODS
 
+    return _methods(text, METHODS)
+
+
+def fleet_method_list(text: str) -> tuple[str, ...]:
+    """argparse type: comma-separated fleet methods (``METHODS`` and the joint ones)."""
+    from fleet.experiments.fleet_runs import FLEET_METHODS
+
+    return _methods(text, FLEET_METHODS)
+
+
+def _methods(text: str, known: tuple[str, ...]) -> tuple[str, ...]:
     chosen = tuple(m.strip().lower() for m in text.split(",") if m.strip())
-    unknown = [m for m in chosen if m not in METHODS]
+    unknown = [m for m in chosen if m not in known]
     if not chosen or unknown:
         raise argparse.ArgumentTypeError(
-            f"unknown method(s) {unknown or [text]}; choose from {','.join(METHODS)}"
+            f"unknown method(s) {unknown or [text]}; choose from {','.join(known)}"
         )
     if twice := sorted({m for m in chosen if chosen.count(m) > 1}):
         raise argparse.ArgumentTypeError(f"method(s) {twice} given twice; name each once")
@@ -49,13 +60,13 @@ def method_list(text: str) -> tuple[str, ...]:
 
 
 def method_name(text: str) -> str:
-    """argparse type: one method name of ``METHODS``."""
-    from arp_agent.runner import METHODS
+    """argparse type: one fleet method's name (``METHODS`` and the joint ones)."""
+    from fleet.experiments.fleet_runs import FLEET_METHODS
 
     method = text.strip().lower()
-    if method not in METHODS:
+    if method not in FLEET_METHODS:
         raise argparse.ArgumentTypeError(
-            f"unknown method {text!r}; choose from {','.join(METHODS)}"
+            f"unknown method {text!r}; choose from {','.join(FLEET_METHODS)}"
         )
     return method
 

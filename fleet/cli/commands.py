@@ -184,6 +184,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from fleet.experiments.sweep import run_sweep
     from fleet.experiments.sweep_results import RESULTS
     from fleet.experiments.sweep_spec import load_sweep
+    from fleet.reports.scheduling_plots import plot_scheduling
     from fleet.reports.sweep_plots import plot_contention
     from fleet.scenario.loader import ScenarioError
 
@@ -241,9 +242,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for run, error in report.failed:
         print(f"failed: {run.run_id} {run.cell}: {error}", file=sys.stderr)
     if not args.no_figures:
-        figures = plot_contention(out / RESULTS, out)
+        figures = plot_scheduling(out / RESULTS, out) or plot_contention(out / RESULTS, out)
         names = ", ".join(path.name for path in figures)
-        print(f"figures in {out}: {names}" if figures else "no figures: no robots.count axis")
+        none = "no figures: no tasks.rate or robots.count axis"
+        print(f"figures in {out}: {names}" if figures else none)
     return 1 if report.failed else 0
 
 

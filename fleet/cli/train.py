@@ -15,9 +15,9 @@ from typing import Any
 from fleet.cli.args import (
     add_out_option,
     add_scenario_arguments,
+    fleet_method_list,
     given_overrides,
     load_one,
-    method_list,
     method_name,
     out_problems,
     positive_int,
@@ -68,7 +68,7 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
 
 
 def _baselines(text: str) -> tuple[str, ...]:
-    return () if text.strip().lower() == "none" else method_list(text)
+    return () if text.strip().lower() == "none" else fleet_method_list(text)
 
 
 def _cmd_train(args: argparse.Namespace) -> int:

@@ -8,7 +8,6 @@ from typing import Any
 
 from pettingzoo.utils import parallel_to_aec
 
-from fleet.env.arrays import nearest_station, station_distances
 from fleet.env.fleet_env import ACTION_MASK, OBSERVATION_SIZE, FleetEnv, parallel_env
 from fleet.env.kernel.step import PATIENCE, STATUSES
 from fleet.env.views import RobotView
@@ -24,9 +23,7 @@ __all__ = [
     "RobotView",
     "env",
     "load_scenario",
-    "nearest_station",
     "parallel_env",
-    "station_distances",
     "station_load",
     "station_view",
 ]

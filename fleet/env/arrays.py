@@ -4,20 +4,19 @@ stations as the step's choice of station reads them."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 
 from arp_agent.config import AgentConfig
 from arp_agent.core.robots import ROBOT, configure
 from arp_agent.core.routes import Cache, new_cache
 from arp_agent.core.world_arrays import World, world_arrays
-from arp_agent.world import Cell
 from fleet.env.kernel.step import FLEET, STATION
 from fleet.scenario import Scenario
+from fleet.scenario.tasks import stream_cells
+from fleet.scheduling.routes import Routes
 
 
 @dataclass
@@ -37,26 +36,32 @@ class FleetArrays:
     length from every cell (``inf`` where it cannot be reached)."""
     home_stations: np.ndarray
     """The station each robot charges at as an episode begins: the nearest to its start."""
+    routes: Routes
+    """Route lengths on the true map (the stations' among them)."""
 
 
 def fleet_arrays(scenario: Scenario, agents: Sequence[AgentConfig]) -> FleetArrays:
     """The arrays of ``scenario``'s fleet, robot ``i`` with the agent config ``agents[i]``."""
     size, n = scenario.grid.size, len(scenario.robots)
     cells = [s.position for s in scenario.stations]
-    distances = station_distances(scenario.free_graph(), cells)
+    routes = Routes(size, scenario.obstacle_cells(), cells)
     robots, fleet = np.zeros(n, ROBOT), np.zeros(n, FLEET)
     home = np.zeros(n, np.int64)
     planners: dict[str, AgentConfig] = {}  # (the first config of each setting, by its JSON)
     rule_bases: dict[str, AgentConfig] = {}
     for i, (spec, agent) in enumerate(zip(scenario.robots, agents, strict=True)):
-        k = home[i] = nearest_station(distances, spec.start)
-        task = (spec.start, spec.destination, cells[k])
+        k = home[i] = routes.nearest_station(spec.start)[0]
+        task = (spec.start, spec.destination or spec.start, cells[k])  # (none: waits)
         configure(robots[i], agent, tuple(x * size + y for x, y in task))  # type: ignore[arg-type]
         robots[i]["planner"] = _row(
             planners, f"{agent.apf.model_dump_json()}/{agent.planner}", agent
         )
         robots[i]["rules"] = _row(rule_bases, agent.fuzzy.model_dump_json(), agent)
-    shared = frozenset(cells) | {r.destination for r in scenario.robots}
+    shared = {*cells, *(r.destination for r in scenario.robots if r.destination is not None)}
+    shared.update(scenario.grid.open_cells())
+    if scenario.tasks is not None:  # (idle robots stand at their starts and where tasks end)
+        shared.update(cell for _, cell in stream_cells(scenario.tasks))
+        shared.update(r.start for r in scenario.robots)
     world = world_arrays(
         size,
         scenario.obstacle_cells(),
@@ -66,11 +71,9 @@ def fleet_arrays(scenario: Scenario, agents: Sequence[AgentConfig]) -> FleetArra
     )
     rows = np.zeros(len(cells), STATION)
     rows["cell"] = [x * size + y for x, y in cells]
-    by_cell = np.full((len(cells), size * size), np.inf)
-    for k, found in enumerate(distances):
-        by_cell[k, [x * size + y for x, y in found]] = list(found.values())
     known = np.zeros((n, size * size), np.bool_)
-    return FleetArrays(robots, fleet, known, world, new_cache(size * size), (rows, by_cell), home)
+    stations = (rows, routes.to_stations)
+    return FleetArrays(robots, fleet, known, world, new_cache(size * size), stations, home, routes)
 
 
 def _row(rows: dict[str, AgentConfig], key: str, agent: AgentConfig) -> int:
@@ -78,13 +81,3 @@ def _row(rows: dict[str, AgentConfig], key: str, agent: AgentConfig) -> int:
     if key not in rows:
         rows[key] = agent
     return list(rows).index(key)
-
-
-def station_distances(graph: nx.Graph, stations: list[Cell]) -> list[dict[Cell, int]]:
-    """Route length from each station to every cell (one search per station, not per robot)."""
-    return [nx.single_source_shortest_path_length(graph, cell) for cell in stations]
-
-
-def nearest_station(distances: list[dict[Cell, int]], start: Cell) -> int:
-    """The station with the shortest route from ``start`` (the first of equals)."""
-    return min(range(len(distances)), key=lambda k: distances[k].get(start, math.inf))

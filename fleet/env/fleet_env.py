@@ -21,7 +21,8 @@ from arp_agent.core import robots as core
 from arp_agent.core.navigation import DEPLETED, REACHED, STEP_KINDS
 from arp_agent.policies.base import Percept, RouteLengths
 from fleet.env.actions import checked_actions
-from fleet.env.arrays import fleet_arrays
+from fleet.env.arrays import FleetArrays, fleet_arrays
+from fleet.env.dispatching import Dispatching
 from fleet.env.kernel import step as kernel
 from fleet.env.kernel.conflicts import STEP
 from fleet.env.kernel.step import SEEN_COUNTS, SEEN_VALUES, STATUSES
@@ -30,6 +31,7 @@ from fleet.env.views import RobotView
 from fleet.env.visits import Visits, station_load, station_view
 from fleet.scenario.draw import next_task
 from fleet.scenario.loader import load_scenario
+from fleet.scheduling.dispatchers import DISPATCHERS
 from stations import ChargingStation
 from stations.clock import TickClock
 
@@ -136,6 +138,8 @@ class FleetEnv(ParallelEnv):
         self.shared_cells = frozenset(self.cells[c] for c in shared)
         """The cells robots may share: the stations' and the destinations' (the world's)."""
         self._stations, self._home_stations = arrays.stations, arrays.home_stations
+        self.dispatching = self._dispatching(arrays) if self.scenario.tasks is not None else None
+        """The task stream and its dispatcher (None: every robot keeps its own destinations)."""
         self._rules = (self.world[4], self.size)  # (the rule bases' fuzzy sets, the grid's side)
         self._drains = self.robots_array["drain"].tolist()
         self._step_rows = np.zeros(n, STEP)
@@ -148,6 +152,14 @@ class FleetEnv(ParallelEnv):
         self.stations: list[ChargingStation] = []
         self.visits = Visits(self.possible_agents, self.fleet, [])
         self._views = self._make_views()
+
+    def _dispatching(self, arrays: FleetArrays) -> Dispatching:
+        policies = [agent.policy for agent in self.robot_agents]
+        reserves = [p.reserve_safety * p.reserve_threshold for p in policies]
+        dispatcher = DISPATCHERS[self.scenario.dispatch]()
+        records = (self.robots_array, self.fleet)
+        tasks = self.scenario.task_stream()
+        return Dispatching(dispatcher, tasks, records, arrays.routes, reserves)
 
     def _make_views(self) -> dict[str, RobotView]:
         return {
@@ -168,11 +180,13 @@ class FleetEnv(ParallelEnv):
 
     @functools.cached_property
     def state_space(self) -> gymnasium.spaces.Box:
-        """Per robot x, y, BL, status index, alive; per station queue length, chargers in use."""
+        """Per robot x, y, BL, status index, alive; per station queue length, chargers in use;
+        with a task stream, the tasks released, waiting, in progress and done."""
         n, k = len(self.possible_agents), len(self.station_cells)
         per_robot = [self.size - 1, self.size - 1, 100.0, len(STATUSES) - 1, 1.0]
         per_station = [float(n), float(max(s.chargers for s in self.scenario.stations))]
-        high = np.array(per_robot * n + per_station * k, dtype=np.float32)
+        tasks = [] if self.dispatching is None else [len(self.dispatching.tasks)] * 4
+        high = np.array(per_robot * n + per_station * k + tasks, dtype=np.float32)
         return gymnasium.spaces.Box(np.zeros_like(high), high, dtype=np.float32)
 
     @property
@@ -210,6 +224,8 @@ class FleetEnv(ParallelEnv):
         self.fleet[:] = 0
         self.fleet["station"] = self._home_stations
         self.visits = Visits(self.possible_agents, self.fleet, self.stations)
+        if self.dispatching is not None:
+            self.dispatching.reset()
         # Lifelong destinations past the task lists: the same draws every episode.
         self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
         self.agents = list(self.possible_agents)
@@ -294,7 +310,11 @@ class FleetEnv(ParallelEnv):
         out = self._counts[:m], self._values[:m], np.empty((m, OBSERVATION_SIZE), np.float32)
         ends = DEPLETED if self.lifelong else REACHED | DEPLETED
         kernel.observe(self.robots_array, self.fleet, step, self._rules, views, ends, out)
-        if self.lifelong and not reset:
+        if self.dispatching is not None:
+            changed = self.dispatching.after_tick(step, self.cycles, self.visits)
+            if changed:
+                self._observe_again(step, changed, views, ends, out)
+        elif self.lifelong and not reset:
             self._next_tasks(step, views, ends, out)
         names = self.agents
         observations = dict(zip(names, out[2], strict=False))  # (not strict: 1.2 us a step)
@@ -331,6 +351,8 @@ class FleetEnv(ParallelEnv):
             }
             if not (ended or truncate):
                 still.append(name)
+        if self.dispatching is not None:
+            self._job_infos(infos, names, truncate)
         if self.route_info:
             for name, lengths in zip(names, self._route_lengths(step), strict=True):
                 infos[name]["routes"] = lengths
@@ -353,8 +375,16 @@ class FleetEnv(ParallelEnv):
             i = self._id_list[j]
             here = self.cells[int(self.robots_array[i]["position"])]
             destination = self._next_destination(i, here)
-            core.assign_task(self.robots_array, i, self._number(destination), self.size)
+            station = int(self.robots_array[i]["station"])
+            core.assign_task(self.robots_array, i, self._number(destination), station, self.size)
             self.visits.begin_task(i)
+        self._observe_again(step, reached, views, ends, out)
+
+    def _observe_again(
+        self, step: np.ndarray, reached: list[int], views: np.ndarray, ends: int, out: tuple
+    ) -> None:
+        """The step's rows ``reached`` observed again towards their new destinations, each
+        keeping its step's reward."""
         counts, values, rows = out
         again = (
             np.empty(len(reached), SEEN_COUNTS),
@@ -367,6 +397,17 @@ class FleetEnv(ParallelEnv):
         rewards = values["reward"][reached]  # (the reward stays the one for reaching the old D)
         counts[reached], values[reached], rows[reached] = again
         values["reward"][reached] = rewards
+
+    def _job_infos(self, infos: dict, names: list[str], final: bool) -> None:
+        """Each robot's job in its info, and at the horizon the episode's scheduling metrics
+        (:meth:`fleet.scheduling.board.TaskBoard.summary`)."""
+        assert self.dispatching is not None
+        mine = [infos[name] for name in names]
+        self.dispatching.add_infos(mine, self._id_list)
+        if final:
+            summary = self.dispatching.board.summary(self.cycles)
+            for info in mine:
+                info["scheduling"] = summary
 
     def _next_destination(self, i: int, here: tuple[int, int]) -> tuple[int, int]:
         """Lifelong mode: the destination after the one robot ``i`` reached at ``here``, from
@@ -405,7 +446,9 @@ class FleetEnv(ParallelEnv):
         alive[self._ids] = 1.0
         per_robot = np.column_stack((x, y, robots["level"], fleet["status"], alive))
         per_station = [(s.queue_length, s.chargers_in_use) for s in self.stations]
-        return np.concatenate((per_robot.ravel(), np.ravel(per_station))).astype(np.float32)
+        tasks = () if self.dispatching is None else self.dispatching.board.counts()
+        parts = (per_robot.ravel(), np.ravel(per_station), tasks)
+        return np.concatenate(parts).astype(np.float32)
 
     def charge_robot(self, name: str, level: float) -> None:
         """Set robot ``name``'s battery to ``level`` between steps, as a charger would leave

@@ -99,6 +99,10 @@ def evaluate_method(
     """A baseline (or an untrained learner, acting greedily on empty tables) on every robot of
     ``scenario`` (or of the one scenario of a YAML file, or a mapping)."""
     scenario = load_scenario(scenario)
+    if method in fleet_runs.JOINT_METHODS:
+        env = FleetEnv(scenario, max_cycles=max_cycles, route_info=True)
+        actor = fleet_runs.JOINT_METHODS[method](env)
+        return evaluate_actor(scenario, actor, episodes=episodes, seed=seed, label=method, env=env)
     methods = [method] * len(scenario.robots)
     policies, agents = fleet_runs.make_fleet_policies(scenario, methods, seed, share=False)
     greedy = [_greedy(p) for p in policies]

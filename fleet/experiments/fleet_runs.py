@@ -14,11 +14,20 @@ from typing import Any
 import numpy as np
 
 from arp_agent.policies.base import Policy
-from arp_agent.policies.factory import agent_for, make_policy, new_table
+from arp_agent.policies.factory import METHODS, agent_for, make_policy, new_table
 from arp_agent.records import EpisodeRecord, Outcome, RunResult
 from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv, load_scenario
 from fleet.scenario.model import Scenario
+from fleet.scheduling.reservation import ReservationPlanner
+
+Actor = Callable[[dict[str, np.ndarray], dict[str, dict]], dict[str, int]]
+"""Any controller of the fleet: the live robots' observations and infos in, their actions out."""
+
+JOINT_METHODS: dict[str, Callable[[FleetEnv], Actor]] = {"reservation": ReservationPlanner}
+"""Methods that control the whole fleet at once (an :data:`Actor` built for the env)."""
+FLEET_METHODS: tuple[str, ...] = (*METHODS, *JOINT_METHODS)
+"""Every method a fleet runs: one policy a robot (``METHODS``), or a joint one."""
 
 
 @dataclass
@@ -106,10 +115,6 @@ def policy_episode(
     return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
 
 
-Actor = Callable[[dict[str, np.ndarray], dict[str, dict]], dict[str, int]]
-"""Any controller of the fleet: the live robots' observations and infos in, their actions out."""
-
-
 def play_episode(env: FleetEnv, actor: Actor, index: int, seed: int | None) -> dict:
     """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord`."""
     observations, infos = env.reset(seed=seed)
@@ -156,14 +161,20 @@ class Training:
         self.max_cycles = max_cycles
         """The ``max_cycles`` asked for (None: the scenario's)."""
         self.methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
-        policies, agents = make_fleet_policies(scenario, self.methods, seed, share)
-        routes = any(p.needs_routes for p in policies)
-        self.env = FleetEnv(scenario, max_cycles=max_cycles, route_info=routes, agents=agents)
-        self.policies = dict(zip(self.env.possible_agents, policies, strict=True))
+        self.planner: Actor | None = None
+        """The joint controller of a method of :data:`JOINT_METHODS` (None: one policy a robot)."""
+        if method in JOINT_METHODS:
+            self.env = FleetEnv(scenario, max_cycles=max_cycles, route_info=True)
+            self.planner, self.policies = JOINT_METHODS[method](self.env), {}
+        else:
+            policies, agents = make_fleet_policies(scenario, self.methods, seed, share)
+            routes = any(p.needs_routes for p in policies)
+            self.env = FleetEnv(scenario, max_cycles=max_cycles, route_info=routes, agents=agents)
+            self.policies = dict(zip(self.env.possible_agents, policies, strict=True))
         self.learners = [a for a, p in self.policies.items() if p.stochastic]
         """Robots whose episodes can differ: they run until their successes."""
         wanted = scenario.training.successes
-        self.wanted = {a: wanted if a in self.learners else 1 for a in self.policies}
+        self.wanted = {a: wanted if a in self.learners else 1 for a in self.env.possible_agents}
         self.budget = scenario.training.max_episodes if self.learners else 1
         """Episodes :func:`train` runs at most."""
         self.history: dict[str, list[EpisodeRecord]] = {a: [] for a in self.env.possible_agents}
@@ -182,7 +193,10 @@ class Training:
         """One more episode, each robot's record; the env is seeded at the first one only."""
         self.episodes += 1
         seed = self.seed if self.episodes == 1 else None
-        self.last = policy_episode(self.env, self.policies, self.episodes, seed)
+        if self.planner is not None:
+            self.last = play_episode(self.env, self.planner, self.episodes, seed)
+        else:
+            self.last = policy_episode(self.env, self.policies, self.episodes, seed)
         for agent, record in self.last.items():
             self.history[agent].append(record)
             self.wins[agent] += record.success
@@ -194,9 +208,9 @@ class Training:
                 method=self.methods[i],
                 seed=self.seed,
                 episodes=self.history[agent],
-                learns=self.policies[agent].learns,
+                learns=agent in self.policies and self.policies[agent].learns,
                 converged=self.wins[agent] >= self.wanted[agent],
-                table_bytes=self.policies[agent].table_bytes,
+                table_bytes=self.policies[agent].table_bytes if agent in self.policies else 0,
                 successes_wanted=self.wanted[agent],
             )
             for i, agent in enumerate(self.env.possible_agents)

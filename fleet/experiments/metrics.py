@@ -13,6 +13,7 @@ from arp_agent.records import EpisodeRecord
 from fleet.env import FleetEnv
 from fleet.experiments.fleet_runs import train
 from fleet.scenario.model import Scenario
+from fleet.scheduling.board import TASK_METRICS
 from stations.stats import StationSummary, nearest_rank
 
 METRICS: tuple[str, ...] = tuple(
@@ -41,6 +42,8 @@ class EpisodeResult:
     """Destinations each robot reached (lifelong mode reaches several); None: one per success."""
     queued_at_end: int = 0
     """Robots still waiting for a charger when the episode ended (their waits count up to it)."""
+    scheduling: dict[str, float] | None = None
+    """The task stream's metrics (:data:`~fleet.scheduling.board.TASK_METRICS`); None: no stream."""
 
 
 def episode_result(
@@ -57,6 +60,7 @@ def episode_result(
         episodes=episodes,
         tasks={name: env.robots[name].tasks_done for name in records} if env.lifelong else None,
         queued_at_end=sum(r.session is not None and r.session.state == "queued" for r in robots),
+        scheduling=env.dispatching.board.summary(env.cycles) if env.dispatching else None,
     )
 
 
@@ -76,7 +80,8 @@ def fleet_episode(
 
 
 def summarise(result: EpisodeResult) -> dict[str, float]:
-    """The episode's numbers, keyed as :data:`METRICS`; NaN where one is undefined.
+    """The episode's numbers, keyed as :data:`METRICS` (then :data:`TASK_METRICS` with a
+    task stream); NaN where one is undefined.
 
     - ``completion_rate``: robots at D over robots; in lifelong mode, robots that lasted to the
       horizon without running out. ``depleted``: robots that ran out.
@@ -86,7 +91,8 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
     - ``steps_per_task``: mean steps of the robots at D (NaN if none); in lifelong mode, all
       robots' steps over all destinations reached. ``makespan``: ticks until the last robot
       finished (or the cap). ``throughput``: tasks (robots at D; in lifelong mode, destinations
-      reached) x 100 / makespan.
+      reached; with a task stream, tasks done) x 100 / makespan.
+    - With a task stream, :meth:`fleet.scheduling.board.TaskBoard.summary`'s metrics.
     """
     records = list(result.records.values())
     waits = list(result.waits.values())
@@ -111,10 +117,16 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
     }
     if result.tasks is not None:
         tasks = sum(result.tasks.values())
+        if result.scheduling is not None:  # (destinations reached count pickups and charges)
+            tasks = int(result.scheduling["tasks_completed"])
         steps = sum(r.steps for r in records)
         values["steps_per_task"] = steps / tasks if tasks else math.nan
         values["throughput"] = tasks * 100 / makespan if makespan > 0 else math.nan
-    return {key: float(values[key]) for key in METRICS}
+    keys = METRICS
+    if result.scheduling is not None:
+        values.update(result.scheduling)
+        keys += TASK_METRICS
+    return {key: float(values[key]) for key in keys}
 
 
 def episode_metrics(env: FleetEnv, records: dict[str, EpisodeRecord]) -> dict[str, float]:

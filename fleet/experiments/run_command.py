@@ -218,6 +218,14 @@ def format_summary(report: RunReport, out: Path) -> str:
         + (f" ({m['queued_at_end']:.0f} still queued at the end)" if m["queued_at_end"] else "")
         + f", utilisation {m['utilisation']:.2f}, makespan {m['makespan']:.0f}",
     ]
+    if "tasks_completed" in m:
+        lines.append(
+            f"  tasks: {m['tasks_completed']:.0f} of {m['tasks_released']:.0f} done, "
+            f"{m['throughput']:.2f} per 100 ticks; wait mean {m['task_wait_mean']:.1f} "
+            f"p95 {m['task_wait_p95']:.0f}, completion mean {m['completion_time_mean']:.1f} "
+            f"p95 {m['completion_time_p95']:.0f}, {m['deadline_misses']:.0f} deadline misses, "
+            f"idle {m['idle_share']:.0%}"
+        )
     for robot, record in report.reported.items():
         lines.append(
             f"  {robot} ({report.methods[robot]}): {record.outcome}, {record.steps} steps, "

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -15,20 +16,29 @@ from typing import Any
 from fleet.experiments.metrics import METRICS
 from fleet.experiments.sweep_keys import canonical_json
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
+from fleet.scheduling.board import TASK_METRICS
 
 RESULTS = "results.csv"
+
+
+def metric_columns(sweep: Sweep) -> tuple[str, ...]:
+    """The metrics of a row: :data:`METRICS`, then with a task stream in any run the task
+    stream's (:data:`~fleet.scheduling.board.TASK_METRICS`)."""
+    streams = any(run.scenario.tasks is not None for run in sweep.runs)
+    return METRICS + TASK_METRICS if streams else METRICS
 
 
 def columns(sweep: Sweep) -> list[str]:
     """The CSV header: run id, the axes (and ``seed``), the run's seed, metrics, wall time."""
     params = [*sweep.axes, *(["seed"] if "seed" not in sweep.axes else [])]
-    return ["run_id", *params, "run_seed", *METRICS, "wall_time"]
+    return ["run_id", *params, "run_seed", *metric_columns(sweep), "wall_time"]
 
 
 def result_row(sweep: Sweep, run: Run, metrics: dict[str, float], wall_time: float) -> list[str]:
     """One CSV row: the cell's values, the metrics, the wall time; no field has a newline."""
-    params = [cell_text(run.cell[key]) for key in columns(sweep)[1 : -len(METRICS) - 2]]
-    values = [_number_text(metrics[key]) for key in METRICS]
+    keys = metric_columns(sweep)
+    params = [cell_text(run.cell[key]) for key in columns(sweep)[1 : -len(keys) - 2]]
+    values = [_number_text(metrics.get(key, math.nan)) for key in keys]
     return [run.run_id, *params, str(run.seed), *values, f"{wall_time:.4f}"]
 
 

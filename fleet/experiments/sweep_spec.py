@@ -21,8 +21,9 @@ import numpy as np
 import yaml
 from pydantic import Field, StrictInt, StrictStr, ValidationError, model_validator
 
-from arp_agent.policies.factory import METHODS, has_table
+from arp_agent.policies.factory import has_table
 from fleet.experiments import sweep_keys
+from fleet.experiments.fleet_runs import FLEET_METHODS
 from fleet.scenario import file_text, loader, yaml_text
 from fleet.scenario.base import Extensible, FolderName, raise_problems
 from fleet.scenario.model import Loc, Problem, Scenario, format_loc
@@ -30,8 +31,9 @@ from fleet.scenario.model import Loc, Problem, Scenario, format_loc
 RUN_AXES = ("policy", "seed", "share")
 """Axes that set how a scenario is run rather than a field of it."""
 
-PAIRED_AXES = ("policy", "share")
-"""Run axes left out of a run's seed: runs differing only in them are paired (:func:`run_seed`)."""
+PAIRED_AXES = ("policy", "share", "dispatch")
+"""Run axes left out of a run's seed (the methods): runs differing only in them are paired
+(:func:`run_seed`)."""
 
 SEEDING = "paired"
 """How run seeds are drawn, in :attr:`Sweep.fingerprint`: results seeded otherwise are refused."""
@@ -105,8 +107,8 @@ def _value_problems(key: str, values: list[Any]) -> Iterator[Problem]:
         if text in seen:
             yield Problem(loc, f"{value!r} is also grid.{key}[{seen[text]}]")
         seen.setdefault(text, i)
-        if key == "policy" and value not in METHODS:
-            yield Problem(loc, f"unknown method {value!r} (known: {', '.join(METHODS)})")
+        if key == "policy" and value not in FLEET_METHODS:
+            yield Problem(loc, f"unknown method {value!r} (known: {', '.join(FLEET_METHODS)})")
         elif key == "seed" and not (type(value) is int and value >= 0):
             yield Problem(loc, f"a seed is a whole number >= 0, got {value!r}")
         elif key == "share" and not isinstance(value, bool):

@@ -77,7 +77,7 @@ def facets_of(axes: Sequence[str], rows: Sequence[Row]) -> Facets:
     lines = next((key for key in axes if key.endswith("chargers")), None)
     columns = "policy" if "policy" in axes else None
     placed = {FLEET_SIZE, "seed", lines, columns}
-    varied = [key for key in axes if key not in placed and len(_values(rows, key)) > 1]
+    varied = [key for key in axes if key not in placed and len(values_of(rows, key)) > 1]
     return Facets(lines, columns, tuple(varied))
 
 
@@ -112,13 +112,13 @@ def save_small(figure: Figure, path: Path) -> Path:
 def metric_figure(rows: Sequence[Row], facets: Facets, metric: str) -> Figure:
     """``metric`` against fleet size: a column per policy, a row per combination of the row
     facets, a line per charger count; means over seeds."""
-    columns = _values(rows, facets.columns)
-    combos = _combinations(rows, facets.rows)
+    columns = values_of(rows, facets.columns)
+    combos = combinations(rows, facets.rows)
     figure = new_figure(3.0 * len(columns) + 0.6, 2.3 * len(combos) + 0.6)
     panels = figure.subplots(len(combos), len(columns), squeeze=False, sharex=True, sharey=True)
     for (r, combo), (c, column) in itertools.product(enumerate(combos), enumerate(columns)):
         where = {**_pair(facets.columns, column), **combo}
-        for i, (label, x, y) in enumerate(_lines(_select(rows, where), facets.lines, metric)):
+        for i, (label, x, y) in enumerate(_lines(select(rows, where), facets.lines, metric)):
             panels[r, c].plot(x, y, marker="o", color=f"C{i}", label=label)
         row_label = ", ".join(combo.values())
         ylabel = f"{row_label}\n{_label(metric)}" if row_label else _label(metric)
@@ -132,8 +132,8 @@ def metric_figure(rows: Sequence[Row], facets: Facets, metric: str) -> Figure:
 def overview_figure(rows: Sequence[Row], facets: Facets, metrics: Sequence[str]) -> Figure:
     """Every metric (a row each) against fleet size, a column per policy, a colour per charger
     count and a line style per combination of the row facets (averaged if more than four)."""
-    columns = _values(rows, facets.columns)
-    combos = _combinations(rows, facets.rows)
+    columns = values_of(rows, facets.columns)
+    combos = combinations(rows, facets.rows)
     if len(combos) > len(_STYLES):
         combos = [{}]
     figure = new_figure(3.0 * len(columns) + 0.6, 2.0 * len(metrics) + 0.8)
@@ -141,7 +141,7 @@ def overview_figure(rows: Sequence[Row], facets: Facets, metrics: Sequence[str])
     for (r, metric), (c, column) in itertools.product(enumerate(metrics), enumerate(columns)):
         panel = panels[r, c]
         for combo, style in zip(combos, _STYLES, strict=False):
-            mine = _select(rows, {**combo, **_pair(facets.columns, column)})
+            mine = select(rows, {**combo, **_pair(facets.columns, column)})
             for i, (label, x, y) in enumerate(_lines(mine, facets.lines, metric)):
                 name = ", ".join([label, *combo.values()]) if combo else label
                 panel.plot(x, y, "o", ms=3, color=f"C{i}", linestyle=style, label=name)
@@ -160,9 +160,9 @@ def _lines(
 ) -> list[tuple[str, list[float], list[float]]]:
     """``(label, fleet sizes, mean of metric)`` for each value of the ``group`` column."""
     found = []
-    for label in _values(rows, group) or [""]:
+    for label in values_of(rows, group) or [""]:
         by_size: dict[float, list[float]] = {}
-        for row in _select(rows, _pair(group, label)):
+        for row in select(rows, _pair(group, label)):
             by_size.setdefault(float(row[FLEET_SIZE]), []).append(_value(row, metric))
         sizes = sorted(by_size)
         found.append((label, sizes, [_mean(by_size[size]) for size in sizes]))
@@ -197,7 +197,7 @@ def _legend(figure: Figure, panel: Axes, title: str | None) -> None:
         figure.legend(handles, labels, title=title, loc="outside right upper", fontsize=8)
 
 
-def _values(rows: Sequence[Row], key: str | None) -> list[str]:
+def values_of(rows: Sequence[Row], key: str | None) -> list[str]:
     """The distinct values of column ``key`` in ``rows``, numbers in numeric order."""
     if key is None:
         return [""]
@@ -208,13 +208,13 @@ def _values(rows: Sequence[Row], key: str | None) -> list[str]:
         return values  # names keep the sweep's order
 
 
-def _combinations(rows: Sequence[Row], keys: Sequence[str]) -> list[dict[str, str]]:
+def combinations(rows: Sequence[Row], keys: Sequence[str]) -> list[dict[str, str]]:
     """Each combination of the ``keys`` columns' values found in ``rows`` (``[{}]``: none)."""
     found = dict.fromkeys(tuple(row[key] for key in keys) for row in rows)
     return [dict(zip(keys, values, strict=True)) for values in found] or [{}]
 
 
-def _select(rows: Sequence[Row], where: dict[str, str]) -> list[Row]:
+def select(rows: Sequence[Row], where: dict[str, str]) -> list[Row]:
     return [row for row in rows if all(row[key] == value for key, value in where.items())]
 
 

@@ -17,6 +17,9 @@ MAX_SIZE = 256
 
 FREE = "."
 OBSTACLE = "#"
+OPEN = "o"
+"""Open floor in an ASCII map: free, and wide enough that robots pass each other there (any
+number of robots may share the cell, as at a station)."""
 
 OBSTACLE_FORMS = ("obstacles", "ascii", "random")
 """The ways to give a grid's obstacles; a grid uses exactly one."""
@@ -39,8 +42,9 @@ class GridSpec(Frozen):
     obstacles: tuple[GridCell, ...] | None = None
     """Obstacle cells ``[x, y]``; give this, :attr:`ascii` or :attr:`random`."""
     ascii: StrictStr | None = None
-    """A map of ``size`` lines of ``size`` characters, ``.`` free and ``#`` obstacle; line 1 is
-    y = 0 and the column is x. Blank lines and surrounding spaces are ignored."""
+    """A map of ``size`` lines of ``size`` characters, ``.`` free, ``#`` obstacle and ``o`` open
+    floor (free, robots pass each other); line 1 is y = 0 and the column is x. Blank lines and
+    surrounding spaces are ignored."""
     random: RandomObstacles | None = None
     """Obstacles drawn at random when the scenario is validated (see :class:`RandomObstacles`)."""
 
@@ -73,8 +77,11 @@ class GridSpec(Frozen):
         for y, row in enumerate(rows):
             if len(row) != self.size:
                 yield Problem(("ascii",), f"row {y} has {len(row)} columns, expected {self.size}")
-            if bad := ", ".join(repr(ch) for ch in sorted(set(row) - {FREE, OBSTACLE})):
-                message = f"row {y} has {bad}: use {FREE!r} for free and {OBSTACLE!r} for obstacle"
+            if bad := ", ".join(repr(ch) for ch in sorted(set(row) - {FREE, OBSTACLE, OPEN})):
+                message = (
+                    f"row {y} has {bad}: use {FREE!r} for free, {OBSTACLE!r} for obstacle "
+                    f"and {OPEN!r} for open floor"
+                )
                 yield Problem(("ascii",), message)
 
     def _obstacle_problems(self, obstacles: tuple[Cell, ...]) -> Iterator[Problem]:
@@ -95,6 +102,13 @@ class GridSpec(Frozen):
         rows = _ascii_rows(self.ascii or "")
         return frozenset(
             (x, y) for y, row in enumerate(rows) for x, ch in enumerate(row) if ch == OBSTACLE
+        )
+
+    def open_cells(self) -> frozenset[Cell]:
+        """The open floor of an ASCII map (``o``): cells any number of robots may share."""
+        rows = _ascii_rows(self.ascii or "")
+        return frozenset(
+            (x, y) for y, row in enumerate(rows) for x, ch in enumerate(row) if ch == OPEN
         )
 
     def cells(self) -> frozenset[Cell]:

@@ -9,7 +9,7 @@ from collections.abc import Iterator, Mapping
 from typing import Annotated, Any, Self
 
 import networkx as nx
-from pydantic import Field, StrictStr, field_validator, model_validator
+from pydantic import Field, StrictStr, TypeAdapter, field_validator, model_validator
 from pydantic_core.core_schema import ValidatorFunctionWrapHandler
 
 from arp_agent.config import AgentConfig, TrainingConfig
@@ -28,7 +28,22 @@ from fleet.scenario.robots import (
     merged_agent,
 )
 from fleet.scenario.stations import CcCvChargeSpec, InstantChargeSpec, LinearChargeSpec, StationSpec
+from fleet.scenario.tasks import (
+    ListedTask,
+    TaskArrivals,
+    TaskStream,
+    horizon_problems,
+    placement_problems,
+    reach_problems,
+    stream_cells,
+    stream_tasks,
+)
 from fleet.scenario.world import generated_world, listed_world, task_cells
+from fleet.scheduling.dispatchers import OWN, dispatcher_names
+from fleet.scheduling.task import Task
+
+TASK_LIST = TypeAdapter(Annotated[tuple[ListedTask, ...], Field(min_length=1)])
+"""``tasks:`` written as a list (one task at least)."""
 
 __all__ = [
     "PROBLEMS_ERROR_TYPE",
@@ -68,6 +83,12 @@ class Scenario(base.Extensible):
     station_choice: StationChoice = "nearest"
     """How a robot picks its station when it decides a2 (see :data:`StationChoice`)."""
     episode: EpisodeSpec = Field(default_factory=EpisodeSpec)
+    tasks: Annotated[TaskStream | None, base.MappingForm(TaskArrivals)] = None
+    """A shared stream of tasks (lifelong mode), assigned by :attr:`dispatch`: a Poisson
+    stream (a mapping, :class:`~fleet.scenario.tasks.TaskArrivals`) or a list of tasks."""
+    dispatch: StrictStr = OWN
+    """Who gives the stream's tasks to robots (``fleet.scheduling.dispatchers``); ``own``:
+    no stream, every robot keeps its own destinations."""
     seeds: tuple[base.Seed, ...] = Field((0,), min_length=1)
     """The run seeds, distinct: one run of each method per seed."""
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
@@ -82,21 +103,48 @@ class Scenario(base.Extensible):
             return RobotGenerator.model_validate(value)
         return handler(value)
 
+    @field_validator("tasks", mode="wrap")
+    @classmethod
+    def _stream_or_list(cls, value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        """A mapping is a Poisson stream (:class:`TaskArrivals`), else a list of tasks."""
+        if isinstance(value, Mapping):
+            return TaskArrivals.model_validate(value)
+        if value is None:
+            return None
+        return TASK_LIST.validate_python(value)
+
     @model_validator(mode="after")
     def _check(self) -> Self:
         problems = list(self._own_problems())
+        stations = [s.position for s in self.stations]
+        placed = []
+        if self.tasks is not None:
+            placed = list(
+                placement_problems(self.tasks, self.grid.size, self.grid.fixed_cells(), stations)
+            )
+        keep = [cell for _, cell in stream_cells(self.tasks)] if self.tasks and not placed else []
         robots: Any = self.robots
         if isinstance(robots, RobotGenerator):
             problems += agent_problems(self.agent, robots.agent, ("robots", "agent"))
-            grid, made, world = generated_world(self.grid, robots, self.stations)
+            dispatched = self.dispatch != OWN
+            grid, made, world = generated_world(self.grid, robots, self.stations, keep, dispatched)
             if made is not None:
                 object.__setattr__(self, "robots", made)  # frozen: set once, here
         else:
             for i, robot in enumerate(self.robots):
                 problems += agent_problems(self.agent, robot.agent, ("robots", i, "agent"))
-            grid, world = listed_world(self.grid, self.robots, self.stations)
+            grid, world = listed_world(self.grid, self.robots, self.stations, keep)
         object.__setattr__(self, "grid", grid)
-        if not world and self.episode.mode == "lifelong" and (n := len(self.task_cells())) < 2:
+        if self.tasks is not None and not world and not placed:
+            placed = list(reach_problems(self.tasks, grid.free_graph(), stations))
+        problems += placed
+        dispatched = self.tasks is not None
+        if (
+            not world
+            and not dispatched
+            and self.episode.mode == "lifelong"
+            and (n := len(self.task_cells())) < 2
+        ):
             between = "two task cells to go between (free, reachable, no station)"
             message = f"a lifelong robot needs {between}; this map has {n}"
             problems.append(Problem(("episode", "mode"), message))
@@ -104,11 +152,13 @@ class Scenario(base.Extensible):
         return self
 
     def _own_problems(self) -> Iterator[Problem]:
-        """Seeds distinct; task lists only in lifelong mode."""
+        """Seeds distinct; a task stream with a dispatcher, in lifelong mode; task lists only
+        in lifelong mode."""
         first_at: dict[int, int] = {}
         for j, seed in enumerate(self.seeds):
             if (first := first_at.setdefault(seed, j)) != j:
                 yield Problem(("seeds", j), f"{seed} is listed twice (also seeds[{first}])")
+        yield from self._stream_problems()
         if self.episode.mode == "lifelong" or isinstance(self.robots, RobotGenerator):
             return
         for i, robot in enumerate(self.robots):
@@ -118,6 +168,42 @@ class Scenario(base.Extensible):
                     "an episodic robot stops at its destination"
                 )
                 yield Problem(("robots", i, "tasks"), message)
+
+    def _stream_problems(self) -> Iterator[Problem]:
+        """A known dispatcher, with a task stream in lifelong mode (and ``own`` without one);
+        robots with destinations exactly when there is no stream."""
+        names = dispatcher_names()
+        if self.dispatch not in names:
+            message = f"unknown dispatcher {self.dispatch!r}; the known ones: {', '.join(names)}"
+            yield Problem(("dispatch",), message)
+        elif self.tasks is None and self.dispatch != OWN:
+            yield Problem(
+                ("dispatch",), f"{self.dispatch!r} dispatches a task stream: give 'tasks'"
+            )
+        elif self.tasks is not None and self.dispatch == OWN:
+            message = (
+                f"a task stream needs a dispatcher to assign it: one of {', '.join(names[1:])}"
+            )
+            yield Problem(("dispatch",), message)
+        if self.tasks is not None:
+            if self.episode.mode != "lifelong":
+                message = "a task stream needs episode.mode 'lifelong': robots wait for tasks"
+                yield Problem(("tasks",), message)
+            else:
+                yield from horizon_problems(self.tasks, self.episode_length())
+        if isinstance(self.robots, RobotGenerator):
+            return
+        for i, robot in enumerate(self.robots):
+            if self.tasks is None and robot.destination is None:
+                yield Problem(("robots", i, "destination"), "required field is missing")
+            elif self.tasks is not None and (robot.destination is not None or robot.tasks):
+                field = "destination" if robot.destination is not None else "tasks"
+                message = "robots wait at their starts for the stream's tasks: remove it"
+                yield Problem(("robots", i, field), message)
+
+    def task_stream(self) -> list[Task]:
+        """Every task of :attr:`tasks` over an episode, in order of release (none: no stream)."""
+        return [] if self.tasks is None else stream_tasks(self.tasks, self.episode_length())
 
     def obstacle_cells(self) -> frozenset[Cell]:
         """The obstacle cells of the true map (random ones as drawn at validation)."""

@@ -32,8 +32,9 @@ class RobotSpec(Frozen):
 
     start: GridCell
     """Where the robot starts every episode, with a full battery."""
-    destination: GridCell
-    """D, the goal of its task."""
+    destination: GridCell | None = None
+    """D, the goal of its task: required, but in a scenario with a task stream, where robots
+    wait at their starts for the tasks a dispatcher gives them."""
     tasks: tuple[GridCell, ...] = ()
     """Lifelong mode: the destinations after :attr:`destination`, in order."""
     agent: AgentPatch = None
@@ -43,7 +44,7 @@ class RobotSpec(Frozen):
 
     def destinations(self) -> tuple[Cell, ...]:
         """Every destination in order: :attr:`destination`, then :attr:`tasks`."""
-        return (self.destination, *self.tasks)
+        return self.tasks if self.destination is None else (self.destination, *self.tasks)
 
 
 class RobotGenerator(Frozen):

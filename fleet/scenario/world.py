@@ -21,15 +21,18 @@ ROBOT_COUNT: Loc = ("robots", "count")
 
 
 def listed_world(
-    grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
+    grid: GridSpec,
+    robots: Sequence[RobotSpec],
+    stations: Sequence[StationSpec],
+    keep: Collection[Cell] = (),
 ) -> tuple[GridSpec, list[Problem]]:
-    """The grid with its random obstacles drawn (only around valid positions), and the problems
-    of a list of robots; positions already reported are not checked for paths."""
+    """The grid with its random obstacles drawn (only around valid positions, and off ``keep``),
+    and the problems of a list of robots; positions already reported are not checked for paths."""
     placed = list(placement_problems(grid, robots, stations))
     if grid.random is not None:
         if placed:
             return grid, placed
-        grid, problems = _draw_around(grid, robots, stations)
+        grid, problems = _draw_around(grid, robots, stations, keep)
         if problems:
             return grid, problems
     bad = {p.loc for p in placed}
@@ -37,9 +40,14 @@ def listed_world(
 
 
 def generated_world(
-    grid: GridSpec, generator: RobotGenerator, stations: Sequence[StationSpec]
+    grid: GridSpec,
+    generator: RobotGenerator,
+    stations: Sequence[StationSpec],
+    keep: Collection[Cell] = (),
+    dispatched: bool = False,
 ) -> tuple[GridSpec, tuple[RobotSpec, ...] | None, list[Problem]]:
-    """The grid with random obstacles drawn, the generated robots (or ``None``), the problems."""
+    """The grid with random obstacles drawn (off ``keep``), the generated robots (or ``None``;
+    with no destination if ``dispatched``: they wait for tasks), the problems."""
     problems = list(placement_problems(grid, (), stations))
     if not problems:
         problems = _room_problems(grid, generator.count, len(stations))
@@ -47,7 +55,7 @@ def generated_world(
         count = generator.count
         plural = "s" if count != 1 else ""
         keeping = f"keeping every station reachable with room for {count} robot{plural}"
-        grid, problems = _draw(grid, [s.position for s in stations], 2 * count, keeping)
+        grid, problems = _draw(grid, {*keep, *(s.position for s in stations)}, 2 * count, keeping)
     if problems:
         return grid, None, problems
     pool, problems = _robot_pool(grid, generator.count, stations)
@@ -55,7 +63,12 @@ def generated_world(
         return grid, None, problems
     rng = np.random.default_rng(generator.seed)
     robots = tuple(
-        RobotSpec(start=start, destination=goal, agent=generator.agent, policy=generator.policy)
+        RobotSpec(
+            start=start,
+            destination=None if dispatched else goal,
+            agent=generator.agent,
+            policy=generator.policy,
+        )
         for start, goal in draw_tasks(pool, generator.count, rng)
     )
     return grid, robots, []
@@ -73,7 +86,8 @@ def _positions(
 ) -> Iterator[tuple[Loc, Cell]]:
     for i, robot in enumerate(robots):
         yield ("robots", i, "start"), robot.start
-        yield ("robots", i, "destination"), robot.destination
+        if robot.destination is not None:
+            yield ("robots", i, "destination"), robot.destination
         for j, task in enumerate(robot.tasks):
             yield ("robots", i, "tasks", j), task
     for k, station in enumerate(stations):
@@ -114,9 +128,11 @@ def _reachability_problems(
             continue
         home = part[robot.start]
         whose = f"start {robot.start}" + (f" of robots[{i}]" if len(robots) > 1 else "")
-        goals: list[tuple[Loc, str, Cell]] = [
-            (("robots", i, "destination"), "destination", robot.destination)
-        ]
+        goals: list[tuple[Loc, str, Cell]] = (
+            [(("robots", i, "destination"), "destination", robot.destination)]
+            if robot.destination is not None
+            else []
+        )
         goals += [(("robots", i, "tasks", j), "task", t) for j, t in enumerate(robot.tasks)]
         goals += [
             (("stations", k, "position"), "station", s.position) for k, s in enumerate(stations)
@@ -127,11 +143,15 @@ def _reachability_problems(
 
 
 def _draw_around(
-    grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec]
+    grid: GridSpec,
+    robots: Sequence[RobotSpec],
+    stations: Sequence[StationSpec],
+    cells: Collection[Cell],
 ) -> tuple[GridSpec, list[Problem]]:
-    """The grid with random obstacles drawn off every written position, all kept in one area."""
+    """The grid with random obstacles drawn off every written position (and ``cells``), all
+    kept in one area."""
     assert grid.random is not None
-    keep = {s.position for s in stations}
+    keep = {*cells, *(s.position for s in stations)}
     for robot in robots:
         keep.update((robot.start, *robot.destinations()))
     count, cells = grid.random.count, grid.size * grid.size - len(keep)
