@@ -1,12 +1,14 @@
 # The scheduling study's warehouse (docs/scheduling.md), written by scripts/make_warehouse.py.
 #
-# 32 x 32: six double racks in two banks with a cross aisle (y = 14-16) between them, three-cell
+# 32 x 32: five double racks in two banks with a cross aisle (y = 14-16) between them, four-cell
 # aisles, four charging stations in the north hall (two chargers each, 5 % a tick: 20 ticks from
-# empty to full) and five packing stations in the south hall. The halls are open floor ('o':
-# robots pass each other); in the aisles robots wait for each other. Tasks arrive as a Poisson stream:
-# a pickup at a rack face, then a drop-off at a packing station, due 300 ticks after release.
+# empty to full) and five packing stations in the south hall. The halls and the cross aisle are
+# open floor ('o': robots pass each other); in the aisles robots wait for each other. Tasks
+# arrive as a Poisson stream: a pickup at a rack face, then a drop-off at a packing station,
+# due 300 ticks after release.
 # Robots start at cells drawn from the free floor and wait there for their first task; a robot
-# that finishes one waits where it is (pickups and drop-offs are cells robots may share).
+# that finishes one goes back to its start (starts, pickups and drop-offs are cells robots may
+# share).
 # A battery lasts 200 moves (0.5 % a move), about four tasks, and takes 20 ticks to fill from
 # empty: a robot that works all the time charges for a tenth of it, so 2 chargers serve about
 # 20 robots. Robots know the map and take shortest routes: the study is about scheduling, not
