@@ -4,15 +4,22 @@ Ray, the study's figures drawn from them."""
 from __future__ import annotations
 
 import csv
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
+from fleet.cli.commands import main
+from fleet.env import FleetEnv
+from fleet.experiments.evaluation import STREAM_COLUMNS
 from fleet.experiments.metrics import METRICS
 from fleet.experiments.sweep import run_sweep
 from fleet.experiments.sweep_results import RESULTS
 from fleet.experiments.sweep_spec import PAIRED_AXES, load_sweep, run_seed
 from fleet.reports.scheduling_plots import SCHEDULING_METRICS, plot_scheduling
+from fleet.scheduling import DISPATCHERS
 from fleet.scheduling.board import TASK_METRICS
 
 SMOKE = Path(__file__).resolve().parents[1] / "scenarios" / "sweeps" / "scheduling_smoke.yaml"
@@ -68,3 +75,41 @@ def test_the_figures_are_drawn_against_the_task_rate(local: Path, tmp_path: Path
     no_rate = tmp_path / "no_rate.csv"
     no_rate.write_text("run_id,robots.count,run_seed,throughput\nab,4,1,2.0\n")
     assert plot_scheduling(no_rate, tmp_path) == []
+
+
+def test_the_warehouse_file_is_the_scripts() -> None:
+    script = Path(__file__).resolve().parents[1] / "scripts" / "make_warehouse.py"
+    done = subprocess.run([sys.executable, str(script), "--check"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_the_docs_own_dispatcher_runs() -> None:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "fleet.md").read_text()
+    (block,) = [b for b in re.findall(r"```python\n(.*?)```", doc, re.DOTALL) if "register" in b]
+    try:
+        exec(compile(block, "docs/fleet.md", "exec"), {})
+        scenario = {
+            "name": "own-dispatcher",
+            "grid": {"size": 8, "obstacles": []},
+            "robots": [{"start": [0, 0]}, {"start": [7, 7]}],
+            "stations": [{"position": [0, 7], "chargers": 1}],
+            "episode": {"mode": "lifelong", "horizon": 40},
+            "tasks": [{"release": 0, "destination": [1, 1]}],
+            "dispatch": "farthest_first",
+        }
+        env = FleetEnv(scenario)
+        _, infos = env.reset(seed=0)
+        assert infos["robot_1"]["job"] == "task" and infos["robot_0"]["job"] == "idle"
+    finally:
+        DISPATCHERS.pop("farthest_first", None)
+
+
+def test_eval_shows_the_task_metrics(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["eval", str(SMOKE.parents[1] / "warehouse_fleet.yaml"), "--set", "robots.count=4"]
+    argv += ["--set", "episode.horizon=60", "--episodes", "1", "--out", str(tmp_path)]
+    assert main([*argv, "--baselines", "threshold,reservation"]) == 0
+    with (tmp_path / "eval.csv").open(newline="") as file:
+        table = list(csv.reader(file))
+    assert table[0] == ["method", *STREAM_COLUMNS]
+    assert [row[0] for row in table[1:]] == ["threshold", "reservation"]
+    assert "| reservation |" in capsys.readouterr().out

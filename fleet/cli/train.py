@@ -189,13 +189,13 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         scenario, first, baselines, episodes=args.episodes, seed=args.seed, progress=progress
     )
     print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
-    print(evaluation.format_table(rows))
+    columns = evaluation.columns_for(scenario)
+    print(evaluation.format_table(rows, columns))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         path = args.out / "eval.csv"
         with path.open("w", newline="") as file:
             writer = csv.writer(file)
-            columns = evaluation.COLUMNS
             writer.writerow(["method", *columns])
             writer.writerows([row.label, *(repr(row.mean[key]) for key in columns)] for row in rows)
         print(f"wrote {path}")

@@ -31,6 +31,16 @@ COLUMNS: tuple[str, ...] = tuple(
     "completion_rate depleted final_bl_mean steps_per_task wait_mean utilisation throughput".split()
 )
 """The metrics an evaluation table shows, of :data:`fleet.experiments.metrics.METRICS`."""
+STREAM_COLUMNS: tuple[str, ...] = tuple(
+    "throughput tasks_completed task_wait_p95 completion_time_p95 deadline_misses depleted "
+    "idle_share".split()
+)
+"""What it shows for a scenario with a task stream (the task metrics among them)."""
+
+
+def columns_for(scenario: Scenario) -> tuple[str, ...]:
+    """The table's columns for ``scenario``: :data:`STREAM_COLUMNS` with a task stream."""
+    return STREAM_COLUMNS if scenario.tasks is not None else COLUMNS
 
 _Play = Callable[[int, int], dict[str, EpisodeRecord]]
 
@@ -46,7 +56,8 @@ class Evaluation:
     @property
     def mean(self) -> dict[str, float]:
         """Each metric's mean over the episodes where it is defined (NaN where it never is)."""
-        return {key: _mean(row[key] for row in self.episodes) for key in METRICS}
+        keys = self.episodes[0] if self.episodes else METRICS
+        return {key: _mean(row[key] for row in self.episodes) for key in keys}
 
 
 def episode_seeds(seed: int, episodes: int) -> list[int]:
@@ -174,5 +185,6 @@ def _cell(value: float) -> str:
     return "-" if math.isnan(value) else f"{value:.3g}" if abs(value) < 10 else f"{value:.1f}"
 
 
-__all__ = ["BASELINES", "COLUMNS", "Evaluation", "compare", "episode_seeds", "evaluate_actor"]
+__all__ = ["BASELINES", "COLUMNS", "STREAM_COLUMNS", "Evaluation", "columns_for", "compare"]
+__all__ += ["episode_seeds", "evaluate_actor"]
 __all__ += ["evaluate_method", "evaluate_policies", "evaluate_training", "format_table"]
