@@ -42,6 +42,7 @@ def columns_for(scenario: Scenario) -> tuple[str, ...]:
     """The table's columns for ``scenario``: :data:`STREAM_COLUMNS` with a task stream."""
     return STREAM_COLUMNS if scenario.tasks is not None else COLUMNS
 
+
 _Play = Callable[[int, int], dict[str, EpisodeRecord]]
 
 
