@@ -134,6 +134,11 @@ class PolicyConfig(_Frozen):
     reserve_safety: Real = Field(1.2, ge=1.0)
     """...times this safety factor (Open-RMF's fleet adapter uses 1.2)."""
 
+    @property
+    def reserve(self) -> float:
+        """The battery Open-RMF's rule keeps: ``reserve_safety * reserve_threshold``."""
+        return self.reserve_safety * self.reserve_threshold
+
     @model_validator(mode="after")
     def _charge_past_threshold(self) -> PolicyConfig:
         if self.charge_to < self.threshold:

@@ -27,6 +27,8 @@ def info(position, battery, routes, status="moving", step="move"):
     return {
         "position": position,
         "battery": battery,
+        "inputs": (battery, 50.0, 50.0),
+        "at_station": position == (0, 0),
         "drain_per_step": 10.0,
         "station": 0,
         "status": status,

@@ -524,8 +524,9 @@ def test_the_books_balance_every_tick(case: tuple[dict[str, Any], int, float]) -
             check_reserves(env, infos, graph)
     if env.cycles == 80:  # the horizon: every robot's info has the summary
         summary = env.dispatching.board.summary(80)
+        undefined = {k: None if math.isnan(v) else v for k, v in summary.items()}
         for info in infos.values():
-            assert_same(info["scheduling"], summary)  # (NaN where nothing was done)
+            assert info["scheduling"] == undefined  # (None where nothing was done)
         released, waiting, _, completed = env.dispatching.board.counts()
         assert summary["tasks_released"] == released
         assert summary["tasks_completed"] == completed
@@ -789,9 +790,9 @@ def test_a_task_nobody_is_left_for_waits_to_the_end() -> None:
     assert board.started.tolist() == [0, -1] and board.done.tolist() == [-1, -1]
     # Waits: 0, and 8 - 0 for task 1 (a lower bound: never assigned again); nothing done;
     # task 1 is past its deadline (5) undone: a miss. Never idle: robot_0 was on its task
-    # all along (2 live robots at tick 0, then robot_0 alone at ticks 1..8: 10 snapshots).
+    # all along (robot_0 alone at ticks 1..8). No completion time: None in the infos.
     summary = infos["robot_0"]["scheduling"]
-    assert {k: v for k, v in summary.items() if not math.isnan(v)} == {
+    assert {k: v for k, v in summary.items() if v is not None} == {
         "tasks_released": 2.0,
         "tasks_completed": 0.0,
         "tasks_waiting_at_end": 1.0,
@@ -800,8 +801,7 @@ def test_a_task_nobody_is_left_for_waits_to_the_end() -> None:
         "deadline_misses": 1.0,
         "idle_share": 0.0,
     }
-    assert math.isnan(summary["completion_time_mean"])
-    assert math.isnan(summary["completion_time_p95"])
+    assert summary["completion_time_mean"] is summary["completion_time_p95"] is None
 
 
 def test_the_board_alone() -> None:

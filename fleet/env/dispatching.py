@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 
 from arp_agent.core import robots as core
-from arp_agent.core.navigation import ARRIVES, DEPLETED, REACHED
+from arp_agent.core.navigation import DEPLETED, REACHED
 from arp_agent.world import Cell
-from fleet.env.visits import CHARGING, QUEUED, Visits
+from fleet.env.visits import CHARGED, CHARGING, QUEUED, Visits
 from fleet.scheduling.board import CHARGE, IDLE, TaskBoard
 from fleet.scheduling.dispatchers import Candidate, Dispatcher, Order
 from fleet.scheduling.routes import Routes
@@ -56,32 +56,45 @@ class Dispatching:
         tasks released by ``now`` and the dispatcher's orders."""
         board, changed = self.board, set()
         endings, ids = step["ending"], step["robot"].tolist()
-        events = np.flatnonzero(endings & (REACHED | DEPLETED | ARRIVES)).tolist()
+        events = np.flatnonzero(endings & (REACHED | DEPLETED)).tolist()
         for j in events:
             i, ending = ids[j], int(endings[j])
             if ending & DEPLETED:
                 board.drop(i)
+                self.fleet[i]["ordered"] = False
                 continue
             if ending & REACHED:
                 visits.begin_task(i)  # (its status is its visit's, or moving: not "done")
                 on_task = board.job[i] >= 0
                 cell = board.reached(i, now)  # (the next leg; None: done, back to its start)
-                if (cell is not None or on_task) and self._go(i, cell):
-                    changed.add(j)
-            if ending & ARRIVES and board.charged(i) and self._go(i, None):
-                changed.add(j)
+                if cell is not None or on_task:
+                    self._go(i, cell)
+                changed.add(j)  # (observed again: its status, perhaps its destination)
         alive = step["robot"][endings & DEPLETED == 0]
+        charged = self._charged(alive)
         board.release(now)
         ordered = self._dispatch(alive, now) if board.waiting else []
-        if ordered:
+        touched = [*(ids[j] for j in events), *charged, *ordered]
+        if charged or ordered:
             row_of = {i: j for j, i in enumerate(ids)}
-            changed.update(row_of[i] for i in ordered)
-        for i in [*(ids[j] for j in events), *ordered]:
+            changed.update(row_of[i] for i in [*charged, *ordered])
+        for i in touched:
             self._jobs[i] = self._job_of(i)
         if now > 0:  # (ticks of the episode, not the reset's snapshot)
             idle = (board.job[alive] == IDLE) & ~self.fleet["visiting"][alive]
             board.count(len(alive), int(np.count_nonzero(idle)))
         return sorted(changed)
+
+    def _charged(self, alive: np.ndarray) -> list[int]:
+        """The robots of ``alive`` sent to charge that are now full at a station: their order
+        is carried out, and they go back to their starts."""
+        sent = alive[self.board.job[alive] == CHARGE]
+        done = sent[self.fleet["status"][sent] == CHARGED].tolist() if sent.size else []
+        for i in done:
+            self.board.charged(i)
+            self.fleet[i]["ordered"] = False
+            self._go(i, None)
+        return done
 
     def _dispatch(self, alive: np.ndarray, now: int) -> list[int]:
         """The dispatcher's orders to the free robots of ``alive``, carried out: the robots
@@ -111,16 +124,27 @@ class Dispatching:
         return Candidate(i, cell, level, drain, capacity, self.reserves[i])
 
     def _check(self, orders: list[Order], free: set[int], waiting: set[int]) -> None:
-        """Every order to a free robot, once; every task ordered waiting, once."""
+        """A list of :class:`Order`, each of whole numbers; every order to a free robot, once;
+        every task ordered waiting, once."""
+        name = type(self.dispatcher).__name__
+        if not isinstance(orders, list) or not all(_whole_order(order) for order in orders):
+            raise ValueError(
+                f"dispatcher {name} must return a list of Order(robot, task): {orders!r}"
+            )
         robots = [order.robot for order in orders]
         tasks = [order.task for order in orders if order.task is not None]
-        name = type(self.dispatcher).__name__
         if not set(robots) <= free or len(set(robots)) < len(robots):
             raise ValueError(
                 f"dispatcher {name} gave orders to robots not free, or twice: {orders}"
             )
         if not set(tasks) <= waiting or len(set(tasks)) < len(tasks):
             raise ValueError(f"dispatcher {name} assigned tasks not waiting, or twice: {orders}")
+
+    def summary(self, horizon: int) -> dict[str, float]:
+        """The episode's scheduling metrics over its whole stream: the tasks released up to
+        the horizon counted too when the episode ended before it (every robot ran out)."""
+        self.board.release(horizon - 1)
+        return self.board.summary(horizon)
 
     def _start_leg(self, i: int, now: int) -> None:
         """Robot ``i`` heads for its task's cell; a leg it stands on is done at once."""
@@ -150,7 +174,8 @@ class Dispatching:
         if station == robot["position"]:
             return
         self.board.send_to_charge(i)
-        self.fleet[i]["station"], self.fleet[i]["heading"] = k, True
+        me = self.fleet[i]
+        me["station"], me["heading"], me["ordered"] = k, True, True
         core.assign_task(self.robots, i, station, station, self.size)
 
     def _job_of(self, i: int) -> dict[str, Any]:
@@ -167,3 +192,10 @@ class Dispatching:
         jobs = self._jobs
         for info, i in zip(infos, ids, strict=True):
             info |= jobs[i]
+
+
+def _whole_order(order: object) -> bool:
+    """Whether ``order`` is an :class:`Order` of a robot's number and a task's (or None)."""
+    if not isinstance(order, Order) or type(order.robot) is not int:
+        return False
+    return order.task is None or type(order.task) is int

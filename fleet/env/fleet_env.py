@@ -9,6 +9,7 @@ alike.
 from __future__ import annotations
 
 import functools
+import math
 import sys
 from typing import Any, ClassVar
 
@@ -154,8 +155,7 @@ class FleetEnv(ParallelEnv):
         self._views = self._make_views()
 
     def _dispatching(self, arrays: FleetArrays) -> Dispatching:
-        policies = [agent.policy for agent in self.robot_agents]
-        reserves = [p.reserve_safety * p.reserve_threshold for p in policies]
+        reserves = [agent.policy.reserve for agent in self.robot_agents]
         dispatcher = DISPATCHERS[self.scenario.dispatch]()
         records = (self.robots_array, self.fleet)
         tasks = self.scenario.task_stream()
@@ -400,12 +400,14 @@ class FleetEnv(ParallelEnv):
 
     def _job_infos(self, infos: dict, names: list[str], final: bool) -> None:
         """Each robot's job in its info, and at the horizon the episode's scheduling metrics
-        (:meth:`fleet.scheduling.board.TaskBoard.summary`)."""
+        (:meth:`fleet.scheduling.board.TaskBoard.summary`; None where one is undefined, as a
+        completion time with no task done: NaN would make two equal infos differ)."""
         assert self.dispatching is not None
         mine = [infos[name] for name in names]
         self.dispatching.add_infos(mine, self._id_list)
         if final:
-            summary = self.dispatching.board.summary(self.cycles)
+            found = self.dispatching.summary(self.max_cycles).items()
+            summary = {key: None if math.isnan(value) else value for key, value in found}
             for info in mine:
                 info["scheduling"] = summary
 

@@ -44,6 +44,8 @@ class EpisodeResult:
     """Robots still waiting for a charger when the episode ended (their waits count up to it)."""
     scheduling: dict[str, float] | None = None
     """The task stream's metrics (:data:`~fleet.scheduling.board.TASK_METRICS`); None: no stream."""
+    horizon: int = 0
+    """Ticks the episode was to last (its ``max_cycles``)."""
 
 
 def episode_result(
@@ -60,7 +62,8 @@ def episode_result(
         episodes=episodes,
         tasks={name: env.robots[name].tasks_done for name in records} if env.lifelong else None,
         queued_at_end=sum(r.session is not None and r.session.state == "queued" for r in robots),
-        scheduling=env.dispatching.board.summary(env.cycles) if env.dispatching else None,
+        scheduling=env.dispatching.summary(env.max_cycles) if env.dispatching else None,
+        horizon=env.max_cycles,
     )
 
 
@@ -91,7 +94,7 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
     - ``steps_per_task``: mean steps of the robots at D (NaN if none); in lifelong mode, all
       robots' steps over all destinations reached. ``makespan``: ticks until the last robot
       finished (or the cap). ``throughput``: tasks (robots at D; in lifelong mode, destinations
-      reached; with a task stream, tasks done) x 100 / makespan.
+      reached) x 100 / makespan; with a task stream, tasks done x 100 / the horizon.
     - With a task stream, :meth:`fleet.scheduling.board.TaskBoard.summary`'s metrics.
     """
     records = list(result.records.values())
@@ -117,11 +120,12 @@ def summarise(result: EpisodeResult) -> dict[str, float]:
     }
     if result.tasks is not None:
         tasks = sum(result.tasks.values())
+        span = makespan
         if result.scheduling is not None:  # (destinations reached count pickups and charges)
-            tasks = int(result.scheduling["tasks_completed"])
+            tasks, span = int(result.scheduling["tasks_completed"]), result.horizon
         steps = sum(r.steps for r in records)
         values["steps_per_task"] = steps / tasks if tasks else math.nan
-        values["throughput"] = tasks * 100 / makespan if makespan > 0 else math.nan
+        values["throughput"] = tasks * 100 / span if span > 0 else math.nan
     keys = METRICS
     if result.scheduling is not None:
         values.update(result.scheduling)

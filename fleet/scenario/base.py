@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterator, Sequence
+from collections.abc import Collection, Hashable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Annotated, Any
 
@@ -84,6 +84,13 @@ def outside(cell: Cell, size: int) -> str | None:
     if 0 <= x < size and 0 <= y < size:
         return None
     return f"{cell} is outside the {size}x{size} grid"
+
+
+def position_problem(cell: Cell, size: int, blocked: Collection[Cell]) -> str | None:
+    """The complaint about a position: off the grid or on a written obstacle; else ``None``."""
+    if off := outside(cell, size):
+        return off
+    return f"{cell} is on an obstacle" if cell in blocked else None
 
 
 def duplicates(items: str, field_name: str, values: Sequence[Hashable]) -> Iterator[Problem]:

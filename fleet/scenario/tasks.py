@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import Field, StrictFloat, StrictInt, model_validator
 
 from arp_agent.world import Cell
-from fleet.scenario.base import Frozen, GridCell, Loc, Problem, outside, raise_problems
+from fleet.scenario.base import Frozen, GridCell, Loc, Problem, position_problem, raise_problems
 from fleet.scheduling.task import Task
 
 MAX_TASKS = 200_000
@@ -87,7 +87,8 @@ class TaskArrivals(Frozen):
     def draw(self, horizon: int) -> list[Task]:
         """The stream's tasks released in ticks ``0 .. horizon - 1``: exponential gaps of mean
         ``1 / rate``, each released at the first tick at or after its time."""
-        rng = np.random.default_rng(self.seed)
+        # (two streams of one seed: the cells drawn do not depend on the horizon)
+        rng, cells = (np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(2))
         times: list[float] = []
         now = 0.0
         while True:
@@ -95,7 +96,7 @@ class TaskArrivals(Frozen):
             for gap in gaps.tolist():
                 now += gap
                 if now > horizon - 1:
-                    return self._tasks(times, rng)
+                    return self._tasks(times, cells)
                 times.append(now)
 
     def _tasks(self, times: list[float], rng: np.random.Generator) -> list[Task]:
@@ -150,10 +151,8 @@ def placement_problems(
     """Every task cell on the grid, off the written obstacles and the stations."""
     at = set(stations)
     for loc, cell in stream_cells(stream):
-        if off := outside(cell, size):
-            yield Problem(loc, off)
-        elif cell in blocked:
-            yield Problem(loc, f"{cell} is on an obstacle")
+        if problem := position_problem(cell, size, blocked):
+            yield Problem(loc, problem)
         elif cell in at:
             yield Problem(loc, f"{cell} is a station: a task is done away from the chargers")
 

@@ -10,7 +10,7 @@ import networkx as nx
 import numpy as np
 
 from arp_agent.world import Cell
-from fleet.scenario.base import Loc, Problem, duplicates, outside
+from fleet.scenario.base import Loc, Problem, duplicates, position_problem
 from fleet.scenario.draw import ATTEMPTS, all_cells, area, connected, draw_obstacles, draw_tasks
 from fleet.scenario.grid import GridSpec
 from fleet.scenario.robots import RobotGenerator, RobotSpec
@@ -55,6 +55,7 @@ def generated_world(
         count = generator.count
         plural = "s" if count != 1 else ""
         keeping = f"keeping every station reachable with room for {count} robot{plural}"
+        keeping += " (and every task cell)" if keep else ""
         grid, problems = _draw(grid, {*keep, *(s.position for s in stations)}, 2 * count, keeping)
     if problems:
         return grid, None, problems
@@ -101,10 +102,8 @@ def placement_problems(
     every destination different from the one before it (or the start)."""
     blocked = grid.fixed_cells()
     for loc, cell in _positions(robots, stations):
-        if off := outside(cell, grid.size):
-            yield Problem(loc, off)
-        elif cell in blocked:
-            yield Problem(loc, f"{cell} is on an obstacle")
+        if problem := position_problem(cell, grid.size, blocked):
+            yield Problem(loc, problem)
     yield from duplicates("robots", "start", [r.start for r in robots])
     yield from duplicates("stations", "position", [s.position for s in stations])
     for i, robot in enumerate(robots):

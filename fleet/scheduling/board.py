@@ -80,7 +80,7 @@ class TaskBoard:
         return None
 
     def charged(self, robot: int) -> bool:
-        """Robot ``robot`` arrived at a station: whether a dispatcher had sent it there (its
+        """Robot ``robot`` is full at a station: whether a dispatcher had sent it there (its
         charge order is carried out, and it is idle)."""
         if self.job[robot] != CHARGE:
             return False

@@ -31,7 +31,7 @@ class Candidate(NamedTuple):
     capacity: float
     reserve: float
     """The battery it must keep after a task and the route to its nearest station: its
-    agent's ``policy.reserve_safety * policy.reserve_threshold`` (Open-RMF's reserve)."""
+    agent's ``policy.reserve`` (Open-RMF's: 1.2 x 10 % by default)."""
 
 
 class Order(NamedTuple):
@@ -121,8 +121,8 @@ class NearestIdle:
 class BatteryAware:
     """Open-RMF's rule: each waiting task, oldest first, to the nearest free robot whose
     battery after the task and the route on to its nearest station stays above its reserve;
-    a robot nearer the task that falls short goes to charge first (unless it is full: it
-    stays free for a shorter task)."""
+    a robot nearer the task that falls short goes to charge first, unless a full battery
+    would not do either (it stays free for a shorter task)."""
 
     def dispatch(
         self, waiting: Sequence[Task], free: Sequence[Candidate], routes: Routes
@@ -130,12 +130,14 @@ class BatteryAware:
         pool, orders = Candidates(free, routes), []
         for task, lengths in pool.tasks(waiting):
             after = routes.legs(task.legs) + routes.nearest_station(task.legs[-1])[1]
-            short = short_of_reserve(pool.level, pool.drain, lengths + after, pool.reserve)
+            moves = lengths + after
+            short = short_of_reserve(pool.level, pool.drain, moves, pool.reserve)
+            hopeless = short_of_reserve(pool.capacity, pool.drain, moves, pool.reserve)
             nearest = np.argsort(lengths, kind="stable")  # (ties: the lower robot number)
             for k in nearest[: np.count_nonzero(np.isfinite(lengths))].tolist():
                 if not short[k]:
                     orders.append(pool.order(k, task.id))
                     break
-                if pool.level[k] < pool.capacity[k]:
+                if not hopeless[k]:
                     orders.append(pool.order(k, None))
         return orders

@@ -1,12 +1,14 @@
 """Central charge planning: the ``reservation`` planner, a joint policy over the fleet that reads
 only the env's public API (its infos, with route lengths, and the scenario it was built from).
 
-Each robot that will need a charge (Open-RMF's reserve rule, as the ``reserve`` policy) is booked
-a charger slot ahead: from its predicted arrival and charge time, the first slot free at its
-nearest station. It goes on with its task until it must leave to arrive as its slot begins (or
-until it could not wait longer without falling below its reserve threshold), so that robots
-arrive one after another instead of queueing together. A booking whose robot will arrive late
-(blocked, detoured) or whose charger is still taken is dropped and booked again.
+Each robot that will need a charge (the ``reserve`` policy's rule, Open-RMF's) is booked a
+charger slot ahead: from its predicted arrival and charge time, the first slot free at its
+nearest station (as ``station_choice: nearest`` picks it), among the other bookings and the
+robots at the station without one (passing through, or sent by a dispatcher). It goes on with
+its task until it must leave to arrive as its slot begins (or until it could not wait longer
+without falling below its reserve threshold), so that robots arrive one after another instead
+of queueing together. A booking whose robot will arrive late (blocked, detoured) is dropped and
+booked again; one whose charge runs late has its end moved.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from arp_agent.core.decisions import short_of_reserve
+from arp_agent.policies.rules import Reserve
 from fleet.scheduling.routes import Routes
 
 AT_STATION = ("queued", "charging")
@@ -58,9 +60,13 @@ class ReservationPlanner:
         self.capacity = {name: a.battery.capacity for name, a in agents.items()}
         self.floor = {name: a.policy.reserve_threshold for name, a in agents.items()}
         """The battery a robot must still have when it reaches its station."""
-        self.reserve = {
-            name: a.policy.reserve_safety * a.policy.reserve_threshold for name, a in agents.items()
+        self.rules = {
+            name: Reserve(a.policy.reserve_threshold, a.policy.reserve_safety, a.battery.capacity)
+            for name, a in agents.items()
         }
+        """Each robot's ``reserve`` policy: when it needs a charge."""
+        self.percept = env.percept
+        self._unbooked: list[Booking] = []
         self.now = 0
         self.bookings: dict[str, Booking] = {}
         self.replans = 0
@@ -73,6 +79,11 @@ class ReservationPlanner:
             self.now += 1
         live = {name: info for name, info in infos.items() if name in observations}
         self._keep_sound(live)
+        self._unbooked = [
+            self._occupying(k, info, name)
+            for k, (name, info) in enumerate(live.items())
+            if info["status"] in AT_STATION and name not in self.bookings
+        ]
         for name in sorted(live, key=lambda n: self._latest(n, live[n])):
             if name not in self.bookings and self._needs_charge(name, live[name]):
                 self._book(name, live[name])
@@ -88,18 +99,18 @@ class ReservationPlanner:
         return k, moves
 
     def _needs_charge(self, name: str, info: dict) -> bool:
-        """Whether the battery after the robot's destination and the route on to its station
-        would fall below its reserve, and it is not at a station already (charging, or full:
-        charging more is impossible, so it goes, whatever the prediction says)."""
+        """Whether the robot's ``reserve`` policy would go and charge, and it is not at a
+        station already."""
         if info["status"] in (*AT_STATION, "charged"):
             return False
-        routes = info["routes"]
-        if routes.to_destination is None:
-            return True
-        moves = routes.to_destination + (routes.destination_to_station or 0)
-        return bool(
-            short_of_reserve(info["battery"], info["drain_per_step"], moves, self.reserve[name])
-        )
+        return self.rules[name].act(self.percept(info)) == 1
+
+    def _occupying(self, k: int, info: dict, name: str) -> Booking:
+        """A robot at a station without a booking, as one: a charger (the ``k``-th's, round
+        the station's) until it is full."""
+        station = int(info["station"])
+        length = self.models[station].ticks_to_full(info["battery"], self.capacity[name])
+        return Booking(station, k % self.chargers[station], self.now, self.now + length)
 
     def _latest(self, name: str, info: dict) -> float:
         """The last tick the robot can leave for its station and still arrive above its
@@ -108,24 +119,25 @@ class ReservationPlanner:
         spare = (info["battery"] - self.floor[name]) / info["drain_per_step"] - moves
         return self.now + max(0.0, math.floor(spare))
 
-    def _book(self, name: str, info: dict) -> None:
+    def _book(self, name: str, info: dict, departed: bool = False) -> None:
         """The first charger slot at the robot's nearest station from its earliest arrival."""
         k, moves = self._to_station(info)
         arrival = self.now + int(moves)
         level = max(0.0, info["battery"] - info["drain_per_step"] * moves)
         length = self.models[k].ticks_to_full(level, self.capacity[name])
         start, charger = self._first_slot(k, arrival, length, name)
-        self.bookings[name] = Booking(k, charger, start, start + length)
+        self.bookings[name] = Booking(k, charger, start, start + length, departed)
 
     def _first_slot(self, k: int, arrival: int, length: int, name: str) -> tuple[int, int]:
         """The earliest tick from ``arrival`` at which a charger of station ``k`` is free for
         ``length`` ticks, among the other robots' bookings, and that charger."""
         best = (math.inf, 0)
         for charger in range(self.chargers[k]):
+            others = [b for other, b in self.bookings.items() if other != name]
             taken = sorted(
                 (b.start, b.end)
-                for other, b in self.bookings.items()
-                if other != name and b.station == k and b.charger == charger
+                for b in [*others, *self._unbooked]
+                if b.station == k and b.charger == charger
             )
             start = arrival
             for begin, end in taken:
@@ -148,11 +160,15 @@ class ReservationPlanner:
             ):
                 del self.bookings[name]
             elif info["status"] in AT_STATION:
+                left = self.models[booking.station].ticks_to_full(
+                    info["battery"], self.capacity[name]
+                )
                 booking.start, booking.begun = min(booking.start, self.now), True
+                booking.end = max(booking.end, self.now + left)
             elif self.now + self._to_station(info)[1] > booking.start + 1:
                 del self.bookings[name]
                 self.replans += 1
-                self._book(name, info)
+                self._book(name, info, booking.departed)
 
     def _action(self, name: str, info: dict) -> int:
         """a2 when a booked robot must leave to be on time, and then at the station until

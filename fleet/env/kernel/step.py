@@ -10,6 +10,7 @@ import numpy as np
 from arp_agent.core.jit import jit
 from arp_agent.core.navigation import (
     A1,
+    A2,
     ARRIVES,
     BLOCKED,
     MOVE,
@@ -39,14 +40,15 @@ a charger, at the station and full, at D (finished), out of charge (finished).""
 
 FLEET = record(
     (np.int64, "station"),
-    (np.bool_, "heading"),
+    (np.bool_, "heading ordered"),
     (np.int64, "blocked"),
     (np.bool_, "visiting"),
     (np.int64, "status arrivals tasks_done"),
     (np.float64, "waited"),
 )
 """A robot's part of the fleet: the index of the station it charges at; whether it picked
-that station for its current trip there; the ticks in a row it has faced a robot wanting its
+that station for its current trip there; whether a dispatcher has sent it to charge (its
+action is a2 until it is full); the ticks in a row it has faced a robot wanting its
 cell; whether it is at a station (a SimPy visit); its status (of :data:`STATUSES`); and this
 episode's arrivals at stations, destinations reached and ticks queued in finished visits."""
 
@@ -82,12 +84,15 @@ def _intents(
     stations: tuple,
 ) -> None:
     """Each live robot's intent: a robot at its station choosing a2 stays; choosing a1 it
-    leaves if it moves; choosing a2 while not heading for a station, it chooses one."""
+    leaves if it moves; choosing a2 while not heading for a station, it chooses one. A robot
+    a dispatcher sent to charge acts a2, whatever it chose."""
     size = grid_size(world)
     for j in range(step.size):
         row = step[j]
         i, action = row["robot"], row["action"]
         robot, me = robots[i], fleet[i]
+        if me["ordered"]:
+            action = A2
         row["bumps"], row["cell"], row["leaves"], row["chose"] = 0, -1, False, False
         if me["visiting"]:
             if action != A1:
