@@ -85,7 +85,8 @@ def test_the_warehouse_file_is_the_scripts() -> None:
 
 def test_the_docs_own_dispatcher_runs() -> None:
     doc = (Path(__file__).resolve().parents[1] / "docs" / "fleet.md").read_text()
-    (block,) = [b for b in re.findall(r"```python\n(.*?)```", doc, re.DOTALL) if "register" in b]
+    blocks = re.findall(r"```python\n(.*?)```", doc, re.DOTALL)
+    (block,) = [b for b in blocks if "register_dispatcher" in b]
     try:
         exec(compile(block, "docs/fleet.md", "exec"), {})
         scenario = {

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -41,9 +42,13 @@ def default_scenarios() -> Path:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with its subcommands."""
+    from arp_agent.policies.factory import METHODS
+    from fleet import __version__
+
     parser = argparse.ArgumentParser(
         prog="fleet", description="Autonomous recharging problem: scenarios and experiments."
     )
+    parser.add_argument("--version", action="version", version=f"fleet {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     rep = commands.add_parser(
@@ -55,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--seeds", type=positive_int, default=1, metavar="N", help="run seeds 0..N-1 (default: 1)"
     )
-    help_text = "comma-separated methods (default: all)"
+    help_text = f"comma-separated methods, of {', '.join(METHODS)} (default: all)"
     rep.add_argument("--methods", type=method_list, metavar="M1,M2", help=help_text)
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     help_text = (
@@ -69,7 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(handler=_cmd_reproduce)
 
     val = commands.add_parser("validate", help="check scenario files without running them")
-    val.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    help_text = "scenario or sweep files (YAML), each checked whole"
+    val.add_argument("files", nargs="+", type=Path, metavar="FILE", help=help_text)
     add_set_option(val)
     val.set_defaults(handler=_cmd_validate)
     _add_sweep(commands)
@@ -80,13 +86,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_run(commands: argparse._SubParsersAction) -> None:
     """``fleet run FILE``: train one scenario, report its last episode, tables and figures."""
+    from fleet.experiments.fleet_runs import FLEET_METHODS
+
     run = commands.add_parser(
         "run", help="run one scenario and write its episodes, metrics and figures"
     )
     add_scenario_arguments(run)
     add_out_option(run, "folder for the results (default: the scenario's outputs.dir)")
-    run.add_argument("--seed", type=seed_value, metavar="N", help="(default: the first of seeds)")
-    help_text = "every robot's method (default: each robot's own policy)"
+    help_text = "the run's seed (default: the first of the scenario's seeds)"
+    run.add_argument("--seed", type=seed_value, metavar="N", help=help_text)
+    help_text = f"every robot's method: {', '.join(FLEET_METHODS)} (default: each robot's own)"
     run.add_argument("--method", type=method_name, metavar="M", help=help_text)
     run.add_argument(
         "--animate", action="store_true", help="also write animation.gif (needs pillow)"
@@ -105,9 +114,8 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
     )
     help_text = "runs at once (default: the CPUs this process may use)"
     swp.add_argument("--workers", type=positive_int, metavar="N", help=help_text)
-    swp.add_argument(
-        "--executor", choices=("local", "ray"), default="local", help="(default: local)"
-    )
+    help_text = "local: processes on this machine; ray: a Ray cluster (default: local)"
+    swp.add_argument("--executor", choices=("local", "ray"), default="local", help=help_text)
     swp.add_argument("--address", metavar="A", help="a Ray cluster to join (--executor ray)")
     swp.add_argument(
         "--resume", action="store_true", help="go on with DIR's results: skip the runs there"
@@ -181,7 +189,7 @@ _GO_ON = "go on with --resume"
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from fleet.experiments import executors
-    from fleet.experiments.sweep import run_sweep
+    from fleet.experiments.sweep import not_resumed, run_sweep
     from fleet.experiments.sweep_results import RESULTS
     from fleet.experiments.sweep_spec import load_sweep
     from fleet.reports.scheduling_plots import plot_scheduling
@@ -203,6 +211,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path("out") / "sweeps" / sweep.name
     if problems := out_problems(out):
         return report_problems(problems)
+    if problem := not_resumed(out, args.resume):  # (before the banner: nothing is started)
+        return report_problems([problem])
     workers = args.workers or len(os.sched_getaffinity(0))
     progress(
         f"fleet sweep {args.file}: {len(sweep.runs)} runs, {workers} {args.executor} "
@@ -252,6 +262,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from fleet.experiments import run_command
 
+    started = time.perf_counter()
     if args.animate and not run_command.pillow_available():
         return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
@@ -273,7 +284,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     report = run_command.run_scenario(scenario, args.method, seed, progress=progress)
     run_command.write_outputs(report, out, animate=animate)
-    print(run_command.format_summary(report, out))
+    print(run_command.format_summary(report, out, time.perf_counter() - started))
     return 0
 
 

@@ -29,6 +29,8 @@ from fleet.cli.args import (
 
 def add_train_commands(commands: argparse._SubParsersAction) -> None:
     """Add ``train`` and ``eval`` to the ``fleet`` subcommands."""
+    from fleet.experiments.fleet_runs import FLEET_METHODS
+
     trn = commands.add_parser(
         "train", help="train FQL or QL on a scenario: learning curve and checkpoints"
     )
@@ -44,7 +46,8 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     trn.add_argument("--resume", type=Path, metavar="CHECKPOINT", help="go on from a checkpoint")
     help_text = "every robot's learner, fql or ql (default: each robot's own policy)"
     trn.add_argument("--method", type=method_name, metavar="M", help=help_text)
-    trn.add_argument("--seed", type=seed_value, metavar="N", help="(default: the first of seeds)")
+    help_text = "the training's seed (default: the first of the scenario's seeds)"
+    trn.add_argument("--seed", type=seed_value, metavar="N", help=help_text)
     trn.add_argument("--share", action="store_true", help="one table for all robots of a learner")
     help_text = "write the checkpoint every K episodes, and at the end (default: 10)"
     trn.add_argument(
@@ -57,11 +60,15 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     )
     add_scenario_arguments(evl)
     evl.add_argument("--checkpoint", type=Path, metavar="C", help="a trained fleet")
-    evl.add_argument("--episodes", type=positive_int, default=20, metavar="N", help="(default: 20)")
+    help_text = "paired episodes per method (default: 20)"
+    evl.add_argument("--episodes", type=positive_int, default=20, metavar="N", help=help_text)
     evl.add_argument(
         "--seed", type=seed_value, default=0, metavar="N", help="seed of the episodes (default: 0)"
     )
-    help_text = "methods to compare with, or 'none' (default: fis,threshold,reserve,oracle,random)"
+    help_text = (
+        f"methods to compare with, of {', '.join(FLEET_METHODS)}, or 'none' "
+        "(default: fis,threshold,reserve,oracle,random)"
+    )
     evl.add_argument("--baselines", type=_baselines, metavar="M1,M2", help=help_text)
     add_out_option(evl, "also write eval.csv")
     evl.set_defaults(handler=_cmd_eval)
@@ -168,6 +175,7 @@ def _stop_after_episode() -> Iterator[Callable[[], bool]]:
 def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.experiments import evaluation
     from fleet.experiments.checkpoint import CheckpointError, load_checkpoint, training_from
+    from fleet.experiments.sweep_results import number_text
 
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if not problems and args.out is not None:
@@ -197,6 +205,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         with path.open("w", newline="") as file:
             writer = csv.writer(file)
             writer.writerow(["method", *columns])
-            writer.writerows([row.label, *(repr(row.mean[key]) for key in columns)] for row in rows)
+            writer.writerows(
+                [row.label, *(number_text(row.mean[key]) for key in columns)] for row in rows
+            )
         print(f"wrote {path}")
     return 0

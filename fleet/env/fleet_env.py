@@ -485,6 +485,12 @@ class FleetEnv(ParallelEnv):
         self._views = self._make_views()  # (views of this env, not of the one copied)
 
 
-def parallel_env(**kwargs: Any) -> FleetEnv:
-    """The fleet as a PettingZoo ``ParallelEnv``; arguments as :class:`FleetEnv`."""
-    return FleetEnv(**kwargs)
+def parallel_env(
+    scenario: Any = None,
+    max_cycles: int | None = None,
+    render_mode: str | None = None,
+    route_info: bool = False,
+    agents: list[AgentConfig] | None = None,
+) -> FleetEnv:
+    """The fleet as a PettingZoo ``ParallelEnv``; the arguments are :class:`FleetEnv`'s."""
+    return FleetEnv(scenario, max_cycles, render_mode, route_info, agents)

@@ -203,8 +203,9 @@ def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> lis
     return [*files, path]
 
 
-def format_summary(report: RunReport, out: Path) -> str:
-    """A few lines for stdout: the run, the metrics, where the files went."""
+def format_summary(report: RunReport, out: Path, seconds: float | None = None) -> str:
+    """A few lines for stdout: the run, the metrics, where the files went and the time taken
+    (``seconds``: the whole command's; else the run's)."""
     m = summarise(report.result)
     if report.trained:
         state = "converged" if all(report.converged.values()) else "not converged"
@@ -231,5 +232,6 @@ def format_summary(report: RunReport, out: Path) -> str:
             f"  {robot} ({report.methods[robot]}): {record.outcome}, {record.steps} steps, "
             f"BL {record.final_bl:.1f}, wait {report.result.waits[robot]:.0f}"
         )
-    lines.append(f"  results in {out} ({report.wall_time:.1f} s)")
+    taken = report.wall_time if seconds is None else seconds
+    lines.append(f"  results in {out} ({taken:.1f} s)")
     return "\n".join(lines)

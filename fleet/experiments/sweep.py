@@ -15,7 +15,7 @@ import platform
 import time
 import traceback
 from collections.abc import Callable, Iterator
-from contextlib import closing
+from contextlib import closing, contextmanager, suppress
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -91,12 +91,7 @@ def run_sweep(
     sweep is writing to ``out``; ``ExecutorError`` if the executor cannot start or broke down (the
     rows written stand); a ``KeyboardInterrupt`` is passed on after the manifest says so."""
     out.mkdir(parents=True, exist_ok=True)
-    with (out / LOCK).open("a") as lock:  # held for the sweep; the system drops it at exit
-        if fcntl is not None:
-            try:
-                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                raise SweepError([f"{out}: another fleet sweep is writing here"]) from None
+    with _locked(out):
         csv_path, header = out / results.RESULTS, results.columns(sweep)
         done, codes = _existing(sweep, out, header, resume)
         now = code_digest()
@@ -142,6 +137,39 @@ def run_sweep(
         return report
 
 
+@contextmanager
+def _locked(out: Path) -> Iterator[None]:
+    """Hold ``out``'s lock for the sweep (a second sweep into ``out`` is refused meanwhile),
+    and remove the lock file after it."""
+    path = out / LOCK
+    while True:
+        lock = path.open("a")
+        if fcntl is None:
+            break
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            raise SweepError([f"{out}: another fleet sweep is writing here"]) from None
+        with suppress(FileNotFoundError):
+            if os.stat(path).st_ino == os.fstat(lock.fileno()).st_ino:
+                break
+        lock.close()  # (the file it locked was removed by the sweep before: lock the new one)
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)  # (while still held: a sweep waiting on it tries again)
+        lock.close()
+
+
+def not_resumed(out: Path, resume: bool) -> str | None:
+    """Why a sweep into ``out`` cannot start: results there already, and no ``resume``."""
+    csv_path = out / results.RESULTS
+    if resume or not csv_path.is_file() or csv_path.stat().st_size == 0:
+        return None
+    return f"{csv_path}: exists: pass --resume to go on with it, or choose another --out"
+
+
 def _existing(
     sweep: Sweep, out: Path, header: list[str], resume: bool
 ) -> tuple[dict[str, list[str]], list[str]]:
@@ -149,8 +177,7 @@ def _existing(
     csv_path, manifest = out / results.RESULTS, out / MANIFEST
     if not csv_path.is_file() or csv_path.stat().st_size == 0:
         return {}, []
-    if not resume:
-        message = f"{csv_path}: exists: pass --resume to go on with it, or choose another --out"
+    if message := not_resumed(out, resume):
         raise SweepError([message])
     if not manifest.is_file():
         why = f"{csv_path}: no {MANIFEST} beside it, so nothing says which sweep made it"

@@ -38,7 +38,7 @@ def result_row(sweep: Sweep, run: Run, metrics: dict[str, float], wall_time: flo
     """One CSV row: the cell's values, the metrics, the wall time; no field has a newline."""
     keys = metric_columns(sweep)
     params = [cell_text(run.cell[key]) for key in columns(sweep)[1 : -len(keys) - 2]]
-    values = [_number_text(metrics.get(key, math.nan)) for key in keys]
+    values = [number_text(metrics.get(key, math.nan)) for key in keys]
     return [run.run_id, *params, str(run.seed), *values, f"{wall_time:.4f}"]
 
 
@@ -100,5 +100,10 @@ def csv_line(row: list[str]) -> str:
     return buffer.getvalue()
 
 
-def _number_text(value: float) -> str:
-    return str(int(value)) if float(value).is_integer() else repr(float(value))
+def number_text(value: float) -> str:
+    """A metric in a CSV: a whole number without its ``.0``, an undefined one (NaN) as an empty
+    field, as every CSV here writes it (pandas and polars read it as missing)."""
+    value = float(value)
+    if math.isnan(value):
+        return ""
+    return str(int(value)) if value.is_integer() else repr(value)

@@ -21,6 +21,7 @@ from fleet.reports.figures import new_figure
 from fleet.reports.sweep_plots import (
     FLEET_SIZE,
     combinations,
+    number,
     read_rows,
     save_small,
     select,
@@ -103,7 +104,7 @@ def _spread(rows: Sequence[Row], metric: str) -> tuple[list[float], ...]:
     """``(rates, mean, min, max)`` of ``metric`` at each task rate of ``rows``."""
     by_rate: dict[float, list[float]] = {}
     for row in rows:
-        by_rate.setdefault(float(row[TASK_RATE]), []).append(float(row[metric]))
+        by_rate.setdefault(float(row[TASK_RATE]), []).append(number(row[metric]))
     rates = sorted(by_rate)
     found = [np.array(by_rate[rate]) for rate in rates]
     finite = [values[np.isfinite(values)] for values in found]

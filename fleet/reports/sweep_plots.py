@@ -222,12 +222,17 @@ def _pair(key: str | None, value: str) -> dict[str, str]:
     return {key: value} if key is not None else {}
 
 
+def number(text: str) -> float:
+    """A metric read back from a results CSV: an empty field (undefined) is NaN."""
+    return float(text) if text else math.nan
+
+
 def _value(row: Row, metric: str) -> float:
     """``metric`` of one row, :data:`DEPLETION_RATE` worked out from its two columns."""
     if metric == DEPLETION_RATE:
         robots = float(row["robots"])
         return float(row["depleted"]) / robots if robots > 0 else math.nan
-    return float(row[metric])
+    return number(row[metric])
 
 
 def _mean(values: Sequence[float]) -> float:

@@ -36,3 +36,12 @@ DEMO: dict[str, Any] = {
     "agent": {"battery": {"drain_per_step": 4.0}},
     "training": {"max_steps": 100},
 }
+
+SINGLE: dict[str, Any] = {
+    "name": "paper-01-single",
+    "description": "The paper's robot on the first paper map: R (0, 0), D (5, 9), the BCS (9, 5).",
+    "grid": DEMO["grid"],
+    "robots": [{"start": [0, 0], "destination": [5, 9]}],
+    "stations": [{"position": [9, 5], "chargers": 1}],
+}
+"""The paper's problem for one robot: what the Gymnasium env runs with no file at hand."""
