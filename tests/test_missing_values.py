@@ -1,10 +1,11 @@
 """One encoding of a missing (undefined) number in every CSV: an empty field, which pandas and
-polars read as missing; the figures read it back as NaN."""
+polars read as missing; the figures read it back as NaN; every column documented with its unit."""
 
 from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
 
 from fleet.experiments.sweep_results import number_text
@@ -39,3 +40,18 @@ def test_the_figures_read_empty_fields(tmp_path: Path) -> None:
     results.write_text("\n".join(rows) + "\n")
     assert len(plot_scheduling(results, tmp_path)) == 4
     assert len(plot_contention(results, tmp_path)) == 6
+
+
+def test_the_column_docs_name_every_metric() -> None:
+    from fleet.experiments.metrics import METRICS
+    from fleet.scheduling.board import TASK_METRICS
+
+    doc = (ROOT / "docs" / "fleet.md").read_text()
+    table = doc[doc.index("## Result columns") :].split("\n## ")[0]
+    named = {
+        name
+        for line in table.splitlines()
+        if line.startswith("| `")
+        for name in re.findall(r"`(\w+)`", line.split("|")[1])
+    }
+    assert named == set(METRICS) | set(TASK_METRICS)

@@ -24,6 +24,7 @@ from arp_agent.policies.base import Percept, RouteLengths
 from fleet.env.actions import checked_actions
 from fleet.env.arrays import FleetArrays, fleet_arrays
 from fleet.env.dispatching import Dispatching
+from fleet.env.episode_metrics import episode_metrics
 from fleet.env.kernel import step as kernel
 from fleet.env.kernel.conflicts import STEP
 from fleet.env.kernel.step import SEEN_COUNTS, SEEN_VALUES, STATUSES
@@ -351,6 +352,8 @@ class FleetEnv(ParallelEnv):
             }
             if not (ended or truncate):
                 still.append(name)
+            elif not reset:  # (its episode's end: its numbers, as POGEMA's metrics give them)
+                infos[name]["metrics"] = episode_metrics(infos[name], self.cycles, self.lifelong)
         if self.dispatching is not None:
             self._job_infos(infos, names, truncate)
         if self.route_info:
