@@ -220,3 +220,29 @@ def test_heterogeneous_matches_train(tmp_path: Path) -> None:
     _, robots = rows(tmp_path / "robots.csv")
     assert [r["robot"] for r in robots] == ["robot_0", "robot_1", "robot_2"]
     assert all(not math.isnan(float(r["wait"])) for r in robots)
+
+
+def test_a_lifelong_runs_robots_count_their_tasks_and_are_not_called_a_success(
+    tmp_path: Path,
+) -> None:
+    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "examples" / "lifelong.yaml"
+    out = tmp_path / "lifelong"
+    assert main(["run", str(scenario), "--method", "threshold", "--out", str(out)]) == 0
+    _, robots = rows(out / "robots.csv")
+    summary = json.loads((out / "summary.json").read_text())
+    assert sum(int(r["tasks_done"]) for r in robots) > 0
+    assert {r["outcome"] for r in robots} <= {"horizon", "depleted"}
+    done = sum(int(r["tasks_done"]) for r in robots)
+    steps = summary["metrics"]["makespan"]
+    assert summary["metrics"]["throughput"] == pytest.approx(done * 100 / steps)
+    _, episodes = rows(out / "episodes.csv")
+    assert "success" not in {e["outcome"] for e in episodes}
+
+
+def test_an_episodic_robot_has_done_one_task_or_none(tmp_path: Path) -> None:
+    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "fleet_one_charger.yaml"
+    assert main(["run", str(scenario), "--method", "threshold", "--out", str(tmp_path)]) == 0
+    _, robots = rows(tmp_path / "robots.csv")
+    assert [int(r["tasks_done"]) for r in robots] == [
+        int(r["outcome"] == "success") for r in robots
+    ]

@@ -26,10 +26,20 @@ from stations.stats import Sample, SessionRecord
 EPISODE_COLUMNS: tuple[str, ...] = tuple(
     "episode robot outcome steps final_bl a1 a2 total_reward charges bumps".split()
 )
-"""The columns of ``episodes.csv``: one row per episode and robot."""
+"""The columns of ``episodes.csv``: one row per episode and robot. ``outcome``: ``success``
+(at D), ``depleted`` or ``truncated``; in lifelong mode ``horizon`` (it lasted to the horizon)
+or ``depleted``."""
 
-ROBOT_COLUMNS: tuple[str, ...] = ("robot", "method", *EPISODE_COLUMNS[2:], "wait", "converged")
-"""The columns of ``robots.csv``: the reported episode, one row per robot."""
+ROBOT_COLUMNS: tuple[str, ...] = (
+    "robot",
+    "method",
+    *EPISODE_COLUMNS[2:],
+    "wait",
+    "tasks_done",
+    "converged",
+)
+"""The columns of ``robots.csv``: the reported episode, one row per robot; ``tasks_done``:
+destinations reached (1 or 0 for an episodic robot)."""
 
 REPORTED = "last episode"
 """What the reported episode is (no greedy evaluation exists): ``summary.json``'s ``reported``."""
@@ -123,8 +133,10 @@ def run_scenario(
     )
 
 
-def _row(record: EpisodeRecord) -> dict[str, Any]:
+def _row(record: EpisodeRecord, lifelong: bool) -> dict[str, Any]:
     row = {key: getattr(record, key) for key in EPISODE_COLUMNS[2:]}
+    if lifelong and record.success:  # (no D ends a lifelong episode: it lasted, cut off)
+        row["outcome"] = "horizon"
     return row | {key: round(row[key], 6) for key in ("final_bl", "total_reward")}
 
 
@@ -164,14 +176,17 @@ _STATION_FIELDS = ("sessions", "mean_wait", "p95_wait", "max_wait", "utilisation
 def write_tables(report: RunReport, out: Path) -> list[Path]:
     """``episodes.csv`` and ``robots.csv`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
+    tasks = report.result.tasks  # (None: episodic)
+    lifelong = tasks is not None
     episodes = [
-        {"episode": history[index].episode, "robot": robot, **_row(history[index])}
+        {"episode": history[index].episode, "robot": robot, **_row(history[index], lifelong)}
         for index in range(report.episodes)
         for robot, history in report.history.items()
     ]
     robots = [
-        {"robot": robot, "method": report.methods[robot], **_row(record)}
+        {"robot": robot, "method": report.methods[robot], **_row(record, lifelong)}
         | {"wait": report.result.waits[robot], "converged": report.converged[robot]}
+        | {"tasks_done": tasks[robot] if tasks is not None else int(record.success)}
         for robot, record in report.reported.items()
     ]
     return [
