@@ -117,7 +117,7 @@ def run_sweep(
                         report.failed.append((run, outcome.error))
                     else:
                         assert outcome.metrics is not None
-                        row = results.result_row(sweep, run, outcome.metrics, outcome.wall_time)
+                        row = results.result_row(header, run, outcome.metrics, outcome.wall_time)
                         file.write(results.csv_line(row))
                         file.flush()
                         report.done += 1

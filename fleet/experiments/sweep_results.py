@@ -34,11 +34,14 @@ def columns(sweep: Sweep) -> list[str]:
     return ["run_id", *params, "run_seed", *metric_columns(sweep), "wall_time"]
 
 
-def result_row(sweep: Sweep, run: Run, metrics: dict[str, float], wall_time: float) -> list[str]:
-    """One CSV row: the cell's values, the metrics, the wall time; no field has a newline."""
-    keys = metric_columns(sweep)
-    params = [cell_text(run.cell[key]) for key in columns(sweep)[1 : -len(keys) - 2]]
-    values = [number_text(metrics.get(key, math.nan)) for key in keys]
+def result_row(
+    header: list[str], run: Run, metrics: dict[str, float], wall_time: float
+) -> list[str]:
+    """One CSV row under ``header`` (the sweep's :func:`columns`, made once): the cell's values,
+    the metrics, the wall time; no field has a newline."""
+    seed_at = header.index("run_seed")
+    params = [cell_text(run.cell[key]) for key in header[1:seed_at]]
+    values = [number_text(metrics.get(key, math.nan)) for key in header[seed_at + 1 : -1]]
     return [run.run_id, *params, str(run.seed), *values, f"{wall_time:.4f}"]
 
 

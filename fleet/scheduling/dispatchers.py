@@ -5,14 +5,16 @@ orders, each robot taking a task or going to charge. Dispatchers are found by na
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
-from arp_agent.core.decisions import short_of_reserve
 from arp_agent.world import Cell
-from fleet.scheduling.routes import Routes
 from fleet.scheduling.task import Task
+
+if TYPE_CHECKING:  # (the core is compiled code: the scenario schema, which names the
+    # dispatchers, loads without it)
+    from fleet.scheduling.routes import Routes
 
 OWN = "own"
 """No dispatcher: every robot keeps its own destinations (the scenario's robots' lists)."""
@@ -127,6 +129,8 @@ class BatteryAware:
     def dispatch(
         self, waiting: Sequence[Task], free: Sequence[Candidate], routes: Routes
     ) -> list[Order]:
+        from arp_agent.core.decisions import short_of_reserve
+
         pool, orders = Candidates(free, routes), []
         for task, lengths in pool.tasks(waiting):
             after = routes.legs(task.legs) + routes.nearest_station(task.legs[-1])[1]

@@ -131,14 +131,11 @@ class ReservationPlanner:
     def _first_slot(self, k: int, arrival: int, length: int, name: str) -> tuple[int, int]:
         """The earliest tick from ``arrival`` at which a charger of station ``k`` is free for
         ``length`` ticks, among the other robots' bookings, and that charger."""
+        here = [b for other, b in self.bookings.items() if other != name and b.station == k]
+        here += [b for b in self._unbooked if b.station == k]
         best = (math.inf, 0)
         for charger in range(self.chargers[k]):
-            others = [b for other, b in self.bookings.items() if other != name]
-            taken = sorted(
-                (b.start, b.end)
-                for b in [*others, *self._unbooked]
-                if b.station == k and b.charger == charger
-            )
+            taken = sorted((b.start, b.end) for b in here if b.charger == charger)
             start = arrival
             for begin, end in taken:
                 if start + length <= begin:
