@@ -197,8 +197,7 @@ def load_sweep(path: str | Path) -> Sweep:
     name = str(path)
     text = file_text.read_text(path, name, SweepError)
     try:
-        data = yaml_text.load(text)
-        root = yaml_text.compose(text)
+        data, root = yaml_text.read(text)
         if duplicates := loader.duplicate_key_problems(root, name):
             raise SweepError(duplicates)
     except yaml.MarkedYAMLError as exc:

@@ -67,6 +67,10 @@ def parse_overrides(texts: Sequence[str]) -> list[Override]:
             continue
         try:
             value = yaml_text.load(raw)
+        except yaml_text.BoundError as exc:  # valid YAML, but past what is read
+            where = format_loc(("VALUE", *exc.loc))
+            problems.append(f"--set {_abridged(text)}: {where}: {exc.problem}")
+            continue
         except yaml.YAMLError as exc:
             reason = getattr(exc, "problem", None) or "cannot parse"
             problems.append(" ".join(f"--set {text}: VALUE is not valid YAML: {reason}".split()))
@@ -75,6 +79,11 @@ def parse_overrides(texts: Sequence[str]) -> list[Override]:
     if problems:
         raise ScenarioError(problems)
     return overrides
+
+
+def _abridged(text: str, most: int = 60) -> str:
+    """``text``, cut short if longer than ``most`` (a problem line quoting it stays readable)."""
+    return text if len(text) <= most else f"{text[: most - 3]}..."
 
 
 def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scenario]:
@@ -87,8 +96,7 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
     name = str(path)
     text = file_text.read_text(path, name, ScenarioError)
     try:
-        data = _parse(text, name)
-        root = yaml_text.compose(text)  # apart from loading, which flattens merge keys
+        data, root = _parse(text, name)
         found: list[tuple[int | None, Loc, str]] = list(_duplicate_keys(root, ()))
     except RecursionError:
         raise ScenarioError([too_deep(name)]) from None
@@ -130,10 +138,10 @@ def _line(file: str, line: int | None, loc: Loc, message: str) -> str:
     return f"{where}: {format_loc(loc)}: {message}" if loc else f"{where}: {message}"
 
 
-def _parse(text: str, name: str) -> dict[Any, Any]:
-    """The document as plain data, which must be a non-empty mapping."""
+def _parse(text: str, name: str) -> tuple[dict[Any, Any], Node | None]:
+    """The document as plain data, which must be a non-empty mapping, and its node tree."""
     try:
-        data = yaml_text.load(text)
+        data, root = yaml_text.read(text)
     except yaml.MarkedYAMLError as exc:
         raise ScenarioError([yaml_problem(exc, name)]) from None
     except yaml.YAMLError as exc:
@@ -146,12 +154,15 @@ def _parse(text: str, name: str) -> dict[Any, Any]:
             f"a list of them), got {_kind(data)}"
         )
         raise ScenarioError([message])
-    return data
+    return data, root
 
 
 def yaml_problem(exc: yaml.MarkedYAMLError, name: str) -> str:
-    """A YAML error as one line, at the line where the parser gave up."""
+    """A YAML error as one line, at the line where the parser gave up (past a bound of
+    :mod:`~fleet.scenario.yaml_text`: the line and field path of the value past it)."""
     mark = exc.problem_mark or exc.context_mark
+    if isinstance(exc, yaml_text.BoundError):  # valid YAML, but past what is read
+        return _line(name, mark.line + 1 if mark else None, exc.loc, exc.problem or "")
     syntax = isinstance(exc, yaml.scanner.ScannerError | yaml.parser.ParserError)
     message = f"YAML {'syntax ' if syntax else ''}error: {exc.problem or 'cannot parse'}"
     if exc.context:
