@@ -22,7 +22,7 @@ import fleet
 from fleet.cli.commands import build_parser, main
 from fleet.env import FleetEnv, env, parallel_env, raw_env
 from fleet.experiments.fleet_runs import FLEET_METHODS
-from fleet.experiments.sweep import LOCK
+from fleet.outputs import LOCK
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "scenarios" / "sweeps" / "scheduling_smoke.yaml"

@@ -361,11 +361,12 @@ def test_a_resume_says_when_the_rows_came_from_other_code(tmp_path: Path) -> Non
 
 
 def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
-    fcntl = pytest.importorskip("fcntl", reason="the folder lock needs POSIX fcntl")
+    pytest.importorskip("fcntl", reason="the folder lock needs POSIX fcntl")
+    from fleet.outputs.lock import locked
+
     path = write_sweep(tmp_path, {"policy": ["fis"]})
     (tmp_path / "out").mkdir()
-    with (tmp_path / "out" / ".lock").open("a") as held:
-        fcntl.flock(held, fcntl.LOCK_EX)
+    with locked(tmp_path / "out", "fleet sweep"):
         with pytest.raises(SweepError, match="another fleet sweep is writing here"):
             run_sweep(load_sweep(path), tmp_path / "out")
     assert run_sweep(load_sweep(path), tmp_path / "out").status == "complete"

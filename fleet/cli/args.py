@@ -11,6 +11,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from fleet.outputs.lock import FolderBusy, holder
+
 if TYPE_CHECKING:
     from fleet.scenario.model import Scenario
 
@@ -112,6 +114,8 @@ def out_problems(out: Path) -> list[str]:
     work; the folders made to find out are removed again."""
     if out.exists() and not out.is_dir():
         return [f"{out}: is a file, not a folder: choose another --out"]
+    if (writer := holder(out)) is not None:
+        return FolderBusy(out, writer).problems
     made = [folder for folder in (out, *out.parents) if not folder.exists()]  # deepest first
     try:
         out.mkdir(parents=True, exist_ok=True)

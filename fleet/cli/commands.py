@@ -10,6 +10,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from fleet.cli import signals
 from fleet.cli.args import (
     add_out_option,
     add_scenario_arguments,
@@ -26,6 +27,7 @@ from fleet.cli.args import (
     seed_value,
 )
 from fleet.cli.train import add_train_commands
+from fleet.outputs import FolderBusy, OutputFolder, WriteFailed
 from fleet.scenario.file_text import missing_file
 
 DEFAULT_SCENARIOS = Path("scenarios") / "paper.yaml"
@@ -160,31 +162,42 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         return report_problems(problems)
     methods = args.methods or METHODS
     progress(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)")
+    folder = OutputFolder(args.out, "fleet reproduce")
     try:
-        report = reproduce(
-            path,
-            args.out,
-            args.seeds,
-            methods,
-            figures=not args.no_figures,
-            progress=True,
-            overrides=overrides,
-            via_fleet=args.via_fleet,
-            workers=args.workers,
-        )
+        with folder.open():
+            report = reproduce(
+                path,
+                args.out,
+                args.seeds,
+                methods,
+                figures=not args.no_figures,
+                progress=True,
+                overrides=overrides,
+                via_fleet=args.via_fleet,
+                workers=args.workers,
+            )
     except ScenarioError as err:
         return report_problems(err.problems)
     except ExecutorError as err:  # a worker process died (killed, out of memory)
-        print(f"fleet reproduce: {err}; nothing was written", file=sys.stderr)
+        print(f"fleet reproduce: {err}; {folder.left()}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("fleet reproduce: interrupted; nothing was written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        return _stopped("fleet reproduce", stop, folder.left())
+    except WriteFailed as err:
+        print(f"fleet reproduce: {err}; {folder.left()}: {_AGAIN}", file=sys.stderr)
+        return 1
     print(format_report(report))
     return 0
 
 
 _GO_ON = "go on with --resume"
+_AGAIN = "free some space and run it again"
+
+
+def _stopped(command: str, stop: KeyboardInterrupt, left: str) -> int:
+    """A command stopped by a signal: its one line (what it left), and its exit status."""
+    print(f"{command}: {signals.why(stop)}; {left}", file=sys.stderr)
+    return signals.exit_status(stop)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -213,7 +226,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return report_problems(problems)
     if problem := not_resumed(out, args.resume):  # (before the banner: nothing is started)
         return report_problems([problem])
-    workers = args.workers or len(os.sched_getaffinity(0))
+    workers = min(args.workers or len(os.sched_getaffinity(0)), len(sweep.runs))
     progress(
         f"fleet sweep {args.file}: {len(sweep.runs)} runs, {workers} {args.executor} "
         f"worker(s), results in {out / RESULTS}"
@@ -241,9 +254,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     except executors.ExecutorError as err:
         print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"fleet sweep: interrupted; the rows written stand: {_GO_ON}", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        return _stopped("fleet sweep", stop, f"the rows written stand: {_GO_ON}")
+    except WriteFailed as err:
+        print(
+            f"fleet sweep: {err}; the rows written stand: free some space, then {_GO_ON}",
+            file=sys.stderr,
+        )
+        return 1
     print(
         f"fleet sweep: {report.done} runs made, {report.skipped} already there, "
         f"{len(report.failed)} failed: {out / RESULTS}",
@@ -282,16 +300,40 @@ def _cmd_run(args: argparse.Namespace) -> int:
     progress(
         f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}"
     )
-    report = run_command.run_scenario(scenario, args.method, seed, progress=progress)
-    run_command.write_outputs(report, out, animate=animate)
+    folder = OutputFolder(out, "fleet run")
+    try:
+        with folder.open():
+            report = run_command.run_scenario(scenario, args.method, seed, progress=progress)
+            run_command.write_outputs(report, out, animate=animate)
+    except KeyboardInterrupt as stop:
+        return _stopped("fleet run", stop, folder.left())
+    except WriteFailed as err:
+        print(f"fleet run: {err}; {folder.left()}: {_AGAIN}", file=sys.stderr)
+        return 1
     print(run_command.format_summary(report, out, time.perf_counter() - started))
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``fleet`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
-    args = build_parser().parse_args(argv)
-    return int(args.handler(args))
+    """Run the ``fleet`` command with ``argv`` (default: ``sys.argv[1:]``); return the exit code.
+
+    A signal (SIGINT, SIGTERM) stops it at once with one line and ``128 + signal`` (130 for
+    Ctrl-C); a file it cannot write (a full disk) is one line and 1; a folder another command
+    is writing in, one line and 2. The commands say more where they know it (how to resume)."""
+    with signals.interrupting():
+        command = "fleet"
+        try:
+            args = build_parser().parse_args(argv)
+            command = f"fleet {args.command}"
+            return int(args.handler(args))
+        except KeyboardInterrupt as stop:
+            print(f"{command}: {signals.why(stop)}", file=sys.stderr)
+            return signals.exit_status(stop)
+        except WriteFailed as err:
+            print(f"{command}: {err}", file=sys.stderr)
+            return 1
+        except FolderBusy as busy:
+            return report_problems(busy.problems)
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
+import io
 import signal
 import sys
 import threading
@@ -12,6 +13,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from fleet.cli import signals
 from fleet.cli.args import (
     add_out_option,
     add_scenario_arguments,
@@ -25,6 +27,7 @@ from fleet.cli.args import (
     report_problems,
     seed_value,
 )
+from fleet.outputs import OutputFolder, WriteFailed, write_text
 
 
 def add_train_commands(commands: argparse._SubParsersAction) -> None:
@@ -108,8 +111,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
         f"seed {training.seed}"
         + (f", from episode {training.episodes} of {args.resume}" if args.resume else "")
     )
+    last = out / train_command.CHECKPOINT
+    folder = OutputFolder(out, "fleet train", _resume_command(args, last))
     try:
-        with _stop_after_episode() as stop:
+        with folder.open(), _stop_after_episode() as stop:
             report = train_command.train_scenario(
                 training,
                 curve,
@@ -119,15 +124,14 @@ def _cmd_train(args: argparse.Namespace) -> int:
                 progress=progress,
                 stop=stop,
             )
-    except KeyboardInterrupt:  # a second Ctrl-C: the episode under way is lost
-        last = out / train_command.CHECKPOINT
-        print(
-            f"fleet train: interrupted; go on with --resume {last}"
-            if last.exists()
-            else "fleet train: interrupted before the first checkpoint: nothing to resume",
-            file=sys.stderr,
-        )
-        return 130
+            if report.stopped:
+                folder.stopped(f"interrupted after episode {report.training.episodes}")
+    except (KeyboardInterrupt, WriteFailed) as stop:  # (a second Ctrl-C: the episode is lost)
+        if isinstance(stop, WriteFailed):
+            print(f"fleet train: {stop}; free some space, then {_go_on(last)}", file=sys.stderr)
+            return 1
+        print(f"fleet train: {signals.why(stop)}; {_go_on(last)}", file=sys.stderr)
+        return signals.exit_status(stop)
     if report.stopped:
         print(
             f"fleet train: interrupted after episode {report.training.episodes}; go on with "
@@ -137,6 +141,20 @@ def _cmd_train(args: argparse.Namespace) -> int:
         return 130
     print(train_command.format_report(report))
     return 0
+
+
+def _go_on(checkpoint: Path) -> str:
+    """How to go on with a training stopped before its end."""
+    if checkpoint.exists():
+        return f"go on with --resume {checkpoint}"
+    return "it stopped before the first checkpoint: nothing to resume"
+
+
+def _resume_command(args: argparse.Namespace, checkpoint: Path) -> str:
+    """The command that goes on with this training, for an incomplete folder's marker."""
+    extra = [f"--scenario {args.scenario}"] if args.scenario else []
+    extra += [f"--episodes {args.episodes}"] if args.episodes is not None else []
+    return " ".join(["fleet train", str(args.file), *extra, "--resume", str(checkpoint)])
 
 
 def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
@@ -152,15 +170,15 @@ def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
 @contextlib.contextmanager
 def _stop_after_episode() -> Iterator[Callable[[], bool]]:
     """While entered, the first Ctrl-C asks training to stop after the episode under way (and
-    write its checkpoint); a second one interrupts at once."""
+    write its checkpoint; the command then says so in one line); a second one interrupts at
+    once."""
     asked = False
 
     def on_sigint(signum: int, frame: Any) -> None:
         nonlocal asked
         if asked:
-            raise KeyboardInterrupt
+            raise signals.Interrupted(signum)
         asked = True
-        print("fleet train: stopping after this episode (Ctrl-C again: now)", file=sys.stderr)
 
     # Only the main thread may set a handler (elsewhere Ctrl-C reaches the main thread).
     installed = threading.current_thread() is threading.main_thread()
@@ -201,12 +219,11 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     print(evaluation.format_table(rows, columns))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-        path = args.out / "eval.csv"
-        with path.open("w", newline="") as file:
-            writer = csv.writer(file)
-            writer.writerow(["method", *columns])
-            writer.writerows(
-                [row.label, *(number_text(row.mean[key]) for key in columns)] for row in rows
-            )
-        print(f"wrote {path}")
+        buffer = io.StringIO(newline="")
+        writer = csv.writer(buffer)
+        writer.writerow(["method", *columns])
+        writer.writerows(
+            [row.label, *(number_text(row.mean[key]) for key in columns)] for row in rows
+        )
+        print(f"wrote {write_text(args.out / 'eval.csv', buffer.getvalue())}")
     return 0

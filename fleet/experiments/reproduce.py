@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import itertools
 import re
 import sys
@@ -190,12 +191,14 @@ def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
 
 
 def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
-    """Write ``rows`` to ``path`` with :data:`CSV_COLUMNS`; return the path."""
-    with path.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, fieldnames=CSV_COLUMNS, lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(row.as_csv() for row in rows)
-    return path
+    """Write ``rows`` to ``path`` with :data:`CSV_COLUMNS`, whole or not at all; return the path."""
+    from fleet.outputs.atomic import write_text
+
+    buffer = io.StringIO(newline="")
+    writer = csv.DictWriter(buffer, fieldnames=CSV_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(row.as_csv() for row in rows)
+    return write_text(path, buffer.getvalue())
 
 
 def reproduce_scenarios(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import io
 import json
 import math
 import time
@@ -20,6 +21,7 @@ from typing import Any
 from arp_agent.records import EpisodeRecord
 from fleet.experiments.fleet_runs import train
 from fleet.experiments.metrics import EpisodeResult, episode_result, summarise
+from fleet.outputs.atomic import write_text
 from fleet.scenario.model import Scenario
 from stations.stats import Sample, SessionRecord
 
@@ -196,11 +198,11 @@ def write_tables(report: RunReport, out: Path) -> list[Path]:
 
 
 def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict[str, Any]]) -> Path:
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, columns)
-        writer.writeheader()
-        writer.writerows(rows)
-    return path
+    buffer = io.StringIO(newline="")
+    writer = csv.DictWriter(buffer, columns)
+    writer.writeheader()
+    writer.writerows(rows)
+    return write_text(path, buffer.getvalue())
 
 
 def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> list[Path]:
@@ -214,7 +216,7 @@ def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> lis
         files.append(write_animation(report, out / "animation.gif"))
     path = out / "summary.json"
     data = summary(report, [f.name for f in [*files, path]])
-    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    write_text(path, json.dumps(data, indent=2) + "\n")
     return [*files, path]
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 import platform
 import time
 import traceback
@@ -20,20 +19,15 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - Windows runs without the lock
-    fcntl = None  # type: ignore[assignment]
-
 import fleet
 from fleet.experiments import sweep_results as results
-from fleet.experiments.executors import ExecutorError, ExecutorName, run_tasks
+from fleet.experiments.executors import ExecutorName, run_tasks
 from fleet.experiments.metrics import fleet_episode, summarise
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
+from fleet.outputs import FolderBusy, LineFile, OutputFolder, WriteFailed, write_text
 
 MANIFEST = "manifest.json"
 """The manifest's name in a sweep's output folder: what was run, how, and how far it got."""
-LOCK = ".lock"
 
 
 @dataclass(frozen=True)
@@ -90,8 +84,8 @@ def run_sweep(
     ``SweepError`` if the results exist and ``resume`` is off, or are another sweep's, or another
     sweep is writing to ``out``; ``ExecutorError`` if the executor cannot start or broke down (the
     rows written stand); a ``KeyboardInterrupt`` is passed on after the manifest says so."""
-    out.mkdir(parents=True, exist_ok=True)
-    with _locked(out):
+    folder = OutputFolder(out, "fleet sweep", f"fleet sweep {sweep.source} --out {out} --resume")
+    with _locked(folder):
         csv_path, header = out / results.RESULTS, results.columns(sweep)
         done, codes = _existing(sweep, out, header, resume)
         now = code_digest()
@@ -103,14 +97,14 @@ def run_sweep(
         report = SweepReport(planned=len(sweep.runs), skipped=len(done))
         todo = [run for run in sweep.runs if run.run_id not in done]
         by_id = {run.run_id: run for run in todo}
+        workers = max(1, min(workers, len(todo)))  # (no idle worker is started)
         how = {"executor": executor, "workers": workers, "started": _now()}
         _write_manifest(out, sweep, header, report, how, codes)
         try:
             outcomes = run_tasks(executor, run_task, todo, workers, address) if todo else _none()
-            with csv_path.open("a", encoding="utf-8", newline="") as file, closing(outcomes):
-                if file.tell() == 0:
+            with LineFile(csv_path) as file, closing(outcomes):
+                if file.size() == 0:
                     file.write(results.csv_line(header))
-                file.flush()  # before the workers start: a forked one holds a copy of the buffer
                 for outcome in outcomes:
                     run = by_id[outcome.run_id]
                     if outcome.error is not None:
@@ -119,47 +113,32 @@ def run_sweep(
                         assert outcome.metrics is not None
                         row = results.result_row(header, run, outcome.metrics, outcome.wall_time)
                         file.write(results.csv_line(row))
-                        file.flush()
                         report.done += 1
                     if progress is not None:
                         progress(_progress_line(report, run, outcome))
             report.status = "incomplete" if report.failed else "complete"
-        except KeyboardInterrupt:
-            report.status = "interrupted"
+        except BaseException as exc:
+            report.status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
+            with suppress(WriteFailed):  # (a full disk: the error that stopped it is said)
+                _write_manifest(out, sweep, header, report, how, codes)
             raise
-        except ExecutorError:
-            report.status = "failed"
-            raise
-        finally:
-            _write_manifest(out, sweep, header, report, how, codes)
+        _write_manifest(out, sweep, header, report, how, codes)
+        if report.failed:
+            folder.stopped(f"{len(report.failed)} of its runs failed")
         if report.status == "complete":
             results.sort_results(csv_path, header, [run.run_id for run in sweep.runs])
         return report
 
 
 @contextmanager
-def _locked(out: Path) -> Iterator[None]:
-    """Hold ``out``'s lock for the sweep (a second sweep into ``out`` is refused meanwhile),
-    and remove the lock file after it."""
-    path = out / LOCK
-    while True:
-        lock = path.open("a")
-        if fcntl is None:
-            break
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock.close()
-            raise SweepError([f"{out}: another fleet sweep is writing here"]) from None
-        with suppress(FileNotFoundError):
-            if os.stat(path).st_ino == os.fstat(lock.fileno()).st_ino:
-                break
-        lock.close()  # (the file it locked was removed by the sweep before: lock the new one)
+def _locked(folder: OutputFolder) -> Iterator[None]:
+    """``folder`` open for the sweep (a second command into it is refused meanwhile; a stop
+    marks it incomplete), a busy folder as a :class:`SweepError`."""
     try:
-        yield
-    finally:
-        path.unlink(missing_ok=True)  # (while still held: a sweep waiting on it tries again)
-        lock.close()
+        with folder.open():
+            yield
+    except FolderBusy as busy:
+        raise SweepError(busy.problems) from None
 
 
 def not_resumed(out: Path, resume: bool) -> str | None:
@@ -225,9 +204,7 @@ def _write_manifest(
         "python": platform.python_version(),
         "code": codes,
     }
-    temporary = out / f"{MANIFEST}.tmp"
-    temporary.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
-    os.replace(temporary, out / MANIFEST)
+    write_text(out / MANIFEST, json.dumps(manifest, indent=2) + "\n")
 
 
 def code_digest() -> str:

@@ -9,13 +9,13 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 from pathlib import Path
 from typing import Any
 
 from fleet.experiments.metrics import METRICS
 from fleet.experiments.sweep_keys import canonical_json
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
+from fleet.outputs.atomic import write_text
 from fleet.scheduling.board import TASK_METRICS
 
 RESULTS = "results.csv"
@@ -83,9 +83,7 @@ def sort_results(results: Path, header: list[str], order: list[str]) -> None:
     rows = read_results(results, header)
     rank = {rid: i for i, rid in enumerate(order)}
     ordered = sorted(rows.values(), key=lambda row: rank.get(row[0], len(rank)))
-    temporary = results.with_suffix(".csv.tmp")
-    temporary.write_text("".join(map(csv_line, [header, *ordered])), encoding="utf-8")
-    os.replace(temporary, results)
+    write_text(results, "".join(map(csv_line, [header, *ordered])))
 
 
 def cell_text(value: Any) -> str:

@@ -8,6 +8,7 @@ resumed, it continues exactly as the unbroken run would have (docs/training.md).
 from __future__ import annotations
 
 import csv
+import io
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -15,8 +16,10 @@ from pathlib import Path
 
 from arp_agent.records import EpisodeRecord
 from fleet.experiments import checkpoint
+from fleet.experiments.checkpoint import CURVE_COLUMNS
 from fleet.experiments.fleet_runs import Training
 from fleet.experiments.run_command import should_report
+from fleet.outputs.appending import LineFile
 from fleet.reports.figures import new_figure, save_figure
 from fleet.scenario.model import Scenario
 
@@ -114,19 +117,15 @@ def train_scenario(
     def more() -> bool:
         return training.episodes < total and (episodes is not None or not training.finished)
 
-    with (out / CURVE).open("w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=checkpoint.CURVE_COLUMNS)
-        writer.writeheader()
-        writer.writerows(_as_text(row) for row in curve)
-        file.flush()
+    with LineFile(out / CURVE, "w") as file:
+        file.write(_csv_lines([list(CURVE_COLUMNS), *map(_as_text, curve)]))
         while more():
             tick = time.perf_counter()
             records = training.run_episode()
             in_episodes += time.perf_counter() - tick
             row = curve_row(training, records)
             curve.append(row)
-            writer.writerow(_as_text(row))
-            file.flush()
+            file.write(_csv_lines([_as_text(row)]))
             if training.episodes % checkpoint_every == 0:
                 checkpoint.save_checkpoint(training, out / CHECKPOINT, curve)
             index = training.episodes
@@ -202,5 +201,12 @@ def _progress_line(training: Training, row: dict[str, float], total: int) -> str
     )
 
 
-def _as_text(row: dict[str, float]) -> dict[str, str]:
-    return {k: repr(float(v)) if k != "episode" else str(int(v)) for k, v in row.items()}
+def _csv_lines(rows: list[list[str]]) -> str:
+    """``rows`` as CSV lines (the excel dialect's, as ``curve.csv`` always had)."""
+    buffer = io.StringIO(newline="")
+    csv.writer(buffer).writerows(rows)
+    return buffer.getvalue()
+
+
+def _as_text(row: dict[str, float]) -> list[str]:
+    return [repr(float(row[k])) if k != "episode" else str(int(row[k])) for k in CURVE_COLUMNS]

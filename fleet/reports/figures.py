@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from arp_agent.records import EpisodeRecord, RunResult
+from fleet.outputs.atomic import replaced
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -39,8 +40,9 @@ def new_figure(width: float, height: float, layout: str | None = "constrained") 
 
 
 def save_figure(fig: Figure, path: Path, dpi: int = _DPI) -> Path:
-    """Write ``fig`` as a PNG at ``path``; return the path."""
-    fig.savefig(path, dpi=dpi)
+    """Write ``fig`` as a PNG at ``path``, whole or not at all; return the path."""
+    with replaced(path) as temporary:
+        fig.savefig(temporary, dpi=dpi, format="png")
     return path
 
 

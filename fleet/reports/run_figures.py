@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fleet.outputs.atomic import replaced
 from fleet.reports.figures import grid_axes, new_figure, save_figure
 
 if TYPE_CHECKING:
@@ -171,5 +172,6 @@ def write_animation(report: RunReport, path: Path, fps: int = 5) -> Path:
         return [*dots, title]
 
     animation = FuncAnimation(fig, draw, frames=frames, blit=False)
-    animation.save(path, writer=PillowWriter(fps=fps), dpi=_GIF_DPI)
+    with replaced(path) as temporary:
+        animation.save(temporary, writer=PillowWriter(fps=fps), dpi=_GIF_DPI)
     return path

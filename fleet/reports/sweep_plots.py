@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fleet.outputs.atomic import replaced
 from fleet.reports.figures import new_figure
 
 if TYPE_CHECKING:
@@ -104,8 +105,8 @@ def save_small(figure: Figure, path: Path) -> Path:
 
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=DPI)
-    with Image.open(buffer) as image:
-        image.convert("RGB").quantize(colors=PALETTE).save(path, optimize=True)
+    with Image.open(buffer) as image, replaced(path) as temporary:
+        image.convert("RGB").quantize(colors=PALETTE).save(temporary, "PNG", optimize=True)
     return path
 
 

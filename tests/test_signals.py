@@ -1,0 +1,152 @@
+"""A signal stops every command at once, with one line and ``128 + signal`` (130 for Ctrl-C),
+never a traceback, and leaves its output folder complete or marked incomplete."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from fleet.cli import commands as cli
+from fleet.cli.signals import Interrupted, interrupting
+from fleet.outputs import INCOMPLETE, LOCK
+
+REPO = Path(__file__).resolve().parents[1]
+LIFELONG = REPO / "scenarios" / "examples" / "lifelong.yaml"
+LONG_RUN = [str(LIFELONG), "--set", "episode.horizon=3000000", "--method", "threshold"]
+"""A run of about a minute: two robots that recharge, three million ticks."""
+
+
+def test_a_signal_swallowed_by_a_finaliser_is_delivered_again() -> None:
+    """Python ignores an exception raised while a generator is collected ("Exception ignored
+    in ..."): a Ctrl-C landing there would be lost, and the command would go on."""
+
+    def process():
+        try:
+            yield
+        finally:
+            raise Interrupted(signal.SIGINT)  # as the handler would, inside the finaliser
+
+    with interrupting(), pytest.raises(Interrupted) as caught:
+        running = process()
+        next(running)
+        del running  # collected here: the Interrupted is swallowed
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:  # ... and raised again here
+            pass
+    assert caught.value.status == 130
+
+
+def test_sigterm_is_its_own_status() -> None:
+    stop = Interrupted(signal.SIGTERM)
+    assert (stop.status, stop.why) == (143, "stopped by SIGTERM")
+
+
+def _start(argv: list[str], tmp_path: Path) -> tuple[subprocess.Popen, Path]:
+    err = tmp_path / "stderr.txt"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "fleet", *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=err.open("w"),
+        cwd=tmp_path,
+    )
+    return process, err
+
+
+def _wait_for(err: Path, text: str, process: subprocess.Popen) -> None:
+    deadline = time.monotonic() + 120
+    while text not in err.read_text() and process.poll() is None:
+        assert time.monotonic() < deadline, err.read_text()
+        time.sleep(0.02)
+
+
+def _stop(process: subprocess.Popen, signum: int) -> int:
+    process.send_signal(signum)
+    return process.wait(timeout=60)
+
+
+def _whole(out: Path) -> None:
+    """No half-written file: no temporary, no lock; the folder is gone, complete or marked."""
+    if not out.exists():
+        return
+    names = {p.name for p in out.iterdir()}
+    assert not [n for n in names if ".partial" in n] and LOCK not in names, names
+    assert INCOMPLETE in names or "summary.json" in names or not names, names
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("after", [0.0, 0.3, 1.0])
+def test_ctrl_c_stops_a_run_at_once_with_one_line(tmp_path: Path, after: float) -> None:
+    out = tmp_path / "out"
+    process, err = _start(["run", *LONG_RUN, "--out", str(out)], tmp_path)
+    _wait_for(err, "fleet run ", process)
+    time.sleep(after)
+    started = time.monotonic()
+    assert _stop(process, signal.SIGINT) == 130, err.read_text()
+    assert time.monotonic() - started < 10
+    said = err.read_text()
+    assert said.splitlines()[-1] == "fleet run: interrupted; nothing was written", said
+    assert "Traceback" not in said and "Exception ignored" not in said
+    _whole(out)
+
+
+SLOW_SWEEP = f"""\
+name: slow
+base: {LIFELONG}
+grid:
+  policy: [threshold]
+  episode.horizon: [50, 60, 20000]
+"""
+"""Two runs at once, then one of several seconds."""
+
+
+@pytest.mark.slow
+def test_sigterm_stops_a_sweep_marks_its_folder_and_resume_completes_it(tmp_path: Path) -> None:
+    sweep, out = tmp_path / "slow.yaml", tmp_path / "out"
+    sweep.write_text(SLOW_SWEEP)
+    argv = ["sweep", str(sweep), "--out", str(out), "--workers", "1", "--no-figures"]
+    process, err = _start(argv, tmp_path)
+    _wait_for(err, "[2/3]", process)
+    status = _stop(process, signal.SIGTERM)
+    said = err.read_text()
+    assert status == 143, said
+    assert said.splitlines()[-1] == (
+        "fleet sweep: stopped by SIGTERM; the rows written stand: go on with --resume"
+    )
+    assert "Traceback" not in said
+    _whole(out)
+    marker = (out / INCOMPLETE).read_text()
+    assert f"fleet sweep {sweep} --out {out} --resume" in marker
+    assert len((out / "results.csv").read_text().splitlines()) == 3  # the header, two rows
+    assert cli.main([*argv, "--resume"]) == 0
+    assert not (out / INCOMPLETE).exists()
+    assert len((out / "results.csv").read_text().splitlines()) == 4
+
+
+def test_ctrl_c_while_reproduce_draws_its_figures_says_what_it_left(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The figures are drawn after results.csv: a stop there leaves the CSV and the figures
+    drawn so far, each whole, and says so."""
+    import fleet.reports.figures as figures
+
+    real = figures.fig3_epochs
+
+    def then_stop(*args: object, **kwargs: object) -> object:
+        real(*args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(figures, "fig3_epochs", then_stop)
+    out = tmp_path / "out"
+    paper = REPO / "scenarios" / "paper.yaml"
+    assert cli.main(["reproduce", str(paper), "--out", str(out), "--methods", "fis"]) == 130
+    line = capsys.readouterr().err.splitlines()[-1]
+    assert line == (
+        f"fleet reproduce: interrupted; wrote results.csv, fig3_epochs.png ({out / INCOMPLETE} "
+        "says so)"
+    )
+    assert sorted(p.name for p in out.iterdir()) == [INCOMPLETE, "fig3_epochs.png", "results.csv"]
