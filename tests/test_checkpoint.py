@@ -64,13 +64,13 @@ def test_a_good_checkpoint_loads(good: Path):
 def test_a_truncated_file(good: Path, tmp_path: Path):
     path = tmp_path / "cut.npz"
     path.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
-    assert "not a readable .npz checkpoint" in _problem(path)
+    assert "not a valid checkpoint: damaged or cut short" in _problem(path)
 
 
 def test_random_bytes(tmp_path: Path):
     path = tmp_path / "noise.npz"
     path.write_bytes(np.random.default_rng(0).bytes(4096))
-    assert "not a readable .npz checkpoint" in _problem(path)
+    assert _problem(path).endswith(": not a valid checkpoint: not an .npz archive")
 
 
 def test_a_missing_file(tmp_path: Path):
@@ -80,18 +80,21 @@ def test_a_missing_file(tmp_path: Path):
 def test_a_foreign_npz(tmp_path: Path):
     path = tmp_path / "weights.npz"
     np.savez(path, w=np.zeros(3), b=np.ones(2))
-    assert "not an arp-fleet checkpoint (no 'format' entry" in _problem(path)
+    line = _problem(path)
+    assert "not a valid checkpoint: not an arp-fleet file (no 'format' entry" in line
+    assert "it has 'b', 'w')" in line
 
 
 def test_pickled_objects_are_never_loaded(good: Path, tmp_path: Path):
     path = _edited(good, tmp_path, scenario=np.array([{"evil": 1}], dtype=object))
-    assert "not a readable .npz checkpoint" in _problem(path)
-    assert "allow_pickle" in _problem(path)
+    line = _problem(path)
+    assert "not a valid checkpoint: entry 'scenario' holds pickled Python objects" in line
 
 
 def test_another_format_version(good: Path, tmp_path: Path):
     path = _edited(good, tmp_path, version=np.array(3))
-    assert "checkpoint format version 3; this arp-fleet reads 1 and 2" in _problem(path)
+    line = _problem(path)
+    assert "not a valid checkpoint: format version 3; this arp-fleet reads 1 and 2" in line
 
 
 def test_a_rule_base_of_26_rules(good: Path, tmp_path: Path):
@@ -106,7 +109,8 @@ def test_traces_of_the_wrong_shape(good: Path, tmp_path: Path):
 
 
 def test_a_missing_entry(good: Path, tmp_path: Path):
-    assert "entry 'env_rng' is missing" in _problem(_edited(good, tmp_path, env_rng=None))
+    line = _problem(_edited(good, tmp_path, env_rng=None))
+    assert line.endswith("not a valid checkpoint: entry 'env_rng' is missing")
 
 
 def test_a_table_index_out_of_range(good: Path, tmp_path: Path):
@@ -147,7 +151,10 @@ def test_the_commands_give_one_line_and_exit_2(
     verb, option = command.split()
     code, err = _cli(tmp_path, capsys, verb, option, str(damaged))
     assert code == 2
-    assert len(err) == 1 and err[0].startswith(f"{damaged}: not a readable .npz checkpoint")
+    assert err == [
+        f"{damaged}: not a valid checkpoint: damaged or cut short (its zip directory "
+        "cannot be read: File is not a zip file)"
+    ]
 
 
 def test_resume_with_another_method_is_refused(

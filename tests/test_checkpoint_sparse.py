@@ -71,8 +71,8 @@ def test_a_version_1_checkpoint_with_whole_tables_still_resumes(trained, tmp_pat
     [
         ("ql_positions", np.array([[0, 0, 0, 101]]), "outside 3 table(s) of 101x101x101 states"),
         ("ql_positions", np.array([[5, 0, 0, 0]]), "position [5, 0, 0, 0] is outside"),
-        ("ql_positions", np.zeros((1, 3), dtype=np.int64), "not integers of shape (k, 4)"),
-        ("ql_values", np.zeros((7, 3)), "not floats of shape"),
+        ("ql_positions", np.zeros((1, 3), dtype=np.int64), "expected integers of shape (k, 4)"),
+        ("ql_values", np.zeros((7, 3)), "expected floats of shape"),
         ("ql_values", None, "entry 'ql_values' is missing"),
         ("ql_positions", np.array([[0, 1, 2, 3], [0, 1, 2, 3]]), "a state is listed twice"),
         ("ql_steps", np.zeros(100_000, dtype=np.int64), "100000 QL tables for 3 robots"),
@@ -95,7 +95,8 @@ def test_damaged_sparse_entries_give_one_line(trained, tmp_path, entry, value, w
     with pytest.raises(CheckpointError) as caught:
         load_checkpoint(path)
     (line,) = caught.value.problems
-    assert line.startswith(f"{path}: ") and words in line and "\n" not in line
+    assert line.startswith(f"{path}: not a valid checkpoint: ") and words in line
+    assert "\n" not in line
 
 
 @settings(max_examples=200, deadline=None)

@@ -1,15 +1,22 @@
-"""Checkpoints of a training run: an ``.npz`` of plain arrays, read with ``allow_pickle=False``.
+"""Checkpoints of a training run: an ``.npz`` of plain arrays, never unpickled.
 
 What carries between episodes of a ``Training`` (:mod:`fleet.experiments.fleet_runs`), the
 curve, the scenario and a format version (docs/training.md lists them); restored into a fresh
 ``Training`` of the same scenario and seed, it continues exactly as the unbroken run would have.
+
+Reading one trusts nothing in the file: only the entries its version has are read, each only
+once its ``.npy`` header fits what the entries before it imply (within :data:`MAX_ROBOTS`,
+:data:`MAX_EPISODES` and the text limits; :mod:`fleet.experiments.npz_entries` reads them);
+whatever is wrong is one line, ``{path}: not a valid checkpoint: {reason}``. A checkpoint has
+no checksum entry of its own because the zip already keeps a CRC-32 of every entry, checked as
+each is read to its end (a mismatch is reported as damage), after the sizes it declares.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import zipfile
+import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,7 +27,9 @@ from arp_agent.core.fuzzy import N_RULES
 from arp_agent.policies.fql import FqlTable, FuzzyQLearning
 from arp_agent.policies.ql import LEVELS, QTable, TabularQLearning
 from fleet.experiments.fleet_runs import Training
+from fleet.experiments.npz_entries import Entry, NpzArchive, NpzError, quoted
 from fleet.experiments.sparse_tables import to_dense, to_sparse
+from fleet.outputs.atomic import replaced
 from fleet.scenario.loader import ScenarioError
 from fleet.scenario.model import Scenario
 
@@ -93,14 +102,12 @@ class Checkpoint:
 
 
 def save_checkpoint(training: Training, path: Path, curve: list[dict[str, float]]) -> None:
-    """Write ``training`` (between episodes) and its ``curve`` to ``path``, atomically."""
+    """Write ``training`` (between episodes) and its ``curve`` to ``path``, whole or not at all
+    (:func:`~fleet.outputs.atomic.replaced`: a failed write keeps the checkpoint before)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial")
-    with partial.open("wb") as file:
-        np.savez_compressed(file, **checkpoint_arrays(training, curve))
-        file.flush()
-        os.fsync(file.fileno())
-    os.replace(partial, path)
+    arrays = checkpoint_arrays(training, curve)
+    with replaced(path) as partial, partial.open("wb") as file:
+        np.savez_compressed(file, **arrays)
 
 
 def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict[str, np.ndarray]:
@@ -203,117 +210,249 @@ _SCALARS: dict[str, str] = {
 }
 """Scalar entries and their numpy kind (``U`` text, ``i`` integer, ``b`` boolean)."""
 
+_PER_ROBOT: dict[str, str] = {"methods": "U", "wins": "i", "table": "i", "last_q": "f"}
+"""Entries of one item per robot (and ``traces``, one rule base's per robot)."""
+
+_JSON: dict[str, type] = {"scenario": dict, "rngs": list, "env_rng": dict}
+"""The text entries that hold JSON, and the type of their top level."""
+
+MAX_ROBOTS = 100_000
+"""The most robots a checkpoint holds: it bounds every entry of one item (or table) per robot."""
+
+MAX_EPISODES = 10_000_000
+"""The most episodes a checkpoint has run: it bounds the curve's entries (80 MB each)."""
+
+MAX_NAME_BYTES = 1024
+"""The longest ``format``, ``method`` and name in ``methods``, as numpy keeps text (4 bytes a
+character)."""
+
+MAX_TEXT_BYTES = 16 * 2**20
+"""The longest a JSON text entry ('scenario', 'rngs', 'env_rng') is, as numpy keeps text, but
+for :data:`ROBOT_TEXT_BYTES` more a robot."""
+
+ROBOT_TEXT_BYTES = 4096
+"""What a JSON text entry may hold more for each robot: a robot's spec in 'scenario' and its
+generator state in 'rngs' take about 300 and 700 bytes."""
+
+MAX_JSON_DEPTH = 100
+"""The deepest nesting of arrays and objects in a JSON entry (a scenario's is about 5)."""
+
 
 def load_checkpoint(path: Path) -> Checkpoint:
     """The checkpoint at ``path``, its structure checked; a :class:`CheckpointError` if it is
-    missing, damaged, foreign, of another version or inconsistent."""
+    missing, damaged, foreign, of another version or inconsistent. Each entry's data are read
+    only once its header fits what the entries before it imply (:func:`_check_entries`)."""
     try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {name: data[name] for name in data.files}
+        archive = NpzArchive(path)
     except FileNotFoundError:
         raise _error(path, "no such file") from None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        reason = " ".join(str(exc).split()) or type(exc).__name__
-        why = f"damaged or foreign: {reason}"
-        raise _error(path, f"not a readable .npz checkpoint ({why})") from None
-    if "format" not in arrays:
-        found = _names(arrays)
-        raise _error(path, f"not an arp-fleet checkpoint (no 'format' entry; it has {found})")
-    if arrays["format"].dtype.kind != "U" or str(arrays["format"]) != FORMAT:
-        raise _error(path, f"not an arp-fleet checkpoint (format {arrays['format']!s:.40})")
-    _check_scalar(path, arrays, "version")
-    version = int(arrays["version"])
-    if version not in READS:
-        reads = " and ".join(map(str, READS))
-        raise _error(path, f"checkpoint format version {version}; this arp-fleet reads {reads}")
-    for name in _SCALARS:
-        _check_scalar(path, arrays, name)
-    if version >= 2:
+    except OSError as exc:
+        raise _error(path, f"cannot be read ({exc.strerror or type(exc).__name__})") from None
+    except NpzError as exc:
+        raise _invalid(path, exc.reason) from None
+    with archive:
+        try:
+            arrays = _read_entries(path, archive)
+        except NpzError as exc:
+            raise _invalid(path, exc.reason) from None
+    if int(arrays["version"]) >= 2:
         arrays[f"{SPARSE}_q"] = _dense(path, arrays)
-    _check_entries(path, arrays)
+    _check_contents(path, arrays)
     return Checkpoint(path, arrays)
 
 
-def _dense(path: Path, arrays: dict[str, np.ndarray]) -> np.ndarray:
-    """The sparse kind's tables, whole again, from their written states."""
-    names = [f"{SPARSE}_{part}" for part in ("steps", "positions", "values")]
-    _require(path, arrays, names)
-    steps, positions, values = (arrays[name] for name in names)
-    if steps.ndim != 1 or steps.dtype.kind != "i":
-        raise _error(path, f"entry '{names[0]}' is {_describe(steps)}; expected integers (m,)")
-    methods = arrays.get("methods")
-    robots = len(methods) if methods is not None and methods.ndim == 1 else 0
-    if len(steps) > robots:
-        raise _error(path, f"entry '{names[0]}' holds {len(steps)} QL tables for {robots} robots")
-    try:
-        return to_dense(positions, values, len(steps), TABLE_SHAPES[SPARSE])
-    except ValueError as exc:
-        raise _error(path, f"entries '{names[1]}' and '{names[2]}' do not fit: {exc}") from None
+def _read_entries(path: Path, archive: NpzArchive) -> dict[str, np.ndarray]:
+    """The entries of ``archive``: its format and version first, then (no other entry in it)
+    every entry's header checked, then their data read."""
+    present = set(archive.names)
+    if "format" not in present:
+        found = _names(archive.names)
+        raise _invalid(path, f"not an arp-fleet file (no 'format' entry; it has {found})")
+    _require(path, present, ["version"])
+    entries = {name: archive.entry(name) for name in ("format", "version")}
+    _check_scalar(path, entries["format"], "U")
+    _check_size(path, entries["format"], MAX_NAME_BYTES)
+    if (format_ := str(archive.read(entries["format"]))) != FORMAT:
+        raise _invalid(path, f"not an arp-fleet file (format {quoted(format_)})")
+    _check_scalar(path, entries["version"], "i")
+    version = int(archive.read(entries["version"]))
+    if version not in READS:
+        reads = " and ".join(map(str, READS))
+        raise _invalid(path, f"format version {version}; this arp-fleet reads {reads}")
+    names = _entry_names(version)
+    if unknown := [name for name in archive.names if name not in names]:
+        more = f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else ""
+        raise _invalid(path, f"unknown entry {quoted(unknown[0])}{more}")
+    _require(path, present, names)
+    entries |= {name: archive.entry(name) for name in names if name not in entries}
+    _check_entries(path, archive, entries)
+    return {name: archive.read(entries[name]) for name in archive.names}
 
 
-def _require(path: Path, arrays: dict[str, np.ndarray], names: list[str]) -> None:
+def _require(path: Path, present: set[str], names: list[str]) -> None:
     for name in names:
-        if name not in arrays:
-            raise _error(path, f"entry '{name}' is missing")
+        if name not in present:
+            raise _invalid(path, f"entry '{name}' is missing")
 
 
-def _check_scalar(path: Path, arrays: dict[str, np.ndarray], name: str) -> None:
-    _require(path, arrays, [name])
-    value = arrays[name]
-    if value.shape != () or value.dtype.kind != _SCALARS[name]:
-        kind = _KINDS[_SCALARS[name]]
-        raise _error(path, f"entry '{name}' is {_describe(value)}, not a single {kind}")
+def _entry_names(version: int) -> list[str]:
+    """The entries a checkpoint of ``version`` has, in the order they are checked."""
+    names = [*_SCALARS, *_PER_ROBOT, "traces"]
+    for kind in TABLE_SHAPES:
+        parts = ("positions", "values") if kind == SPARSE and version >= 2 else ("q",)
+        names += [f"{kind}_{part}" for part in ("steps", *parts)]
+    return names + [f"curve_{name}" for name in CURVE_COLUMNS]
+
+
+def _check_entries(path: Path, archive: NpzArchive, entries: dict[str, Entry]) -> None:
+    """Every entry of the kind and shape the robots, episodes and tables imply, so that reading
+    it allocates no more than that: the scalars first, then the robots (``methods``, bounded),
+    the per-robot entries, the tables (at most one per robot) and the curve."""
+    for name, kind in _SCALARS.items():
+        _check_scalar(path, entries[name], kind)
+    (robots,) = _check(path, entries["methods"], "U", ("n",))
+    if robots > MAX_ROBOTS:
+        raise _invalid(path, f"entry 'methods' names {robots} robots; at most {MAX_ROBOTS}")
+    texts = MAX_TEXT_BYTES + robots * ROBOT_TEXT_BYTES
+    limits = {"methods": MAX_NAME_BYTES, "method": MAX_NAME_BYTES} | dict.fromkeys(_JSON, texts)
+    for name, most in limits.items():
+        _check_size(path, entries[name], most)
+    for name, kind in _PER_ROBOT.items():
+        _check(path, entries[name], kind, (robots,))
+    _check(path, entries["traces"], "f", (robots, N_RULES, 2))
+    for kind, shape in TABLE_SHAPES.items():
+        steps, whole = entries[f"{kind}_steps"], entries.get(f"{kind}_q")
+        # Counted by the whole tables (FQL's; QL's in version 1), or else by their steps.
+        if whole is not None:
+            tables = _check(path, whole, "f", ("m", *shape))[0]
+        else:
+            tables = _check(path, steps, "i", ("m",))[0]
+        if tables > robots:
+            counted = f"entry '{(whole or steps).name}' holds {tables} {kind.upper()} tables"
+            raise _invalid(path, f"{counted} for {robots} robots")
+        _check(path, steps, "i", (tables,))
+        if whole is None:
+            *states, actions = shape
+            positions = entries[f"{kind}_positions"]
+            written = _check(path, positions, "i", ("k", 1 + len(states)))[0]
+            if written > tables * math.prod(states):
+                why = f"{tables} table(s) of {math.prod(states)} states"
+                raise _invalid(path, f"entry '{positions.name}' holds {written} states; {why}")
+            _check(path, entries[f"{kind}_values"], "f", (written, actions))
+    episodes = int(archive.read(entries["episodes"]))
+    if not 0 <= episodes <= MAX_EPISODES:
+        raise _invalid(path, f"entry 'episodes' is {episodes}; at most {MAX_EPISODES}")
+    for name in CURVE_COLUMNS:
+        _check(path, entries[f"curve_{name}"], "f", (episodes,))
+
+
+def _check_scalar(path: Path, entry: Entry, kind: str) -> None:
+    if entry.shape != () or entry.dtype.kind != kind:
+        wanted = _KINDS[kind]
+        raise _invalid(path, f"entry '{entry.name}' is {_describe(entry)}, not a single {wanted}")
+
+
+def _check_size(path: Path, entry: Entry, most: int) -> None:
+    """Text entry ``entry`` (or each of its items) no longer than ``most`` bytes."""
+    if (size := entry.dtype.itemsize) > most:
+        each = " a name" if entry.shape else ""
+        raise _invalid(
+            path, f"entry '{entry.name}' holds text of {size} bytes{each}; at most {most}"
+        )
+
+
+def _check(path: Path, entry: Entry, kind: str, shape: tuple[int | str, ...]) -> tuple[int, ...]:
+    """``entry``'s shape, if it is of ``kind`` and ``shape`` (where a text stands for any
+    length); otherwise a :class:`CheckpointError`."""
+    fits = len(entry.shape) == len(shape) and all(
+        isinstance(wanted, str) or found == wanted
+        for found, wanted in zip(entry.shape, shape, strict=True)
+    )
+    if not fits or entry.dtype.kind != kind:
+        shown = "(" + ", ".join(map(str, shape)) + ("," if len(shape) == 1 else "") + ")"
+        wanted = f"{_PLURALS[kind]} of shape {shown}{_WHY.get(entry.name, '')}"
+        raise _invalid(path, f"entry '{entry.name}' is {_describe(entry)}; expected {wanted}")
+    return entry.shape
 
 
 _KINDS = {"U": "text", "i": "integer", "b": "boolean"}
 _PLURALS = {"U": "text", "i": "integers", "f": "floats", "b": "booleans"}
 
-
-def _check_entries(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Every array entry present, of the kind and shape the fleet size and tables imply; each
-    robot's table index points at a table of its method; the JSON entries parse."""
-    kinds = {"methods": "U", "wins": "i", "table": "i", "traces": "f", "last_q": "f"}
-    _require(path, arrays, list(kinds))
-    n = len(arrays["methods"])
-    expected = {name: ((n,), kind) for name, kind in kinds.items()}
-    expected["traces"] = ((n, N_RULES, 2), "f")
-    for kind, shape in TABLE_SHAPES.items():
-        q, steps = f"{kind}_q", f"{kind}_steps"
-        _require(path, arrays, [q, steps])
-        m = arrays[q].shape[0] if arrays[q].ndim else -1
-        expected[q] = ((m, *shape), "f")
-        expected[steps] = ((m,), "i")
-    episodes = int(arrays["episodes"])
-    for name in CURVE_COLUMNS:
-        expected[f"curve_{name}"] = ((episodes,), "f")
-    for name, (shape, kind) in expected.items():
-        _require(path, arrays, [name])
-        value = arrays[name]
-        if value.shape != shape or value.dtype.kind != kind:
-            wanted = f"{_PLURALS[kind]} of shape {shape}{_WHY.get(name, '')}"
-            raise _error(path, f"entry '{name}' is {_describe(value)}; expected {wanted}")
-    for robot, (method, index) in enumerate(zip(arrays["methods"], arrays["table"], strict=True)):
-        count = len(arrays[f"{method}_q"]) if method in TABLE_SHAPES else 0
-        if method in TABLE_SHAPES and not 0 <= index < count:
-            raise _error(path, f"robot {robot} ({method}) points at table {index} of {count}")
-        if method not in TABLE_SHAPES and index != -1:
-            raise _error(path, f"robot {robot} ({method}) has no table but points at table {index}")
-    for name in ("scenario", "rngs", "env_rng"):
-        try:
-            json.loads(str(arrays[name]))
-        except json.JSONDecodeError as exc:
-            raise _error(path, f"entry '{name}' is not valid JSON ({exc})") from None
-    states = json.loads(str(arrays["rngs"]))
-    if not isinstance(states, list) or len(states) != len(arrays["methods"]):
-        raise _error(path, "entry 'rngs' does not hold one generator state per robot")
-
-
 _WHY = {
     "fql_q": f" (FQL has {N_RULES} rules x 2 actions)",
     "ql_q": f" (QL has {LEVELS}^3 states x 2 actions)",
+    "ql_positions": " (a table and 3 levels for each written state)",
+    "ql_values": " (2 actions for each written state)",
     "traces": f" (one {N_RULES} x 2 trace per robot)",
 }
 """What the expected shape of an entry means, where it is not plain."""
+
+
+def _dense(path: Path, arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """The sparse kind's tables, whole again, from their written states."""
+    names = [f"{SPARSE}_{part}" for part in ("steps", "positions", "values")]
+    steps, positions, values = (arrays[name] for name in names)
+    try:
+        return to_dense(positions, values, len(steps), TABLE_SHAPES[SPARSE])
+    except ValueError as exc:
+        raise _invalid(path, f"entries '{names[1]}' and '{names[2]}' do not fit: {exc}") from None
+    except MemoryError:  # (as many tables as robots, each 16 MB)
+        raise _error(path, f"its {len(steps)} QL tables need more memory than there is") from None
+
+
+def _check_contents(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Each robot's table index points at a table of its method, and each table is some
+    robot's; the JSON entries parse, to the type they must be, and 'rngs' has one generator
+    state (or none) per robot."""
+    robots = list(zip(arrays["methods"].tolist(), arrays["table"].tolist(), strict=True))
+    for robot, (method, index) in enumerate(robots):
+        count = len(arrays[f"{method}_q"]) if method in TABLE_SHAPES else 0
+        if method in TABLE_SHAPES and not 0 <= index < count:
+            raise _invalid(path, f"robot {robot} ({method}) points at table {index} of {count}")
+        if method not in TABLE_SHAPES and index != -1:
+            why = f"has no table but points at table {index}"
+            raise _invalid(path, f"robot {robot} ({method}) {why}")
+    for kind in TABLE_SHAPES:
+        count, used = len(arrays[f"{kind}_q"]), {i for m, i in robots if m == kind}
+        if unused := sorted(set(range(count)) - used):
+            raise _invalid(path, f"{kind.upper()} table {unused[0]} of {count} is no robot's")
+    parsed = {name: _json(path, name, str(arrays[name]), kind) for name, kind in _JSON.items()}
+    states = parsed["rngs"]
+    if len(states) != len(arrays["methods"]) or any(not isinstance(s, dict | None) for s in states):
+        raise _invalid(path, "entry 'rngs' does not hold one generator state per robot")
+
+
+def _json(path: Path, name: str, text: str, kind: type) -> Any:
+    """Entry ``name``'s JSON, refused if it nests deeper than :data:`MAX_JSON_DEPTH` (before
+    it is parsed, so that the parser's recursion stays short) or is not a ``kind``."""
+    if (depth := _json_depth(text)) > MAX_JSON_DEPTH:
+        why = f"nests {depth} levels deep; at most {MAX_JSON_DEPTH}"
+        raise _invalid(path, f"entry '{name}' is JSON that {why}")
+    try:
+        value = json.loads(text)
+    except (ValueError, RecursionError) as exc:  # (ValueError: also a number of 5,000 digits)
+        reason = " ".join(str(exc).split())[:80]
+        raise _invalid(path, f"entry '{name}' is not valid JSON ({reason})") from None
+    if not isinstance(value, kind):
+        found, wanted = _JSON_TYPES.get(type(value), "a number or boolean"), _JSON_TYPES[kind]
+        raise _invalid(path, f"entry '{name}' holds JSON that is {found}, not {wanted}")
+    return value
+
+
+_JSON_TYPES = {dict: "an object", list: "an array", str: "a string", type(None): "null"}
+
+_JSON_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
+_NOT_BRACKETS = re.compile(r"[^\[\]{}]+")
+
+
+def _json_depth(text: str) -> int:
+    """How deep the arrays and objects of JSON ``text`` nest, counted without recursion: its
+    brackets outside strings, each opening one a level up and each closing one down."""
+    brackets = _NOT_BRACKETS.sub("", _JSON_STRING.sub("", text)).encode()
+    if not brackets:
+        return 0
+    opening = np.isin(np.frombuffer(brackets, np.uint8), np.frombuffer(b"[{", np.uint8))
+    return int(np.cumsum(np.where(opening, np.int32(1), np.int32(-1))).max())
 
 
 def training_from(checkpoint: Checkpoint, scenario: Scenario, *, same_scenario: bool) -> Training:
@@ -365,7 +504,7 @@ def restore(training: Training, checkpoint: Checkpoint) -> None:
         rng = getattr(policy, "rng", None)
         if isinstance(rng, np.random.Generator):
             if states[robot] is None:
-                raise _error(path, f"robot {robot} has no generator state")
+                raise _invalid(path, f"robot {robot} has no generator state")
             _set_state(path, rng, states[robot])
         training.wins[agent] = int(arrays["wins"][robot])
     _set_state(path, training.env.rng, json.loads(str(arrays["env_rng"])))
@@ -375,12 +514,20 @@ def restore(training: Training, checkpoint: Checkpoint) -> None:
 def _set_state(path: Path, rng: np.random.Generator, state: Any) -> None:
     try:
         rng.bit_generator.state = state
-    except (TypeError, ValueError, KeyError) as exc:
-        raise _error(path, f"a generator state does not fit: {exc}") from None
+    except (TypeError, ValueError, KeyError, OverflowError) as exc:
+        raise _invalid(path, f"a generator state does not fit: {exc}") from None
 
 
 def _error(path: Path, message: str) -> CheckpointError:
-    return CheckpointError([f"{path}: {message}"])
+    # One short line, whatever the file held: the names and keys it shows may hold line breaks.
+    shown = message if len(message) <= 300 else message[:297] + "..."
+    shown = "".join(c if c.isprintable() else repr(c)[1:-1] for c in shown)
+    return CheckpointError([f"{path}: {shown}"])
+
+
+def _invalid(path: Path, reason: str) -> CheckpointError:
+    """The error of a file whose content is not a checkpoint this arp-fleet can use."""
+    return _error(path, f"not a valid checkpoint: {reason}")
 
 
 def _first_difference(old: Any, new: Any, where: str = "") -> str | None:
@@ -403,10 +550,10 @@ def _first_difference(old: Any, new: Any, where: str = "") -> str | None:
     return None if old == new else (where or "the top")
 
 
-def _names(arrays: dict[str, np.ndarray]) -> str:
-    names = sorted(arrays)
-    return ", ".join(names[:5]) + (", ..." if len(names) > 5 else "") if names else "no entries"
+def _names(names: list[str]) -> str:
+    shown = ", ".join(map(quoted, sorted(names)[:5])) + (", ..." if len(names) > 5 else "")
+    return shown or "no entries"
 
 
-def _describe(value: np.ndarray) -> str:
+def _describe(value: np.ndarray | Entry) -> str:
     return f"{value.dtype.name} of shape {value.shape}"
