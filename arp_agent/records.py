@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import weakref
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -9,6 +11,12 @@ from arp_agent.world import Cell
 
 Outcome = Literal["success", "depleted", "truncated"]
 """How an episode ended: D reached, battery at 0, or the step cap."""
+
+TRACE_STEPS_KEPT = 1_000_000
+"""Steps of per-step lists (trajectory, battery, actions) of earlier episodes that the runs of
+this process keep in all (about 70 bytes a step): past them, :class:`TraceBudget` empties the
+lists of those released first, so that neither a long training nor many runs hold every step
+they took. Read each time a run adds an episode."""
 
 
 @dataclass
@@ -70,3 +78,53 @@ class RunResult:
         """The episode Tables 3-5 report: the last success (the fifth), else the last episode."""
         wins = [e for e in self.episodes if e.success]
         return wins[-1] if wins else self.episodes[-1]
+
+
+class TraceBudget:
+    """Keeps a run's per-step lists in bounded memory: each robot's newest episode and its last
+    success (what :attr:`RunResult.reported` and a run's figures read) always keep theirs; the
+    others, once released from that, keep theirs while the released lists of every run of the
+    process hold no more than :data:`TRACE_STEPS_KEPT` steps, and past that the earliest
+    released are emptied first. So runs shorter than that keep every list, as they always did;
+    the scalars of every record are always kept."""
+
+    def __init__(self) -> None:
+        self._newest: dict[object, EpisodeRecord] = {}
+        self._success: dict[object, EpisodeRecord] = {}
+
+    def add(self, robot: object, record: EpisodeRecord) -> None:
+        """``record``, robot ``robot``'s newest episode; lists emptied past the budget."""
+        newest, success = self._newest.get(robot), self._success.get(robot)
+        self._newest[robot] = record
+        if record.success:
+            self._success[robot] = record
+        kept = (record, self._success.get(robot))
+        for old in (newest, success if success is not newest else None):
+            if old is not None and all(old is not other for other in kept):
+                _RELEASED.add(old)
+        _RELEASED.trim(TRACE_STEPS_KEPT)
+
+
+class _Released:
+    """The records whose lists may be emptied, over every run of the process, in the order
+    released; held weakly (a run dropped frees its records), with the steps they held."""
+
+    def __init__(self) -> None:
+        self.records: deque[tuple[weakref.ref[EpisodeRecord], int]] = deque()
+        self.held = 0
+
+    def add(self, record: EpisodeRecord) -> None:
+        steps = len(record.actions)
+        if steps:
+            self.records.append((weakref.ref(record), steps))
+            self.held += steps
+
+    def trim(self, steps: int) -> None:
+        while self.held > steps and self.records:
+            ref, held = self.records.popleft()
+            self.held -= held
+            if (old := ref()) is not None:
+                old.trajectory, old.battery, old.actions = [], [], []
+
+
+_RELEASED = _Released()

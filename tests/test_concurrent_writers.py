@@ -3,6 +3,7 @@ at once with one line naming the first, and the lock goes with the first."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -43,6 +44,7 @@ def test_a_second_writer_is_refused_while_the_first_runs(
         [sys.executable, "-m", "fleet", *LONG[first], "--out", str(out)],
         stdout=subprocess.DEVNULL,
         stderr=err.open("w"),
+        env={**os.environ, "ARP_FLEET_MAX_MEMORY_MB": "100000"},  # (its figures: never drawn)
     )
     try:
         deadline = time.monotonic() + 120

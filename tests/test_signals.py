@@ -3,6 +3,7 @@ never a traceback, and leaves its output folder complete or marked incomplete.""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -18,7 +19,9 @@ from fleet.outputs import INCOMPLETE, LOCK
 REPO = Path(__file__).resolve().parents[1]
 LIFELONG = REPO / "scenarios" / "examples" / "lifelong.yaml"
 LONG_RUN = [str(LIFELONG), "--set", "episode.horizon=3000000", "--method", "threshold"]
-"""A run of about a minute: two robots that recharge, three million ticks."""
+"""A run of minutes: two robots that recharge, three million ticks (stopped long before)."""
+ROOMY = {**os.environ, "ARP_FLEET_MAX_MEMORY_MB": "100000"}
+"""Room for the figures such a run would draw at its end (fleet.limits)."""
 
 
 def test_a_signal_swallowed_by_a_finaliser_is_delivered_again() -> None:
@@ -53,6 +56,7 @@ def _start(argv: list[str], tmp_path: Path) -> tuple[subprocess.Popen, Path]:
         stdout=subprocess.DEVNULL,
         stderr=err.open("w"),
         cwd=tmp_path,
+        env=ROOMY,
     )
     return process, err
 
@@ -150,3 +154,25 @@ def test_ctrl_c_while_reproduce_draws_its_figures_says_what_it_left(
         "says so)"
     )
     assert sorted(p.name for p in out.iterdir()) == [INCOMPLETE, "fig3_epochs.png", "results.csv"]
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_a_long_training_episode_stops_after_its_grace(tmp_path: Path) -> None:
+    """fleet train's first Ctrl-C waits for the episode under way (to checkpoint it), but for
+    no more than its grace: an episode of millions of steps is interrupted."""
+    from fleet.cli.train import STOP_GRACE
+
+    out = tmp_path / "out"
+    argv = ["train", str(LIFELONG), "--set", "episode.horizon=3000000", "--method", "fql"]
+    process, err = _start([*argv, "--out", str(out)], tmp_path)
+    _wait_for(err, "fleet train ", process)
+    time.sleep(0.5)
+    started = time.monotonic()
+    assert _stop(process, signal.SIGINT) == 130, err.read_text()
+    assert time.monotonic() - started < STOP_GRACE + 8
+    said = err.read_text()
+    assert said.splitlines()[-1] == (
+        "fleet train: interrupted; it stopped before the first checkpoint: nothing to resume"
+    )
+    assert "Traceback" not in said
+    _whole(out)

@@ -10,6 +10,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from fleet import limits
 from fleet.cli import signals
 from fleet.cli.args import (
     add_out_option,
@@ -158,6 +159,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     path = args.file if args.file is not None else default_scenarios()
     overrides = given_overrides(args)
+    if problem := _workers_problem(args.workers):
+        return report_problems([problem])
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
@@ -188,6 +191,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         return 1
     print(format_report(report))
     return 0
+
+
+def _workers_problem(workers: int | None) -> str | None:
+    """The line refusing more local ``--workers`` than :data:`fleet.limits.WORKERS`."""
+    return limits.option_problem(workers, limits.WORKERS, "--workers") if workers else None
 
 
 _GO_ON = "go on with --resume"
@@ -225,6 +233,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if problems := out_problems(out):
         return report_problems(problems)
     if problem := not_resumed(out, args.resume):  # (before the banner: nothing is started)
+        return report_problems([problem])
+    if args.executor == "local" and (problem := _workers_problem(args.workers)):
         return report_problems([problem])
     workers = min(args.workers or len(os.sched_getaffinity(0)), len(sweep.runs))
     progress(
@@ -287,6 +297,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if scenario is None:
         return report_problems(problems)
     animate = args.animate or scenario.outputs.animate
+    if problems := limits.run_problems(
+        scenario, method=args.method, animate=animate, where=str(args.file)
+    ):
+        return report_problems(problems)
     if animate and not run_command.pillow_available():
         print(
             f"fleet run: {args.file} asks for an animation, which needs pillow: skipped",
@@ -325,6 +339,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             args = build_parser().parse_args(argv)
             command = f"fleet {args.command}"
+            if problems := limits.env_problems():
+                return report_problems(problems)
             return int(args.handler(args))
         except KeyboardInterrupt as stop:
             print(f"{command}: {signals.why(stop)}", file=sys.stderr)

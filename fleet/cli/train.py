@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import _thread
 import argparse
 import contextlib
 import csv
@@ -13,6 +14,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from fleet import limits
 from fleet.cli import signals
 from fleet.cli.args import (
     add_out_option,
@@ -28,6 +30,9 @@ from fleet.cli.args import (
     seed_value,
 )
 from fleet.outputs import OutputFolder, WriteFailed, write_text
+
+STOP_GRACE = 2.0
+"""Seconds a Ctrl-C of ``fleet train`` waits for the episode under way to end."""
 
 
 def add_train_commands(commands: argparse._SubParsersAction) -> None:
@@ -87,6 +92,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if problems:
+        return report_problems(problems)
+    options = {"method": args.method, "share": args.share, "episodes": args.episodes}
+    if problems := limits.train_problems(scenario, where=str(args.file), **options):
         return report_problems(problems)
     seed = scenario.seeds[0] if args.seed is None and args.resume is None else args.seed
     out = args.out if args.out is not None else Path("out") / "train" / scenario.name
@@ -168,24 +176,36 @@ def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
 
 
 @contextlib.contextmanager
-def _stop_after_episode() -> Iterator[Callable[[], bool]]:
+def _stop_after_episode(grace: float = STOP_GRACE) -> Iterator[Callable[[], bool]]:
     """While entered, the first Ctrl-C asks training to stop after the episode under way (and
-    write its checkpoint; the command then says so in one line); a second one interrupts at
-    once."""
+    write its checkpoint; the command then says so in one line); if that episode has not ended
+    ``grace`` seconds later, or at a second Ctrl-C, it is interrupted at once (the last regular
+    checkpoint stands)."""
     asked = False
+    timer: threading.Timer | None = None
 
     def on_sigint(signum: int, frame: Any) -> None:
-        nonlocal asked
+        nonlocal asked, timer
         if asked:
             raise signals.Interrupted(signum)
         asked = True
+        timer = threading.Timer(grace, _thread.interrupt_main, (signal.SIGINT,))
+        timer.daemon = True
+        timer.start()
+
+    def stop() -> bool:
+        if timer is not None:  # (honoured: the episode ended in time)
+            timer.cancel()
+        return asked
 
     # Only the main thread may set a handler (elsewhere Ctrl-C reaches the main thread).
     installed = threading.current_thread() is threading.main_thread()
     before = signal.signal(signal.SIGINT, on_sigint) if installed else None
     try:
-        yield lambda: asked
+        yield stop
     finally:
+        if timer is not None:
+            timer.cancel()
         if installed:  # (the handler before may be None: set outside Python)
             signal.signal(signal.SIGINT, before or signal.SIG_DFL)
 
@@ -196,6 +216,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.experiments.sweep_results import number_text
 
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
+    if not problems:
+        problems = limits.eval_problems(scenario, args.episodes, where=str(args.file))
     if not problems and args.out is not None:
         problems = out_problems(args.out)
     if problems:

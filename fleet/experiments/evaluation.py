@@ -2,14 +2,18 @@
 
 Episode e resets the env with the e-th seed of :func:`episode_seeds`, so every method plays the
 same paired episodes; learners act greedily (:class:`~arp_agent.policies.rules.Greedy`). A
-method's row is the mean of :func:`fleet.experiments.metrics.summarise` over the episodes.
+method's row is the mean of :func:`fleet.experiments.metrics.summarise` over the episodes,
+summed as they are played: memory does not grow with the episodes (nor with their steps) past
+the :data:`ROWS_KEPT` rows an :class:`Evaluation` keeps.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+import sys
+from array import array
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -19,6 +23,7 @@ import numpy as np
 from arp_agent.policies.base import Policy
 from arp_agent.policies.rules import Greedy
 from arp_agent.records import EpisodeRecord
+from fleet import limits
 from fleet.env import FleetEnv, load_scenario
 from fleet.experiments import fleet_runs
 from fleet.experiments.metrics import METRICS, episode_result, summarise
@@ -45,6 +50,38 @@ def columns_for(scenario: Scenario) -> tuple[str, ...]:
 
 _Play = Callable[[int, int], dict[str, EpisodeRecord]]
 
+ROWS_KEPT = 10_000
+"""Per-episode rows an :class:`Evaluation` keeps (its first ones); its means are over all."""
+
+_SUM_COMPENSATED = sys.version_info >= (3, 12)
+"""Whether ``sum()`` of floats is compensated (Python 3.12 on), not a running ``+``."""
+
+
+class _Mean:
+    """The mean of the values added but NaN, exactly ``sum(values) / len(values)``: a running
+    total where ``sum`` is one (else the values, 8 bytes each, summed by ``sum`` at the end)."""
+
+    __slots__ = ("count", "total", "values")
+
+    def __init__(self) -> None:
+        self.count, self.total = 0, 0.0
+        self.values = array("d") if _SUM_COMPENSATED else None
+
+    def add(self, value: float) -> None:
+        if math.isnan(value):
+            return
+        self.count += 1
+        if self.values is None:
+            self.total += value
+        else:
+            self.values.append(value)
+
+    @property
+    def mean(self) -> float:
+        if not self.count:
+            return math.nan
+        return (self.total if self.values is None else sum(self.values)) / self.count
+
 
 @dataclass(frozen=True)
 class Evaluation:
@@ -52,18 +89,54 @@ class Evaluation:
 
     label: str
     episodes: list[dict[str, float]]
-    """:func:`~fleet.experiments.metrics.summarise` of each episode, in order."""
+    """:func:`~fleet.experiments.metrics.summarise` of each episode, in order: all of them, or
+    the first :data:`ROWS_KEPT` of a longer evaluation."""
+    count: int | None = None
+    """Episodes played (None: ``len(episodes)``)."""
+    totals: dict[str, _Mean] | None = field(default=None, compare=False, repr=False)
+    """Each metric summed over every episode played, as played (None: from :attr:`episodes`)."""
+
+    @property
+    def played(self) -> int:
+        """Episodes the means are over."""
+        return len(self.episodes) if self.count is None else self.count
 
     @property
     def mean(self) -> dict[str, float]:
         """Each metric's mean over the episodes where it is defined (NaN where it never is)."""
+        if self.totals is not None:
+            return {key: total.mean for key, total in self.totals.items()}
         keys = self.episodes[0] if self.episodes else METRICS
         return {key: _mean(row[key] for row in self.episodes) for key in keys}
+
+
+_INIT_B, _MULT_B, _WORD = 0x8B51F9DD, 0x58F38DED, 0xFFFFFFFF
+"""``np.random.SeedSequence.generate_state``'s hash constants (its mixing of the pool)."""
+
+
+def iter_episode_seeds(seed: int, episodes: int) -> Iterator[int]:
+    """:func:`episode_seeds` one at a time, none drawn ahead: ``generate_state``'s words (a
+    prefix of a longer draw is the shorter draw), worked out as it does."""
+    pool = [int(word) for word in np.random.SeedSequence(seed).pool]
+    mix = _INIT_B
+    for i in range(episodes):
+        value = pool[i % len(pool)] ^ mix
+        mix = (mix * _MULT_B) & _WORD
+        value = (value * mix) & _WORD
+        yield value ^ (value >> 16)
 
 
 def episode_seeds(seed: int, episodes: int) -> list[int]:
     """The env seed of each evaluation episode, drawn from ``seed``: the same for every method."""
     return [int(s) for s in np.random.SeedSequence(seed).generate_state(episodes)]
+
+
+def episodes_problem(episodes: int, option: str = "--episodes") -> str | None:
+    """The one line refusing ``episodes`` evaluation episodes (``fleet eval --episodes``) past
+    :data:`fleet.limits.EPISODES`, or None: ``--episodes: 1000000000000 episodes is past the
+    limit of 1,000,000 (ARP_FLEET_MAX_EPISODES raises it)``."""
+    problem = limits.EPISODES.problem(episodes)
+    return f"{option}: {problem}" if problem is not None else None
 
 
 def evaluate_actor(
@@ -79,7 +152,8 @@ def evaluate_actor(
     """``actor`` (see :data:`fleet.experiments.fleet_runs.Actor`) on ``scenario`` for ``episodes``
     paired episodes, in ``env`` if given (else one built from ``scenario`` and ``max_cycles``)."""
     env = env if env is not None else FleetEnv(scenario, max_cycles=max_cycles)
-    return _evaluate(env, partial(fleet_runs.play_episode, env, actor), episodes, seed, label)
+    play = partial(fleet_runs.play_episode, env, actor, traces=False)
+    return _evaluate(env, play, episodes, seed, label)
 
 
 def evaluate_policies(
@@ -97,7 +171,8 @@ def evaluate_policies(
     routes = any(p.needs_routes for p in policies)
     env = FleetEnv(scenario, max_cycles=max_cycles, route_info=routes, agents=list(agents))
     by_agent = dict(zip(env.possible_agents, policies, strict=True))
-    return _evaluate(env, partial(fleet_runs.policy_episode, env, by_agent), episodes, seed, label)
+    play = partial(fleet_runs.policy_episode, env, by_agent, traces=False)
+    return _evaluate(env, play, episodes, seed, label)
 
 
 def evaluate_method(
@@ -168,9 +243,19 @@ def format_table(evaluations: Sequence[Evaluation], columns: Sequence[str] = COL
 
 
 def _evaluate(env: FleetEnv, play: _Play, episodes: int, seed: int, label: str) -> Evaluation:
-    """``play(index, env_seed)`` for each paired episode, and each one's metrics."""
-    seeds = enumerate(episode_seeds(seed, episodes), start=1)
-    return Evaluation(label, [summarise(episode_result(env, play(i, s))) for i, s in seeds])
+    """``play(index, env_seed)`` for each paired episode, each one's metrics summed as it ends
+    (the first :data:`ROWS_KEPT` rows kept)."""
+    rows: list[dict[str, float]] = []
+    totals: dict[str, _Mean] = {}
+    for i, env_seed in enumerate(iter_episode_seeds(seed, episodes), start=1):
+        row = summarise(episode_result(env, play(i, env_seed)))
+        if not totals:
+            totals = {key: _Mean() for key in row}
+        for key, value in row.items():
+            totals[key].add(value)
+        if len(rows) < ROWS_KEPT:
+            rows.append(row)
+    return Evaluation(label, rows, episodes, totals or None)
 
 
 def _greedy(policy: Policy) -> Policy:
@@ -187,5 +272,11 @@ def _cell(value: float) -> str:
 
 
 __all__ = ["BASELINES", "COLUMNS", "STREAM_COLUMNS", "Evaluation", "columns_for", "compare"]
-__all__ += ["episode_seeds", "evaluate_actor"]
+__all__ += [
+    "ROWS_KEPT",
+    "episode_seeds",
+    "episodes_problem",
+    "evaluate_actor",
+    "iter_episode_seeds",
+]
 __all__ += ["evaluate_method", "evaluate_policies", "evaluate_training", "format_table"]

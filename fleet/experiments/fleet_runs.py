@@ -15,7 +15,7 @@ import numpy as np
 
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import METHODS, agent_for, make_policy, new_table
-from arp_agent.records import EpisodeRecord, Outcome, RunResult
+from arp_agent.records import EpisodeRecord, Outcome, RunResult, TraceBudget
 from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv, load_scenario
 from fleet.scenario.model import Scenario
@@ -95,14 +95,50 @@ class EpisodeTrace:
         )
 
 
+class EpisodeTally(EpisodeTrace):
+    """An :class:`EpisodeTrace` that counts instead of listing: the same record, with no
+    trajectory, battery or actions (memory that does not grow with the episode)."""
+
+    def __init__(self, info: dict) -> None:
+        super().__init__(info)
+        self.trajectory, self.battery = [], []
+        self.steps = self.a1 = self.a2 = 0
+
+    def add(self, action: int, reward: float, info: dict, terminated: bool) -> None:
+        self.steps += 1
+        self.a1 += action == 0
+        self.a2 += action == 1
+        self.reward += reward
+        self.bumps += info["bumps"]
+        self.info = info
+        if terminated:
+            self.outcome = "success" if info["status"] == "done" else "depleted"
+
+    def record(self, index: int, lifelong: bool) -> EpisodeRecord:
+        record = super().record(index, lifelong)
+        record.steps, record.a1, record.a2 = self.steps, int(self.a1), int(self.a2)
+        return record
+
+
+def _traces(infos: dict, agents: list[str], traces: bool) -> dict[str, EpisodeTrace]:
+    kind = EpisodeTrace if traces else EpisodeTally
+    return {agent: kind(infos[agent]) for agent in agents}
+
+
 def policy_episode(
-    env: FleetEnv, policies: dict[str, Policy], index: int, seed: int | None
+    env: FleetEnv,
+    policies: dict[str, Policy],
+    index: int,
+    seed: int | None,
+    *,
+    traces: bool = True,
 ) -> dict:
-    """One episode of the whole fleet; each robot's :class:`EpisodeRecord`."""
+    """One episode of the whole fleet; each robot's :class:`EpisodeRecord` (with its
+    trajectory, battery and actions if ``traces``: else memory does not grow with the steps)."""
     _, infos = env.reset(seed=seed)
     for policy in policies.values():
         policy.begin_episode()
-    traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
+    kept = _traces(infos, env.agents, traces)
     percepts = {agent: env.percept(infos[agent]) for agent in env.agents}
     while env.agents:
         actions = {a: policies[a].act(percepts[a]) for a in env.agents}
@@ -111,21 +147,24 @@ def policy_episode(
             # The percept a robot learns from is the one it acts on next.
             percepts[agent] = env.percept(infos[agent])
             policies[agent].learn(rewards[agent], percepts[agent], terminations[agent])
-            traces[agent].add(action, rewards[agent], infos[agent], terminations[agent])
-    return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
+            kept[agent].add(action, rewards[agent], infos[agent], terminations[agent])
+    return {agent: trace.record(index, env.lifelong) for agent, trace in kept.items()}
 
 
-def play_episode(env: FleetEnv, actor: Actor, index: int, seed: int | None) -> dict:
-    """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord`."""
+def play_episode(
+    env: FleetEnv, actor: Actor, index: int, seed: int | None, *, traces: bool = True
+) -> dict:
+    """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord` (its
+    per-step lists only if ``traces``)."""
     observations, infos = env.reset(seed=seed)
-    traces = {agent: EpisodeTrace(infos[agent]) for agent in env.agents}
+    kept = _traces(infos, env.agents, traces)
     while env.agents:
         live = env.agents  # the step's dicts also hold the robots that finished on it
         actions = actor({a: observations[a] for a in live}, {a: infos[a] for a in live})
         observations, rewards, terminations, _, infos = env.step(actions)
         for agent, action in actions.items():
-            traces[agent].add(int(action), rewards[agent], infos[agent], terminations[agent])
-    return {agent: trace.record(index, env.lifelong) for agent, trace in traces.items()}
+            kept[agent].add(int(action), rewards[agent], infos[agent], terminations[agent])
+    return {agent: trace.record(index, env.lifelong) for agent, trace in kept.items()}
 
 
 def make_fleet_policies(
@@ -154,12 +193,19 @@ class Training:
         *,
         share: bool = False,
         max_cycles: int | None = None,
+        traces: bool = True,
     ) -> None:
         scenario = load_scenario(scenario)
         n = len(scenario.robots)
         self.scenario, self.method, self.seed, self.share = scenario, method, seed, share
         self.max_cycles = max_cycles
         """The ``max_cycles`` asked for (None: the scenario's)."""
+        self.traces = traces
+        """Whether records keep their per-step lists (trajectory, battery, actions): each
+        robot's newest episode and last success always do, earlier ones within
+        :class:`~arp_agent.records.TraceBudget`'s budget. False (what ``fleet train``, which
+        reads none, may set at any time): no lists, and memory that does not grow with the
+        episodes' steps."""
         self.methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
         self.planner: Actor | None = None
         """The joint controller of a method of :data:`JOINT_METHODS` (None: one policy a robot)."""
@@ -178,6 +224,7 @@ class Training:
         self.budget = scenario.training.max_episodes if self.learners else 1
         """Episodes :func:`train` runs at most."""
         self.history: dict[str, list[EpisodeRecord]] = {a: [] for a in self.env.possible_agents}
+        self._budget = TraceBudget()
         self.wins = dict.fromkeys(self.env.possible_agents, 0)
         """Successful episodes of each robot so far."""
         self.episodes = 0
@@ -193,12 +240,14 @@ class Training:
         """One more episode, each robot's record; the env is seeded at the first one only."""
         self.episodes += 1
         seed = self.seed if self.episodes == 1 else None
+        traces = self.traces
         if self.planner is not None:
-            self.last = play_episode(self.env, self.planner, self.episodes, seed)
+            self.last = play_episode(self.env, self.planner, self.episodes, seed, traces=traces)
         else:
-            self.last = policy_episode(self.env, self.policies, self.episodes, seed)
+            self.last = policy_episode(self.env, self.policies, self.episodes, seed, traces=traces)
         for agent, record in self.last.items():
             self.history[agent].append(record)
+            self._budget.add(agent, record)
             self.wins[agent] += record.success
         return self.last
 
@@ -229,12 +278,14 @@ def train(
     share: bool = False,
     max_cycles: int | None = None,
     on_episode: Callable[[int, int, dict[str, EpisodeRecord]], None] | None = None,
+    traces: bool = True,
 ) -> FleetRun:
     """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``):
     learners (and ``random``) until each has ``training.successes`` successes or
     ``training.max_episodes`` ran, deterministic baselines one episode. ``share`` gives the
-    learners of one method one table; ``on_episode(index, budget, records)`` follows each."""
-    training = Training(scenario, method, seed, share=share, max_cycles=max_cycles)
+    learners of one method one table; ``on_episode(index, budget, records)`` follows each.
+    ``traces``: as :attr:`Training.traces`."""
+    training = Training(scenario, method, seed, share=share, max_cycles=max_cycles, traces=traces)
     while not training.finished:
         records = training.run_episode()
         if on_episode is not None:

@@ -74,10 +74,13 @@ def fleet_episode(
     *,
     share: bool = False,
     max_cycles: int | None = None,
+    traces: bool = True,
 ) -> EpisodeResult:
     """Run ``method`` on ``scenario`` as :func:`fleet.experiments.fleet_runs.train` does, and keep
-    its last episode (a baseline's only one, or a learner's last training episode)."""
-    run = train(scenario, method, seed, share=share, max_cycles=max_cycles)
+    its last episode (a baseline's only one, or a learner's last training episode).
+    ``traces=False``: records without their per-step lists, which :func:`summarise` does not
+    read (a sweep's memory then does not grow with the episodes' steps)."""
+    run = train(scenario, method, seed, share=share, max_cycles=max_cycles, traces=traces)
     assert run.env is not None
     return episode_result(run.env, run.last, episodes=run.episodes)
 

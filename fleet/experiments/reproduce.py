@@ -294,6 +294,10 @@ def reproduce(
         how = "(run a fleet with fleet run or fleet train)"
         problems = [f"{s.name!r}: {rule} {len(s.robots)} and {len(s.stations)}" for s in crowded]
         raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
+    from fleet.limits import reproduce_problems
+
+    if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
+        raise ScenarioError(problems)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
     return reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)

@@ -45,7 +45,8 @@ def run_task(run: Run) -> Outcome:
     """One sweep run (top level: executors pickle it); an error comes back as a line, not raised."""
     start = time.perf_counter()
     try:
-        metrics = summarise(fleet_episode(run.scenario, run.method, run.seed, share=run.share))
+        episode = fleet_episode(run.scenario, run.method, run.seed, share=run.share, traces=False)
+        metrics = summarise(episode)
     except Exception as exc:  # reported, not raised: the other runs go on
         frame = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{Path(frame.filename).name}:{frame.lineno}"

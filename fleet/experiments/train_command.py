@@ -86,8 +86,10 @@ def start_training(
         if share and not loaded.share:
             message = f"{resume}: --share, but the checkpoint's tables are not shared"
             raise checkpoint.CheckpointError([message])
-        return checkpoint.training_from(loaded, scenario, same_scenario=True), loaded.curve
-    training = Training(scenario, method, seed, share=share)
+        training = checkpoint.training_from(loaded, scenario, same_scenario=True)
+        training.traces = False  # (the curve and the checkpoint need no per-step lists)
+        return training, loaded.curve
+    training = Training(scenario, method, seed, share=share, traces=False)
     if not set(training.methods) & set(LEARNERS):
         trains, methods = " or ".join(LEARNERS), ", ".join(sorted(set(training.methods)))
         why = f"no robot runs one (methods: {methods}); pick one with --method"

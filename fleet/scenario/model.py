@@ -14,6 +14,7 @@ from pydantic_core.core_schema import ValidatorFunctionWrapHandler
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.world import Cell, World
+from fleet import limits
 from fleet.scenario import base
 from fleet.scenario.base import PROBLEMS_ERROR_TYPE, Loc, Problem, format_loc
 from fleet.scenario.grid import GridSpec
@@ -25,6 +26,7 @@ from fleet.scenario.robots import (
     RobotSpec,
     StationChoice,
     agent_problems,
+    limit_problem,
     merged_agent,
 )
 from fleet.scenario.stations import CcCvChargeSpec, InstantChargeSpec, LinearChargeSpec, StationSpec
@@ -77,7 +79,9 @@ class Scenario(base.Extensible):
     agent: AgentConfig = Field(default_factory=AgentConfig)
     """Every robot's agent (readings of ``docs/design.md``); a robot's own ``agent`` is merged
     onto it (:meth:`agent_for`)."""
-    training: TrainingConfig = Field(default_factory=TrainingConfig)
+    training: TrainingConfig = Field(default_factory=TrainingConfig, validate_default=True)
+    """When episodes and trainings end; checked against :mod:`fleet.limits` (the defaults too:
+    a limit may be set below them)."""
     policy: PolicyName = "fql"
     """Every robot's decision method, unless the robot names its own (:meth:`policy_for`)."""
     station_choice: StationChoice = "nearest"
@@ -101,7 +105,22 @@ class Scenario(base.Extensible):
             return value
         if isinstance(value, Mapping):
             return RobotGenerator.model_validate(value)
+        if isinstance(value, list | tuple):  # (refused before its robots are checked)
+            limit_problem(limits.ROBOTS, len(value))
         return handler(value)
+
+    @field_validator("training", mode="after")
+    @classmethod
+    def _training_within_limits(cls, training: TrainingConfig) -> TrainingConfig:
+        """``max_steps`` at most :data:`fleet.limits.STEPS`, ``max_episodes`` at most
+        :data:`fleet.limits.EPISODES`."""
+        problems = [
+            Problem((name,), problem)
+            for name, limit in (("max_steps", limits.STEPS), ("max_episodes", limits.EPISODES))
+            if (problem := limit.problem(getattr(training, name))) is not None
+        ]
+        base.raise_problems(problems)
+        return training
 
     @field_validator("tasks", mode="wrap")
     @classmethod
@@ -115,6 +134,9 @@ class Scenario(base.Extensible):
 
     @model_validator(mode="after")
     def _check(self) -> Self:
+        # The memory estimate first: a scenario past it is not drawn (30,000 robots would be).
+        if (too_much := limits.scenario_memory(self)) is not None:
+            base.raise_problems([Problem(*too_much)])
         problems = list(self._own_problems())
         stations = [s.position for s in self.stations]
         placed = []

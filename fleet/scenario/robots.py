@@ -6,10 +6,19 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from typing import Annotated, Any, Literal, Self
 
-from pydantic import Field, StrictBool, StrictInt, StrictStr, ValidationError, model_validator
+from pydantic import (
+    Field,
+    StrictBool,
+    StrictInt,
+    StrictStr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from arp_agent.config import AgentConfig
 from arp_agent.world import Cell
+from fleet import limits
 from fleet.scenario.base import Frozen, GridCell, Loc, MappingForm, Problem, Seed, raise_problems
 
 PolicyName = Literal["fql", "ql", "fis", "threshold", "reserve", "oracle", "random"]
@@ -53,9 +62,24 @@ class RobotGenerator(Frozen):
     stations, off them: the first ``count`` the starts, the rest the destinations in order."""
 
     count: StrictInt = Field(ge=1)
+    """At most :data:`fleet.limits.ROBOTS` (checked before any is drawn)."""
     seed: Seed
     agent: AgentPatch = None  # these two as in RobotSpec, for every robot
     policy: PolicyName | None = None
+
+    @field_validator("count", mode="after")
+    @classmethod
+    def _within_limit(cls, count: int) -> int:
+        limit_problem(limits.ROBOTS, count)
+        return count
+
+
+def limit_problem(limit: limits.Limit, value: Any, loc: Loc = ()) -> None:
+    """Raise the problem (at ``loc``, below the field being validated) of a number past
+    ``limit``; anything else (another type: left to the field's own check) passes."""
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if number and value == value and (problem := limit.problem(value)) is not None:  # (not NaN)
+        raise_problems([Problem(loc, problem)])
 
 
 class EpisodeSpec(Frozen):
@@ -65,10 +89,18 @@ class EpisodeSpec(Frozen):
     """Steps before an episodic run is truncated; ``None``: ``training.max_steps``."""
     mode: EpisodeMode = "episodic"
     horizon: StrictInt | None = Field(None, ge=1)
-    """Ticks of a lifelong episode: required when :attr:`mode` is lifelong, refused otherwise."""
+    """Ticks of a lifelong episode: required when :attr:`mode` is lifelong, refused otherwise.
+    Both at most :data:`fleet.limits.STEPS` (a number past it is refused as such, even one
+    written ``1e12``, which is not a whole number to the schema)."""
     task_seed: Seed = 0
     """Lifelong: a robot with no task list, or at its end, gets new destinations drawn from
     the task cells by a generator seeded with this (``fleet.scenario.draw.next_task``)."""
+
+    @field_validator("max_cycles", "horizon", mode="before")
+    @classmethod
+    def _within_limit(cls, value: Any) -> Any:
+        limit_problem(limits.STEPS, value)
+        return value
 
     @model_validator(mode="after")
     def _check(self) -> Self:
