@@ -141,9 +141,10 @@ which a run keeps for the episodes it reports (three at most: the one running, t
 the last success) and, within :data:`TRACES_KEPT` over the process, for earlier ones."""
 TRACES_KEPT = 1_000_000
 """``arp_agent.records.TRACE_STEPS_KEPT``: steps of earlier episodes' lists a process keeps."""
-FIGURE_STEP_BYTES = 3 * KB
+FIGURE_STEP_BYTES = 1536
 """A robot-step of ``fleet run``'s figures, drawn from the reported episode: its route
-(markers), its battery line, its station samples (measured: 2.8 KB)."""
+(markers), its battery line, its station samples (measured: 2.8 KB with 2 robots over 200,000
+steps, 0.45 KB with 64 robots over 5,000)."""
 FIGURE_ROBOT_BYTES = 170 * KB
 """A robot's row of ``fleet run``'s charging Gantt chart: 0.5 inch at 110 dpi across 770
 pixels of RGBA (a 5,000-robot chart is 275,000 pixels high)."""

@@ -374,3 +374,14 @@ def test_the_commands_refuse_a_damaged_checkpoint_in_one_line(
     assert err == [
         f"{damaged}: not a valid checkpoint: damaged (entry 'rngs' fails its CRC-32 check)"
     ]
+
+
+def test_a_checkpoint_for_another_fleet_is_refused_before_its_tables_are_read(
+    members: dict, folder: Path
+) -> None:
+    """Given the scenario's fleet, the robot count bounds every entry: a crafted file of 1,000
+    QL robots is refused from its header alone, not after reading what it declares."""
+    crafted = _spliced(members, folder / "crowd.npz", methods=np.array(["ql"] * 1000))
+    with pytest.raises(CheckpointError) as caught:
+        load_checkpoint(crafted, robots=3)
+    assert caught.value.problems == [f"{crafted}: trained for 1000 robots; the scenario has 3"]

@@ -176,3 +176,32 @@ def test_ctrl_c_in_a_long_training_episode_stops_after_its_grace(tmp_path: Path)
     )
     assert "Traceback" not in said
     _whole(out)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_to_a_sweeps_process_group_stops_its_workers_at_once(
+    tmp_path: Path, signum: int
+) -> None:
+    """As a terminal's Ctrl-C or a batch system's stop does: the whole group gets the signal;
+    the workers leave it to the sweep, which stops them, without a traceback from each."""
+    sweep, out = tmp_path / "slow.yaml", tmp_path / "out"
+    sweep.write_text(SLOW_SWEEP.replace("[50, 60, 20000]", "[20000, 20001, 20002, 20003]"))
+    argv = ["sweep", str(sweep), "--out", str(out), "--workers", "2", "--no-figures"]
+    err = tmp_path / "stderr.txt"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "fleet", *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=err.open("w"),
+        env=ROOMY,
+        start_new_session=True,
+    )
+    _wait_for(err, "fleet sweep ", process)
+    time.sleep(1.5)  # (the workers are running their first runs)
+    started = time.monotonic()
+    os.killpg(process.pid, signum)
+    assert process.wait(timeout=60) == 128 + signum, err.read_text()
+    assert time.monotonic() - started < 5
+    said = err.read_text()
+    assert "Traceback" not in said and said.splitlines()[-1].startswith("fleet sweep: ")
+    _whole(out)

@@ -280,7 +280,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for run, error in report.failed:
         print(f"failed: {run.run_id} {run.cell}: {error}", file=sys.stderr)
     if not args.no_figures:
-        figures = plot_scheduling(out / RESULTS, out) or plot_contention(out / RESULTS, out)
+        folder = OutputFolder(out, "fleet sweep", f"fleet sweep {args.file} --out {out} --resume")
+        try:
+            with folder.open():  # (locked and marked again while the figures are drawn)
+                figures = plot_scheduling(out / RESULTS, out) or plot_contention(out / RESULTS, out)
+                if report.failed:
+                    folder.stopped(f"{len(report.failed)} of its runs failed")
+        except WriteFailed as err:
+            print(
+                f"fleet sweep: {err}; the rows stand: free some space, then {_GO_ON}",
+                file=sys.stderr,
+            )
+            return 1
         names = ", ".join(path.name for path in figures)
         none = "no figures: no tasks.rate or robots.count axis"
         print(f"figures in {out}: {names}" if figures else none)

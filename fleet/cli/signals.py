@@ -23,6 +23,9 @@ class Interrupted(KeyboardInterrupt):
         self.signum = int(signum)
         super().__init__(self.why)
 
+    def __reduce__(self) -> tuple[type[Interrupted], tuple[int]]:
+        return Interrupted, (self.signum,)
+
     @property
     def why(self) -> str:
         """``interrupted`` (Ctrl-C), or ``stopped by SIGTERM``."""
@@ -32,6 +35,7 @@ class Interrupted(KeyboardInterrupt):
 
     @property
     def status(self) -> int:
+        """The exit status: ``128 + signum``."""
         return 128 + self.signum
 
 

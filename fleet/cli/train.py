@@ -7,6 +7,7 @@ import argparse
 import contextlib
 import csv
 import io
+import shlex
 import signal
 import sys
 import threading
@@ -120,7 +121,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         + (f", from episode {training.episodes} of {args.resume}" if args.resume else "")
     )
     last = out / train_command.CHECKPOINT
-    folder = OutputFolder(out, "fleet train", _resume_command(args, last))
+    folder = OutputFolder(out, "fleet train", _resume_command(args, out, last))
     try:
         with folder.open(), _stop_after_episode() as stop:
             report = train_command.train_scenario(
@@ -158,11 +159,18 @@ def _go_on(checkpoint: Path) -> str:
     return "it stopped before the first checkpoint: nothing to resume"
 
 
-def _resume_command(args: argparse.Namespace, checkpoint: Path) -> str:
-    """The command that goes on with this training, for an incomplete folder's marker."""
-    extra = [f"--scenario {args.scenario}"] if args.scenario else []
-    extra += [f"--episodes {args.episodes}"] if args.episodes is not None else []
-    return " ".join(["fleet train", str(args.file), *extra, "--resume", str(checkpoint)])
+def _resume_command(args: argparse.Namespace, out: Path, checkpoint: Path) -> str:
+    """The command that goes on with this training into ``out``, for an incomplete folder's
+    marker: the same scenario and settings (``--method`` and ``--seed`` come from the
+    checkpoint)."""
+    words = ["fleet", "train", str(args.file)]
+    words += ["--scenario", args.scenario] if args.scenario else []
+    for override in given_overrides(args):
+        words += ["--set", override]
+    words += ["--share"] if args.share else []
+    words += ["--episodes", str(args.episodes)] if args.episodes is not None else []
+    words += ["--checkpoint-every", str(args.checkpoint_every)]
+    return shlex.join([*words, "--out", str(out), "--resume", str(checkpoint)])
 
 
 def _kept_checkpoint(out: Path, resume: Path | None) -> list[str]:
@@ -225,7 +233,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     first = []
     if args.checkpoint is not None:
         try:
-            checkpoint = load_checkpoint(args.checkpoint)
+            checkpoint = load_checkpoint(args.checkpoint, robots=len(scenario.robots))
             training = training_from(checkpoint, scenario, same_scenario=False)
         except CheckpointError as err:
             return report_problems(err.problems)

@@ -29,6 +29,7 @@ from arp_agent.policies.ql import LEVELS, QTable, TabularQLearning
 from fleet.experiments.fleet_runs import Training
 from fleet.experiments.npz_entries import Entry, NpzArchive, NpzError, quoted
 from fleet.experiments.sparse_tables import to_dense, to_sparse
+from fleet.limits import EPISODES, ROBOTS
 from fleet.outputs.atomic import replaced
 from fleet.scenario.loader import ScenarioError
 from fleet.scenario.model import Scenario
@@ -238,10 +239,12 @@ MAX_JSON_DEPTH = 100
 """The deepest nesting of arrays and objects in a JSON entry (a scenario's is about 5)."""
 
 
-def load_checkpoint(path: Path) -> Checkpoint:
+def load_checkpoint(path: Path, robots: int | None = None) -> Checkpoint:
     """The checkpoint at ``path``, its structure checked; a :class:`CheckpointError` if it is
-    missing, damaged, foreign, of another version or inconsistent. Each entry's data are read
-    only once its header fits what the entries before it imply (:func:`_check_entries`)."""
+    missing, damaged, foreign, of another version or inconsistent, or (``robots`` given: the
+    scenario's fleet) made for another number of robots. Each entry's data are read only once
+    its header fits what the entries before it imply (:func:`_check_entries`), so a file can
+    make the reader allocate no more than a real checkpoint of that fleet would."""
     try:
         archive = NpzArchive(path)
     except FileNotFoundError:
@@ -252,7 +255,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
         raise _invalid(path, exc.reason) from None
     with archive:
         try:
-            arrays = _read_entries(path, archive)
+            arrays = _read_entries(path, archive, robots)
         except NpzError as exc:
             raise _invalid(path, exc.reason) from None
     if int(arrays["version"]) >= 2:
@@ -261,7 +264,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
     return Checkpoint(path, arrays)
 
 
-def _read_entries(path: Path, archive: NpzArchive) -> dict[str, np.ndarray]:
+def _read_entries(path: Path, archive: NpzArchive, fleet: int | None) -> dict[str, np.ndarray]:
     """The entries of ``archive``: its format and version first, then (no other entry in it)
     every entry's header checked, then their data read."""
     present = set(archive.names)
@@ -285,7 +288,7 @@ def _read_entries(path: Path, archive: NpzArchive) -> dict[str, np.ndarray]:
         raise _invalid(path, f"unknown entry {quoted(unknown[0])}{more}")
     _require(path, present, names)
     entries |= {name: archive.entry(name) for name in names if name not in entries}
-    _check_entries(path, archive, entries)
+    _check_entries(path, archive, entries, fleet)
     return {name: archive.read(entries[name]) for name in archive.names}
 
 
@@ -304,15 +307,20 @@ def _entry_names(version: int) -> list[str]:
     return names + [f"curve_{name}" for name in CURVE_COLUMNS]
 
 
-def _check_entries(path: Path, archive: NpzArchive, entries: dict[str, Entry]) -> None:
+def _check_entries(
+    path: Path, archive: NpzArchive, entries: dict[str, Entry], fleet: int | None
+) -> None:
     """Every entry of the kind and shape the robots, episodes and tables imply, so that reading
     it allocates no more than that: the scalars first, then the robots (``methods``, bounded),
     the per-robot entries, the tables (at most one per robot) and the curve."""
     for name, kind in _SCALARS.items():
         _check_scalar(path, entries[name], kind)
     (robots,) = _check(path, entries["methods"], "U", ("n",))
-    if robots > MAX_ROBOTS:
-        raise _invalid(path, f"entry 'methods' names {robots} robots; at most {MAX_ROBOTS}")
+    if fleet is not None and robots != fleet:  # (before any table of theirs is read)
+        raise _error(path, f"trained for {robots} robots; the scenario has {fleet}")
+    most = max(MAX_ROBOTS, ROBOTS.value())
+    if robots > most:
+        raise _invalid(path, f"entry 'methods' names {robots} robots; at most {most}")
     texts = MAX_TEXT_BYTES + robots * ROBOT_TEXT_BYTES
     limits = {"methods": MAX_NAME_BYTES, "method": MAX_NAME_BYTES} | dict.fromkeys(_JSON, texts)
     for name, most in limits.items():
@@ -340,8 +348,9 @@ def _check_entries(path: Path, archive: NpzArchive, entries: dict[str, Entry]) -
                 raise _invalid(path, f"entry '{positions.name}' holds {written} states; {why}")
             _check(path, entries[f"{kind}_values"], "f", (written, actions))
     episodes = int(archive.read(entries["episodes"]))
-    if not 0 <= episodes <= MAX_EPISODES:
-        raise _invalid(path, f"entry 'episodes' is {episodes}; at most {MAX_EPISODES}")
+    most = max(MAX_EPISODES, EPISODES.value())
+    if not 0 <= episodes <= most:
+        raise _invalid(path, f"entry 'episodes' is {episodes}; at most {most}")
     for name in CURVE_COLUMNS:
         _check(path, entries[f"curve_{name}"], "f", (episodes,))
 

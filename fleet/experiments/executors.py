@@ -72,7 +72,12 @@ def run_local(
         yield from _chunked(submit, wait_some, Future.result, tasks, workers, pending=[])
     except BrokenProcessPool as exc:
         raise ExecutorError(f"a worker process died ({exc})") from exc
-    finally:
+    except BaseException:  # (a signal, a full disk: stop now, not after the chunks under way)
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    else:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -228,9 +233,12 @@ PARENT_CHECK_SECONDS = 0.5
 
 
 def _start_worker(parent: int) -> None:
-    """In a local worker: leave Ctrl-C to the parent, and end when the parent is gone (a worker
-    left behind would hold the sweep's folder lock)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """In a local worker: leave Ctrl-C and SIGTERM to the parent (which stops the workers; a
+    whole process group signalled, as by a batch system, must not print a traceback from each),
+    and end when the parent is gone (a worker left behind would hold the sweep's folder lock)."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_IGN)
+    sys.unraisablehook = sys.__unraisablehook__  # (the parent's re-delivers its signals)
     threading.Thread(target=_end_with, args=(parent,), daemon=True).start()
 
 

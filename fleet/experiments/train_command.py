@@ -77,7 +77,7 @@ def start_training(
     """A fresh training, or the one ``resume`` (a checkpoint) holds, and its curve so far;
     ``CheckpointError`` for a checkpoint that cannot be used, or a run with no learner in it."""
     if resume is not None:
-        loaded = checkpoint.load_checkpoint(resume)
+        loaded = checkpoint.load_checkpoint(resume, robots=len(scenario.robots))
         asked = {"--method": (method, loaded.method), "--seed": (seed, loaded.seed)}
         for option, (given, saved) in asked.items():
             if given is not None and given != saved:
@@ -133,7 +133,8 @@ def train_scenario(
             index = training.episodes
             if progress is not None and (should_report(index, total) or index == total):
                 progress(_progress_line(training, row, total))
-            if stop is not None and more() and stop():  # (not asked after the last one)
+            # Asked after the last one too (a Ctrl-C's grace ends there), but done then anyway.
+            if stop is not None and stop() and more():
                 stopped = True
                 break
     checkpoint.save_checkpoint(training, out / CHECKPOINT, curve)

@@ -38,14 +38,17 @@ class LineFile:
         try:
             while data:
                 data = data[os.write(self._fd, data) :]
-        except OSError as exc:
+        except BaseException as exc:  # (a full disk, or a signal between two writes)
             try:
                 os.ftruncate(self._fd, before)  # (a full disk still allows shrinking)
             except OSError:
                 pass  # (a reader cuts a last line without its newline)
-            raise WriteFailed(self.path, exc) from None
+            if isinstance(exc, OSError):
+                raise WriteFailed(self.path, exc) from None
+            raise
 
     def close(self) -> None:
+        """Close the file (once), telling the listeners it was written."""
         if self._fd is not None:
             fd, self._fd = self._fd, None
             os.close(fd)

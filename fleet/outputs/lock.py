@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -15,6 +16,8 @@ except ImportError:  # pragma: no cover - Windows runs without the lock
 
 LOCK = ".lock"
 """The lock file's name in a folder being written."""
+PATIENCE = 0.25
+"""Seconds :func:`locked` tries again before it refuses (a probe holds the lock briefly)."""
 
 
 class FolderBusy(Exception):
@@ -47,6 +50,7 @@ def locked(out: Path, command: str) -> Iterator[None]:
     """Hold ``out``'s lock while ``command`` (``"fleet sweep"``) writes there; raise
     :class:`FolderBusy`, naming the holder, if another command holds it."""
     path = out / LOCK
+    deadline = time.monotonic() + PATIENCE
     while True:
         lock = path.open("a+")
         if fcntl is None:
@@ -57,6 +61,9 @@ def locked(out: Path, command: str) -> Iterator[None]:
             lock.seek(0)
             name = lock.read(200).strip() or "fleet command"
             lock.close()
+            if time.monotonic() < deadline:  # (perhaps a :func:`holder` probe, or a holder
+                time.sleep(0.01)  # about to let go)
+                continue
             raise FolderBusy(out, name) from None
         with contextlib.suppress(FileNotFoundError):
             if os.stat(path).st_ino == os.fstat(lock.fileno()).st_ino:
