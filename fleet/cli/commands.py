@@ -213,8 +213,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from fleet.experiments.sweep import not_resumed, run_sweep
     from fleet.experiments.sweep_results import RESULTS
     from fleet.experiments.sweep_spec import load_sweep
-    from fleet.reports.scheduling_plots import plot_scheduling
-    from fleet.reports.sweep_plots import plot_contention
     from fleet.scenario.loader import ScenarioError
 
     if args.address and args.executor != "ray":
@@ -279,23 +277,33 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     for run, error in report.failed:
         print(f"failed: {run.run_id} {run.cell}: {error}", file=sys.stderr)
-    if not args.no_figures:
-        folder = OutputFolder(out, "fleet sweep", f"fleet sweep {args.file} --out {out} --resume")
-        try:
-            with folder.open():  # (locked and marked again while the figures are drawn)
-                figures = plot_scheduling(out / RESULTS, out) or plot_contention(out / RESULTS, out)
-                if report.failed:
-                    folder.stopped(f"{len(report.failed)} of its runs failed")
-        except WriteFailed as err:
-            print(
-                f"fleet sweep: {err}; the rows stand: free some space, then {_GO_ON}",
-                file=sys.stderr,
-            )
-            return 1
-        names = ", ".join(path.name for path in figures)
-        none = "no figures: no tasks.rate or robots.count axis"
-        print(f"figures in {out}: {names}" if figures else none)
+    if not args.no_figures and _draw_sweep_figures(args.file, out, failed=len(report.failed)):
+        return 1
     return 1 if report.failed else 0
+
+
+def _draw_sweep_figures(file: Path, out: Path, failed: int) -> int:
+    """The sweep's figures, drawn in its folder locked and marked again (still incomplete if
+    ``failed`` runs failed); 1 if a figure could not be written, else 0."""
+    from fleet.experiments.sweep_results import RESULTS
+    from fleet.reports.scheduling_plots import plot_scheduling
+    from fleet.reports.sweep_plots import plot_contention
+
+    folder = OutputFolder(out, "fleet sweep", f"fleet sweep {file} --out {out} --resume")
+    try:
+        with folder.open():
+            figures = plot_scheduling(out / RESULTS, out) or plot_contention(out / RESULTS, out)
+            if failed:
+                folder.stopped(f"{failed} of its runs failed")
+    except WriteFailed as err:
+        print(
+            f"fleet sweep: {err}; the rows stand: free some space, then {_GO_ON}", file=sys.stderr
+        )
+        return 1
+    names = ", ".join(path.name for path in figures)
+    none = "no figures: no tasks.rate or robots.count axis"
+    print(f"figures in {out}: {names}" if figures else none)
+    return 0
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,10 +24,21 @@ import numpy as np
 
 from arp_agent.core.fuzzy import N_RULES
 from arp_agent.policies.fql import FqlTable, FuzzyQLearning
-from arp_agent.policies.ql import LEVELS, QTable, TabularQLearning
+from arp_agent.policies.ql import LEVELS
 from fleet.experiments.fleet_runs import Training
+from fleet.experiments.json_text import first_difference, read_json
+from fleet.experiments.learner_state import (
+    TABLE_SHAPES,
+    distinct_tables,
+    last_q_of,
+    q_of,
+    rng_state_of,
+    table_of,
+    traces_of,
+    written_states,
+)
 from fleet.experiments.npz_entries import Entry, NpzArchive, NpzError, quoted
-from fleet.experiments.sparse_tables import to_dense, to_sparse
+from fleet.experiments.sparse_tables import to_dense
 from fleet.limits import EPISODES, ROBOTS
 from fleet.outputs.atomic import replaced
 from fleet.scenario.loader import ScenarioError
@@ -41,8 +51,6 @@ READS = (1, 2)
 SPARSE = "ql"
 """The kind of table kept as its written states (``ql_positions``, ``ql_values``)."""
 
-TABLE_SHAPES: dict[str, tuple[int, ...]] = {"fql": (N_RULES, 2), "ql": (LEVELS,) * 3 + (2,)}
-"""The shape of one table of each learner: 27 rules x 2 actions; 101^3 states x 2 actions."""
 
 CURVE_COLUMNS = tuple("episode success_rate depleted return_mean steps_mean epsilon".split())
 """The learning curve, one row per episode: the share of robots at D, the robots that ran out,
@@ -117,7 +125,7 @@ def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict
         raise ValueError(f"a curve of {len(curve)} rows for {training.episodes} episodes.")
     agents = training.env.possible_agents
     policies = [training.policies[a] for a in agents]
-    tables, index = _tables(training)
+    tables, index = distinct_tables(training)
     arrays: dict[str, np.ndarray] = {
         "format": np.array(FORMAT),
         "version": np.array(VERSION),
@@ -130,71 +138,21 @@ def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict
         "episodes": np.array(training.episodes),
         "wins": np.array([training.wins[a] for a in agents], dtype=np.int64),
         "table": np.array(index, dtype=np.int64),
-        "traces": np.stack([_traces(p) for p in policies]),
-        "last_q": np.array([_last_q(p) for p in policies], dtype=float),
-        "rngs": np.array(json.dumps([_rng_state(p) for p in policies])),
+        "traces": np.stack([traces_of(p) for p in policies]),
+        "last_q": np.array([last_q_of(p) for p in policies], dtype=float),
+        "rngs": np.array(json.dumps([rng_state_of(p) for p in policies])),
         "env_rng": np.array(json.dumps(training.env.rng.bit_generator.state)),
     }
     for kind, shape in TABLE_SHAPES.items():
         found = tables[kind]
         arrays[f"{kind}_steps"] = np.array([t.steps for t in found], dtype=np.int64)
         if kind == SPARSE:
-            arrays[f"{kind}_positions"], arrays[f"{kind}_values"] = _sparse(found, shape)
+            arrays[f"{kind}_positions"], arrays[f"{kind}_values"] = written_states(found, shape)
         else:
-            arrays[f"{kind}_q"] = np.array([_q_of(t) for t in found]).reshape(-1, *shape)
+            arrays[f"{kind}_q"] = np.array([q_of(t) for t in found]).reshape(-1, *shape)
     for name in CURVE_COLUMNS:
         arrays[f"curve_{name}"] = np.array([row[name] for row in curve], dtype=float)
     return arrays
-
-
-def _sparse(tables: list[Any], shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """The written states of ``tables``, table by table."""
-    parts = [to_sparse(_q_of(t)[None]) for t in tables]
-    for i, (positions, _) in enumerate(parts):
-        positions[:, 0] = i
-    positions = [p for p, _ in parts] or [np.zeros((0, len(shape)), dtype=np.int64)]
-    values = [v for _, v in parts] or [np.zeros((0, shape[-1]))]
-    return np.concatenate(positions), np.concatenate(values)
-
-
-def _tables(training: Training) -> tuple[dict[str, list[Any]], list[int]]:
-    """Each kind's distinct tables in robot order, and each robot's index into them (-1: none)."""
-    tables: dict[str, list[Any]] = {kind: [] for kind in TABLE_SHAPES}
-    index = []
-    for agent in training.env.possible_agents:
-        kind, table = _table_of(training.policies[agent])
-        if kind is None:
-            index.append(-1)
-            continue
-        if not any(t is table for t in tables[kind]):
-            tables[kind].append(table)
-        index.append(next(i for i, t in enumerate(tables[kind]) if t is table))
-    return tables, index
-
-
-def _table_of(policy: object) -> tuple[str | None, Any]:
-    if isinstance(policy, FuzzyQLearning):
-        return "fql", policy.table
-    if isinstance(policy, TabularQLearning):
-        return "ql", policy.table
-    return None, None
-
-
-def _q_of(table: FqlTable | QTable) -> np.ndarray:
-    return table.as_array() if isinstance(table, FqlTable) else table.q
-
-
-def _traces(policy: object) -> np.ndarray:
-    return policy.traces if isinstance(policy, FuzzyQLearning) else np.zeros((N_RULES, 2))
-
-
-def _last_q(policy: object) -> float:
-    return policy.last_q if isinstance(policy, FuzzyQLearning) else 0.0
-
-
-def _rng_state(policy: object) -> dict[str, Any] | None:
-    rng = getattr(policy, "rng", None)
-    return rng.bit_generator.state if isinstance(rng, np.random.Generator) else None
 
 
 _SCALARS: dict[str, str] = {
@@ -432,36 +390,11 @@ def _check_contents(path: Path, arrays: dict[str, np.ndarray]) -> None:
 
 
 def _json(path: Path, name: str, text: str, kind: type) -> Any:
-    """Entry ``name``'s JSON, refused if it nests deeper than :data:`MAX_JSON_DEPTH` (before
-    it is parsed, so that the parser's recursion stays short) or is not a ``kind``."""
-    if (depth := _json_depth(text)) > MAX_JSON_DEPTH:
-        why = f"nests {depth} levels deep; at most {MAX_JSON_DEPTH}"
-        raise _invalid(path, f"entry '{name}' is JSON that {why}")
+    """Entry ``name``'s JSON, bounded (:func:`~fleet.experiments.json_text.read_json`)."""
     try:
-        value = json.loads(text)
-    except (ValueError, RecursionError) as exc:  # (ValueError: also a number of 5,000 digits)
-        reason = " ".join(str(exc).split())[:80]
-        raise _invalid(path, f"entry '{name}' is not valid JSON ({reason})") from None
-    if not isinstance(value, kind):
-        found, wanted = _JSON_TYPES.get(type(value), "a number or boolean"), _JSON_TYPES[kind]
-        raise _invalid(path, f"entry '{name}' holds JSON that is {found}, not {wanted}")
-    return value
-
-
-_JSON_TYPES = {dict: "an object", list: "an array", str: "a string", type(None): "null"}
-
-_JSON_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
-_NOT_BRACKETS = re.compile(r"[^\[\]{}]+")
-
-
-def _json_depth(text: str) -> int:
-    """How deep the arrays and objects of JSON ``text`` nest, counted without recursion: its
-    brackets outside strings, each opening one a level up and each closing one down."""
-    brackets = _NOT_BRACKETS.sub("", _JSON_STRING.sub("", text)).encode()
-    if not brackets:
-        return 0
-    opening = np.isin(np.frombuffer(brackets, np.uint8), np.frombuffer(b"[{", np.uint8))
-    return int(np.cumsum(np.where(opening, np.int32(1), np.int32(-1))).max())
+        return read_json(text, kind, MAX_JSON_DEPTH)
+    except ValueError as exc:
+        raise _invalid(path, f"entry '{name}' {exc}") from None
 
 
 def training_from(checkpoint: Checkpoint, scenario: Scenario, *, same_scenario: bool) -> Training:
@@ -473,7 +406,7 @@ def training_from(checkpoint: Checkpoint, scenario: Scenario, *, same_scenario: 
         has = f"scenario '{scenario.name}' has {len(scenario.robots)}"
         raise _error(path, f"trained for {checkpoint.robots} robots; {has}")
     as_json = json.loads(scenario.model_dump_json())
-    if same_scenario and (where := _first_difference(checkpoint.scenario, as_json)):
+    if same_scenario and (where := first_difference(checkpoint.scenario, as_json)):
         why = f"trained on another scenario than '{scenario.name}' (they differ at {where})"
         raise _error(path, f"{why}: resume with the scenario it was trained on")
     try:
@@ -491,13 +424,13 @@ def training_from(checkpoint: Checkpoint, scenario: Scenario, *, same_scenario: 
 def restore(training: Training, checkpoint: Checkpoint) -> None:
     """Put ``checkpoint``'s state into ``training`` (built from the same scenario and seed)."""
     arrays, path = checkpoint.arrays, checkpoint.path
-    if _tables(training)[1] != arrays["table"].tolist():
+    if distinct_tables(training)[1] != arrays["table"].tolist():
         raise _error(path, "its robots share tables differently from this run's (--share?)")
     states = json.loads(str(arrays["rngs"]))
     restored: set[int] = set()
     for robot, agent in enumerate(training.env.possible_agents):
         policy = training.policies[agent]
-        kind, table = _table_of(policy)
+        kind, table = table_of(policy)
         if kind is not None and id(table) not in restored:
             index = int(arrays["table"][robot])
             q = arrays[f"{kind}_q"][index]
@@ -537,26 +470,6 @@ def _error(path: Path, message: str) -> CheckpointError:
 def _invalid(path: Path, reason: str) -> CheckpointError:
     """The error of a file whose content is not a checkpoint this arp-fleet can use."""
     return _error(path, f"not a valid checkpoint: {reason}")
-
-
-def _first_difference(old: Any, new: Any, where: str = "") -> str | None:
-    """The first field path where two JSON values differ, or None if they are equal."""
-    if isinstance(old, dict) and isinstance(new, dict):
-        for key in sorted(set(old) | set(new)):
-            path = f"{where}.{key}" if where else str(key)
-            if key not in old or key not in new:
-                return path
-            if found := _first_difference(old[key], new[key], path):
-                return found
-        return None
-    if isinstance(old, list) and isinstance(new, list):
-        if len(old) != len(new):
-            return f"{where or 'the top'} (length {len(old)} vs {len(new)})"
-        for i, (a, b) in enumerate(zip(old, new, strict=True)):
-            if found := _first_difference(a, b, f"{where}[{i}]"):
-                return found
-        return None
-    return None if old == new else (where or "the top")
 
 
 def _names(names: list[str]) -> str:
