@@ -205,3 +205,18 @@ def test_a_signal_to_a_sweeps_process_group_stops_its_workers_at_once(
     said = err.read_text()
     assert "Traceback" not in said and said.splitlines()[-1].startswith("fleet sweep: ")
     _whole(out)
+
+
+def test_a_long_episode_shows_its_progress(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A lifelong episode of millions of ticks is one episode: it says every so many ticks
+    that it is going, in fleet run and fleet train alike."""
+    import fleet.experiments.fleet_runs as fleet_runs
+    from fleet.experiments.run_command import run_scenario
+    from fleet.scenario.loader import load_one_scenario
+
+    monkeypatch.setattr(fleet_runs, "PROGRESS_TICKS", 100)
+    scenario = load_one_scenario(LIFELONG, None, ())
+    said: list[str] = []
+    run_scenario(scenario, "threshold", 0, progress=said.append)
+    ticks = [line for line in said if "tick" in line]
+    assert ticks == [f"episode 1: tick {t} of 400" for t in (100, 200, 300, 400)]

@@ -125,6 +125,13 @@ def _traces(infos: dict, agents: list[str], traces: bool) -> dict[str, EpisodeTr
     return {agent: kind(infos[agent]) for agent in agents}
 
 
+PROGRESS_TICKS = 10_000
+"""An episode's ``on_tick`` is called every this many ticks (a long one shows it is going)."""
+
+Ticker = Callable[[int], None]
+"""Called with the ticks of the episode under way, every :data:`PROGRESS_TICKS`."""
+
+
 def policy_episode(
     env: FleetEnv,
     policies: dict[str, Policy],
@@ -132,17 +139,23 @@ def policy_episode(
     seed: int | None,
     *,
     traces: bool = True,
+    on_tick: Ticker | None = None,
 ) -> dict:
     """One episode of the whole fleet; each robot's :class:`EpisodeRecord` (with its
-    trajectory, battery and actions if ``traces``: else memory does not grow with the steps)."""
+    trajectory, battery and actions if ``traces``: else memory does not grow with the steps);
+    ``on_tick`` as :data:`Ticker` says."""
     _, infos = env.reset(seed=seed)
     for policy in policies.values():
         policy.begin_episode()
     kept = _traces(infos, env.agents, traces)
     percepts = {agent: env.percept(infos[agent]) for agent in env.agents}
+    ticks = 0
     while env.agents:
         actions = {a: policies[a].act(percepts[a]) for a in env.agents}
         _, rewards, terminations, _, infos = env.step(actions)
+        ticks += 1
+        if on_tick is not None and ticks % PROGRESS_TICKS == 0:
+            on_tick(ticks)
         for agent, action in actions.items():
             # The percept a robot learns from is the one it acts on next.
             percepts[agent] = env.percept(infos[agent])
@@ -152,16 +165,26 @@ def policy_episode(
 
 
 def play_episode(
-    env: FleetEnv, actor: Actor, index: int, seed: int | None, *, traces: bool = True
+    env: FleetEnv,
+    actor: Actor,
+    index: int,
+    seed: int | None,
+    *,
+    traces: bool = True,
+    on_tick: Ticker | None = None,
 ) -> dict:
     """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord` (its
-    per-step lists only if ``traces``)."""
+    per-step lists only if ``traces``); ``on_tick`` as :data:`Ticker` says."""
     observations, infos = env.reset(seed=seed)
     kept = _traces(infos, env.agents, traces)
+    ticks = 0
     while env.agents:
         live = env.agents  # the step's dicts also hold the robots that finished on it
         actions = actor({a: observations[a] for a in live}, {a: infos[a] for a in live})
         observations, rewards, terminations, _, infos = env.step(actions)
+        ticks += 1
+        if on_tick is not None and ticks % PROGRESS_TICKS == 0:
+            on_tick(ticks)
         for agent, action in actions.items():
             kept[agent].add(int(action), rewards[agent], infos[agent], terminations[agent])
     return {agent: trace.record(index, env.lifelong) for agent, trace in kept.items()}
@@ -206,6 +229,8 @@ class Training:
         :class:`~arp_agent.records.TraceBudget`'s budget. False (what ``fleet train``, which
         reads none, may set at any time): no lists, and memory that does not grow with the
         episodes' steps."""
+        self.on_tick: Ticker | None = None
+        """Told the ticks of a long episode under way (:data:`Ticker`), for progress."""
         self.methods = [method] * n if method else [scenario.policy_for(i) for i in range(n)]
         self.planner: Actor | None = None
         """The joint controller of a method of :data:`JOINT_METHODS` (None: one policy a robot)."""
@@ -240,11 +265,11 @@ class Training:
         """One more episode, each robot's record; the env is seeded at the first one only."""
         self.episodes += 1
         seed = self.seed if self.episodes == 1 else None
-        traces = self.traces
+        options = {"traces": self.traces, "on_tick": self.on_tick}
         if self.planner is not None:
-            self.last = play_episode(self.env, self.planner, self.episodes, seed, traces=traces)
+            self.last = play_episode(self.env, self.planner, self.episodes, seed, **options)
         else:
-            self.last = policy_episode(self.env, self.policies, self.episodes, seed, traces=traces)
+            self.last = policy_episode(self.env, self.policies, self.episodes, seed, **options)
         for agent, record in self.last.items():
             self.history[agent].append(record)
             self._budget.add(agent, record)
@@ -279,13 +304,15 @@ def train(
     max_cycles: int | None = None,
     on_episode: Callable[[int, int, dict[str, EpisodeRecord]], None] | None = None,
     traces: bool = True,
+    on_tick: Ticker | None = None,
 ) -> FleetRun:
     """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``):
     learners (and ``random``) until each has ``training.successes`` successes or
     ``training.max_episodes`` ran, deterministic baselines one episode. ``share`` gives the
     learners of one method one table; ``on_episode(index, budget, records)`` follows each.
-    ``traces``: as :attr:`Training.traces`."""
+    ``traces``: as :attr:`Training.traces`; ``on_tick``: as :attr:`Training.on_tick`."""
     training = Training(scenario, method, seed, share=share, max_cycles=max_cycles, traces=traces)
+    training.on_tick = on_tick
     while not training.finished:
         records = training.run_episode()
         if on_episode is not None:

@@ -111,13 +111,22 @@ def run_scenario(
     started = time.perf_counter()
     n = len(scenario.robots)
 
+    ran = 0
+    length = scenario.episode_length()
+
+    def tick(ticks: int) -> None:  # (a long episode: it is going)
+        if progress is not None:
+            progress(f"episode {ran + 1}: tick {ticks:,} of {length:,}")
+
     def report(index: int, budget: int, records: dict[str, EpisodeRecord]) -> None:
+        nonlocal ran
+        ran = index
         if progress is not None and should_report(index, budget):
             done = sum(r.success for r in records.values())
             steps = max(r.steps for r in records.values())
             progress(f"episode {index}/{budget}: {done}/{n} robots reached D, max steps {steps}")
 
-    run = train(scenario, method, seed, share=share, on_episode=report)
+    run = train(scenario, method, seed, share=share, on_episode=report, on_tick=tick)
     env = run.env
     assert env is not None
     return RunReport(

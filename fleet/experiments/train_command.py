@@ -116,6 +116,12 @@ def train_scenario(
     in_episodes, stopped = 0.0, False
     total = episodes if episodes is not None else training.budget
 
+    if progress is not None:  # (a long episode: it is going)
+        length = training.scenario.episode_length()
+        training.on_tick = lambda ticks: progress(
+            f"episode {training.episodes}: tick {ticks:,} of {length:,}"
+        )
+
     def more() -> bool:
         return training.episodes < total and (episodes is not None or not training.finished)
 
