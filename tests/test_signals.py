@@ -49,7 +49,34 @@ def test_sigterm_is_its_own_status() -> None:
     assert (stop.status, stop.why) == (143, "stopped by SIGTERM")
 
 
-def _start(argv: list[str], tmp_path: Path) -> tuple[subprocess.Popen, Path]:
+def test_a_signal_raised_inside_a_simpy_process_is_raised_again_as_it_was() -> None:
+    """SimPy re-raises a process's exception as ``type(exc)(*exc.args)``; a pool, by pickle."""
+    import pickle
+
+    import simpy
+
+    env = simpy.Environment()
+
+    def stopped(env: simpy.Environment):
+        yield env.timeout(1)
+        raise Interrupted(signal.SIGTERM)
+
+    env.process(stopped(env))
+    with pytest.raises(Interrupted) as caught:
+        env.run()
+    again = pickle.loads(pickle.dumps(caught.value))
+    assert (caught.value.status, str(caught.value), again.status) == (
+        143,
+        "stopped by SIGTERM",
+        143,
+    )
+
+
+def _start(
+    argv: list[str], tmp_path: Path, *, own_group: bool = False
+) -> tuple[subprocess.Popen, Path]:
+    """``fleet ARGV`` started in ``tmp_path``, its stderr to a file (``own_group``: in a
+    process group of its own, to signal it whole)."""
     err = tmp_path / "stderr.txt"
     process = subprocess.Popen(
         [sys.executable, "-m", "fleet", *argv],
@@ -57,6 +84,7 @@ def _start(argv: list[str], tmp_path: Path) -> tuple[subprocess.Popen, Path]:
         stderr=err.open("w"),
         cwd=tmp_path,
         env=ROOMY,
+        start_new_session=own_group,
     )
     return process, err
 
@@ -188,14 +216,7 @@ def test_a_signal_to_a_sweeps_process_group_stops_its_workers_at_once(
     sweep, out = tmp_path / "slow.yaml", tmp_path / "out"
     sweep.write_text(SLOW_SWEEP.replace("[50, 60, 20000]", "[20000, 20001, 20002, 20003]"))
     argv = ["sweep", str(sweep), "--out", str(out), "--workers", "2", "--no-figures"]
-    err = tmp_path / "stderr.txt"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "fleet", *argv],
-        stdout=subprocess.DEVNULL,
-        stderr=err.open("w"),
-        env=ROOMY,
-        start_new_session=True,
-    )
+    process, err = _start(argv, tmp_path, own_group=True)
     _wait_for(err, "fleet sweep ", process)
     time.sleep(1.5)  # (the workers are running their first runs)
     started = time.monotonic()
