@@ -27,6 +27,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from arp_agent.records import TRACE_STEPS_KEPT
+
 KB = 1024
 MB = 1024 * 1024
 
@@ -139,7 +141,7 @@ TRACE_STEP_BYTES = 80
 """A robot-step of an episode's trajectory, battery and action lists (measured: 30-70 bytes),
 which a run keeps for the episodes it reports (three at most: the one running, the last and
 the last success) and, within :data:`TRACES_KEPT` over the process, for earlier ones."""
-TRACES_KEPT = 1_000_000
+TRACES_KEPT = TRACE_STEPS_KEPT
 """``arp_agent.records.TRACE_STEPS_KEPT``: steps of earlier episodes' lists a process keeps."""
 FIGURE_STEP_BYTES = 1536
 """A robot-step of ``fleet run``'s figures, drawn from the reported episode: its route

@@ -254,8 +254,8 @@ def test_every_scenario_file_is_within_the_limits_with_room() -> None:
 def test_the_commands_options(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     (scenario,) = load_scenarios(_write(tmp_path, SMALL + LISTED))
     line = past(10**12, "1,000,000", "episodes", "ARP_FLEET_MAX_EPISODES")
-    assert evaluation.episodes_problem(10**12) == f"--episodes: {line}"
-    assert evaluation.episodes_problem(1_000_000) is None
+    assert limits.option_problem(10**12, limits.EPISODES, "--episodes") == f"--episodes: {line}"
+    assert limits.option_problem(1_000_000, limits.EPISODES, "--episodes") is None
     assert limits.eval_problems(scenario, 10**12) == [f"fleet eval: --episodes: {line}"]
     assert limits.eval_problems(scenario, 20) == []
     assert limits.train_problems(scenario, episodes=10**12) == [f"fleet train: --episodes: {line}"]

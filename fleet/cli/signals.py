@@ -20,11 +20,13 @@ class Interrupted(KeyboardInterrupt):
     """The command was stopped by ``signum``; it exits with ``128 + signum`` (130 for Ctrl-C)."""
 
     def __init__(self, signum: int = signal.SIGINT) -> None:
+        # Its args are the signal alone: what re-raises it as ``type(exc)(*exc.args)`` (SimPy
+        # does, for an exception inside a process) or unpickles it gets it back as it was.
         self.signum = int(signum)
-        super().__init__(self.why)
+        super().__init__(self.signum)
 
-    def __reduce__(self) -> tuple[type[Interrupted], tuple[int]]:
-        return Interrupted, (self.signum,)
+    def __str__(self) -> str:
+        return self.why
 
     @property
     def why(self) -> str:

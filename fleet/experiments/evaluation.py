@@ -23,7 +23,6 @@ import numpy as np
 from arp_agent.policies.base import Policy
 from arp_agent.policies.rules import Greedy
 from arp_agent.records import EpisodeRecord
-from fleet import limits
 from fleet.env import FleetEnv, load_scenario
 from fleet.experiments import fleet_runs
 from fleet.experiments.metrics import METRICS, episode_result, summarise
@@ -129,14 +128,6 @@ def iter_episode_seeds(seed: int, episodes: int) -> Iterator[int]:
 def episode_seeds(seed: int, episodes: int) -> list[int]:
     """The env seed of each evaluation episode, drawn from ``seed``: the same for every method."""
     return [int(s) for s in np.random.SeedSequence(seed).generate_state(episodes)]
-
-
-def episodes_problem(episodes: int, option: str = "--episodes") -> str | None:
-    """The one line refusing ``episodes`` evaluation episodes (``fleet eval --episodes``) past
-    :data:`fleet.limits.EPISODES`, or None: ``--episodes: 1000000000000 episodes is past the
-    limit of 1,000,000 (ARP_FLEET_MAX_EPISODES raises it)``."""
-    problem = limits.EPISODES.problem(episodes)
-    return f"{option}: {problem}" if problem is not None else None
 
 
 def evaluate_actor(
@@ -275,7 +266,6 @@ __all__ = ["BASELINES", "COLUMNS", "STREAM_COLUMNS", "Evaluation", "columns_for"
 __all__ += [
     "ROWS_KEPT",
     "episode_seeds",
-    "episodes_problem",
     "evaluate_actor",
     "iter_episode_seeds",
 ]

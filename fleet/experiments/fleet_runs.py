@@ -56,20 +56,28 @@ class FleetRun:
 
 
 class EpisodeTrace:
-    """One robot's episode as it happens, becoming an :class:`EpisodeRecord`."""
+    """One robot's episode as it happens, becoming an :class:`EpisodeRecord`; its per-step
+    lists (trajectory, battery, actions) only if ``lists``, else counts alone (memory that does
+    not grow with the episode)."""
 
-    def __init__(self, info: dict) -> None:
-        self.trajectory = [info["position"]]
-        self.battery = [info["battery"]]
+    def __init__(self, info: dict, lists: bool = True) -> None:
+        self.lists = lists
+        self.trajectory = [info["position"]] if lists else []
+        self.battery = [info["battery"]] if lists else []
         self.actions: list[int] = []
+        self.steps = self.a1 = self.a2 = 0
         self.reward, self.bumps = 0.0, 0
         self.outcome: Outcome = "truncated"
         self.info = info
 
     def add(self, action: int, reward: float, info: dict, terminated: bool) -> None:
-        self.actions.append(action)
-        self.trajectory.append(info["position"])
-        self.battery.append(info["battery"])
+        self.steps += 1
+        self.a1 += action == 0
+        self.a2 += action == 1
+        if self.lists:
+            self.actions.append(action)
+            self.trajectory.append(info["position"])
+            self.battery.append(info["battery"])
         self.reward += reward
         self.bumps += info["bumps"]
         self.info = info
@@ -82,10 +90,10 @@ class EpisodeTrace:
         return EpisodeRecord(
             episode=index,
             outcome="success" if survived else self.outcome,
-            steps=len(self.actions),
+            steps=self.steps,
             final_bl=self.info["battery"],
-            a1=self.actions.count(0),
-            a2=self.actions.count(1),
+            a1=int(self.a1),
+            a2=int(self.a2),
             total_reward=self.reward,
             bumps=self.bumps,
             charges=self.info["arrivals"],
@@ -95,34 +103,8 @@ class EpisodeTrace:
         )
 
 
-class EpisodeTally(EpisodeTrace):
-    """An :class:`EpisodeTrace` that counts instead of listing: the same record, with no
-    trajectory, battery or actions (memory that does not grow with the episode)."""
-
-    def __init__(self, info: dict) -> None:
-        super().__init__(info)
-        self.trajectory, self.battery = [], []
-        self.steps = self.a1 = self.a2 = 0
-
-    def add(self, action: int, reward: float, info: dict, terminated: bool) -> None:
-        self.steps += 1
-        self.a1 += action == 0
-        self.a2 += action == 1
-        self.reward += reward
-        self.bumps += info["bumps"]
-        self.info = info
-        if terminated:
-            self.outcome = "success" if info["status"] == "done" else "depleted"
-
-    def record(self, index: int, lifelong: bool) -> EpisodeRecord:
-        record = super().record(index, lifelong)
-        record.steps, record.a1, record.a2 = self.steps, int(self.a1), int(self.a2)
-        return record
-
-
 def _traces(infos: dict, agents: list[str], traces: bool) -> dict[str, EpisodeTrace]:
-    kind = EpisodeTrace if traces else EpisodeTally
-    return {agent: kind(infos[agent]) for agent in agents}
+    return {agent: EpisodeTrace(infos[agent], lists=traces) for agent in agents}
 
 
 PROGRESS_TICKS = 10_000
