@@ -67,6 +67,15 @@ class RunResult:
     table_bytes: int
     """Memory of the learned table (0 for methods without one)."""
     successes_wanted: int = 5
+    tied: float = 0.0
+    """Of the run's decisions, those taken on tied values: QL's in states whose two Q were
+    equal, FQL's as the rule weight on rules whose two q were (0 for the other methods)."""
+
+    @property
+    def tied_share(self) -> float:
+        """:attr:`tied` over the decisions of the run (its steps): 1.0, every one was tied."""
+        decisions = sum(e.steps for e in self.episodes)
+        return self.tied / decisions if decisions else 0.0
 
     @property
     def epochs(self) -> int:

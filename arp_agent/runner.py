@@ -60,4 +60,5 @@ def run_method(
         converged=wins >= wanted,
         table_bytes=policy.table_bytes,
         successes_wanted=wanted,
+        tied=policy.tied,
     )

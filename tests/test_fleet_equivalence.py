@@ -86,7 +86,7 @@ def assert_same_run(scenario: Scenario, method: str, seed: int, built: dict) -> 
         # epochs, steps, final BL, a1/a2, total reward, bumps, charges, trajectory, battery,
         # actions: every field exactly equal.
         assert asdict(ours) == asdict(theirs), f"{where}, episode {theirs.episode}"
-    summary = ("method", "seed", "learns", "converged", "table_bytes", "successes_wanted")
+    summary = ("method", "seed", "learns", "converged", "table_bytes", "successes_wanted", "tied")
     assert {k: getattr(fleet_run, k) for k in summary} == {
         k: getattr(single_run, k) for k in summary
     }, where

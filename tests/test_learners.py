@@ -346,3 +346,23 @@ def test_ql_is_one_step_q_learning_written_plainly(scale: float):
     assert np.count_nonzero(ql.q) == sum(v != 0.0 for row in ref.q.values() for v in row)
     for s, row in ref.q.items():
         assert ql.q[s].tolist() == row
+
+
+def test_decisions_on_tied_values_are_counted():
+    # QL, all Q zero: every decision is in a tied state; once Q(s, a1) is learned, none is.
+    ql = TabularQLearning(LearningConfig(), np.random.default_rng(0))
+    ql.act(X)
+    ql.act(X)
+    assert ql.tied == 2.0
+    ql.learn(1.0, X_NEXT, terminal=True)  # Q(X, a) = 0.01 for the action taken
+    ql.act(X)
+    assert ql.tied == 2.0  # 2 of 3 decisions tied
+    # FQL, all q zero: all the rule weight (summing to 1) is on tied rules.
+    fql = FuzzyQLearning(FuzzyConfig(), LearningConfig(), np.random.default_rng(0))
+    fql.act(X)
+    assert fql.tied == pytest.approx(1.0)
+    # greedy_fql's table: of the rules firing at X only rule 11 (weight 0.013575) is tied.
+    fql = greedy_fql()
+    fql.act(X)
+    fql.act(X)
+    assert fql.tied == pytest.approx(2 * 0.013575)

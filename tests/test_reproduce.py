@@ -7,6 +7,7 @@ depends on the learners.
 from __future__ import annotations
 
 import csv
+import json
 import re
 import subprocess
 import sys
@@ -462,6 +463,13 @@ def test_reproduce_command_prints_the_tables(
     assert "15 scenarios x 2 methods x 1 seed" in out
     assert cells(out, "5")[:4] == ["5", "NA", "166", "5"]
     assert len(fake_runs) == 30 and (tmp_path / "results.csv").is_file()
+    # The headline: every pair of the fake runs ties (FQL and QL both 5 epochs at seed 0).
+    flat = " ".join(out.split())
+    assert "paired by scenario and seed (15 pairs: 15 scenarios x 1 seed;" in flat
+    assert "FQL 5 [5, 5] vs QL 5 [5, 5]; FQL - QL median 0 [0, 0]" in flat
+    assert "Wilcoxon signed-rank and sign test: no pair differs" in flat
+    assert "Deciding on tied values until convergence" in flat
+    assert json.loads((tmp_path / "headline.json").read_text())["tied"] == 15
 
 
 def test_reproduce_command_reports_scenario_errors(

@@ -80,9 +80,8 @@ def test_both_ways_give_the_same_results(paper: list[Scenario], tmp_path: Path) 
     # with planners of its own.
     report = rep.reproduce_scenarios(paper, tmp_path / "a", seeds=2, figures=False)
     other = rep.reproduce_scenarios(paper, tmp_path / "b", seeds=2, figures=False, via_fleet=True)
-    assert (tmp_path / "a" / "results.csv").read_text() == (
-        tmp_path / "b" / "results.csv"
-    ).read_text()
+    for name in ("results.csv", "headline.json"):
+        assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
     assert [r.as_csv() for r in report.rows] == [r.as_csv() for r in other.rows]
     for ours, theirs in zip(report.scenarios, other.scenarios, strict=True):
         for method in METHODS:

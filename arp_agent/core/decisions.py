@@ -36,13 +36,16 @@ LEARNER = record(
     (np.int64, "outputs", (N_RULES,)),
     (np.float64, "traces", (2 * N_RULES,)),
     (np.uint8, "touched", (2 * N_RULES,)),
+    (np.float64, "tied"),
 )
 """One robot's decision maker: ``kind``; alpha, gamma, ``decay`` = gamma lambda and eps's
 ``scale`` c (learners); the threshold rule's ``threshold`` and ``charge_to``; the reserve
 rule's ``reserve_threshold`` and ``safety``; the battery ``capacity``; FQL's ``last_q`` (eq
 6 of its last choice), QL's ``last`` ``2 s + a`` (-1: none yet); ``drawn``: uniforms taken
 from the block; the rule base's ``sets`` (FQL, FIS); FIS's expert ``outputs``; FQL's traces
-e(2 i + j) of eq 7 and which of them this episode ``touched``."""
+e(2 i + j) of eq 7 and which of them this episode ``touched``; ``tied``, a diagnostic summed
+over every decision since training began: QL's 1 for each taken in a state whose two Q are
+equal, FQL's firing strength (summing to 1 a decision) of the rules whose two q are equal."""
 
 
 @jit
@@ -65,11 +68,13 @@ def fql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple)
     epsilon = me["scale"] / (me["scale"] + steps[0])
     traces, touched = me["traces"], me["touched"]
     traces *= me["decay"]
-    fuzzy_q = vote_a1 = vote_a2 = 0.0
+    fuzzy_q = vote_a1 = vote_a2 = tied = 0.0
     for i in range(n):
         key, weight = 2 * rules[i], weights[i]
         explore, coin = draws[at + i], draws[at + n + i]
         q1, q2 = q[key], q[key + 1]
+        if q1 == q2:
+            tied += weight
         if (coin < 0.5) if explore < epsilon else (q2 > q1):
             fuzzy_q += weight * q2
             vote_a2 += weight
@@ -80,6 +85,7 @@ def fql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple)
         traces[key] += weight
         touched[key] = 1
     me["last_q"] = fuzzy_q  # eq 6 (the weights are alpha_i / sum alpha already)
+    me["tied"] += tied
     me["drawn"] = at + 2 * n
     steps[0] += 1
     return 1 if vote_a2 > vote_a1 else 0
@@ -143,6 +149,8 @@ def ql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple) 
     index = 2 * ql_state(inputs)
     explore, pick = draws[me["drawn"]], draws[me["drawn"] + 1]
     me["drawn"] += 2
+    if q[index] == q[index + 1]:
+        me["tied"] += 1.0
     if explore < me["scale"] / (me["scale"] + steps[0]):
         action = 1 if pick < 0.5 else 0
     else:

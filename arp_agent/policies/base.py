@@ -132,6 +132,11 @@ class Method:
         """``(learner, (q, steps), draws)`` for the compiled decisions."""
         return self.learner, NO_TABLE, NO_DRAWS
 
+    @property
+    def tied(self) -> float:
+        """Decisions (QL) or rule weight (FQL) taken on tied values since training began."""
+        return float(self.learner[0]["tied"])
+
     def begin_episode(self) -> None:
         decisions.begin_episode(self.learner)
 

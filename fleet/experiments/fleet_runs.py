@@ -268,6 +268,7 @@ class Training:
                 converged=self.wins[agent] >= self.wanted[agent],
                 table_bytes=self.policies[agent].table_bytes if agent in self.policies else 0,
                 successes_wanted=self.wanted[agent],
+                tied=getattr(self.policies.get(agent), "tied", 0.0),
             )
             for i, agent in enumerate(self.env.possible_agents)
         }

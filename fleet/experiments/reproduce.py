@@ -1,7 +1,8 @@
 """Reproduce the paper's section 6: every scenario x method x seed, then results.csv and figures.
 
-:func:`reproduce_scenarios` makes each run (:func:`run_robot`), writes ``results.csv`` and the
-figures, and returns a :class:`ReproductionReport` for :mod:`fleet.reports.tables` to print.
+:func:`reproduce_scenarios` makes each run (:func:`run_robot`), writes ``results.csv``,
+``headline.json`` (:mod:`fleet.reports.headline`) and the figures, and returns a
+:class:`ReproductionReport` for :mod:`fleet.reports.tables` to print.
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
+
+if TYPE_CHECKING:
+    from fleet.reports.headline import Headline
 
 CSV_COLUMNS: tuple[str, ...] = tuple(
     "scenario method seed epochs final_bl steps a1 a2 converged outcome total_reward charges "
@@ -137,6 +141,9 @@ class ReproductionReport:
     figures: list[Path] = field(default_factory=list)
     workers: int = 1
     """Processes the runs were made on (``seconds`` is their wall time)."""
+    headline: Headline | None = None
+    """FQL against QL, tested (:mod:`fleet.reports.headline`), written beside ``csv_path``;
+    ``None`` unless both were run."""
 
 
 def paper_numbers(names: Sequence[str]) -> list[int] | None:
@@ -264,6 +271,11 @@ def reproduce_scenarios(
         paper=numbers is not None,
         csv_path=write_results_csv(rows, out / "results.csv"),
     )
+    from fleet.reports.headline import HEADLINE_JSON, headline, write_headline
+
+    report.headline = headline(done)
+    if report.headline is not None:
+        write_headline(report.headline, out / HEADLINE_JSON)
     if figures and done:
         from fleet.reports.figures import write_figures  # (matplotlib only when needed)
 

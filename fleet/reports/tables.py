@@ -234,15 +234,16 @@ def oracle_gaps(report: ReproductionReport) -> str:
     return head + ", ".join(parts)
 
 
-def _plural(n: int, word: str) -> str:
+def plural(n: int, word: str) -> str:
+    """ "1 seed", "2 seeds"."""
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def run_time(report: ReproductionReport) -> str:
     """ "15 scenarios x 7 methods x 1 seed in 3.2 s"."""
     return (
-        f"{_plural(len(report.scenarios), 'scenario')} x {_plural(len(report.methods), 'method')}"
-        f" x {_plural(report.seeds, 'seed')} in {report.seconds:.1f} s"
+        f"{plural(len(report.scenarios), 'scenario')} x {plural(len(report.methods), 'method')}"
+        f" x {plural(report.seeds, 'seed')} in {report.seconds:.1f} s"
         + (f" on {report.workers} workers" if report.workers > 1 else "")
     )
 
@@ -324,8 +325,11 @@ def settings(report: ReproductionReport) -> str:
 
 
 def _written(report: ReproductionReport) -> str:
+    from fleet.reports.headline import HEADLINE_JSON
+
+    headline = f", {report.csv_path.with_name(HEADLINE_JSON)}" if report.headline else ""
     figures = f", {len(report.figures)} figures" if report.figures else ""
-    return f"Wrote {report.csv_path}{figures}"
+    return f"Wrote {report.csv_path}{headline}{figures}"
 
 
 def format_report(report: ReproductionReport, paper: PaperTables | None = None) -> str:
@@ -336,6 +340,7 @@ def format_report(report: ReproductionReport, paper: PaperTables | None = None) 
         head += " (not the paper's scenarios: our columns only)"
     tables = [table(report, paper) for table in (table2, table3, table4, table5)]
     others = (oracle_gaps, memory, charging, accounting, settings, _written)
-    closing = [summary(report, paper), *(closing_line(report) for closing_line in others)]
+    tested = report.headline.lines() if report.headline else []
+    closing = [summary(report, paper), *tested, *(line(report) for line in others)]
     wrapped = [textwrap.fill(line, _WIDTH, subsequent_indent="  ") for line in closing]
     return "\n\n".join([head, *tables, "\n".join(wrapped)])
