@@ -374,6 +374,9 @@ def test_reproduce_calls_run_robot_and_writes_results_csv(
     assert fql1["epochs"] == "6" and fql1["steps"] == "6" and fql1["converged"] == "True"
     assert fql1["final_bl"] == "89.053" and fql1["outcome"] == "success"
     assert all(r["epochs"] == "" for r in rows if r["method"] == "fis")
+    assert report.headline is not None and (tmp_path / "out" / "headline.json").is_file()
+    rep.reproduce_scenarios(scenarios, tmp_path / "out", methods=["fql", "fis"], figures=False)
+    assert not (tmp_path / "out" / "headline.json").exists()  # no QL: no headline, none stale
 
 
 def test_reproduce_rejects_bad_requests(fake_runs: list[tuple], tmp_path: Path) -> None:

@@ -276,6 +276,8 @@ def reproduce_scenarios(
     report.headline = headline(done)
     if report.headline is not None:
         write_headline(report.headline, out / HEADLINE_JSON)
+    else:  # not FQL and QL both: an earlier run's figures would no longer match results.csv
+        (out / HEADLINE_JSON).unlink(missing_ok=True)
     if figures and done:
         from fleet.reports.figures import write_figures  # (matplotlib only when needed)
 
