@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from arp_agent.config import AgentConfig
-from arp_agent.core.robots import ROBOT, configure
+from arp_agent.core.robots import ROBOT, charge_robots, configure
 from arp_agent.core.routes import Cache, new_cache
 from arp_agent.core.world_arrays import World, world_arrays
 from fleet.env.kernel.step import FLEET, STATION
@@ -74,6 +74,12 @@ def fleet_arrays(scenario: Scenario, agents: Sequence[AgentConfig]) -> FleetArra
     known = np.zeros((n, size * size), np.bool_)
     stations = (rows, routes.to_stations)
     return FleetArrays(robots, fleet, known, world, new_cache(size * size), stations, home, routes)
+
+
+def draw_levels(robots: np.ndarray, battery: tuple[float, float], rng: np.random.Generator) -> None:
+    """Every robot's battery at a level drawn uniformly in ``battery`` (% of its capacity)."""
+    levels = rng.uniform(*battery, len(robots)) / 100 * robots["capacity"]
+    charge_robots(robots, np.arange(len(robots)), levels)
 
 
 def _row(rows: dict[str, AgentConfig], key: str, agent: AgentConfig) -> int:

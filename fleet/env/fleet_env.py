@@ -22,7 +22,7 @@ from arp_agent.core import robots as core
 from arp_agent.core.navigation import DEPLETED, REACHED, STEP_KINDS
 from arp_agent.policies.base import Percept, RouteLengths
 from fleet.env.actions import checked_actions
-from fleet.env.arrays import FleetArrays, fleet_arrays
+from fleet.env.arrays import FleetArrays, draw_levels, fleet_arrays
 from fleet.env.dispatching import Dispatching
 from fleet.env.episode_metrics import episode_metrics
 from fleet.env.kernel import step as kernel
@@ -32,7 +32,9 @@ from fleet.env.render import render_ansi, render_rgb
 from fleet.env.views import RobotView
 from fleet.env.visits import Visits, station_load, station_view
 from fleet.scenario.draw import next_task
+from fleet.scenario.episodes import redrawn
 from fleet.scenario.loader import load_scenario
+from fleet.scenario.model import Scenario
 from fleet.scheduling.dispatchers import DISPATCHERS
 from stations import ChargingStation
 from stations.clock import TickClock
@@ -79,7 +81,8 @@ class FleetEnv(ParallelEnv):
     scenario's ``training.max_steps``). ``render_mode``: ``"ansi"``, ``"rgb_array"`` or
     ``"human"`` (the ansi text on stdout). ``route_info``: add route lengths to the infos, for
     policies that need them (``reserve``, ``oracle``). ``agents``: each robot's agent config
-    (default: the scenario's, merged with the robot's own).
+    (default: the scenario's, merged with the robot's own). A scenario's ``episode.redraw``
+    makes each reset draw its robots' positions, obstacles or levels anew from the generator.
 
     Between steps, ``robots`` (views of each robot), ``state()``, ``stations`` and the infos
     always agree: they all read the env's arrays and SimPy's stations as they are.
@@ -111,10 +114,9 @@ class FleetEnv(ParallelEnv):
             raise ValueError(f'"render_mode" must be one of {modes}, got {render_mode!r}.')
         if max_cycles is not None and max_cycles < 1:
             raise ValueError(f'"max_cycles" must be >= 1, got {max_cycles}.')
-        self.render_mode = render_mode
+        self.render_mode, self.route_info = render_mode, route_info
         self.max_cycles = max_cycles if max_cycles is not None else self.scenario.episode_length()
         self.lifelong = self.scenario.episode.mode == "lifelong"
-        self.route_info = route_info
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
         # Built once: the spaces must be the same object every call (PettingZoo's API test).
@@ -125,13 +127,28 @@ class FleetEnv(ParallelEnv):
         }
         self._action_spaces = {a: gymnasium.spaces.Discrete(2) for a in self.possible_agents}
         self.size = self.scenario.grid.size
-        self.obstacles = self.scenario.obstacle_cells()
         self.least_queued = self.scenario.station_choice == "least_queued"
         self.station_cells = [s.position for s in self.scenario.stations]
         self.cells = [(x, y) for x in range(self.size) for y in range(self.size)]
         """The cell of each cell number (``x * size + y``), as the arrays number them."""
-        self._task_cells = self.scenario.task_cells() if self.lifelong else ()
-        arrays = fleet_arrays(self.scenario, self.robot_agents)
+        self.source = self.scenario
+        """The scenario as loaded; :attr:`scenario` is the episode's (``episode.redraw``)."""
+        self._redraw = self.source.episode.redraw
+        self._lay_out(self.scenario)
+        self._step_rows, self._events = np.zeros(n, STEP), np.zeros(3 * n, np.int64)
+        self._counts, self._values = np.zeros(n, SEEN_COUNTS), np.zeros(n, SEEN_VALUES)
+        self._views_array = np.zeros((len(self.station_cells), 2), np.float64)
+        self._rng = np.random.default_rng()
+        self.cycles, self.sim = 0, TickClock()
+        self.stations: list[ChargingStation] = []
+        self.visits = Visits(self.possible_agents, self.fleet, [])
+        self._views = self._make_views()
+
+    def _lay_out(self, scenario: Scenario) -> None:
+        """Everything that follows the world and the robots' tasks, built for ``scenario``."""
+        self.scenario, self.obstacles = scenario, scenario.obstacle_cells()
+        self._task_cells = scenario.task_cells() if self.lifelong else ()
+        arrays = fleet_arrays(scenario, self.robot_agents)
         self.robots_array, self.fleet, self.known = arrays.robots, arrays.fleet, arrays.known
         """Every robot's core record, its fleet record and its known obstacles (the arrays
         :mod:`fleet.env.kernel` steps)."""
@@ -140,20 +157,10 @@ class FleetEnv(ParallelEnv):
         self.shared_cells = frozenset(self.cells[c] for c in shared)
         """The cells robots may share: the stations' and the destinations' (the world's)."""
         self._stations, self._home_stations = arrays.stations, arrays.home_stations
-        self.dispatching = self._dispatching(arrays) if self.scenario.tasks is not None else None
+        self.dispatching = self._dispatching(arrays) if scenario.tasks is not None else None
         """The task stream and its dispatcher (None: every robot keeps its own destinations)."""
         self._rules = (self.world[4], self.size)  # (the rule bases' fuzzy sets, the grid's side)
         self._drains = self.robots_array["drain"].tolist()
-        self._step_rows = np.zeros(n, STEP)
-        self._events = np.zeros(3 * n, np.int64)
-        self._counts, self._values = np.zeros(n, SEEN_COUNTS), np.zeros(n, SEEN_VALUES)
-        self._views_array = np.zeros((len(self.station_cells), 2), np.float64)
-        self._rng = np.random.default_rng()
-        self.cycles = 0
-        self.sim = TickClock()
-        self.stations: list[ChargingStation] = []
-        self.visits = Visits(self.possible_agents, self.fleet, [])
-        self._views = self._make_views()
 
     def _dispatching(self, arrays: FleetArrays) -> Dispatching:
         reserves = [agent.policy.reserve for agent in self.robot_agents]
@@ -182,18 +189,21 @@ class FleetEnv(ParallelEnv):
     @functools.cached_property
     def state_space(self) -> gymnasium.spaces.Box:
         """Per robot x, y, BL, status index, alive; per station queue length, chargers in use;
-        with a task stream, the tasks released, waiting, in progress and done."""
+        with a task stream, the tasks released, waiting, in progress and done (unbounded if
+        redrawn)."""
         n, k = len(self.possible_agents), len(self.station_cells)
         per_robot = [self.size - 1, self.size - 1, 100.0, len(STATUSES) - 1, 1.0]
         per_station = [float(n), float(max(s.chargers for s in self.scenario.stations))]
-        tasks = [] if self.dispatching is None else [len(self.dispatching.tasks)] * 4
+        redrawn = self._redraw is not None and self._redraw.tasks  # (then as many as drawn)
+        most = math.inf if redrawn else len(self.dispatching.tasks) if self.dispatching else 0
+        tasks = [] if self.dispatching is None else [most] * 4
         high = np.array(per_robot * n + per_station * k + tasks, dtype=np.float32)
         return gymnasium.spaces.Box(np.zeros_like(high), high, dtype=np.float32)
 
     @property
     def rng(self) -> np.random.Generator:
-        """The env's own generator (the order moves are granted in): seeded by ``reset(seed)``
-        and carried on by later resets without one. A checkpoint saves its state."""
+        """The env's own generator (the order moves are granted in, episodes redrawn): seeded by
+        ``reset(seed)`` and carried on by later resets without one. A checkpoint saves its state."""
         return self._rng
 
     @property
@@ -209,25 +219,19 @@ class FleetEnv(ParallelEnv):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
+        if (redraw := self._redraw) is not None and redraw.redraws_world():
+            self._lay_out(redrawn(self.source, self._rng))
         self.sim = TickClock()
-        self.stations = [
-            ChargingStation(
-                self.sim,
-                spec.position,
-                chargers=spec.chargers,
-                charge_model=spec.charge_model.build(),
-                discipline=spec.discipline,
-                critical=spec.critical,
-            )
-            for spec in self.scenario.stations
-        ]
+        self.stations = [spec.build(self.sim) for spec in self.scenario.stations]
         core.restart_all(self.robots_array, self.known, self.world)
+        if redraw is not None and redraw.battery is not None:
+            draw_levels(self.robots_array, redraw.battery, self._rng)
         self.fleet[:] = 0
         self.fleet["station"] = self._home_stations
         self.visits = Visits(self.possible_agents, self.fleet, self.stations)
         if self.dispatching is not None:
             self.dispatching.reset()
-        # Lifelong destinations past the task lists: the same draws every episode.
+        # Lifelong destinations past the task lists: the same draws every episode (not redrawn).
         self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
         self.agents = list(self.possible_agents)
         self._ids = np.arange(len(self.agents), dtype=np.int64)
@@ -431,12 +435,9 @@ class FleetEnv(ParallelEnv):
     # --- what a caller may read and do -----------------------------------------------------
 
     def percept(self, info: dict[str, Any]) -> Percept:
-        """The single robot's percept from a robot's info: how our policies read a step.
-
-        It takes BL, DRD and DRC from ``info["inputs"]``, in full precision: the observation
-        holds the same values as float32, and a learner fed those would not reproduce the
-        single-robot runs bit for bit.
-        """
+        """The single robot's percept from a robot's info: how our policies read a step. BL, DRD
+        and DRC come from ``info["inputs"]`` in full precision (the observation's float32 would
+        not reproduce the single-robot runs bit for bit)."""
         bl, drd, drc = info["inputs"]
         return Percept(  # by position: our training loops make one per robot a step
             bl, drd, drc, bool(info["at_station"]), info["drain_per_step"], info.get("routes")

@@ -130,7 +130,7 @@ def run_scenario(
     env = run.env
     assert env is not None
     return RunReport(
-        scenario=scenario,
+        scenario=env.scenario,  # (the reported episode's: redrawn, its own map and robots)
         method=method,
         methods=run.methods,
         seed=seed,

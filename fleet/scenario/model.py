@@ -17,6 +17,7 @@ from arp_agent.world import Cell, World
 from fleet import limits
 from fleet.scenario import base
 from fleet.scenario.base import PROBLEMS_ERROR_TYPE, Loc, Problem, format_loc
+from fleet.scenario.episodes import redraw_problems
 from fleet.scenario.grid import GridSpec
 from fleet.scenario.robots import (
     EpisodeSpec,
@@ -170,6 +171,7 @@ class Scenario(base.Extensible):
             between = "two task cells to go between (free, reachable, no station)"
             message = f"a lifelong robot needs {between}; this map has {n}"
             problems.append(Problem(("episode", "mode"), message))
+        problems += redraw_problems(self, drawable=not (problems or world))
         base.raise_problems(problems + world)
         return self
 
@@ -258,7 +260,7 @@ class Scenario(base.Extensible):
     def runs_as_single_robot(self) -> bool:
         """Whether the fleet env runs this exactly as :func:`arp_agent.runner.run_method` on
         :meth:`to_world`: one robot with the scenario's agent, one instant-charge station,
-        episodes of ``training.max_steps``."""
+        episodes of ``training.max_steps``, each the same world."""
         return (
             len(self.robots) == 1
             and len(self.stations) == 1
@@ -266,6 +268,7 @@ class Scenario(base.Extensible):
             and self.episode.mode != "lifelong"
             and self.episode_length() == self.training.max_steps
             and self.agent_for(0) == self.agent
+            and self.episode.redraw is None
         )
 
     def to_world(self) -> World:

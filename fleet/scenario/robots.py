@@ -9,6 +9,7 @@ from typing import Annotated, Any, Literal, Self
 from pydantic import (
     Field,
     StrictBool,
+    StrictFloat,
     StrictInt,
     StrictStr,
     ValidationError,
@@ -82,6 +83,40 @@ def limit_problem(limit: limits.Limit, value: Any, loc: Loc = ()) -> None:
         raise_problems([Problem(loc, problem)])
 
 
+Percent = Annotated[StrictFloat | StrictInt, Field(gt=0, le=100, allow_inf_nan=False)]
+
+
+class RedrawSpec(Frozen):
+    """``episode.redraw``: what every ``reset`` draws anew from the env's generator (seeded by
+    ``reset(seed)``), each draw held to the checks the file's own positions pass at load time
+    (``fleet.scenario.episodes``)."""
+
+    starts: StrictBool = False
+    destinations: StrictBool = False
+    tasks: StrictBool = False
+    """Lifelong: each robot's task list (as long as written), ``task_seed`` and a Poisson
+    stream's ``seed``."""
+    obstacles: StrictBool = False
+    """A ``grid.random`` grid's obstacles, as many as its ``count``."""
+    battery: tuple[Percent, Percent] | None = None
+    """``[low, high]``: each robot starts with a level drawn uniformly in this percentage of its
+    capacity (none: full)."""
+
+    @model_validator(mode="after")
+    def _check(self) -> Self:
+        if self.battery is not None and self.battery[0] > self.battery[1]:
+            message = f"[low, high] with low <= high, got {list(self.battery)}"
+            raise_problems([Problem(("battery",), message)])
+        if not (self.battery or self.redraws_world()):
+            message = "redraws nothing: set starts, destinations, tasks or obstacles, or battery"
+            raise_problems([Problem((), message)])
+        return self
+
+    def redraws_world(self) -> bool:
+        """Whether a reset draws other positions (not only battery levels)."""
+        return self.starts or self.destinations or self.tasks or self.obstacles
+
+
 class EpisodeSpec(Frozen):
     """How long an episode lasts and what robots do at their destinations."""
 
@@ -95,6 +130,8 @@ class EpisodeSpec(Frozen):
     task_seed: Seed = 0
     """Lifelong: a robot with no task list, or at its end, gets new destinations drawn from
     the task cells by a generator seeded with this (``fleet.scenario.draw.next_task``)."""
+    redraw: RedrawSpec | None = None
+    """What each reset draws anew (none: every episode the same world and tasks)."""
 
     @field_validator("max_cycles", "horizon", mode="before")
     @classmethod

@@ -8,7 +8,7 @@ from pydantic import Field, StrictFloat, StrictInt, field_validator, model_valid
 from pydantic_core.core_schema import ValidatorFunctionWrapHandler
 
 from fleet.scenario.base import Frozen, GridCell, Problem, raise_problems
-from stations import CcCvCharge, DisciplineName, InstantCharge, LinearCharge
+from stations import CcCvCharge, ChargingStation, DisciplineName, InstantCharge, LinearCharge
 
 
 class InstantChargeSpec(Frozen):
@@ -80,6 +80,13 @@ class StationSpec(Frozen):
     """Charge under which a robot is critical, in % of its own battery's capacity (the share
     ``lowest_battery_first`` orders by; rates and knee are in BL points): under ``preemptive``
     it displaces a non-critical robot from a charger; the other disciplines ignore it."""
+
+    def build(self, clock: Any) -> ChargingStation:
+        """This station on ``clock`` (an episode's :class:`~stations.clock.TickClock`)."""
+        model, discipline = self.charge_model.build(), self.discipline
+        return ChargingStation(
+            clock, self.position, self.chargers, model, discipline, critical=self.critical
+        )
 
     @field_validator("charge_model", mode="wrap")
     @classmethod

@@ -36,7 +36,7 @@ def listed_world(
         if problems:
             return grid, problems
     bad = {p.loc for p in placed}
-    return grid, placed + list(_reachability_problems(grid, robots, stations, bad))
+    return grid, placed + list(reachability_problems(grid, robots, stations, bad))
 
 
 def generated_world(
@@ -56,10 +56,11 @@ def generated_world(
         plural = "s" if count != 1 else ""
         keeping = f"keeping every station reachable with room for {count} robot{plural}"
         keeping += " (and every task cell)" if keep else ""
-        grid, problems = _draw(grid, {*keep, *(s.position for s in stations)}, 2 * count, keeping)
+        kept = {*keep, *(s.position for s in stations)}
+        grid, problems = draw_grid(grid, kept, 2 * count, keeping)
     if problems:
         return grid, None, problems
-    pool, problems = _robot_pool(grid, generator.count, stations)
+    pool, problems = robot_pool(grid, generator.count, stations)
     if problems:
         return grid, None, problems
     rng = np.random.default_rng(generator.seed)
@@ -116,7 +117,7 @@ def placement_problems(
                 yield Problem(("robots", i, "tasks", j), message)
 
 
-def _reachability_problems(
+def reachability_problems(
     grid: GridSpec, robots: Sequence[RobotSpec], stations: Sequence[StationSpec], bad_locs: set[Loc]
 ) -> Iterator[Problem]:
     """Each robot reaches its destinations and every station on the true map."""
@@ -156,7 +157,7 @@ def _draw_around(
     count, cells = grid.random.count, grid.size * grid.size - len(keep)
     if count > cells:
         return grid, _no_room(count, "the starts, destinations, task cells and stations", cells)
-    return _draw(grid, keep, 0, "keeping every destination and station reachable")
+    return draw_grid(grid, keep, 0, "keeping every destination and station reachable")
 
 
 def _no_room(count: int, off: str, cells: int) -> list[Problem]:
@@ -165,21 +166,25 @@ def _no_room(count: int, off: str, cells: int) -> list[Problem]:
     return [Problem(RANDOM_COUNT, message)]
 
 
-def _draw(
-    grid: GridSpec, keep: Collection[Cell], room: int, keeping: str
+def draw_grid(
+    grid: GridSpec,
+    keep: Collection[Cell],
+    room: int,
+    keeping: str,
+    rng: np.random.Generator | None = None,
 ) -> tuple[GridSpec, list[Problem]]:
-    """The grid with random obstacles drawn off ``keep``, leaving it in one area with ``room``
-    more free cells; or the problem of giving up (``could not place N random obstacles ...``)."""
+    """The grid with random obstacles drawn (from ``rng``, else its ``random.seed``) off
+    ``keep``, leaving it in one area with ``room`` more free cells; or the problem of giving
+    up (``could not place N random obstacles ...``)."""
     assert grid.random is not None
     count, seed = grid.random.count, grid.random.seed
     candidates = [cell for cell in all_cells(grid.size) if cell not in keep]
-    rng = np.random.default_rng(seed)
+    source = f"seed {seed}" if rng is None else "a reset's generator"
+    rng = np.random.default_rng(seed) if rng is None else rng
     drawn = draw_obstacles(candidates, count, rng, lambda d: connected(grid.size, d, keep, room))
     if drawn is not None:
         return grid.with_drawn(drawn), []
-    message = (
-        f"could not place {count} random obstacles {keeping} ({ATTEMPTS} draws from seed {seed})"
-    )
+    message = f"could not place {count} random obstacles {keeping} ({ATTEMPTS} draws from {source})"
     return grid, [Problem(RANDOM_COUNT, message)]
 
 
@@ -196,7 +201,7 @@ def _room_problems(grid: GridSpec, count: int, stations: int) -> list[Problem]:
     return []
 
 
-def _robot_pool(
+def robot_pool(
     grid: GridSpec, count: int, stations: Sequence[StationSpec]
 ) -> tuple[list[Cell], list[Problem]]:
     """The cells robots are drawn from (sorted), or why there are not enough of them."""

@@ -52,8 +52,8 @@ class ReservationPlanner:
             raise ValueError(
                 "the reservation planner reads route lengths: build the env with route_info=True"
             )
-        stations = [spec.position for spec in scenario.stations]
-        self.routes = Routes(scenario.grid.size, scenario.obstacle_cells(), stations)
+        self.env, self.routes, self._map = env, _routes(scenario), scenario
+        """The env, and route lengths on the map of its episode (``_map``: redrawn, another)."""
         self.models = [spec.charge_model.build() for spec in scenario.stations]
         self.chargers = [spec.chargers for spec in scenario.stations]
         agents = {name: view.config for name, view in env.robots.items()}
@@ -75,6 +75,9 @@ class ReservationPlanner:
     def __call__(self, observations: dict, infos: dict[str, dict]) -> dict[str, int]:
         if any(info["step"] == "reset" for info in infos.values()):
             self.now, self.bookings = 0, {}
+            if self.env.scenario is not self._map:  # (a redrawn episode: another map)
+                self._map = self.env.scenario
+                self.routes = _routes(self._map)
         else:
             self.now += 1
         live = {name: info for name, info in infos.items() if name in observations}
@@ -178,3 +181,9 @@ class ReservationPlanner:
         _, moves = self._to_station(info)
         booking.departed |= self.now >= min(booking.start - moves, self._latest(name, info))
         return 1 if booking.departed else 0
+
+
+def _routes(scenario: Any) -> Routes:
+    """Route lengths on ``scenario``'s true map."""
+    stations = [spec.position for spec in scenario.stations]
+    return Routes(scenario.grid.size, scenario.obstacle_cells(), stations)
