@@ -10,6 +10,7 @@ import gymnasium
 import networkx as nx
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pettingzoo.test import parallel_api_test
@@ -21,6 +22,7 @@ from fleet.env.gym_env import SingleRobotEnv
 from fleet.experiments.checkpoint import load_checkpoint, save_checkpoint, training_from
 from fleet.experiments.evaluation import evaluate_actor, evaluate_method
 from fleet.experiments.fleet_runs import Training
+from fleet.experiments.metrics import fleet_episode
 from fleet.experiments.train_command import curve_row
 from fleet.scenario.episodes import RedrawError, redrawn
 from fleet.scenario.grid import RandomObstacles
@@ -140,19 +142,23 @@ def _check_world(env: FleetEnv, count: int) -> None:
             assert before != task
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, 2**32 - 1))
+ENVS = {name: FleetEnv(scenario) for name, scenario in (("varied", VARIED), ("lifelong", LIFELONG))}
+"""Built once: ``reset(seed)`` alone decides an episode (the test above)."""
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 2**63 - 1))
 def test_every_redrawn_world_passes_the_load_time_checks(seed: int):
-    env = FleetEnv(VARIED)
+    env, lifelong = ENVS["varied"], ENVS["lifelong"]
     env.reset(seed=seed)
     _check_world(env, 10)
     capacities = [r.config.battery.capacity for r in env.robots.values()]
     for robot, capacity in zip(env.robots.values(), capacities, strict=True):
         assert 0.5 * capacity <= robot.level <= capacity
-    lifelong = FleetEnv(LIFELONG)
     lifelong.reset(seed=seed)
     _check_world(lifelong, 8)
     assert [len(r.tasks) for r in lifelong.scenario.robots] == [3, 1]
+    assert [r.level for r in lifelong.robots.values()] == [100.0, 100.0]  # (no battery asked)
 
 
 def test_lifelong_tasks_and_a_poisson_stream_are_redrawn():
@@ -184,8 +190,6 @@ def test_the_single_robot_env_redraws_too():
     firsts = {tuple(env.reset(seed=seed)[1]["position"]) for seed in range(8)}
     assert len(firsts) > 1
     assert env.reset(seed=2)[0].tolist() == env.reset(seed=2)[0].tolist()
-    from gymnasium.utils.env_checker import check_env
-
     check_env(env, skip_render_check=True)
     assert isinstance(env.observation_space, gymnasium.spaces.Box)
 
@@ -203,6 +207,13 @@ def test_eval_over_three_seeds_plays_three_episodes():
     assert len(set(seen)) == 3 and seen[3:] == seen[:3]
     for method in ("threshold", "reservation"):  # (the reservation planner follows the map)
         assert evaluate_method(VARIED, method, episodes=3, seed=1).played == 3
+
+
+def test_a_sweep_run_plays_the_episode_of_its_seed():
+    """What a sweep runs for each of its run seeds (a baseline: one episode)."""
+    runs = [fleet_episode(VARIED, "threshold", seed) for seed in (0, 1, 2, 0)]
+    steps = [tuple(r.steps for r in run.records.values()) for run in runs]
+    assert len(set(steps[:3])) == 3 and steps[3] == steps[0]
 
 
 def test_training_meets_a_new_episode_each_reset_and_resumes_exactly(tmp_path: Path):

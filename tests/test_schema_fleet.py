@@ -328,7 +328,8 @@ CASES = {
     ),
     "episode unknown key": (
         BASE + "episode: {length: 3}\n",
-        "FILE:11: episode.length: unknown field (allowed: max_cycles, mode, horizon, task_seed, redraw)",
+        "FILE:11: episode.length: unknown field "
+        "(allowed: max_cycles, mode, horizon, task_seed, redraw)",
     ),
     "seeds empty": (BASE + "seeds: []\n", "FILE:11: seeds: needs at least 1 item, got 0"),
     "seeds repeated": (

@@ -1,7 +1,8 @@
 """The typed scenario schema: the one place where a scenario file becomes checked Python objects.
 
 A scenario is a grid, the robots' tasks, the stations, the agent and training configs and how a
-fleet runs (README's scenario section, docs/fleet.md); random parts are drawn at validation."""
+fleet runs (README's scenario section, docs/fleet.md); random parts are drawn at validation
+(and by every reset, as ``episode.redraw`` asks: :mod:`fleet.scenario.episodes`)."""
 
 from __future__ import annotations
 

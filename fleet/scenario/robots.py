@@ -41,7 +41,7 @@ class RobotSpec(Frozen):
     """One robot's task: where it starts and where it must go; optionally its own agent."""
 
     start: GridCell
-    """Where the robot starts every episode, with a full battery."""
+    """Where the robot starts every episode, with a full battery (unless ``episode.redraw``)."""
     destination: GridCell | None = None
     """D, the goal of its task: required, but in a scenario with a task stream, where robots
     wait at their starts for the tasks a dispatcher gives them."""
