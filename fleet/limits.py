@@ -152,9 +152,10 @@ FIGURE_ROBOT_BYTES = 170 * KB
 pixels of RGBA (a 5,000-robot chart is 275,000 pixels high)."""
 TABLE_ROBOT_EPISODE_BYTES = 768
 """A robot-episode's row of ``episodes.csv``, built whole before it is written."""
-FRAME_BYTES = 280 * 294 * 4
-"""A frame of ``fleet run --animate``'s GIF (4 x 4.2 inches at 70 dpi, RGBA), one a step, all
-kept until the GIF is written."""
+FRAME_BYTES = (480 + 200) * 480
+"""A frame of ``fleet run --animate``'s GIF (``fleet.reports.animation.FRAME_PIXELS``: a grid
+of about 480 pixels a side and a 200-pixel panel, a byte a pixel), one a step, all kept until
+the GIF is written."""
 
 
 def _count(value: float) -> str:

@@ -426,6 +426,39 @@ def test_figures_4_and_6_mark_the_runs_that_did_not_converge(
     assert notes == [("n.c.", 1)]  # over the second bar only
 
 
+def test_fig3_hatches_the_bars_that_did_not_converge_on_a_log_axis(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn = []
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path, dpi=0: drawn.append(fig) or path)
+    scenarios = [
+        scenario_runs(
+            name, k, {"fql": [run("fql", epochs=9), run("fql", epochs=500, converged=k == 1)]}
+        )
+        for k, name in enumerate(("one", "two"), start=1)
+    ]
+    figures.fig3_epochs(scenarios, tmp_path / "3.png")
+    ax = drawn[0].axes[0]
+    assert ax.get_yscale() == "log"
+    bars = [patch for patch in ax.patches if patch.get_height() > 0]
+    assert [bar.get_hatch() for bar in bars] == [None, "///"]
+    assert [(t.get_text(), t.xy[0]) for t in ax.texts] == [("n.c.\n1/2", 1)]
+    assert ax.get_ylim()[1] > 2 * max(bar.get_height() for bar in bars)  # (its label's room)
+    assert "n.c. k/n: k of n seeds ran to the cap" in [t.get_text() for t in ax.get_legend().texts]
+
+
+def test_fig7_puts_y_0_at_the_top_as_the_map_is_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn = []
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path, dpi=0: drawn.append(fig) or path)
+    figures.fig7_routes(
+        [scenario_runs("one", 1, {"fql": [run("fql", epochs=9)]})], tmp_path / "7.png"
+    )
+    ax = drawn[0].axes[0]
+    assert ax.yaxis_inverted() and "top" in ax.get_ylabel()
+
+
 # --- the command line ------------------------------------------------------------------------
 
 

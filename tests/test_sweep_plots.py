@@ -9,6 +9,7 @@ from pathlib import Path
 
 import matplotlib.image
 import pytest
+from matplotlib.collections import PolyCollection
 
 from fleet.experiments.metrics import METRICS
 from fleet.reports.sweep_plots import (
@@ -70,9 +71,33 @@ def test_metric_figure_has_a_panel_per_policy_and_discipline(tmp_path: Path) -> 
     assert list(lines[1].get_xdata()) == SIZES
     expected = [depleted(n, 2, "preemptive", "fis", 0) + 0.5 for n in SIZES]
     assert list(lines[1].get_ydata()) == pytest.approx(expected)
-    # Every panel shows the largest value of all of them (the y axis is shared).
-    top = max(y for panel in panels for line in panel.get_lines() for y in line.get_ydata())
+    # Every panel shows the largest value of all of them, the top of a band (the y axis is
+    # shared): fis, preemptive, the largest fleet, 1 charger, seed 1.
+    top = depleted(SIZES[-1], 1, "preemptive", "fis", 1)
     assert all(panel.get_ylim() == (0, pytest.approx(top * 1.05)) for panel in panels)
+
+
+def test_a_band_spans_the_seeds_and_lines_differ_in_marker_and_style(tmp_path: Path) -> None:
+    axes, rows = read_rows(write_results(tmp_path / "results.csv"))
+    figure = metric_figure(rows, facets_of(axes, rows), "depleted")
+    panel = figure.axes[POLICIES.index("threshold")]  # fifo row
+    bands = [c for c in panel.collections if isinstance(c, PolyCollection)]
+    assert len(bands) == len(CHARGERS)
+    low_high = {
+        (n, depleted(n, 2, "fifo", "threshold", 0), depleted(n, 2, "fifo", "threshold", 1))
+        for n in SIZES
+    }
+    vertices = bands[1].get_paths()[0].vertices
+    for n, low, high in low_high:
+        ys = {round(float(y), 9) for x, y in vertices if x == n}
+        assert {round(low, 9), round(high, 9)} <= ys
+    lines = panel.get_lines()
+    assert (
+        len({line.get_marker() for line in lines})
+        == len({line.get_linestyle() for line in lines})
+        == 2
+    )
+    assert "band: range over seeds" in figure.get_suptitle()
 
 
 def test_depletion_rate_is_per_robot(tmp_path: Path) -> None:

@@ -87,7 +87,7 @@ class RunReport:
 
 
 def pillow_available() -> bool:
-    """Whether Pillow (matplotlib's GIF writer) can be imported."""
+    """Whether Pillow (the GIF writer, a dependency of matplotlib) can be imported."""
     return importlib.util.find_spec("PIL") is not None
 
 
@@ -217,7 +217,8 @@ def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict[str, Any]])
 def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> list[Path]:
     """The tables, the figures (and the GIF if ``animate``) and ``summary.json`` into ``out``;
     the files written, ``summary.json`` last."""
-    from fleet.reports.run_figures import write_animation, write_run_figures
+    from fleet.reports.animation import write_animation
+    from fleet.reports.run_figures import write_run_figures
 
     files = write_tables(report, out)
     files += write_run_figures(report, out)

@@ -52,9 +52,10 @@ def _run(s: ScenarioRuns, method: str, seed: int) -> RunResult | None:
 
 
 def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
-    """Fig. 3: epochs to five successes per scenario, FQL and QL bars (mean over seeds); runs
-    that did not converge count with the episodes they ran and are marked "n.c."."""
-    fig = new_figure(8, 3.5)
+    """Fig. 3: epochs to five successes per scenario, FQL and QL bars (mean over seeds) on a log
+    axis; a bar with runs that did not converge (counted with the episodes they ran, up to the
+    cap) is hatched and labelled "n.c." with how many of its seeds did not."""
+    fig = new_figure(8, 3.8)
     ax = fig.add_subplot()
     shown = [m for m in ("fql", "ql") if any(m in s.runs for s in scenarios)]
     width = 0.8 / max(len(shown), 1)
@@ -62,15 +63,30 @@ def fig3_epochs(scenarios: Sequence[ScenarioRuns], path: Path) -> Path:
         runs = [s.runs.get(method, []) for s in scenarios]
         means = [sum(r.epochs for r in rs) / len(rs) if rs else 0.0 for rs in runs]
         offsets = [i + (j - (len(shown) - 1) / 2) * width for i in range(len(scenarios))]
-        ax.bar(offsets, means, width, label=method.upper())
-        for xi, mean, rs in zip(offsets, means, runs, strict=True):
-            if rs and not all(r.converged for r in rs):
-                # Rotated: neighbouring bars are narrower than the label.
-                ax.annotate("n.c.", (xi, mean), ha="center", va="bottom", rotation=90, fontsize=7)
-    title = "Fig. 3: epochs until the 5th successful episode"
-    _scenario_axis(ax, scenarios, "epochs to 5 successes", title)
+        failed = [sum(not r.converged for r in rs) for rs in runs]
+        bars = ax.bar(offsets, means, width, label=method.upper(), color=f"C{j}")
+        for bar, mean, rs, nc in zip(bars, means, runs, failed, strict=True):
+            if nc:
+                bar.set(hatch="///", edgecolor="white", alpha=0.6)
+                xi = bar.get_x() + bar.get_width() / 2
+                label = f"n.c.\n{nc}/{len(rs)}"
+                ax.annotate(label, (xi, mean), ha="center", va="bottom", fontsize=6)
+    title = "Fig. 3: epochs until the 5th successful episode (mean over seeds)"
+    _scenario_axis(ax, scenarios, "epochs to 5 successes (log)", title)
+    ax.set_yscale("log")
+    top = max((b.get_height() for b in ax.patches), default=1.0)
+    ax.set_ylim(1, max(top, 1.0) * 3)  # (room for the n.c. labels below the title)
     if shown:
-        ax.legend()
+        from matplotlib.patches import Patch
+
+        handles, _ = ax.get_legend_handles_labels()
+        nc = Patch(
+            facecolor="0.6",
+            hatch="///",
+            edgecolor="white",
+            label="n.c. k/n: k of n seeds ran to the cap",
+        )
+        ax.legend(handles=[*handles, nc], fontsize=7, loc="upper left", ncols=3)
     return save_figure(fig, path)
 
 
@@ -158,9 +174,12 @@ def draw_route(ax: Axes, s: ScenarioRuns, episode: EpisodeRecord | None, title: 
 
 
 def grid_axes(ax: Axes, size: int, step: int = 1) -> None:
-    """Fit ``ax`` to a square grid of ``size`` cells a side, ticks every ``step`` cells."""
+    """Fit ``ax`` to a square grid of ``size`` cells a side, ticks every ``step`` cells, y = 0 at
+    the top as scenario maps, ``render('ansi')`` and ``rgb_array`` draw it."""
     ax.set_xlim(-0.5, size - 0.5)
-    ax.set_ylim(-0.5, size - 0.5)
+    ax.set_ylim(size - 0.5, -0.5)
+    ax.set_xlabel("x", fontsize=7, labelpad=1)
+    ax.set_ylabel("y (0 at the top)", fontsize=7, labelpad=1)
     ax.set_xticks(range(0, size, step))
     ax.set_yticks(range(0, size, step))
     ax.tick_params(labelsize=6)

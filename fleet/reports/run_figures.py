@@ -1,5 +1,6 @@
-"""The figures of ``fleet run``: routes, battery, station occupancy, a charging Gantt chart, and
-an optional GIF of the robots moving (drawn like :mod:`fleet.reports.figures`, without pyplot).
+"""The figures of ``fleet run``: routes, battery, station occupancy and a charging Gantt chart
+(drawn like :mod:`fleet.reports.figures`, without pyplot); its GIF is
+:mod:`fleet.reports.animation`'s.
 """
 
 from __future__ import annotations
@@ -7,7 +8,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from fleet.outputs.atomic import replaced
 from fleet.reports.figures import grid_axes, new_figure, save_figure
 
 if TYPE_CHECKING:
@@ -18,15 +18,19 @@ if TYPE_CHECKING:
 FIGURES = {name: f"{name}.png" for name in ("trajectories", "battery", "stations", "gantt")}
 
 _DPI = 110
-_GIF_DPI = 70
 
 
 def _colour(i: int) -> str:
     return f"C{i % 10}"
 
 
+STATION = "k"
+"""The stations' colour: black, which no robot's colour (``C0``-``C9``) is."""
+
+
 def _grid(ax: Axes, report: RunReport) -> None:
-    """Obstacles, stations, each robot's start (circle) and destinations (stars)."""
+    """Obstacles, stations (plus), each robot's start (circle) and destinations (stars), with legend
+    entries for the start and destination markers (each drawn in its robot's colour)."""
     scenario = report.scenario
     size = scenario.grid.size
     style: dict[str, Any] = {"linestyle": "none", "markersize": 9}
@@ -34,16 +38,20 @@ def _grid(ax: Axes, report: RunReport) -> None:
         ox, oy = zip(*obstacles, strict=True)
         ax.plot(ox, oy, marker="s", color="0.3", label="obstacle", **style)
     sx, sy = zip(*(s.position for s in scenario.stations), strict=True)
-    ax.plot(sx, sy, marker="X", color="tab:red", label="station", **style)
+    ax.plot(sx, sy, marker="P", color=STATION, label="station", **style)
+    star = {**style, "markersize": 12}
     for i, robot in enumerate(scenario.robots):
         ax.plot(*robot.start, marker="o", mfc="none", color=_colour(i), **style)
         for cell in robot.destinations():
-            ax.plot(*cell, marker="*", color=_colour(i), **{**style, "markersize": 12})
+            ax.plot(*cell, marker="*", color=_colour(i), **star)
+    ax.plot([], [], marker="o", mfc="none", color="0.5", label="start", **style)
+    ax.plot([], [], marker="*", color="0.5", label="destination", **star)
     grid_axes(ax, size, step=max(size // 10, 1))
 
 
 def trajectories(report: RunReport, path: Path) -> Path:
-    """Every robot's route in the reported episode on the grid (o start, * destination)."""
+    """Every robot's route in the reported episode on the grid (o start, * destination, X where
+    it ran out, in the robot's colour), y = 0 at the top as the scenario's map is written."""
     fig = new_figure(6, 6.4)
     ax = fig.add_subplot()
     _grid(ax, report)
@@ -56,6 +64,10 @@ def trajectories(report: RunReport, path: Path) -> Path:
             xs, ys = [x + off for x in tx], [y + off for y in ty]
             label = f"{robot} ({report.methods[robot]}, {record.outcome})"
             ax.plot(xs, ys, marker="o", markersize=3, color=_colour(i), label=label)
+            if record.outcome == "depleted":
+                ax.plot(xs[-1], ys[-1], marker="X", color=_colour(i), markersize=10)
+    if any(r.outcome == "depleted" for r in report.reported.values()):
+        ax.plot([], [], marker="X", color="0.5", linestyle="none", label="ran out of charge")
     ax.set_title(f"{report.scenario.name}: routes ({_reported(report)})", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.06), ncols=2)
     return save_figure(fig, path, dpi=_DPI)
@@ -103,11 +115,15 @@ def stations(report: RunReport, path: Path) -> Path:
 
 
 def gantt(report: RunReport, path: Path) -> Path:
-    """Who charged when: per robot, queued spans (light) and charging spans (dark), by station."""
-    fig = new_figure(7, 0.5 * max(len(report.reported), 1) + 1.4)
+    """Who charged when: per robot, queued spans (light, hatched) and charging spans (solid) in
+    their station's colour; an X where a robot ran out of charge, a star where it reached D."""
+    from matplotlib.patches import Patch
+
+    fig = new_figure(7, 0.5 * max(len(report.reported), 1) + 1.6)
     ax = fig.add_subplot()
     robots = list(report.reported)
     end = report.result.ticks
+    queued: dict[str, Any] = {"alpha": 0.35, "hatch": "///", "linewidth": 0}
     for k, records in enumerate(report.sessions):
         colour = _colour(k)
         for r in records:
@@ -116,21 +132,42 @@ def gantt(report: RunReport, path: Path) -> Path:
             stop = r.finished if r.finished is not None else end
             queued_until = r.started if r.started is not None else stop
             if queued_until > r.arrived:
-                queued = [(r.arrived, queued_until - r.arrived)]
-                ax.broken_barh(queued, band, color=colour, alpha=0.3)
+                spans = [(r.arrived, queued_until - r.arrived)]
+                ax.broken_barh(spans, band, facecolor=colour, edgecolor=colour, **queued)
             if r.started is not None and stop > r.started:
                 ax.broken_barh([(r.started, stop - r.started)], band, color=colour)
             if r.arrived == stop:
                 ax.plot(r.arrived, y, marker="|", color=colour, markersize=10)
-    for k in range(len(report.sessions)):
-        ax.bar(0, 0, color=_colour(k), label=f"station {k} charging")
-    ax.bar(0, 0, color="0.5", alpha=0.3, label="queued")
+    handles = [
+        Patch(color=_colour(k), label=f"station {k} charging") for k in range(len(report.sessions))
+    ]
+    handles.append(
+        Patch(facecolor="0.5", edgecolor="0.5", label="queued (station's colour)", **queued)
+    )
+    handles += _ends(ax, report, robots)
     ax.set_yticks(range(len(robots)), robots, fontsize=7)
+    ax.set_ylim(len(robots) - 0.5, -0.5)  # (the first robot on top, as the legend reads)
     ax.set_xlim(0, max(end, 1))
     ax.set_xlabel("tick")
     ax.set_title(f"{report.scenario.name}: charging sessions ({_reported(report)})", fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
     return save_figure(fig, path, dpi=_DPI)
+
+
+def _ends(ax: Axes, report: RunReport, robots: list[str]) -> list:
+    """Mark the tick each robot ran out of charge (X) or reached D (star, episodic runs); the
+    legend handles of the marks drawn."""
+    marks = {"depleted": ("X", "k", "ran out of charge")}
+    if report.result.tasks is None:  # (a lifelong "success" is lasting to the horizon)
+        marks["success"] = ("*", "0.4", "reached D")
+    drawn = {}
+    for y, robot in enumerate(robots):
+        record = report.reported[robot]
+        if (mark := marks.get(record.outcome)) is not None:
+            marker, colour, label = mark
+            style = {"marker": marker, "color": colour, "linestyle": "none", "markersize": 9}
+            drawn[label] = ax.plot(record.steps, y, label=label, **style)[0]
+    return list(drawn.values())
 
 
 def write_run_figures(report: RunReport, out: Path) -> list[Path]:
@@ -142,36 +179,3 @@ def write_run_figures(report: RunReport, out: Path) -> list[Path]:
         stations(report, out / FIGURES["stations"]),
         gantt(report, out / FIGURES["gantt"]),
     ]
-
-
-def write_animation(report: RunReport, path: Path, fps: int = 5) -> Path:
-    """A GIF of the reported episode, one frame per step (needs Pillow)."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(4, 4.2))  # fixed margins: a layout would be redone every frame
-    fig.subplots_adjust(left=0.08, right=0.97, bottom=0.06, top=0.93)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    _grid(ax, report)
-    paths = [r.trajectory for r in report.reported.values()]
-    frames = max((len(p) for p in paths), default=1)
-    dots = [
-        ax.plot([], [], marker="o", markersize=10, color=_colour(i), linestyle="none")[0]
-        for i in range(len(paths))
-    ]
-    title = ax.set_title("", fontsize=9)
-
-    def draw(frame: int) -> list:
-        for dot, cells in zip(dots, paths, strict=True):
-            if cells:
-                x, y = cells[min(frame, len(cells) - 1)]
-                dot.set_data([x], [y])
-        title.set_text(f"{report.scenario.name}: step {frame}")
-        return [*dots, title]
-
-    animation = FuncAnimation(fig, draw, frames=frames, blit=False)
-    with replaced(path) as temporary:
-        animation.save(temporary, writer=PillowWriter(fps=fps), dpi=_GIF_DPI)
-    return path

@@ -4,27 +4,28 @@ Read from a sweep's ``results.csv`` alone. The task rate (``tasks.rate``) is the
 panel per fleet size (``robots.count``, columns) and per value of every other varied axis
 (rows, such as ``stations.count``); a line per method, the ``policy`` with its ``dispatch``;
 the line is the mean over the replicates (``seed`` and any ``...seed`` axis), the band their
-range.
+range (lowest to highest); each method has its own marker and line style.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from fleet.reports.figures import new_figure
 from fleet.reports.sweep_plots import (
     FLEET_SIZE,
+    MARKERS,
+    SPREAD,
     combinations,
+    draw_spread,
     number,
     read_rows,
     save_small,
     select,
+    spread,
     values_of,
 )
 
@@ -76,10 +77,10 @@ def metric_figure(
         panel = panels[r, c]
         where = {**combo, **({FLEET_SIZE: size} if size else {})}
         for i, method in enumerate(labels):
-            x, mean, low, high = _spread(select(rows, {**where, **method}), metric)
+            x, found = _by_rate(select(rows, {**where, **method}), metric)
             name = " + ".join(method.values())
-            panel.plot(x, mean, marker="o", ms=3, color=f"C{i}", label=name)
-            panel.fill_between(x, low, high, color=f"C{i}", alpha=0.15, linewidth=0)
+            style = {"marker": MARKERS[i % len(MARKERS)], "ms": 3, "linestyle": _STYLES[i % 3]}
+            draw_spread(panel, x, found, f"C{i}", name, **style)
         panel.set_title(f"{size} robots" if r == 0 and size else "", fontsize=9)
         if c == 0:
             row_label = ", ".join(f"{_short(k)} {v}" for k, v in combo.items())
@@ -93,25 +94,23 @@ def metric_figure(
         figure.legend(
             handles,
             names,
-            title="method (mean; band:\nrange over seeds)",
+            title=f"method (mean;\n{SPREAD})",
             loc="outside right upper",
             fontsize=8,
         )
     return figure
 
 
-def _spread(rows: Sequence[Row], metric: str) -> tuple[list[float], ...]:
-    """``(rates, mean, min, max)`` of ``metric`` at each task rate of ``rows``."""
+def _by_rate(rows: Sequence[Row], metric: str) -> tuple[list[float], list[tuple[float, ...]]]:
+    """The task rates of ``rows`` and the :func:`spread` of ``metric`` at each."""
     by_rate: dict[float, list[float]] = {}
     for row in rows:
         by_rate.setdefault(float(row[TASK_RATE]), []).append(number(row[metric]))
     rates = sorted(by_rate)
-    found = [np.array(by_rate[rate]) for rate in rates]
-    finite = [values[np.isfinite(values)] for values in found]
-    mean = [float(v.mean()) if v.size else math.nan for v in finite]
-    low = [float(v.min()) if v.size else math.nan for v in finite]
-    high = [float(v.max()) if v.size else math.nan for v in finite]
-    return rates, mean, low, high
+    return rates, [spread(by_rate[rate]) for rate in rates]
+
+
+_STYLES = ("-", "--", ":")
 
 
 def _short(key: str) -> str:

@@ -3,7 +3,8 @@
 Read from a sweep's ``results.csv`` alone, so any finished or partial sweep can be drawn again.
 The fleet size (``robots.count``) is the x axis, a ``...chargers`` axis gives a line per charger
 count, ``policy`` a column per method, every other axis a row per value or combination; ``seed``
-is averaged over. Drawn like :mod:`fleet.reports.figures`, without pyplot.
+is averaged over: a line is the mean over the seeds, its band their range (lowest to highest).
+Drawn like :mod:`fleet.reports.figures`, without pyplot.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -46,6 +47,12 @@ PALETTE = 128
 
 _STYLES = ("-", "--", ":", "-.")
 """Line styles of the overview's row facets; with more combinations than this it averages."""
+
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+"""A marker per line of a panel, so that lines lying on each other stay told apart."""
+
+SPREAD = "band: range over seeds"
+"""What a line's band shows, as the legends say."""
 
 Row = dict[str, str]
 
@@ -119,13 +126,14 @@ def metric_figure(rows: Sequence[Row], facets: Facets, metric: str) -> Figure:
     panels = figure.subplots(len(combos), len(columns), squeeze=False, sharex=True, sharey=True)
     for (r, combo), (c, column) in itertools.product(enumerate(combos), enumerate(columns)):
         where = {**_pair(facets.columns, column), **combo}
-        for i, (label, x, y) in enumerate(_lines(select(rows, where), facets.lines, metric)):
-            panels[r, c].plot(x, y, marker="o", color=f"C{i}", label=label)
+        for i, (label, x, found) in enumerate(_lines(select(rows, where), facets.lines, metric)):
+            style = {"marker": MARKERS[i % len(MARKERS)], "linestyle": _STYLES[i % len(_STYLES)]}
+            draw_spread(panels[r, c], x, found, f"C{i}", label, **style)
         row_label = ", ".join(combo.values())
         ylabel = f"{row_label}\n{_label(metric)}" if row_label else _label(metric)
         _style_panel(panels[r, c], column if r == 0 else "", ylabel if c == 0 else None)
     _from_zero(panels.flat)
-    figure.suptitle(f"{_label(metric)} against fleet size (mean over seeds)", fontsize=11)
+    figure.suptitle(f"{_label(metric)} against fleet size (mean over seeds, {SPREAD})", fontsize=11)
     _legend(figure, panels[0, 0], facets.lines and _short(facets.lines))
     return figure
 
@@ -143,13 +151,14 @@ def overview_figure(rows: Sequence[Row], facets: Facets, metrics: Sequence[str])
         panel = panels[r, c]
         for combo, style in zip(combos, _STYLES, strict=False):
             mine = select(rows, {**combo, **_pair(facets.columns, column)})
-            for i, (label, x, y) in enumerate(_lines(mine, facets.lines, metric)):
+            for i, (label, x, found) in enumerate(_lines(mine, facets.lines, metric)):
                 name = ", ".join([label, *combo.values()]) if combo else label
-                panel.plot(x, y, "o", ms=3, color=f"C{i}", linestyle=style, label=name)
+                marker = MARKERS[i % len(MARKERS)]
+                draw_spread(panel, x, found, f"C{i}", name, marker=marker, ms=3, linestyle=style)
         _style_panel(panel, column if r == 0 else "", _label(metric) if c == 0 else None)
     for row in panels:
         _from_zero(row)
-    figure.suptitle("Contention against fleet size (mean over seeds)", fontsize=11)
+    figure.suptitle(f"Contention against fleet size (mean over seeds, {SPREAD})", fontsize=11)
     parts = [_short(facets.lines)] if facets.lines else []
     title = " / ".join([*parts, *map(_short, facets.rows)])
     _legend(figure, panels[0, 0], title or None)
@@ -158,16 +167,39 @@ def overview_figure(rows: Sequence[Row], facets: Facets, metrics: Sequence[str])
 
 def _lines(
     rows: Sequence[Row], group: str | None, metric: str
-) -> list[tuple[str, list[float], list[float]]]:
-    """``(label, fleet sizes, mean of metric)`` for each value of the ``group`` column."""
+) -> list[tuple[str, list[float], list[tuple[float, float, float]]]]:
+    """``(label, fleet sizes, spread of metric)`` for each value of the ``group`` column."""
     found = []
     for label in values_of(rows, group) or [""]:
         by_size: dict[float, list[float]] = {}
         for row in select(rows, _pair(group, label)):
             by_size.setdefault(float(row[FLEET_SIZE]), []).append(_value(row, metric))
         sizes = sorted(by_size)
-        found.append((label, sizes, [_mean(by_size[size]) for size in sizes]))
+        found.append((label, sizes, [spread(by_size[size]) for size in sizes]))
     return found
+
+
+def spread(values: Sequence[float]) -> tuple[float, float, float]:
+    """``(mean, lowest, highest)`` of the defined (finite) ``values``; NaN if none is."""
+    found = np.array(values, dtype=float)
+    found = found[np.isfinite(found)]
+    if not found.size:
+        return math.nan, math.nan, math.nan
+    return float(found.mean()), float(found.min()), float(found.max())
+
+
+def draw_spread(
+    panel: Axes,
+    x: Sequence[float],
+    found: Sequence[tuple[float, float, float]],
+    colour: str,
+    label: str,
+    **style: Any,
+) -> None:
+    """A line through the means of ``found`` (of :func:`spread`) and a band over their range."""
+    mean, low, high = zip(*found, strict=True) if found else ((), (), ())
+    panel.plot(x, mean, color=colour, label=label, **style)
+    panel.fill_between(x, low, high, color=colour, alpha=0.15, linewidth=0)
 
 
 def _style_panel(panel: Axes, title: str, ylabel: str | None) -> None:
@@ -183,10 +215,12 @@ def _style_panel(panel: Axes, title: str, ylabel: str | None) -> None:
 
 
 def _from_zero(panels: Iterable[Axes]) -> None:
-    """One y range from 0 for panels sharing their y axis, over all their lines (a limit set
-    panel by panel would freeze the shared top at the first panel's data)."""
+    """One y range from 0 for panels sharing their y axis, over all their lines and bands (a
+    limit set panel by panel would freeze the shared top at the first panel's data)."""
     panels = list(panels)
     values = [y for panel in panels for line in panel.get_lines() for y in line.get_ydata()]
+    bands = (path.vertices[:, 1] for p in panels for c in p.collections for path in c.get_paths())
+    values += [y for band in bands for y in band]
     top = max((float(y) for y in values if np.isfinite(y)), default=0.0)
     for panel in panels:
         panel.set_ylim(0, top * 1.05 if top > 0 else 1.0)
@@ -234,11 +268,6 @@ def _value(row: Row, metric: str) -> float:
         robots = float(row["robots"])
         return float(row["depleted"]) / robots if robots > 0 else math.nan
     return number(row[metric])
-
-
-def _mean(values: Sequence[float]) -> float:
-    found = np.array(values, dtype=float)
-    return float(np.nanmean(found)) if found.size and not np.isnan(found).all() else math.nan
 
 
 def _short(key: str) -> str:
