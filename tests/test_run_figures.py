@@ -147,3 +147,34 @@ def test_the_memory_estimate_counts_a_frame_as_big_as_the_largest() -> None:
 
     assert FRAME_BYTES == animation.FRAME_PIXELS
     assert animation.cell_pixels(15) == 32 and animation.cell_pixels(80) == 6
+
+
+def test_a_robots_status_in_a_frame_follows_its_visit() -> None:
+    from types import SimpleNamespace
+
+    from arp_agent.records import EpisodeRecord
+    from stations.stats import SessionRecord
+
+    cells = [(0, 0), (1, 0), (1, 0), (1, 0), (1, 0), (2, 0), (3, 0)]
+    record = EpisodeRecord(1, "depleted", 6, 0.0, 6, 0, 0.0, 0, 1, cells, [100.0] * 7)
+    # Arrived at SimPy time 0 (frame 1), a charger from time 1 (frames 2-3), full at time 3
+    # (frame 4, still on the station's cell), gone on step 5, out of charge on its last, 6.
+    visit = SessionRecord("a", 0, 1, 3, "left", 1, 2, 20.0, 0)
+    report: Any = SimpleNamespace(
+        result=SimpleNamespace(ticks=6, tasks=None),
+        reported={"a": record},
+        sessions=[[visit]],
+        scenario=SimpleNamespace(stations=[SimpleNamespace(position=(1, 0))]),
+    )
+    visits = animation.spans(report)
+    statuses = [animation.robots_at(report, visits, t)[0].status for t in range(8)]
+    assert statuses == [
+        "moving",
+        "queued",
+        "charging",
+        "charging",
+        "charged",
+        "moving",
+        "depleted",
+        "depleted",
+    ]

@@ -4,12 +4,14 @@ with its cells scaled up; Pillow adds each robot's number, a count where robots 
 and a panel with the colours' meanings and every robot's status and battery.
 
 A frame's robots come from the report: a robot's cell and battery from its trajectory, its
-status from the stations' sessions (queued, charging) and its outcome (``done`` at D,
-``depleted`` where it ran out, crossed out), otherwise ``moving``.
+status from the stations' sessions (queued, charging, then charged while it stays on the
+station's cell) and its outcome (``done`` at D, ``depleted`` where it ran out, crossed out),
+otherwise ``moving``.
 """
 
 from __future__ import annotations
 
+import functools
 from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -18,7 +20,7 @@ from fleet.env.render import COLOURS, ROBOT_MARKS, Robot, draw_grid
 from fleet.outputs.atomic import replaced
 
 if TYPE_CHECKING:
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw, ImageFont
 
     from fleet.experiments.run_command import RunReport
 
@@ -34,7 +36,7 @@ FRAME_PIXELS = (GRID_PIXELS + PANEL) * GRID_PIXELS
 unless the panel's list is taller than the grid (a grid under 9 x 9, small anyway)."""
 LISTED = 20
 """Robots the panel lists; more are summed up in one line."""
-LEGEND = ("moving", "queued", "charging", "done", "depleted", "station", "destination")
+LEGEND = ("moving", "queued", "charging", "charged", "done", "depleted", "station", "destination")
 
 Span = tuple[int, int, str]
 
@@ -45,17 +47,26 @@ def cell_pixels(size: int) -> int:
 
 
 def spans(report: RunReport) -> dict[str, list[Span]]:
-    """Each robot's ``(from, until, status)`` frames queued or charging at a station. A visit
-    from SimPy time ``a`` shows from frame ``a + 1`` (frame ``t``: after the episode's step
-    ``t``, whose arrivals SimPy takes at time ``t - 1``); one still going at the end lasts."""
+    """Each robot's ``(from, until, status)`` frames queued, charging, or charged (full and
+    still on the station's cell) at a station. A visit from SimPy time ``a`` shows from frame
+    ``a + 1`` (frame ``t``: after the episode's step ``t``, whose arrivals SimPy takes at time
+    ``t - 1``); one still going at the end lasts."""
     end = report.result.ticks
     found: dict[str, list[Span]] = {robot: [] for robot in report.reported}
-    for records in report.sessions:
+    for k, records in enumerate(report.sessions):
+        at = tuple(report.scenario.stations[k].position)
         for r in records:
+            robot = str(r.robot)
             stop = (r.finished if r.finished is not None else end) + 1
             charged = (r.started if r.started is not None else stop - 1) + 1
-            found.setdefault(str(r.robot), []).append((r.arrived + 1, charged, "queued"))
-            found[str(r.robot)].append((charged, stop, "charging"))
+            found.setdefault(robot, []).extend(
+                [(r.arrived + 1, charged, "queued"), (charged, stop, "charging")]
+            )
+            cells = report.reported[robot].trajectory if robot in report.reported else []
+            left = stop
+            while left < len(cells) and tuple(cells[left]) == at:
+                left += 1
+            found[robot].append((stop, left, "charged"))
     return found
 
 
@@ -88,59 +99,70 @@ def frame(report: RunReport, robots: list[Robot], t: int) -> Image.Image:
     height = max(grid.shape[0], rows * ROW + 8)
     image = Image.new("RGB", (grid.shape[1] + PANEL, height), (255, 255, 255))
     image.paste(Image.fromarray(grid), (0, 0))
+    image.paste(_legend(scenario.name, height), (grid.shape[1], 0))
     draw = ImageDraw.Draw(image)
     draw.fontmode = "1"  # (no anti-aliasing: the frame keeps the palette's colours)
     if cell >= 14:
         _marks(draw, robots, cell)
-    _panel(draw, report, robots, t, grid.shape[1] + 8)
+    _robots(draw, report, robots, t, grid.shape[1] + 8)
     return image.quantize(palette=_palette(), dither=Image.Dither.NONE)
 
 
 def _marks(draw: ImageDraw.ImageDraw, robots: list[Robot], cell: int) -> None:
     """Each robot's number on its square; on a cell several robots share, their count instead,
     white on black."""
-    from PIL import ImageFont
-
-    font = ImageFont.load_default(size=cell // 2)
     counts = Counter(robot.cell for robot in robots)
     for i, robot in enumerate(robots):
         x, y = robot.cell
         centre = ((x + 0.5) * cell, (y + 0.45) * cell)
-        if counts[robot.cell] > 1:
+        if (count := counts[robot.cell]) > 1:
             r = cell * 0.32
-            box = [centre[0] - r, centre[1] - r, centre[0] + r, centre[1] + r]
-            draw.ellipse(box, fill=(0, 0, 0))
-            text = str(counts[robot.cell])
-        else:
-            text = ROBOT_MARKS[i % len(ROBOT_MARKS)]
-        draw.text(centre, text, fill=(255, 255, 255), font=font, anchor="mm")
+            draw.ellipse([centre[0] - r, centre[1] - r, centre[0] + r, centre[1] + r], (0, 0, 0))
+            counts[robot.cell] = 0  # (one badge a cell)
+        elif count == 0:
+            continue
+        text = str(count) if count > 1 else ROBOT_MARKS[i % len(ROBOT_MARKS)]
+        draw.text(centre, text, fill=(255, 255, 255), font=_font(cell // 2), anchor="mm")
 
 
-def _panel(draw: ImageDraw.ImageDraw, report: RunReport, robots: list[Robot], t: int, x: int):
-    """The tick, what the colours mean, and each robot's status and battery from ``x``."""
+@functools.cache
+def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
     from PIL import ImageFont
 
-    font = ImageFont.load_default(size=11)
-    ticks = report.result.ticks
-    draw.text((x, 4), f"{report.scenario.name[:24]}", fill=(0, 0, 0), font=font)
-    draw.text((x, 4 + ROW), f"tick {t} of {ticks}", fill=(0, 0, 0), font=font)
-    y = 4 + 2 * ROW + 4
-    for name in LEGEND:
-        _swatch(draw, x, y, name)
-        draw.text((x + 16, y), name, fill=(0, 0, 0), font=font)
-        y += ROW
-    y += 4
+    return ImageFont.load_default(size=size)
+
+
+@functools.lru_cache(maxsize=1)
+def _legend(name: str, height: int) -> Image.Image:
+    """The panel's part every frame shares: the scenario's name and what the colours mean."""
+    from PIL import Image, ImageDraw
+
+    image = Image.new("RGB", (PANEL, height), (255, 255, 255))
+    draw = ImageDraw.Draw(image)
+    draw.fontmode = "1"
+    draw.text((8, 4), name[:24], fill=(0, 0, 0), font=_font(11))
+    for k, status in enumerate(LEGEND):
+        y = 4 + (2 + k) * ROW + 4
+        _swatch(draw, 8, y, status)
+        draw.text((24, y), status, fill=(0, 0, 0), font=_font(11))
+    return image
+
+
+def _robots(draw: ImageDraw.ImageDraw, report: RunReport, robots: list[Robot], t: int, x: int):
+    """The tick, and each robot's status and battery, from ``x`` on."""
+    draw.text((x, 4 + ROW), f"tick {t} of {report.result.ticks}", fill=(0, 0, 0), font=_font(11))
+    y = 4 + (2 + len(LEGEND)) * ROW + 8
     names = list(report.reported)
     for i, robot in enumerate(robots[:LISTED]):
         _swatch(draw, x, y, robot.status)
         mark, name = ROBOT_MARKS[i % len(ROBOT_MARKS)], names[i][:12]
         text = f"{mark} {name} {robot.level:5.1f}% {robot.status}"
-        draw.text((x + 16, y), text, fill=(0, 0, 0), font=font)
+        draw.text((x + 16, y), text, fill=(0, 0, 0), font=_font(11))
         y += ROW
     if len(robots) > LISTED:
         out = sum(robot.status == "depleted" for robot in robots[LISTED:])
         more = f"+{len(robots) - LISTED} more, {out} of them ran out"
-        draw.text((x + 16, y), more, fill=(0, 0, 0), font=font)
+        draw.text((x + 16, y), more, fill=(0, 0, 0), font=_font(11))
 
 
 def _swatch(draw: ImageDraw.ImageDraw, x: int, y: int, name: str) -> None:
