@@ -138,6 +138,8 @@ def test_method_seed_and_animation(tmp_path: Path) -> None:
     assert summary["method"] == "threshold"
     assert summary["episodes"] == 1  # a fleet of baselines runs one episode
     assert (out / "animation.gif").read_bytes().startswith(b"GIF8")
+    assert (out / "animation.svg").read_text(encoding="utf-8").startswith("<svg ")
+    assert {"animation.gif", "animation.svg"} <= set(summary["files"])
 
 
 def test_default_out_is_the_scenarios_outputs_dir(

@@ -178,3 +178,24 @@ def test_a_robots_status_in_a_frame_follows_its_visit() -> None:
         "depleted",
         "depleted",
     ]
+
+
+def test_the_svg_replay_moves_each_robot_and_crosses_out_the_one_that_ran_out(
+    report: RunReport,
+) -> None:
+    from xml.etree import ElementTree
+
+    from fleet.reports.replay import replay_svg
+
+    svg = ElementTree.fromstring(replay_svg(report))
+    ns = "{http://www.w3.org/2000/svg}"
+    cell, margin = animation.cell_pixels(8), animation.cell_pixels(8) // 6
+    squares = svg.findall(f"{ns}rect")[::2]  # (each robot's square, then its battery bar)
+    assert len(squares) == 4
+    xs = squares[0].find(f"{ns}animate[@attributeName='x']").get("values").split(";")
+    trajectory = report.reported["robot_0"].trajectory
+    padded = trajectory + [trajectory[-1]] * (report.result.ticks + 1 - len(trajectory))
+    assert xs == [str(x * cell + margin) for x, _ in padded]
+    crosses = [p.find(f"{ns}animate").get("values").split(";") for p in svg.findall(f"{ns}path")]
+    assert crosses[0][:6] == ["0", "0", "0", "0", "1", "1"]  # robot_0 ran out on step 4
+    assert all(set(values) == {"0"} for values in crosses[1:])

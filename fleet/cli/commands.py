@@ -101,7 +101,9 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
     help_text = f"every robot's method: {', '.join(FLEET_METHODS)} (default: each robot's own)"
     run.add_argument("--method", type=method_name, metavar="M", help=help_text)
     run.add_argument(
-        "--animate", action="store_true", help="also write animation.gif (needs pillow)"
+        "--animate",
+        action="store_true",
+        help="also write animation.gif and animation.svg (need pillow)",
     )
     run.set_defaults(handler=_cmd_run)
 

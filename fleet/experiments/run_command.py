@@ -215,15 +215,17 @@ def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict[str, Any]])
 
 
 def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> list[Path]:
-    """The tables, the figures (and the GIF if ``animate``) and ``summary.json`` into ``out``;
-    the files written, ``summary.json`` last."""
+    """The tables, the figures (with ``animate``, the GIF and its SVG too) and ``summary.json``
+    into ``out``; the files written, ``summary.json`` last."""
     from fleet.reports.animation import write_animation
+    from fleet.reports.replay import write_replay
     from fleet.reports.run_figures import write_run_figures
 
     files = write_tables(report, out)
     files += write_run_figures(report, out)
     if animate:
         files.append(write_animation(report, out / "animation.gif"))
+        files.append(write_replay(report, out / "animation.svg"))
     path = out / "summary.json"
     data = summary(report, [f.name for f in [*files, path]])
     write_text(path, json.dumps(data, indent=2) + "\n")

@@ -38,7 +38,7 @@ def _grid(ax: Axes, report: RunReport) -> None:
         ox, oy = zip(*obstacles, strict=True)
         ax.plot(ox, oy, marker="s", color="0.3", label="obstacle", **style)
     sx, sy = zip(*(s.position for s in scenario.stations), strict=True)
-    ax.plot(sx, sy, marker="P", color=STATION, label="station", **style)
+    ax.plot(sx, sy, marker="P", color=STATION, label="station", zorder=4, **style)  # (over routes)
     star = {**style, "markersize": 12}
     for i, robot in enumerate(scenario.robots):
         ax.plot(*robot.start, marker="o", mfc="none", color=_colour(i), **style)
