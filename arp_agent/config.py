@@ -85,11 +85,28 @@ class LearningConfig(_Frozen):
     lam: Real = Field(0.9, ge=0.0, lt=1.0)
     """Eligibility-trace decay lambda of eq 7 (not given by the paper)."""
     epsilon_scale: Real = Field(10.0, gt=0.0)
-    """Exploration eps = c / (c + T), T the steps since training began; the paper's c is 10."""
+    """Exploration eps = c / (c + T); the paper's c is 10."""
+    epsilon_clock: Literal["decisions", "episode_steps", "episodes"] = "decisions"
+    """T of eps: the decisions taken on the table since training began, the steps of the
+    current episode, or the episodes this robot has finished (the paper: "the step number")."""
+    ql_ties: Literal["a1", "random"] = "a1"
+    """QL's argmax between equal Q values: to a1, or a1 or a2 with equal odds (the decision's
+    second uniform, unused when it does not explore)."""
+    ql_init: Real = Field(0.0, ge=0.0, le=1.0)
+    """QL's initial Q values: 0 (zeros), or uniform on [0, ql_init) from the run's generator
+    before its first decision (the paper gives FQL's table zeros, and says nothing of QL's)."""
+    fql_explore: Literal["per_rule", "global"] = "per_rule"
+    """FQL's eps-greedy: each firing rule draws (explore?, which action) for itself, or one
+    pair of draws decides for every rule (all explore with the same action, or none)."""
+    fql_action: Literal["vote", "argmax"] = "vote"
+    """Eq 5: the firing rules' strength vote over their local actions, or the argmax over
+    the actions of the fuzzy Q (eq 6 with every rule on one action), eps-greedy with one
+    pair of draws; then every rule's local action is the action taken (``fql_explore`` does
+    not matter)."""
 
 
 class ApfConfig(_Frozen):
-    """The potential field of eq 1-3 (Khatib's repulsion; eq 2 is garbled in the paper)."""
+    """The potential field of eq 1-3."""
 
     xi: Real = Field(2.3, ge=0.0)
     """Attractive factor."""
@@ -98,6 +115,10 @@ class ApfConfig(_Frozen):
     rho0: Real = Field(2.0, gt=0.0, le=256.0)
     """Obstacle influence radius, in cells (at most 256, the largest grid's side: a field's
     memory grows with its square)."""
+    repulsion: Literal["khatib", "printed"] = "khatib"
+    """Eq 2, which the paper prints garbled: Khatib's ``eta (1/d - 1/rho0)`` for ``d < rho0``,
+    or as printed, ``eta (1/d - 1/rho0) d`` for ``d < rho0`` and ``-eta / rho0`` at ``d =
+    rho0`` (a cell on the radius is pulled, not pushed)."""
 
 
 class BatteryConfig(_Frozen):
@@ -119,6 +140,11 @@ class RewardConfig(_Frozen):
     reached: Real = Field(0.0, ge=0.0)
     """Added to eq 12's reward on the step the robot reaches D; 0 (none) in the paper, where
     standing by at the station (+0.1 a step) can be worth more to a learner than finishing."""
+    state: Literal["after", "before"] = "after"
+    """Eq 12 on the state after the move, or on the state the decision was taken in."""
+    sets: Literal["dominant", "weighted"] = "dominant"
+    """Eq 12's cases by each input's strongest set, in the paper's order; or each case's
+    value times its membership (the product of both for the third), summed."""
 
 
 class PolicyConfig(_Frozen):
@@ -162,6 +188,11 @@ class AgentConfig(_Frozen):
     """``bump``: obstacles are learnt by bumping into them (Algorithm 1); ``full``: known."""
     planner: Literal["apf", "shortest"] = "apf"
     """``apf``: the paper's field (with a shortest-path fallback); ``shortest``: BFS routes."""
+    charger_ends: Literal["no", "failure", "success"] = "no"
+    """Arriving at the station: the robot charges and goes on (``no``); or Algorithm 1's loop
+    read literally (``while r_pos != destiny``, destiny the station after a2) ends the episode
+    there, charged, as a failure or as a success. The single robot's rule (``fleet
+    reproduce``); the fleet env's stations do not end episodes."""
 
 
 class TrainingConfig(_Frozen):

@@ -9,8 +9,9 @@ from typing import Literal
 
 from arp_agent.world import Cell
 
-Outcome = Literal["success", "depleted", "truncated"]
-"""How an episode ended: D reached, battery at 0, or the step cap."""
+Outcome = Literal["success", "depleted", "truncated", "at_station"]
+"""How an episode ended: D reached, battery at 0, the step cap, or at the station (when
+arriving there ends an episode as a failure: ``AgentConfig.charger_ends``)."""
 
 TRACE_STEPS_KEPT = 1_000_000
 """Steps of per-step lists (trajectory, battery, actions) of earlier episodes that the runs of

@@ -11,7 +11,7 @@ import numpy as np
 
 from arp_agent.config import AgentConfig
 from arp_agent.core import episode as core
-from arp_agent.core.episode import EPISODE, LOG, OUTCOMES, RUNNING
+from arp_agent.core.episode import CHARGER_ENDS, EPISODE, LOG, OUTCOMES, RUNNING
 from arp_agent.core.navigation import A1, A2, DEPLETED, REACHED, STEP_KINDS, route_lengths
 from arp_agent.core.robots import ROBOT, begin_task, configure, inputs, restart, use_station
 from arp_agent.core.routes import new_cache
@@ -147,6 +147,7 @@ class SingleRobot:
         learner, table, _ = policy.arrays
         episode = self._episode
         episode[0]["max_steps"] = max_steps
+        episode[0]["charger"] = CHARGER_ENDS.index(self.config.charger_ends)
         core.begin(self.robots, self.known_mask, self.arrays, learner, self._log, episode)
         while episode[0]["outcome"] == RUNNING:
             if episode[0]["steps"] == len(self._log) - 1:

@@ -32,6 +32,7 @@ LEARNER = record(
     (np.float64, "alpha gamma decay scale threshold charge_to reserve_threshold safety capacity"),
     (np.float64, "last_q"),
     (np.int64, "last drawn"),
+    (np.int64, "clock explore_all argmax random_ties begins episode_steps"),
     (np.float64, "sets", (2, 3, 4)),
     (np.int64, "outputs", (N_RULES,)),
     (np.float64, "traces", (2 * N_RULES,)),
@@ -42,7 +43,14 @@ LEARNER = record(
 rule's ``reserve_threshold`` and ``safety``; the battery ``capacity``; FQL's ``last_q`` (eq
 6 of its last choice), QL's ``last`` ``2 s + a`` (-1: none yet); ``drawn``: uniforms taken
 from the block; the rule base's ``sets`` (FQL, FIS); FIS's expert ``outputs``; FQL's traces
-e(2 i + j) of eq 7 and which of them this episode ``touched``."""
+e(2 i + j) of eq 7 and which of them this episode ``touched``; the readings of
+:class:`~arp_agent.config.LearningConfig` as numbers (``clock``: T of eps, by
+:data:`CLOCKS`; FQL's ``explore_all`` and ``argmax``, QL's ``random_ties``); the episodes
+this learner ``begins`` and the steps of the current one."""
+
+CLOCKS: tuple[str, ...] = ("decisions", "episode_steps", "episodes")
+"""What T of eps = c / (c + T) counts, by the learner's ``clock``."""
+DECISIONS, EPISODE_STEPS, EPISODES = range(3)
 
 
 @jit
@@ -52,25 +60,65 @@ def begin_episode(learner: np.ndarray) -> None:
     me["traces"][:] = 0.0
     me["touched"][:] = 0
     me["last"] = -1
+    me["begins"] += 1
+    me["episode_steps"] = 0
+
+
+@jit
+def epsilon(learner: np.ndarray, steps: np.ndarray) -> float:
+    """eps = c / (c + T) for the next decision, T as the learner's ``clock`` counts: the
+    table's decisions since training began, this episode's steps, or the episodes finished."""
+    me = learner[0]
+    t = steps[0]
+    if me["clock"] == EPISODE_STEPS:
+        t = me["episode_steps"]
+    elif me["clock"] == EPISODES:
+        t = max(me["begins"] - 1, 0)
+    return me["scale"] / (me["scale"] + t)
+
+
+@jit
+def _tick(me: np.void, steps: np.ndarray) -> None:
+    """One more decision: on the table (T), and in the episode."""
+    steps[0] += 1
+    me["episode_steps"] += 1
+
+
+@jit
+def fuzzy_argmax(q: np.ndarray, rules: np.ndarray, weights: np.ndarray) -> int:
+    """The action of the larger fuzzy Q, sum_i alpha_i q(i, a) / sum alpha (eq 6 with every
+    firing rule on a), ties to a1."""
+    q_a1 = q_a2 = 0.0
+    for i in range(rules.size):
+        q_a1 += weights[i] * q[2 * rules[i]]
+        q_a2 += weights[i] * q[2 * rules[i] + 1]
+    return 1 if q_a2 > q_a1 else 0
 
 
 @jit
 def fql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple) -> int:
     """Eq 5-7: each firing rule's eps-greedy local action (two uniforms each: explore?, and
-    which), the traces decayed then raised, the strength vote (ties to a1)."""
+    which; with ``explore_all`` the first pair decides for every rule), the traces decayed
+    then raised, the strength vote (ties to a1). With ``argmax`` the action is eps-greedy on
+    the fuzzy Q (the first pair of uniforms) and every rule's local action."""
     me, (q, steps) = learner[0], table
     rules, weights = firing(inputs[0], inputs[1], inputs[2], me["sets"])
     n = rules.size
     at = me["drawn"]
-    epsilon = me["scale"] / (me["scale"] + steps[0])
+    eps = epsilon(learner, steps)
     traces, touched = me["traces"], me["touched"]
     traces *= me["decay"]
+    forced = -1
+    if me["argmax"]:
+        explored = draws[at] < eps
+        forced = (1 if draws[at + n] < 0.5 else 0) if explored else fuzzy_argmax(q, rules, weights)
     fuzzy_q = vote_a1 = vote_a2 = 0.0
     for i in range(n):
         key, weight = 2 * rules[i], weights[i]
-        explore, coin = draws[at + i], draws[at + n + i]
+        k = 0 if me["explore_all"] else i
+        explore, coin = draws[at + k], draws[at + n + k]
         q1, q2 = q[key], q[key + 1]
-        if (coin < 0.5) if explore < epsilon else (q2 > q1):
+        if (forced == 1) if forced >= 0 else (coin < 0.5) if explore < eps else (q2 > q1):
             fuzzy_q += weight * q2
             vote_a2 += weight
             key += 1
@@ -81,7 +129,7 @@ def fql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple)
         touched[key] = 1
     me["last_q"] = fuzzy_q  # eq 6 (the weights are alpha_i / sum alpha already)
     me["drawn"] = at + 2 * n
-    steps[0] += 1
+    _tick(me, steps)
     return 1 if vote_a2 > vote_a1 else 0
 
 
@@ -110,8 +158,11 @@ def fql_learn(learner: np.ndarray, q: np.ndarray, reward: float, after: tuple, e
 
 @jit
 def fql_greedy(learner: np.ndarray, q: np.ndarray, inputs: tuple) -> int:
-    """Eq 5 with every rule on its best action: no exploration, no trace, T unchanged."""
+    """Eq 5 with every rule on its best action (or the fuzzy Q's argmax, with ``argmax``):
+    no exploration, no trace, T unchanged."""
     rules, weights = firing(inputs[0], inputs[1], inputs[2], learner[0]["sets"])
+    if learner[0]["argmax"]:
+        return fuzzy_argmax(q, rules, weights)
     vote_a1 = vote_a2 = 0.0
     for i in range(rules.size):
         if q[2 * rules[i] + 1] > q[2 * rules[i]]:  # argmax, ties to a1
@@ -138,17 +189,20 @@ def ql_state(inputs: tuple) -> int:
 @jit
 def ql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple) -> int:
     """Eps-greedy on Q at the state, two uniforms every step (explore?, and which), so the
-    random stream does not depend on the branch taken; argmax ties to a1."""
+    random stream does not depend on the branch taken; argmax ties to a1, or with
+    ``random_ties`` by the second uniform (unused when not exploring)."""
     me, (q, steps) = learner[0], table
     index = 2 * ql_state(inputs)
     explore, pick = draws[me["drawn"]], draws[me["drawn"] + 1]
     me["drawn"] += 2
-    if explore < me["scale"] / (me["scale"] + steps[0]):
+    if explore < epsilon(learner, steps):
+        action = 1 if pick < 0.5 else 0
+    elif me["random_ties"] and q[index + 1] == q[index]:
         action = 1 if pick < 0.5 else 0
     else:
         action = 1 if q[index + 1] > q[index] else 0
     me["last"] = index + action
-    steps[0] += 1
+    _tick(me, steps)
     return action
 
 

@@ -25,9 +25,12 @@ from arp_agent.core.reward import step_reward
 from arp_agent.core.robots import charge_to, inputs, restart
 from arp_agent.core.routes import Cache
 
-RUNNING, SUCCESS, DEPLETION, TRUNCATED = range(4)
-"""How an episode stands: under way, D reached, battery at 0, the step cap."""
-OUTCOMES: tuple[str, ...] = ("running", "success", "depleted", "truncated")
+RUNNING, SUCCESS, DEPLETION, TRUNCATED, AT_STATION = range(5)
+"""How an episode stands: under way, D reached, battery at 0, the step cap, ended at the
+station (``charger_ends``)."""
+OUTCOMES: tuple[str, ...] = ("running", "success", "depleted", "truncated", "at_station")
+CHARGER_ENDS: tuple[str, ...] = ("no", "failure", "success")
+"""Whether arriving at the station ends the episode, by the episode's ``charger``."""
 
 LOG = record(
     (np.int64, "action cell"),
@@ -39,10 +42,13 @@ LOG = record(
 battery level after it, its reward, the obstacles found and whether the robot charged."""
 
 EPISODE = record(
-    (np.int64, "steps max_steps outcome"), (np.float64, "reward"), (np.int64, "bumps charges")
+    (np.int64, "steps max_steps outcome charger"),
+    (np.float64, "reward"),
+    (np.int64, "bumps charges"),
 )
-"""Where an episode is: steps taken, the cap, :data:`RUNNING` or how it ended, and its sums
-so far: rewards (added step by step), obstacles found, charges."""
+"""Where an episode is: steps taken, the cap, :data:`RUNNING` or how it ended, whether
+arriving at the station ends it (by :data:`CHARGER_ENDS`), and its sums so far: rewards
+(added step by step), obstacles found, charges."""
 
 
 @jit
@@ -119,7 +125,8 @@ def run_steps(
         _, ending, bumps, charged = step(robot, mine, world, cache, action)
         bl, drd, drc, reward = step_reward(robot, ending, sets, size)
         ended = ending & (REACHED | DEPLETED) != 0
-        learn(learner, table[0], reward, (bl, drd, drc), ended)
+        stops = not ended and state["charger"] != 0 and ending & ARRIVES != 0
+        learn(learner, table[0], reward, (bl, drd, drc), ended or stops)
         state["steps"] += 1
         state["reward"] += reward
         state["bumps"] += bumps
@@ -129,6 +136,9 @@ def run_steps(
         row["reward"], row["bumps"], row["charged"] = reward, bumps, charged
         if ended:
             state["outcome"] = SUCCESS if ending & REACHED else DEPLETION
+            return
+        if stops:  # Algorithm 1's loop ends where the robot was heading
+            state["outcome"] = SUCCESS if state["charger"] == 2 else AT_STATION
             return
         if state["steps"] == state["max_steps"]:
             state["outcome"] = TRUNCATED

@@ -119,3 +119,11 @@ def paper_reward(bl: float, drd: float, drc: float, sets: np.ndarray) -> float:
     if to_station == 2 and strongest(bl, sets[0]) == 0:
         return -1.0
     return 0.0
+
+
+@jit
+def weighted_reward(bl: float, drd: float, drc: float, sets: np.ndarray) -> float:
+    """Eq 12 by memberships: each case's value times how far it holds, summed,
+    ``m_C(DRD) + 0.1 m_C(DRC) - m_F(DRC) m_VLB(BL)``."""
+    near_d, near_s = trapezoid(drd, sets[1, 0]), trapezoid(drc, sets[1, 0])
+    return near_d + 0.1 * near_s - trapezoid(drc, sets[1, 2]) * trapezoid(bl, sets[0, 0])

@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from arp_agent.core.jit import jit
-from arp_agent.core.robots import HELD_ROUTE, NO_ROUTE, NOT_HELD, drain, drop_routes
+from arp_agent.core.planner import grid_size
+from arp_agent.core.robots import HELD_ROUTE, NO_ROUTE, NOT_HELD, drain, drop_routes, inputs
 from arp_agent.core.routes import Cache, grown_map, planned, valid
 
 A1, A2 = 0, 1
@@ -93,7 +94,10 @@ def intend(
     robot: np.void, known: np.ndarray, world: tuple, cache: Cache, action: int
 ) -> tuple[int, int, int]:
     """Where ``action`` would take the robot: ``(kind, cell, bumps)``, the next cell for a
-    :data:`MOVE` (else -1) and the obstacles found on the way (learnt, and costing no step)."""
+    :data:`MOVE` (else -1) and the obstacles found on the way (learnt, and costing no step).
+    A robot whose reward is on the state before the move keeps its inputs here (``prior``)."""
+    if robot["reward_before"]:
+        robot["prior"][0], robot["prior"][1], robot["prior"][2] = inputs(robot, grid_size(world))
     target, slot = target_of(robot, action)
     if robot["position"] == target:
         return STANDBY, -1, 0  # a2 at the station (a1 at D cannot be: reaching D ends)

@@ -25,7 +25,8 @@ ROBOT = record(
     (np.int64, "home home_destination home_station"),
     (np.float64, "level charged drain capacity initial_to_destination initial_to_station"),
     (np.float64, "penalty bonus"),
-    (np.bool_, "instant_charge full_sensing"),
+    (np.bool_, "instant_charge full_sensing reward_before reward_weighted"),
+    (np.float64, "prior", (3,)),
     (np.int64, "route_state route_map route_origin route_avoid route_step route_length", (2,)),
     (np.int64, "route_offset route_wrap", (2,)),
 )
@@ -37,7 +38,9 @@ ROBOT = record(
 ``instant_charge``: full on arriving at its station (the single robot's station; a fleet's
 stations charge through SimPy); ``full_sensing``: it knows the map from the start (else it
 learns obstacles by bumping into them); ``home*``: where every episode starts, its D and its
-station."""
+station; ``reward_before``: eq 12 on ``prior``, the inputs where its last decision was taken
+(else on those after the move); ``reward_weighted``: eq 12 by memberships (else by the
+strongest sets)."""
 
 
 @jit
@@ -135,6 +138,8 @@ def configure(robot: np.void, agent: AgentConfig, home: tuple[int, int, int]) ->
     robot["capacity"], robot["drain"] = battery.capacity, battery.drain_per_step
     robot["penalty"], robot["bonus"] = reward.depleted, reward.reached
     robot["full_sensing"] = agent.sensing == "full"
+    robot["reward_before"] = reward.state == "before"
+    robot["reward_weighted"] = reward.sets == "weighted"
     robot["home"], robot["home_destination"], robot["home_station"] = home
 
 

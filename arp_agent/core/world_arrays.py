@@ -39,15 +39,22 @@ distances' C, N, F; each a trapezoid)."""
 
 
 def repulsion(apf: ApfConfig) -> np.ndarray:
-    """The cells an obstacle repels, as offsets from it, and what it takes off each:
-    ``eta (1/d - 1/rho0)`` for ``0 < d < rho0``; rows ``(dx, dy, push)`` in the order a field
+    """The cells an obstacle repels, as offsets from it, and what it takes off each (eq 2):
+    Khatib's ``eta (1/d - 1/rho0)`` for ``0 < d < rho0``, or as printed ``eta (1/d - 1/rho0)
+    d`` there and ``-eta / rho0`` at ``d = rho0``; rows ``(dx, dy, push)`` in the order a field
     subtracts them (dx major)."""
     reach = math.ceil(apf.rho0)
     offsets = np.arange(-reach, reach + 1)
     dx, dy = (a.ravel() for a in np.meshgrid(offsets, offsets, indexing="ij"))
     d = np.hypot(dx, dy)
-    near = (d > 0) & (d < apf.rho0)
-    push = apf.eta * (1.0 / d[near] - 1.0 / apf.rho0)
+    if apf.repulsion == "printed":
+        near = (d > 0) & (d <= apf.rho0)
+        inside = d[near] < apf.rho0
+        pushed = apf.eta * (1.0 / d[near] - 1.0 / apf.rho0) * d[near]
+        push = np.where(inside, pushed, -apf.eta / apf.rho0)
+    else:
+        near = (d > 0) & (d < apf.rho0)
+        push = apf.eta * (1.0 / d[near] - 1.0 / apf.rho0)
     return np.column_stack((dx[near], dy[near], push)).astype(np.float64)
 
 

@@ -76,6 +76,8 @@ def make_policies(
     its own. Methods without a table ignore ``share``: one independent object per robot.
     """
     table = new_table(method) if share else None
+    if share and method == "ql":  # (a shared table starts as the first robot's would)
+        table = QTable.initial(agent.learning, rngs[0])
     return [make_policy(method, agent, rng, table) for rng in rngs]
 
 

@@ -62,6 +62,9 @@ class FuzzyQLearning(Drawing):
             gamma=learning.gamma,
             decay=learning.gamma * learning.lam,
             scale=learning.epsilon_scale,
+            clock=decisions.CLOCKS.index(learning.epsilon_clock),
+            explore_all=learning.fql_explore == "global",
+            argmax=learning.fql_action == "argmax",
         )
         self.learner[0]["sets"] = rule_sets(fuzzy)
         self.learning = learning
@@ -100,8 +103,7 @@ class FuzzyQLearning(Drawing):
     @property
     def epsilon(self) -> float:
         """Exploration probability eps = c / (c + T) for the next decision."""
-        c = self.learning.epsilon_scale
-        return c / (c + self.table.steps)
+        return decisions.epsilon(self.learner, self.table.arrays[1])
 
     def act(self, percept: Percept) -> int:
         self.draws.ensure(MOST_DRAWS)

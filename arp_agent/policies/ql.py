@@ -26,6 +26,15 @@ class QTable(LearnedTable):
     def __init__(self) -> None:
         super().__init__((LEVELS, LEVELS, LEVELS, 2))
 
+    @classmethod
+    def initial(cls, learning: LearningConfig, rng: np.random.Generator) -> QTable:
+        """A new table as ``learning.ql_init`` starts it: zeros, or uniform on [0, ql_init)
+        drawn from ``rng`` (which then goes on to the run's decisions)."""
+        table = cls()
+        if learning.ql_init > 0:
+            table.q[...] = rng.random(table.q.shape) * learning.ql_init
+        return table
+
 
 class TabularQLearning(Drawing):
     """One-step Q-learning: one robot's last (state, action) and generator, learning into a
@@ -39,11 +48,17 @@ class TabularQLearning(Drawing):
     def __init__(
         self, learning: LearningConfig, rng: np.random.Generator, table: QTable | None = None
     ) -> None:
+        own = table if table is not None else QTable.initial(learning, rng)  # (before any draw)
         super().__init__(
-            rng, alpha=learning.alpha, gamma=learning.gamma, scale=learning.epsilon_scale
+            rng,
+            alpha=learning.alpha,
+            gamma=learning.gamma,
+            scale=learning.epsilon_scale,
+            clock=decisions.CLOCKS.index(learning.epsilon_clock),
+            random_ties=learning.ql_ties == "random",
         )
         self.learning = learning
-        self.table: QTable = table if table is not None else QTable()
+        self.table: QTable = own
 
     @property
     def q(self) -> np.ndarray:
