@@ -1,0 +1,307 @@
+"""Score readings of the paper's open points by their distance to its Tables 2-5.
+
+Each combination is a set of ``--set`` values (the knobs of ``arp_agent/config.py``), run as
+``fleet reproduce`` runs it: FIS, QL and FQL on the 15 maps of ``scenarios/paper.yaml``, seeds
+0..N-1. Stage 1 changes one knob at a time from the default, and reruns the default on other
+maps and other seeds (how far our maps and seeds alone move the distances); stage 2 is the
+full factorial over the ``--factorial`` single changes closest to the paper.
+
+    python scripts/search_readings.py --seeds 10 --workers 2 --out out/search
+
+Distance: a cell's relative error is ``|ours - paper| / max(|paper|, 1)`` (so the paper's
+zero a2 counts for FIS compare in counts), ours the mean over the seeds that reached their
+5th success (epochs: the median over the converged seeds); a cell no seed filled scores 1.
+A table's distance is the mean over its cells; the headline's, over the headline numbers
+(:data:`HEADLINE`); ``overall`` is the mean of the four tables' and the headline's. Prints
+every combination, closest first, and writes them to ``OUT/search.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import resource
+import statistics
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from make_paper_scenarios import PAPER, PAPER_OBSTACLES, draw_obstacles, reachable
+
+from arp_agent.records import RunResult
+from fleet.experiments.executors import run_local
+from fleet.experiments.reproduce import run_robot
+from fleet.reports.paper_values import PaperTables, load_paper_tables
+from fleet.scenario.loader import load_scenarios
+from fleet.scenario.model import Scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+METHODS = ("fis", "ql", "fql")
+
+SINGLES: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("T = steps of the episode", ("agent.learning.epsilon_clock=episode_steps",)),
+    ("T = episodes", ("agent.learning.epsilon_clock=episodes",)),
+    ("QL ties at random", ("agent.learning.ql_ties=random",)),
+    ("QL starts U[0, 0.01)", ("agent.learning.ql_init=0.01",)),
+    ("FQL explores globally", ("agent.learning.fql_explore=global",)),
+    ("eq 5 argmax of fuzzy Q", ("agent.learning.fql_action=argmax",)),
+    ("obstacles known", ("agent.sensing=full",)),
+    ("eq 2 as printed", ("agent.apf.repulsion=printed",)),
+    ("rho0 = 1.5", ("agent.apf.rho0=1.5",)),
+    ("rho0 = 3", ("agent.apf.rho0=3",)),
+    ("eq 12 before the move", ("agent.reward.state=before",)),
+    ("eq 12 by memberships", ("agent.reward.sets=weighted",)),
+    ("BCS ends, a failure", ("agent.charger_ends=failure",)),
+    ("BCS ends, a success", ("agent.charger_ends=success",)),
+    ("lambda = 0", ("agent.learning.lam=0",)),
+    ("lambda = 0.5", ("agent.learning.lam=0.5",)),
+    ("cap 50 steps", ("training.max_steps=50",)),
+)
+"""Stage 1: one reading changed from the default each."""
+
+MAP_REDRAWS = 4
+"""Stage 1 also runs the default on this many other draws of the 15 maps (seeds 2023...)."""
+
+
+def _epochs(runs: Sequence[RunResult]) -> float | None:
+    done = [r.epochs for r in runs if r.converged]
+    return float(statistics.median(done)) if done else None
+
+
+def _mean(runs: Sequence[RunResult], metric: str) -> float | None:
+    kept = [getattr(r.reported, metric) for r in runs if r.reported.success and r.converged]
+    return float(statistics.fmean(kept)) if kept else None
+
+
+def _error(ours: float | None, paper: float) -> float:
+    return 1.0 if ours is None else abs(ours - paper) / max(abs(paper), 1.0)
+
+
+def _cell(runs: Sequence[RunResult], metric: str) -> float | None:
+    return _epochs(runs) if metric == "epochs" else _mean(runs, metric)
+
+
+TABLES = {2: ("epochs",), 3: ("final_bl",), 4: ("steps",), 5: ("a1", "a2")}
+
+
+def table_distances(by_map: list[dict[str, list[RunResult]]], paper: PaperTables) -> list[float]:
+    """Tables 2-5's mean relative errors; ``by_map[k]`` the runs on the paper's map k + 1."""
+    out = []
+    for table, metrics in TABLES.items():
+        errors = [
+            _error(_cell(runs[m], metric), value)
+            for k, runs in enumerate(by_map)
+            for m in METHODS
+            for metric in metrics
+            if (value := paper.value(table, k + 1, m, metric)) is not None
+        ]
+        out.append(statistics.fmean(errors))
+    return out
+
+
+def _pool(by_map: list[dict[str, list[RunResult]]], method: str, metric: str) -> list[float]:
+    if metric == "epochs":
+        return [float(r.epochs) for runs in by_map for r in runs[method] if r.converged]
+    runs = [r for runs in by_map for r in runs[method] if r.reported.success and r.converged]
+    return [float(getattr(r.reported, metric)) for r in runs]
+
+
+def _paper_pool(paper: PaperTables, method: str, metric: str) -> list[float]:
+    table = next(t for t, ms in TABLES.items() if metric in ms)
+    return [paper.value(table, k, method, metric) or 0.0 for k in range(1, 16)]
+
+
+HEADLINE: tuple[tuple[str, str, str, Callable[[list[float]], float]], ...] = (
+    ("FQL median epochs", "fql", "epochs", statistics.median),
+    ("QL median epochs", "ql", "epochs", statistics.median),
+    ("FIS min steps", "fis", "steps", min),
+    ("FIS max steps", "fis", "steps", max),
+    ("FQL mean steps", "fql", "steps", statistics.fmean),
+    ("QL mean steps", "ql", "steps", statistics.fmean),
+    ("FQL mean a2", "fql", "a2", statistics.fmean),
+    ("QL mean a2", "ql", "a2", statistics.fmean),
+    ("FIS mean BL", "fis", "final_bl", statistics.fmean),
+    ("QL mean BL", "ql", "final_bl", statistics.fmean),
+    ("FQL mean BL", "fql", "final_bl", statistics.fmean),
+)
+"""The headline numbers: each over every run that counts on every map (the paper's: over its
+15 rows), and the maps FQL and QL converged on (the share of converged runs x 15; paper 15)."""
+
+
+def headline(by_map: list[dict[str, list[RunResult]]], paper: PaperTables) -> dict[str, float]:
+    """Our headline numbers and their distance (``distance``) to the paper's."""
+    ours: dict[str, float] = {}
+    errors = []
+    for label, method, metric, how in HEADLINE:
+        pooled = _pool(by_map, method, metric)
+        ours[label] = how(pooled) if pooled else float("nan")
+        errors.append(
+            _error(ours[label] if pooled else None, how(_paper_pool(paper, method, metric)))
+        )
+    for method in ("fql", "ql"):
+        runs = [r for runs in by_map for r in runs[method]]
+        ours[f"{method.upper()} converged"] = 15 * sum(r.converged for r in runs) / len(runs)
+        errors.append(_error(ours[f"{method.upper()} converged"], 15.0))
+    return ours | {"distance": statistics.fmean(errors)}
+
+
+def redrawn_maps(scenarios: list[Scenario], seed: int) -> list[Scenario]:
+    """The paper's scenarios on 15 other maps, drawn as ``scripts/make_paper_scenarios.py``
+    drew ours, from ``seed``."""
+    rng = np.random.default_rng(seed)
+    maps = [draw_obstacles(rng, PAPER, PAPER_OBSTACLES, reachable(PAPER)) for _ in scenarios]
+    return [
+        Scenario.model_validate(
+            s.model_dump(exclude={"grid"}) | {"grid": {"size": 10, "obstacles": cells}}
+        )
+        for s, cells in zip(scenarios, maps, strict=True)
+    ]
+
+
+Combination = tuple[str, str, tuple[str, ...], list[Scenario], range]
+"""(stage, label, overrides, the 15 scenarios, the seeds)."""
+
+
+def _task(task: tuple[int, Scenario, str, int]) -> tuple[int, str, int, RunResult]:
+    flat, scenario, method, seed = task
+    return flat, method, seed, run_robot(scenario, method, seed)
+
+
+def run_all(combos: list[Combination], workers: int) -> list[list[dict[str, list[RunResult]]]]:
+    """Every combination's runs, on one pool: ``[combination][map][method]``, in seed order."""
+    flat = [(c, k) for c in range(len(combos)) for k in range(len(combos[c][3]))]
+    tasks = [
+        (i, combos[c][3][k], m, seed)
+        for i, (c, k) in enumerate(flat)
+        for m in METHODS
+        for seed in combos[c][4]
+    ]
+    found: dict[tuple[int, str, int], RunResult] = {}
+    for i, method, seed, run in run_local(_task, tasks, workers):
+        found[(i, method, seed)] = run
+    out: list[list[dict[str, list[RunResult]]]] = [[] for _ in combos]
+    for i, (c, _) in enumerate(flat):
+        out[c].append({m: [found[(i, m, s)] for s in combos[c][4]] for m in METHODS})
+    return out
+
+
+COLUMNS = ("stage", "label", "set", "t2", "t3", "t4", "t5", "headline", "overall")
+
+
+def score(combos: list[Combination], workers: int, paper: PaperTables) -> list[dict[str, object]]:
+    """One row per combination: its distances and headline numbers."""
+    rows = []
+    for (stage, label, sets, _, seeds), by_map in zip(
+        combos, run_all(combos, workers), strict=True
+    ):
+        tables = table_distances(by_map, paper)
+        head = headline(by_map, paper)
+        row: dict[str, object] = {"stage": stage, "label": label, "set": " ".join(sets)}
+        row |= dict(zip(("t2", "t3", "t4", "t5"), tables, strict=True))
+        row |= {"headline": head.pop("distance")}
+        row["overall"] = statistics.fmean([*tables, row["headline"]])  # type: ignore[list-item]
+        row |= {"seeds": f"{seeds.start}-{seeds.stop - 1}"} | head
+        rows.append(row)
+    return rows
+
+
+def _line(row: dict[str, object]) -> str:
+    keys = ("t2", "t3", "t4", "t5", "headline", "overall")
+    numbers = " ".join(f"{row[k]:7.3f}" for k in keys)
+    heads = f"{row['FQL median epochs']:5.1f} {row['QL median epochs']:5.1f}"
+    heads += f" {row['FQL converged']:5.1f} {row['QL converged']:5.1f}"
+    heads += f" {row['FIS min steps']:3.0f}-{row['FIS max steps']:<3.0f}"
+    return f"{row['stage']:<7} {row['label']:<40.40} {numbers} {heads}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--factorial", type=int, default=4, help="single changes to combine")
+    parser.add_argument("--out", type=Path, default=Path("out/search"))
+    args = parser.parse_args(argv)
+    start = time.perf_counter()
+    paper_file = ROOT / "scenarios" / "paper.yaml"
+    base = load_scenarios(paper_file)
+    seeds = range(args.seeds)
+    combos: list[Combination] = [("design", "default (design)", (), base, seeds)]
+    combos.append(
+        (
+            "seeds",
+            f"default, seeds {args.seeds}-{2 * args.seeds - 1}",
+            (),
+            base,
+            range(args.seeds, 2 * args.seeds),
+        )
+    )
+    for k in range(1, MAP_REDRAWS + 1):
+        combos.append(
+            (
+                "maps",
+                f"default, maps redrawn (seed {2022 + k})",
+                (),
+                redrawn_maps(base, 2022 + k),
+                seeds,
+            )
+        )
+    combos += [
+        ("single", label, sets, load_scenarios(paper_file, sets), seeds) for label, sets in SINGLES
+    ]
+    paper = load_paper_tables()
+    rows = score(combos, args.workers, paper)
+    singles = sorted((r for r in rows if r["stage"] == "single"), key=lambda r: r["overall"])
+    better = [r for r in singles if r["overall"] < rows[0]["overall"]][: args.factorial]
+    chosen = [next(s for label, s in SINGLES if label == r["label"]) for r in better]
+    factorial: list[Combination] = []
+    for picks in itertools.product((False, True), repeat=len(chosen)):
+        if sum(picks) >= 2:
+            sets = tuple(
+                o for keep, group in zip(picks, chosen, strict=True) if keep for o in group
+            )
+            label = " + ".join(r["label"] for keep, r in zip(picks, better, strict=True) if keep)
+            factorial.append(("factor", label, sets, load_scenarios(paper_file, sets), seeds))
+    rows += score(factorial, args.workers, paper)
+    seconds = time.perf_counter() - start
+    cpu = sum(
+        (u.ru_utime + u.ru_stime)
+        for u in (
+            resource.getrusage(resource.RUSAGE_SELF),
+            resource.getrusage(resource.RUSAGE_CHILDREN),
+        )
+    )
+    print(
+        f"{len(rows)} combinations x 15 maps x {len(METHODS)} methods x {args.seeds} seeds "
+        f"in {seconds:.0f} s on {args.workers} worker(s), {cpu:.0f} s of CPU"
+    )
+    print(
+        f"{'stage':<7} {'combination':<40} {'T2':>7} {'T3':>7} {'T4':>7} {'T5':>7} "
+        f"{'head':>7} {'overall':>7}  FQLep  QLep FQLcv  QLcv FISsteps"
+    )
+    for row in sorted(rows, key=lambda r: r["overall"]):
+        print(_line(row))
+    same = [r for r in rows if r["stage"] in ("design", "seeds", "maps")]
+    for key in ("t2", "t3", "t4", "t5", "headline", "overall"):
+        values = [float(r[key]) for r in same]  # type: ignore[arg-type]
+        print(
+            f"default on {len(same)} map/seed sets: {key} {min(values):.3f}-{max(values):.3f} "
+            f"(sd {statistics.stdev(values):.3f})"
+        )
+    args.out.mkdir(parents=True, exist_ok=True)
+    with open(args.out / "search.csv", "w", newline="", encoding="utf-8") as file:
+        writer = csv.DictWriter(file, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(
+            {k: f"{v:.4f}" if isinstance(v, float) else v for k, v in r.items()} for r in rows
+        )
+    print(f"Wrote {args.out / 'search.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
