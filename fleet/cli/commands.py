@@ -74,6 +74,10 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = "make the runs on N local processes (the same results; default: 1)"
     rep.add_argument("--workers", type=positive_int, default=1, metavar="N", help=help_text)
     add_set_option(rep)
+    help_text = (
+        "a named set of --set values, before any --set given (design, paper-fit; default: design)"
+    )
+    rep.add_argument("--profile", default="design", metavar="NAME", help=help_text)
     rep.set_defaults(handler=_cmd_reproduce)
 
     val = commands.add_parser("validate", help="check scenario files without running them")
@@ -153,14 +157,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from arp_agent.runner import METHODS
     from fleet.experiments.executors import ExecutorError
+    from fleet.experiments.profiles import PROFILES, profile_problem
     from fleet.experiments.reproduce import reproduce
     from fleet.reports.tables import format_report
     from fleet.scenario.loader import ScenarioError
 
     path = args.file if args.file is not None else default_scenarios()
-    overrides = given_overrides(args)
-    if problem := _workers_problem(args.workers):
+    if problem := _workers_problem(args.workers) or profile_problem(args.profile):
         return report_problems([problem])
+    overrides = PROFILES[args.profile] + given_overrides(args)
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
@@ -178,6 +183,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                 overrides=overrides,
                 via_fleet=args.via_fleet,
                 workers=args.workers,
+                profile=args.profile,
             )
     except ScenarioError as err:
         return report_problems(err.problems)

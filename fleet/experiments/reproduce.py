@@ -137,6 +137,8 @@ class ReproductionReport:
     figures: list[Path] = field(default_factory=list)
     workers: int = 1
     """Processes the runs were made on (``seconds`` is their wall time)."""
+    profile: str = "design"
+    """The ``--profile`` whose ``--set`` values lead ``source``'s (written to profile.json)."""
 
 
 def paper_numbers(names: Sequence[str]) -> list[int] | None:
@@ -282,9 +284,11 @@ def reproduce(
     overrides: Sequence[str] = (),
     via_fleet: bool = False,
     workers: int = 1,
+    profile: str = "design",
 ) -> ReproductionReport:
     """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`);
-    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file.
+    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file,
+    the ``profile``'s first (its name and values go to ``profile.json`` beside results.csv).
     Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems."""
     from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
 
@@ -300,4 +304,18 @@ def reproduce(
         raise ScenarioError(problems)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
-    return reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)
+    report = reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)
+    report.profile = profile
+    _write_profile(Path(out_dir), profile, overrides)
+    return report
+
+
+def _write_profile(out: Path, profile: str, overrides: Sequence[str]) -> None:
+    """``profile.json``: the profile and every ``--set`` value the runs had, in order."""
+    import json
+
+    from fleet.outputs.atomic import write_text
+
+    write_text(
+        out / "profile.json", json.dumps({"profile": profile, "set": list(overrides)}) + "\n"
+    )

@@ -313,7 +313,7 @@ def settings(report: ReproductionReport) -> str:
     first = report.scenarios[0]
     agent, training = first.agent, first.training
     text = (
-        f"Settings: sensing={agent.sensing}, planner={agent.planner}, "
+        f"Settings: profile={report.profile}, sensing={agent.sensing}, planner={agent.planner}, "
         f"lambda={agent.learning.lam:g}, eps={agent.learning.epsilon_scale:g}/"
         f"({agent.learning.epsilon_scale:g}+T), rho0={agent.apf.rho0:g}, "
         f"max_steps={training.max_steps}, successes={training.successes}, "
