@@ -141,7 +141,10 @@ def test_a_bad_value_is_reported_for_every_scenario(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("override", "expected"),
     [
-        ("agent.apf.rh0=1", "agent.apf.rh0: unknown field (allowed: xi, eta, rho0)"),
+        (
+            "agent.apf.rh0=1",
+            "agent.apf.rh0: unknown field (allowed: xi, eta, rho0, repulsion)",
+        ),
         (
             "colour=red",
             "colour: unknown field (allowed: name, description, grid, robots, stations, agent, "
@@ -150,7 +153,7 @@ def test_a_bad_value_is_reported_for_every_scenario(tmp_path: Path) -> None:
         (  # the misspelt block was made by the override: it is named, not its inner key
             "agent.apff.rho0=1",
             "agent.apff: unknown field (allowed: fuzzy, learning, apf, battery, reward, policy, "
-            "sensing, planner)",
+            "sensing, planner, charger_ends)",
         ),
     ],
 )

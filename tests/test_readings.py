@@ -167,3 +167,31 @@ def test_a_reading_out_of_its_set_is_one_line(tmp_path: Path, override: str, fie
         load_scenarios(path, [override])
     (problem,) = caught.value.problems
     assert f": {field}: " in problem and "\n" not in problem and f"--set {override}" in problem
+
+
+def test_ending_at_the_station_is_refused_where_the_fleet_env_would_run(tmp_path: Path) -> None:
+    path = tmp_path / "s.yaml"
+    path.write_text(BASE + "training: {max_steps: 50}\n", encoding="utf-8")
+    (one,) = load_scenarios(path, ["agent.charger_ends=failure"])  # the single robot's run
+    assert one.runs_as_single_robot()
+    with pytest.raises(ScenarioError) as caught:  # two robots: the fleet env
+        load_scenarios(
+            path,
+            [
+                "agent.charger_ends=failure",
+                "robots=[{start: [0, 0], "
+                "destination: [4, 4]}, {start: [0, 4], destination: [4, 4]}]",
+            ],
+        )
+    (problem,) = caught.value.problems
+    assert "agent.charger_ends: ends episodes at the station in the single robot's run" in problem
+
+
+def test_reproduce_via_the_fleet_refuses_ending_at_the_station(tmp_path: Path) -> None:
+    from fleet.experiments.reproduce import reproduce
+
+    paper = Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml"
+    with pytest.raises(ScenarioError) as caught:
+        reproduce(paper, tmp_path, via_fleet=True, overrides=["agent.charger_ends=success"])
+    (problem,) = caught.value.problems
+    assert problem.startswith(f"{paper}: --via-fleet: agent.charger_ends is the single robot's")

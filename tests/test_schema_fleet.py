@@ -42,7 +42,7 @@ stations:
 OBSTACLES = "  obstacles: [[2, 0], [2, 1]]"
 DESTINATION = "    destination: [4, 4]\n"
 LIFELONG = "episode: {mode: lifelong, horizon: 50}\n"
-AGENT_FIELDS = "fuzzy, learning, apf, battery, reward, policy, sensing, planner"
+AGENT_FIELDS = "fuzzy, learning, apf, battery, reward, policy, sensing, planner, charger_ends"
 POLICIES = "'fql', 'ql', 'fis', 'threshold', 'reserve', 'oracle' or 'random'"
 
 
@@ -263,7 +263,7 @@ CASES = {
     ),
     "robot agent unknown nested key": (
         with_robot_keys("    agent: {apf: {rh0: 1}}\n"),
-        "FILE:8: robots[0].agent.apf.rh0: unknown field (allowed: xi, eta, rho0)",
+        "FILE:8: robots[0].agent.apf.rh0: unknown field (allowed: xi, eta, rho0, repulsion)",
     ),
     "robot agent not a mapping": (
         with_robot_keys("    agent: 3\n"),

@@ -300,6 +300,10 @@ def reproduce(
         raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
     from fleet.limits import reproduce_problems
 
+    if via_fleet and (ending := [s.name for s in scenarios if s.agent.charger_ends != "no"]):
+        why = "agent.charger_ends is the single robot's rule: the fleet env does not end episodes"
+        raise ScenarioError([f"{path}: --via-fleet: {why} at the station ({', '.join(ending)})"])
+
     if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
         raise ScenarioError(problems)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])

@@ -171,6 +171,10 @@ class Scenario(base.Extensible):
             message = f"a lifelong robot needs {between}; this map has {n}"
             problems.append(Problem(("episode", "mode"), message))
         base.raise_problems(problems + world)
+        if self.agent_for(0).charger_ends != "no" and not self.runs_as_single_robot():
+            message = "ends episodes at the station in the single robot's run only (one robot, "
+            message += "one instant station, episodic): the fleet's stations do not"
+            base.raise_problems([Problem(("agent", "charger_ends"), message)])
         return self
 
     def _own_problems(self) -> Iterator[Problem]:
