@@ -192,7 +192,7 @@ class AgentConfig(_Frozen):
     """Arriving at the station: the robot charges and goes on (``no``); or Algorithm 1's loop
     read literally (``while r_pos != destiny``, destiny the station after a2) ends the episode
     there, charged, as a failure or as a success. The single robot's rule (``fleet
-    reproduce``); the fleet env's stations do not end episodes."""
+    reproduce``): a scenario the fleet env would run refuses it."""
 
 
 class TrainingConfig(_Frozen):
