@@ -144,6 +144,8 @@ class ReproductionReport:
     headline: Headline | None = None
     """FQL against QL, tested (:mod:`fleet.reports.headline`), written beside ``csv_path``;
     ``None`` unless both were run."""
+    profile: str = "design"
+    """The ``--profile`` whose ``--set`` values lead ``source``'s (written to profile.json)."""
 
 
 def paper_numbers(names: Sequence[str]) -> list[int] | None:
@@ -296,9 +298,11 @@ def reproduce(
     overrides: Sequence[str] = (),
     via_fleet: bool = False,
     workers: int = 1,
+    profile: str = "design",
 ) -> ReproductionReport:
     """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`);
-    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file.
+    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file,
+    the ``profile``'s first (its name and values go to ``profile.json`` beside results.csv).
     Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems."""
     from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
 
@@ -310,8 +314,26 @@ def reproduce(
         raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
     from fleet.limits import reproduce_problems
 
+    if via_fleet and (ending := [s.name for s in scenarios if s.agent.charger_ends != "no"]):
+        why = "agent.charger_ends is the single robot's rule: the fleet env does not end episodes"
+        raise ScenarioError([f"{path}: --via-fleet: {why} at the station ({', '.join(ending)})"])
+
     if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
         raise ScenarioError(problems)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
-    return reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)
+    report = reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)
+    report.profile = profile
+    _write_profile(Path(out_dir), profile, overrides)
+    return report
+
+
+def _write_profile(out: Path, profile: str, overrides: Sequence[str]) -> None:
+    """``profile.json``: the profile and every ``--set`` value the runs had, in order."""
+    import json
+
+    from fleet.outputs.atomic import write_text
+
+    write_text(
+        out / "profile.json", json.dumps({"profile": profile, "set": list(overrides)}) + "\n"
+    )
