@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
+import importlib.util
 import sys
 import time
 from collections.abc import Sequence
@@ -38,7 +40,9 @@ from typing import TYPE_CHECKING, Any
 import gymnasium
 import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
+from ppo_options import build_parser  # (beside this file: a script's folder is on sys.path)
 
+from fleet.cli.progress import Progress
 from fleet.env import FleetEnv, parallel_env
 from fleet.experiments.evaluation import (
     Evaluation,
@@ -48,6 +52,7 @@ from fleet.experiments.evaluation import (
     format_table,
 )
 from fleet.experiments.fleet_runs import Actor, Training
+from fleet.experiments.tensorboard_log import EXTRA
 from fleet.experiments.train_command import start_training, train_scenario
 from fleet.reports.figures import new_figure, save_figure
 from fleet.scenario.loader import ScenarioError, load_one_scenario
@@ -191,9 +196,13 @@ def train_ppo(
     settings: PpoSettings | None = None,
     envs: int = ENVS,
     curve: Curve | None = None,
+    progress: Progress | None = None,
+    tensorboard: Path | None = None,
 ) -> tuple[PPO, float]:
     """PPO trained on ``scenario`` for ``timesteps`` robot-steps; the model and the seconds of
-    training (without the time ``curve``, if given, spent evaluating).
+    training (without the time ``curve``, if given, spent evaluating). ``progress`` counts the
+    robot-steps; ``tensorboard``, a folder, gets SB3's own scalars and the robots' episode
+    metrics (:func:`watch`).
 
     Deterministic for a seed: torch on one thread, python, numpy and torch seeded, each copy
     of the fleet seeded; the same with or without ``curve``.
@@ -219,12 +228,40 @@ def train_ppo(
         policy_kwargs={"net_arch": list(settings.net_arch)},
         device="cpu",
         verbose=0,
+        tensorboard_log=str(tensorboard) if tensorboard is not None else None,
     )
+    callbacks = [watch(timesteps, progress, metrics=tensorboard is not None)]
+    callbacks += [curve.callback()] if curve else []
     started = time.perf_counter()
-    model.learn(total_timesteps=timesteps, callback=curve.callback() if curve else None)
+    model.learn(total_timesteps=timesteps, callback=callbacks, tb_log_name="ppo")
     seconds = time.perf_counter() - started - (curve.eval_seconds if curve else 0.0)
     venv.close()
     return model, seconds
+
+
+def watch(timesteps: int, progress: Progress | None, *, metrics: bool) -> BaseCallback:
+    """An SB3 callback that advances ``progress`` by the robot-steps of every step, and if
+    ``metrics`` records the metrics in the info of each robot whose episode ended
+    (:mod:`fleet.env.episode_metrics`: ``completed``, ``depleted``, ``steps``, ``wait``,
+    ``charges``, ``tasks_done``) as ``episode/NAME``: their means over each rollout are written
+    with SB3's own scalars."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Watch(BaseCallback):
+        def _on_training_start(self) -> None:
+            if progress is not None:
+                progress.start(timesteps)
+
+        def _on_step(self) -> bool:
+            if metrics:
+                for info in self.locals.get("infos", ()):
+                    for name, value in info.get("metrics", {}).items():
+                        self.logger.record_mean(f"episode/{name}", value)
+            if progress is not None:  # (the last rollout may go past the timesteps asked)
+                progress.advance(min(self.training_env.num_envs, timesteps - progress.done))
+            return True
+
+    return Watch()
 
 
 class Curve:
@@ -365,81 +402,54 @@ def evaluate_ppo(
     return evaluate_actor(scenario, ppo_actor(model), episodes=episodes, seed=seed, label=label)
 
 
-def train_fql(scenario: Scenario, seed: int, out: Path) -> tuple[Training, float]:
-    """Our FQL trained by the scenario's rule (``training.successes``, at most
-    ``training.max_episodes``), one table per robot, into ``out``; the Training and seconds."""
+def train_fql(
+    scenario: Scenario,
+    seed: int,
+    out: Path,
+    episodes: int | None = None,
+    progress: Progress | None = None,
+) -> tuple[Training, float]:
+    """Our FQL trained for ``episodes`` (None: by the scenario's rule, ``training.successes``,
+    at most ``training.max_episodes``), one table per robot, into ``out``; the Training and
+    seconds."""
     training, curve = start_training(scenario, "fql", seed)
-    report = train_scenario(training, curve, out)
+    report = train_scenario(training, curve, out, episodes=episodes, progress=progress)
     return report.training, report.episode_time
 
 
 def run(
-    scenario: Scenario,
-    *,
-    timesteps: int,
-    seed: int,
-    episodes: int,
-    out: Path,
-    settings: PpoSettings | None = None,
-    eval_every: int = 5_000,
-    curve_episodes: int = 5,
+    scenario: Scenario, o: argparse.Namespace, settings: PpoSettings | None = None
 ) -> tuple[list[Evaluation], dict[str, float], Curve | None]:
-    """PPO (with its curve every ``eval_every`` robot-steps, none if 0) and FQL trained, then
+    """PPO (with its curve every ``o.eval_every`` robot-steps, none if 0) and FQL trained, then
     both and the baselines evaluated on the same episodes; the table's rows, each learner's
-    training seconds and PPO's curve, also written into ``out``."""
-    out.mkdir(parents=True, exist_ok=True)
+    training seconds and PPO's curve, also written into ``o.out``. ``o``: the options
+    (:func:`build_parser`'s, its defaults for those not given). Each stage shows its progress on
+    stderr (:mod:`fleet.cli.progress`) unless ``o.quiet``."""
+    o.out.mkdir(parents=True, exist_ok=True)
     curve = (
-        Curve(scenario, every=eval_every, episodes=curve_episodes, seed=seed)
-        if eval_every > 0
+        Curve(scenario, every=o.eval_every, episodes=o.curve_episodes, seed=o.seed)
+        if o.eval_every > 0
         else None
     )
-    model, ppo_seconds = train_ppo(scenario, timesteps, seed, settings, curve=curve)
-    model.save(out / "ppo.zip")
+    with Progress("ppo", "step", quiet=o.quiet) as bar:
+        watched = {"curve": curve, "progress": bar, "tensorboard": o.tensorboard}
+        model, ppo_seconds = train_ppo(scenario, o.timesteps, o.seed, settings, **watched)
+    model.save(o.out / "ppo.zip")
     if curve is not None:
-        write_curve(curve.rows, out / CURVE_FILE)
-        title = f"{scenario.name}: PPO, seed {seed}, {curve_episodes} greedy episodes a point"
-        plot_curve(curve.rows, out / CURVE_PLOT, title=title)
-    ppo = evaluate_ppo(
-        scenario, model, episodes=episodes, seed=seed, label=f"ppo ({timesteps} steps)"
-    )
-    training, fql_seconds = train_fql(scenario, seed, out / "fql")
-    fql = evaluate_training(training, episodes=episodes, seed=seed)
-    rows = compare(scenario, [ppo, fql], episodes=episodes, seed=seed)
+        write_curve(curve.rows, o.out / CURVE_FILE)
+        title = f"{scenario.name}: PPO, seed {o.seed}, {o.curve_episodes} greedy episodes a point"
+        plot_curve(curve.rows, o.out / CURVE_PLOT, title=title)
+    with Progress("fql", "episode", quiet=o.quiet) as bar:
+        training, fql_seconds = train_fql(scenario, o.seed, o.out / "fql", o.fql_episodes, bar)
+    paired = {"episodes": o.episodes, "seed": o.seed}
+    with Progress("evaluation", "episode", quiet=o.quiet) as bar:
+        bar.start(o.episodes * (2 + len(o.baselines)))
+        tell = functools.partial(bar.advance, 1)
+        label = f"ppo ({o.timesteps} steps)"
+        ppo = evaluate_actor(scenario, ppo_actor(model), label=label, on_episode=tell, **paired)
+        fql = evaluate_training(training, on_episode=tell, **paired)
+        rows = compare(scenario, [ppo, fql], o.baselines, progress=bar, **paired)
     return rows, {ppo.label: ppo_seconds, fql.label: fql_seconds}, curve
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The command line of this example."""
-    parser = argparse.ArgumentParser(
-        description="Train SB3 PPO (shared by all robots) and compare it with FQL and baselines."
-    )
-    parser.add_argument("file", type=Path, metavar="FILE", help="scenario file (YAML)")
-    parser.add_argument("--scenario", metavar="NAME", help="the scenario, if FILE has several")
-    parser.add_argument(
-        "--timesteps", type=int, default=100_000, help="PPO robot-steps (default: 100000)"
-    )
-    parser.add_argument("--seed", type=int, default=0, help="training and episodes (default: 0)")
-    parser.add_argument(
-        "--episodes", type=int, default=20, help="evaluation episodes (default: 20)"
-    )
-    parser.add_argument(
-        "--eval-every",
-        type=int,
-        default=5_000,
-        metavar="STEPS",
-        help="robot-steps between points of PPO's curve, 0 for none (default: 5000)",
-    )
-    parser.add_argument(
-        "--curve-episodes",
-        type=int,
-        default=5,
-        metavar="N",
-        help="paired episodes of the seed at each point of the curve (default: 5)",
-    )
-    parser.add_argument(
-        "--out", type=Path, default=Path("out/ppo"), help="folder (default: out/ppo)"
-    )
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -453,15 +463,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.eval_every < 0 or args.curve_episodes < 1:
         print("--eval-every must be 0 or more and --curve-episodes 1 or more", file=sys.stderr)
         return 2
-    rows, seconds, curve = run(
-        scenario,
-        timesteps=args.timesteps,
-        seed=args.seed,
-        episodes=args.episodes,
-        out=args.out,
-        eval_every=args.eval_every,
-        curve_episodes=args.curve_episodes,
-    )
+    if args.tensorboard is not None and importlib.util.find_spec("tensorboard") is None:
+        print(f"--tensorboard needs tensorboard, which is not installed: {EXTRA}", file=sys.stderr)
+        return 2
+    rows, seconds, curve = run(scenario, args)
     print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
     print(format_table(rows))
     for label, value in seconds.items():

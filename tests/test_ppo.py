@@ -29,7 +29,10 @@ EPISODES = 10
 
 
 def _example() -> ModuleType:
-    """``examples/ppo_sb3.py`` as a module (examples/ is no package)."""
+    """``examples/ppo_sb3.py`` as a module (examples/ is no package: its folder goes on
+    ``sys.path``, as it does for a script run, for ``ppo_options`` beside it)."""
+    if str(ROOT / "examples") not in sys.path:
+        sys.path.insert(0, str(ROOT / "examples"))
     path = ROOT / "examples" / "ppo_sb3.py"
     spec = importlib.util.spec_from_file_location("ppo_sb3", path)
     assert spec is not None and spec.loader is not None
@@ -133,3 +136,44 @@ def test_main_rejects_an_unknown_scenario(capsys: pytest.CaptureFixture[str]) ->
     assert "no scenario named 'nowhere'" in capsys.readouterr().err
     assert ppo_sb3.main([str(file), "--scenario", "long-16x16", "--eval-every", "-1"]) == 2
     assert "--eval-every" in capsys.readouterr().err
+
+
+def test_main_s_options_pick_the_work_and_write_tensorboard_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    logs, out = tmp_path / "tb", tmp_path / "out"
+    file = ROOT / "scenarios" / "fleet_one_charger.yaml"
+    short = ["--timesteps", "1024", "--episodes", "1", "--eval-every", "0", "--fql-episodes", "2"]
+    argv = [str(file), *short, "--baselines", "none", "--tensorboard", str(logs), "--out", str(out)]
+    assert ppo_sb3.main(argv) == 0
+    said = capsys.readouterr()
+    rows = [line.split(" | ")[0] for line in said.out.splitlines() if line.startswith("| ")]
+    assert rows == ["| method", "| ---", "| ppo (1024 steps)", "| fql (trained, 2 episodes)"]
+    for meter in ("ppo: 100% 1024/1024 [", "fql: 100% 2/2 [", "evaluation: 100% 2/2 ["):
+        assert meter in said.err  # (stderr is no terminal here: a line per tenth)
+    assert "step/s" not in said.out
+    events = EventAccumulator(str(logs / "ppo_1"))  # SB3's run folder
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"episode/completed", "episode/depleted", "episode/wait", "time/fps"} <= tags
+    assert [event.step for event in events.Scalars("episode/depleted")] == [1024]
+
+
+def test_main_refuses_tensorboard_without_it(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name == "tensorboard" else real(name, *a),
+    )
+    file = ROOT / "scenarios" / "fleet_one_charger.yaml"
+    assert ppo_sb3.main([str(file), "--tensorboard", "tb"]) == 2
+    assert capsys.readouterr().err == (
+        "--tensorboard needs tensorboard, which is not installed: "
+        "pip install 'arp-fleet[tensorboard]'\n"
+    )

@@ -67,7 +67,7 @@ def test_run_writes_tables_summary_and_figures(
     out = tmp_path / "out"
     assert main(["run", str(file), "--out", str(out)]) == 0
     captured = capsys.readouterr()
-    assert "episode 1/15" in captured.err
+    assert "fleet run: " in captured.err and "/15 [" in captured.err  # (a line per tenth)
     assert "tiny: mixed seed 7" in captured.out
     assert "converged, reported" in captured.out  # a learner among the robots: training
 

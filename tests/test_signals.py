@@ -8,11 +8,13 @@ import signal
 import subprocess
 import sys
 import time
+from io import StringIO
 from pathlib import Path
 
 import pytest
 
 from fleet.cli import commands as cli
+from fleet.cli.progress import Progress
 from fleet.cli.signals import Interrupted, interrupting
 from fleet.outputs import INCOMPLETE, LOCK
 
@@ -142,7 +144,7 @@ def test_sigterm_stops_a_sweep_marks_its_folder_and_resume_completes_it(tmp_path
     sweep.write_text(SLOW_SWEEP)
     argv = ["sweep", str(sweep), "--out", str(out), "--workers", "1", "--no-figures"]
     process, err = _start(argv, tmp_path)
-    _wait_for(err, "[2/3]", process)
+    _wait_for(err, " 2/3 [", process)  # (a line a third of the sweep: a pipe is no terminal)
     status = _stop(process, signal.SIGTERM)
     said = err.read_text()
     assert status == 143, said
@@ -237,7 +239,11 @@ def test_a_long_episode_shows_its_progress(monkeypatch: pytest.MonkeyPatch) -> N
 
     monkeypatch.setattr(fleet_runs, "PROGRESS_TICKS", 100)
     scenario = load_one_scenario(LIFELONG, None, ())
-    said: list[str] = []
-    run_scenario(scenario, "threshold", 0, progress=said.append)
-    ticks = [line for line in said if "tick" in line]
-    assert ticks == [f"episode 1: tick {t} of 400" for t in (100, 200, 300, 400)]
+    stream = StringIO()  # no terminal: a line per tenth of the work, here a quarter each
+    with Progress("fleet run", "episode", stream=stream) as progress:
+        run_scenario(scenario, "threshold", 0, progress=progress)
+    lines = stream.getvalue().splitlines()
+    percents = [f"fleet run: {share:3}" for share in (25, 50, 75, 100)]
+    assert [line.split("%")[0] for line in lines] == percents
+    shown = [line.split(", ")[-1] for line in lines]
+    assert shown == [f"episode 1: tick {t} of 400]" for t in (100, 200, 300, 400)]

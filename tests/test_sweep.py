@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import http.server
+import io
 import os
 import signal
 import socket
@@ -22,6 +23,7 @@ import yaml
 from conftest import corridor
 
 from fleet.cli.commands import main
+from fleet.cli.progress import Progress
 from fleet.experiments import sweep as sweep_module
 from fleet.experiments.executors import PARENT_CHECK_SECONDS, ExecutorError, run_local
 from fleet.experiments.sweep import MANIFEST, code_digest, run_sweep
@@ -176,15 +178,15 @@ def test_local_executor_reports_a_dead_worker() -> None:
 def test_interrupted_sweep_resumes_with_every_run_once(tmp_path: Path, workers: int) -> None:
     sweep = load_sweep(write_sweep(tmp_path, GRID))
     out = tmp_path / "out"
-    seen: list[str] = []
 
-    def ctrl_c_after_five(line: str) -> None:
-        seen.append(line)
-        if len(seen) == 5:
-            raise KeyboardInterrupt
+    class CtrlCAfterFive(Progress):
+        def advance(self, units: int = 1, note: str = "") -> None:
+            super().advance(units, note)
+            if self.done == 5:
+                raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(sweep, out, workers=workers, progress=ctrl_c_after_five)
+        run_sweep(sweep, out, workers=workers, progress=CtrlCAfterFive("s", "run", quiet=True))
     assert len(run_ids(out / RESULTS)) == 5
     assert '"status": "interrupted"' in (out / MANIFEST).read_text()
     report = run_sweep(sweep, out, workers=2, resume=True)
@@ -345,19 +347,22 @@ def test_a_resume_says_when_the_rows_came_from_other_code(tmp_path: Path) -> Non
     path = write_sweep(tmp_path, {"policy": ["fis"]})
     run_sweep(load_sweep(path), tmp_path / "out")
     grown = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1]})
-    said: list[str] = []
-    run_sweep(load_sweep(grown), tmp_path / "out", resume=True, progress=said.append)
-    assert not any(line.startswith("note:") for line in said)  # the same code
+
+    def said(path: Path) -> tuple[list[str], sweep_module.SweepReport]:
+        stream = io.StringIO()  # quiet: the notes alone
+        progress = Progress("s", "run", quiet=True, stream=stream)
+        report = run_sweep(load_sweep(path), tmp_path / "out", resume=True, progress=progress)
+        return stream.getvalue().splitlines(), report
+
+    assert said(grown)[0] == []  # the same code
     manifest = tmp_path / "out" / MANIFEST
     manifest.write_text(manifest.read_text().replace(code_digest(), "0123456789abcdef"))
     grown = write_sweep(tmp_path, {"policy": ["fis"], "seed": [0, 1, 2]})
-    said.clear()
-    report = run_sweep(load_sweep(grown), tmp_path / "out", resume=True, progress=said.append)
-    assert said[0].startswith("note: runs already in ") and "0123456789abcdef" in said[0]
+    lines, report = said(grown)
+    assert lines[0].startswith("note: runs already in ") and "0123456789abcdef" in lines[0]
     assert (report.skipped, report.done) == (2, 1)  # a note: the rows stand
-    said.clear()
-    run_sweep(load_sweep(grown), tmp_path / "out", resume=True, progress=said.append)
-    assert "0123456789abcdef" in said[0]  # said again: the folder still holds those rows
+    lines, _ = said(grown)
+    assert "0123456789abcdef" in lines[0]  # said again: the folder still holds those rows
 
 
 def test_two_sweeps_never_write_one_folder(tmp_path: Path) -> None:
@@ -490,7 +495,8 @@ def test_smoke_sweep_on_the_command_line(
     err = capsys.readouterr().err.splitlines()
     sweep: Sweep = load_sweep(SMOKE)
     assert len(sweep.runs) == 18
-    assert sum(line.startswith("[") for line in err) == 18  # a progress line per run
+    meter = [line for line in err if line.startswith("fleet sweep: ") and "/18 [" in line]
+    assert len(meter) == 10  # not a line per run: a pipe's line per tenth
     assert len(rows(out / RESULTS)) == 18
     assert (out / "contention.png").stat().st_size > 0
     assert (out / "contention_depletion_rate.png").stat().st_size > 0

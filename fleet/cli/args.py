@@ -104,9 +104,16 @@ def report_problems(lines: Sequence[str]) -> int:
     return EXIT_PROBLEMS
 
 
-def progress(line: str) -> None:
-    """A command's progress line, to the standard error at once (its results go elsewhere)."""
-    print(line, file=sys.stderr, flush=True)
+def add_quiet_option(parser: argparse.ArgumentParser) -> None:
+    """``-q``, ``--quiet``, ``--no-progress``: no progress (:mod:`fleet.cli.progress`)."""
+    parser.add_argument(
+        "-q",
+        "--quiet",
+        "--no-progress",
+        dest="quiet",
+        action="store_true",
+        help="show no progress on stderr (no bar, no lines); results and problems still show",
+    )
 
 
 def out_problems(out: Path) -> list[str]:

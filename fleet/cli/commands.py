@@ -14,6 +14,7 @@ from fleet import limits
 from fleet.cli import signals
 from fleet.cli.args import (
     add_out_option,
+    add_quiet_option,
     add_scenario_arguments,
     add_set_option,
     given_overrides,
@@ -23,10 +24,10 @@ from fleet.cli.args import (
     out_problems,
     override_problems,
     positive_int,
-    progress,
     report_problems,
     seed_value,
 )
+from fleet.cli.progress import Progress
 from fleet.cli.train import add_train_commands
 from fleet.outputs import FolderBusy, OutputFolder, WriteFailed
 from fleet.scenario.file_text import missing_file
@@ -74,6 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = "make the runs on N local processes (the same results; default: 1)"
     rep.add_argument("--workers", type=positive_int, default=1, metavar="N", help=help_text)
     add_set_option(rep)
+    add_quiet_option(rep)
     rep.set_defaults(handler=_cmd_reproduce)
 
     val = commands.add_parser("validate", help="check scenario files without running them")
@@ -103,6 +105,7 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
     run.add_argument(
         "--animate", action="store_true", help="also write animation.gif (needs pillow)"
     )
+    add_quiet_option(run)
     run.set_defaults(handler=_cmd_run)
 
 
@@ -124,6 +127,7 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
         "--resume", action="store_true", help="go on with DIR's results: skip the runs there"
     )
     swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_quiet_option(swp)
     swp.set_defaults(handler=_cmd_sweep)
 
 
@@ -164,17 +168,18 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
-    progress(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)")
+    bar = Progress("fleet reproduce", "run", quiet=args.quiet)
+    bar.say(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)")
     folder = OutputFolder(args.out, "fleet reproduce")
     try:
-        with folder.open():
+        with folder.open(), bar:
             report = reproduce(
                 path,
                 args.out,
                 args.seeds,
                 methods,
                 figures=not args.no_figures,
-                progress=True,
+                progress=bar,
                 overrides=overrides,
                 via_fleet=args.via_fleet,
                 workers=args.workers,
@@ -235,7 +240,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.executor == "local" and (problem := _workers_problem(args.workers)):
         return report_problems([problem])
     workers = min(args.workers or len(os.sched_getaffinity(0)), len(sweep.runs))
-    progress(
+    bar = Progress("fleet sweep", "run", quiet=args.quiet)
+    bar.say(
         f"fleet sweep {args.file}: {len(sweep.runs)} runs, {workers} {args.executor} "
         f"worker(s), results in {out / RESULTS}"
     )
@@ -246,15 +252,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     try:
-        report = run_sweep(
-            sweep,
-            out,
-            executor=args.executor,
-            workers=workers,
-            address=args.address,
-            resume=args.resume,
-            progress=progress,
-        )
+        with bar:
+            report = run_sweep(
+                sweep,
+                out,
+                executor=args.executor,
+                workers=workers,
+                address=args.address,
+                resume=args.resume,
+                progress=bar,
+            )
     except ScenarioError as err:
         return report_problems(err.problems)
     except executors.ExecutorUnavailable as err:  # before any run: no results file, manifest failed
@@ -330,13 +337,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path(scenario.outputs.dir)
     if problems := out_problems(out):
         return report_problems(problems)
-    progress(
-        f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}"
-    )
+    bar = Progress("fleet run", "episode", quiet=args.quiet)
+    bar.say(f"fleet run {args.file}: {scenario.name}, {args.method or 'own policies'}, seed {seed}")
     folder = OutputFolder(out, "fleet run")
     try:
         with folder.open():
-            report = run_command.run_scenario(scenario, args.method, seed, progress=progress)
+            with bar:
+                report = run_command.run_scenario(scenario, args.method, seed, progress=bar)
             run_command.write_outputs(report, out, animate=animate)
     except KeyboardInterrupt as stop:
         return _stopped("fleet run", stop, folder.left())

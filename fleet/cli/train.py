@@ -6,6 +6,7 @@ import _thread
 import argparse
 import contextlib
 import csv
+import functools
 import io
 import shlex
 import signal
@@ -19,6 +20,7 @@ from fleet import limits
 from fleet.cli import signals
 from fleet.cli.args import (
     add_out_option,
+    add_quiet_option,
     add_scenario_arguments,
     fleet_method_list,
     given_overrides,
@@ -26,10 +28,10 @@ from fleet.cli.args import (
     method_name,
     out_problems,
     positive_int,
-    progress,
     report_problems,
     seed_value,
 )
+from fleet.cli.progress import Progress
 from fleet.outputs import OutputFolder, WriteFailed, write_text
 
 STOP_GRACE = 2.0
@@ -62,6 +64,12 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     trn.add_argument(
         "--checkpoint-every", type=positive_int, default=10, metavar="K", help=help_text
     )
+    help_text = (
+        "also write each episode's return, share at D, depletions, steps, eps, waits and "
+        "charges as TensorBoard event files into DIR (the [tensorboard] extra)"
+    )
+    trn.add_argument("--tensorboard", type=Path, metavar="DIR", help=help_text)
+    add_quiet_option(trn)
     trn.set_defaults(handler=_cmd_train)
 
     evl = commands.add_parser(
@@ -80,6 +88,7 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     )
     evl.add_argument("--baselines", type=_baselines, metavar="M1,M2", help=help_text)
     add_out_option(evl, "also write eval.csv")
+    add_quiet_option(evl)
     evl.set_defaults(handler=_cmd_eval)
 
 
@@ -90,7 +99,10 @@ def _baselines(text: str) -> tuple[str, ...]:
 def _cmd_train(args: argparse.Namespace) -> int:
     from fleet.experiments import train_command
     from fleet.experiments.checkpoint import CheckpointError
+    from fleet.experiments.tensorboard_log import writer_problem
 
+    if args.tensorboard is not None and (problem := writer_problem()):
+        return report_problems([f"fleet train: {problem}"])
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if problems:
         return report_problems(problems)
@@ -100,6 +112,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     seed = scenario.seeds[0] if args.seed is None and args.resume is None else args.seed
     out = args.out if args.out is not None else Path("out") / "train" / scenario.name
     if problems := out_problems(out) or _kept_checkpoint(out, args.resume):
+        return report_problems(problems)
+    if args.tensorboard is not None and (problems := out_problems(args.tensorboard)):
         return report_problems(problems)
     try:
         training, curve = train_command.start_training(
@@ -115,7 +129,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
             f"them too (episodes in all), so give more than {training.episodes}"
         )
         return report_problems([problem])
-    progress(
+    bar = Progress("fleet train", "episode", quiet=args.quiet)
+    bar.say(
         f"fleet train {args.file}: {scenario.name}, {training.method or 'own policies'}, "
         f"seed {training.seed}"
         + (f", from episode {training.episodes} of {args.resume}" if args.resume else "")
@@ -123,15 +138,16 @@ def _cmd_train(args: argparse.Namespace) -> int:
     last = out / train_command.CHECKPOINT
     folder = OutputFolder(out, "fleet train", _resume_command(args, out, last))
     try:
-        with folder.open(), _stop_after_episode() as stop:
+        with folder.open(), _stop_after_episode() as stop, bar:
             report = train_command.train_scenario(
                 training,
                 curve,
                 out,
                 episodes=args.episodes,
                 checkpoint_every=args.checkpoint_every,
-                progress=progress,
+                progress=bar,
                 stop=stop,
+                tensorboard=args.tensorboard,
             )
             if report.stopped:
                 folder.stopped(f"interrupted after episode {report.training.episodes}")
@@ -170,6 +186,7 @@ def _resume_command(args: argparse.Namespace, out: Path, checkpoint: Path) -> st
     words += ["--share"] if args.share else []
     words += ["--episodes", str(args.episodes)] if args.episodes is not None else []
     words += ["--checkpoint-every", str(args.checkpoint_every)]
+    words += ["--tensorboard", str(args.tensorboard)] if args.tensorboard is not None else []
     return shlex.join([*words, "--out", str(out), "--resume", str(checkpoint)])
 
 
@@ -230,20 +247,29 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         problems = out_problems(args.out)
     if problems:
         return report_problems(problems)
-    first = []
+    training = None
     if args.checkpoint is not None:
         try:
             checkpoint = load_checkpoint(args.checkpoint, robots=len(scenario.robots))
             training = training_from(checkpoint, scenario, same_scenario=False)
         except CheckpointError as err:
             return report_problems(err.problems)
-        first.append(evaluation.evaluate_training(training, episodes=args.episodes, seed=args.seed))
     baselines = args.baselines if args.baselines is not None else evaluation.BASELINES
-    if not first and not baselines:
+    if training is None and not baselines:
         return report_problems(["fleet eval: nothing to evaluate: give --checkpoint or baselines"])
-    rows = evaluation.compare(
-        scenario, first, baselines, episodes=args.episodes, seed=args.seed, progress=progress
-    )
+    with Progress("fleet eval", "episode", quiet=args.quiet) as bar:
+        bar.start(args.episodes * ((training is not None) + len(baselines)))
+        first = []
+        if training is not None:
+            tell = functools.partial(bar.advance, 1, "trained")
+            first.append(
+                evaluation.evaluate_training(
+                    training, episodes=args.episodes, seed=args.seed, on_episode=tell
+                )
+            )
+        rows = evaluation.compare(
+            scenario, first, baselines, episodes=args.episodes, seed=args.seed, progress=bar
+        )
     print(f"{scenario.name}: {args.episodes} paired episodes, seed {args.seed} (means)")
     columns = evaluation.columns_for(scenario)
     print(evaluation.format_table(rows, columns))

@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from fleet.env import FleetEnv, load_scenario
 from fleet.experiments import fleet_runs
 from fleet.experiments.metrics import METRICS, episode_result, summarise
 from fleet.scenario.model import Scenario
+
+if TYPE_CHECKING:
+    from fleet.cli.progress import Progress
 
 BASELINES: tuple[str, ...] = ("fis", "threshold", "reserve", "oracle", "random")
 """What a trained fleet is compared with by default."""
@@ -48,6 +51,9 @@ def columns_for(scenario: Scenario) -> tuple[str, ...]:
 
 
 _Play = Callable[[int, int], dict[str, EpisodeRecord]]
+
+Tell = Callable[[], None]
+"""Called after each evaluation episode (a command's progress)."""
 
 ROWS_KEPT = 10_000
 """Per-episode rows an :class:`Evaluation` keeps (its first ones); its means are over all."""
@@ -139,12 +145,14 @@ def evaluate_actor(
     label: str = "actor",
     max_cycles: int | None = None,
     env: FleetEnv | None = None,
+    on_episode: Tell | None = None,
 ) -> Evaluation:
     """``actor`` (see :data:`fleet.experiments.fleet_runs.Actor`) on ``scenario`` for ``episodes``
-    paired episodes, in ``env`` if given (else one built from ``scenario`` and ``max_cycles``)."""
+    paired episodes, in ``env`` if given (else one built from ``scenario`` and ``max_cycles``);
+    ``on_episode`` after each."""
     env = env if env is not None else FleetEnv(scenario, max_cycles=max_cycles)
     play = partial(fleet_runs.play_episode, env, actor, traces=False)
-    return _evaluate(env, play, episodes, seed, label)
+    return _evaluate(env, play, episodes, seed, label, on_episode)
 
 
 def evaluate_policies(
@@ -156,6 +164,7 @@ def evaluate_policies(
     seed: int,
     label: str,
     max_cycles: int | None = None,
+    on_episode: Tell | None = None,
 ) -> Evaluation:
     """One policy per robot (with the robot's agent config) for ``episodes`` paired episodes;
     the policies are used as they are: wrap learners in ``Greedy`` first."""
@@ -163,7 +172,7 @@ def evaluate_policies(
     env = FleetEnv(scenario, max_cycles=max_cycles, route_info=routes, agents=list(agents))
     by_agent = dict(zip(env.possible_agents, policies, strict=True))
     play = partial(fleet_runs.policy_episode, env, by_agent, traces=False)
-    return _evaluate(env, play, episodes, seed, label)
+    return _evaluate(env, play, episodes, seed, label, on_episode)
 
 
 def evaluate_method(
@@ -173,34 +182,38 @@ def evaluate_method(
     episodes: int,
     seed: int,
     max_cycles: int | None = None,
+    on_episode: Tell | None = None,
 ) -> Evaluation:
     """A baseline (or an untrained learner, acting greedily on empty tables) on every robot of
     ``scenario`` (or of the one scenario of a YAML file, or a mapping)."""
     scenario = load_scenario(scenario)
+    options = {"episodes": episodes, "seed": seed, "label": method, "on_episode": on_episode}
     if method in fleet_runs.JOINT_METHODS:
         env = FleetEnv(scenario, max_cycles=max_cycles, route_info=True)
         actor = fleet_runs.JOINT_METHODS[method](env)
-        return evaluate_actor(scenario, actor, episodes=episodes, seed=seed, label=method, env=env)
+        return evaluate_actor(scenario, actor, env=env, **options)
     methods = [method] * len(scenario.robots)
     policies, agents = fleet_runs.make_fleet_policies(scenario, methods, seed, share=False)
     greedy = [_greedy(p) for p in policies]
-    return evaluate_policies(
-        scenario, greedy, agents, episodes=episodes, seed=seed, label=method, max_cycles=max_cycles
-    )
+    return evaluate_policies(scenario, greedy, agents, max_cycles=max_cycles, **options)
 
 
 def evaluate_training(
-    training: fleet_runs.Training, *, episodes: int, seed: int, label: str | None = None
+    training: fleet_runs.Training,
+    *,
+    episodes: int,
+    seed: int,
+    label: str | None = None,
+    on_episode: Tell | None = None,
 ) -> Evaluation:
     """The fleet a ``Training`` has trained, greedy, on its own scenario."""
     agents = training.env.possible_agents
     greedy = [_greedy(training.policies[a]) for a in agents]
     configs = [training.env.robots[a].config for a in agents]
     label = label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)"
+    options = {"episodes": episodes, "seed": seed, "label": label, "on_episode": on_episode}
     scenario, cycles = training.scenario, training.max_cycles
-    return evaluate_policies(
-        scenario, greedy, configs, episodes=episodes, seed=seed, label=label, max_cycles=cycles
-    )
+    return evaluate_policies(scenario, greedy, configs, max_cycles=cycles, **options)
 
 
 def compare(
@@ -211,15 +224,15 @@ def compare(
     episodes: int,
     seed: int,
     max_cycles: int | None = None,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> list[Evaluation]:
-    """``first`` (trained fleets, other controllers), then each baseline on the same episodes."""
+    """``first`` (trained fleets, other controllers), then each baseline on the same episodes;
+    ``progress`` counts the baselines' episodes (started by the caller)."""
     rows = list(first)
     options = {"episodes": episodes, "seed": seed, "max_cycles": max_cycles}
     for method in baselines:
-        if progress is not None:
-            progress(f"evaluating {method} over {episodes} episodes")
-        rows.append(evaluate_method(scenario, method, **options))
+        tell = partial(progress.advance, 1, method) if progress is not None else None
+        rows.append(evaluate_method(scenario, method, on_episode=tell, **options))
     return rows
 
 
@@ -233,9 +246,11 @@ def format_table(evaluations: Sequence[Evaluation], columns: Sequence[str] = COL
     return "\n".join("| " + " | ".join(cells) + " |" for cells in rows)
 
 
-def _evaluate(env: FleetEnv, play: _Play, episodes: int, seed: int, label: str) -> Evaluation:
+def _evaluate(
+    env: FleetEnv, play: _Play, episodes: int, seed: int, label: str, on_episode: Tell | None
+) -> Evaluation:
     """``play(index, env_seed)`` for each paired episode, each one's metrics summed as it ends
-    (the first :data:`ROWS_KEPT` rows kept)."""
+    (the first :data:`ROWS_KEPT` rows kept), ``on_episode`` told after each."""
     rows: list[dict[str, float]] = []
     totals: dict[str, _Mean] = {}
     for i, env_seed in enumerate(iter_episode_seeds(seed, episodes), start=1):
@@ -246,6 +261,8 @@ def _evaluate(env: FleetEnv, play: _Play, episodes: int, seed: int, label: str) 
             totals[key].add(value)
         if len(rows) < ROWS_KEPT:
             rows.append(row)
+        if on_episode is not None:
+            on_episode()
     return Evaluation(label, rows, episodes, totals or None)
 
 

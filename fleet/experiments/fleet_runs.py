@@ -284,19 +284,13 @@ def train(
     *,
     share: bool = False,
     max_cycles: int | None = None,
-    on_episode: Callable[[int, int, dict[str, EpisodeRecord]], None] | None = None,
     traces: bool = True,
-    on_tick: Ticker | None = None,
 ) -> FleetRun:
     """Run ``method`` on every robot of ``scenario`` (``None``: each robot's own ``policy``):
     learners (and ``random``) until each has ``training.successes`` successes or
     ``training.max_episodes`` ran, deterministic baselines one episode. ``share`` gives the
-    learners of one method one table; ``on_episode(index, budget, records)`` follows each.
-    ``traces``: as :attr:`Training.traces`; ``on_tick``: as :attr:`Training.on_tick`."""
+    learners of one method one table; ``traces``: as :attr:`Training.traces`."""
     training = Training(scenario, method, seed, share=share, max_cycles=max_cycles, traces=traces)
-    training.on_tick = on_tick
     while not training.finished:
-        records = training.run_episode()
-        if on_episode is not None:
-            on_episode(training.episodes, training.budget, records)
+        training.run_episode()
     return training.result()

@@ -11,17 +11,19 @@ import dataclasses
 import io
 import itertools
 import re
-import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
+
+if TYPE_CHECKING:
+    from fleet.cli.progress import Progress
 
 CSV_COLUMNS: tuple[str, ...] = tuple(
     "scenario method seed epochs final_bl steps a1 a2 converged outcome total_reward charges "
@@ -209,12 +211,12 @@ def reproduce_scenarios(
     *,
     source: str = "<memory>",
     figures: bool = True,
-    progress: bool = False,
+    progress: Progress | None = None,
     via_fleet: bool = False,
     workers: int = 1,
 ) -> ReproductionReport:
     """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
-    ``progress`` prints a line per finished scenario to stderr; ``via_fleet`` runs every robot
+    ``progress`` counts the runs as they finish; ``via_fleet`` runs every robot
     through the fleet env; ``workers`` above 1 runs on that many processes (the scenarios must
     pickle). ``ValueError`` before any run if a scenario has more than one robot or station."""
     from fleet.experiments.executors import run_local
@@ -230,13 +232,12 @@ def reproduce_scenarios(
     keys = itertools.product(range(len(scenarios)), chosen, range(seeds))
     tasks: list[RunTask] = [(key, scenarios[key[0]], run) for key in keys]
     results: dict[RunKey, RunResult] = {}
-    left = [len(chosen) * seeds] * len(scenarios)  # runs still out, per scenario
+    if progress is not None:
+        progress.start(len(tasks))
     for key, result in run_local(_run_task, tasks, workers):
         results[key] = result
-        left[key[0]] -= 1
-        if progress and not left[key[0]]:
-            elapsed = time.perf_counter() - start
-            print(f"  {scenarios[key[0]].name}: done ({elapsed:.1f} s)", file=sys.stderr)
+        if progress is not None:
+            progress.advance(1, scenarios[key[0]].name)
     seconds = time.perf_counter() - start
     done = [
         ScenarioRuns(
@@ -278,7 +279,7 @@ def reproduce(
     methods: Iterable[str] = METHODS,
     *,
     figures: bool = True,
-    progress: bool = False,
+    progress: Progress | None = None,
     overrides: Sequence[str] = (),
     via_fleet: bool = False,
     workers: int = 1,

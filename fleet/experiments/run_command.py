@@ -16,14 +16,17 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from arp_agent.records import EpisodeRecord
-from fleet.experiments.fleet_runs import train
+from fleet.experiments.fleet_runs import Training
 from fleet.experiments.metrics import EpisodeResult, episode_result, summarise
 from fleet.outputs.atomic import write_text
 from fleet.scenario.model import Scenario
 from stations.stats import Sample, SessionRecord
+
+if TYPE_CHECKING:
+    from fleet.cli.progress import Progress
 
 EPISODE_COLUMNS: tuple[str, ...] = tuple(
     "episode robot outcome steps final_bl a1 a2 total_reward charges bumps".split()
@@ -45,11 +48,6 @@ destinations reached (1 or 0 for an episodic robot)."""
 
 REPORTED = "last episode"
 """What the reported episode is (no greedy evaluation exists): ``summary.json``'s ``reported``."""
-
-PROGRESS_EVERY = 10
-"""Trainings longer than :data:`PROGRESS_SHORT` episodes report every this many episodes."""
-
-PROGRESS_SHORT = 20
 
 
 @dataclass
@@ -91,42 +89,30 @@ def pillow_available() -> bool:
     return importlib.util.find_spec("PIL") is not None
 
 
-def should_report(index: int, budget: int) -> bool:
-    """Whether episode ``index`` of ``budget`` gets a progress line: every one of a short
-    training, else the first and every :data:`PROGRESS_EVERY`-th."""
-    return budget <= PROGRESS_SHORT or index == 1 or index % PROGRESS_EVERY == 0
-
-
 def run_scenario(
     scenario: Scenario,
     method: str | None,
     seed: int,
     *,
     share: bool = False,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> RunReport:
     """Run ``method`` (None: each robot's own ``policy``) on ``scenario`` as
     :func:`fleet.experiments.fleet_runs.train` does, keeping the last episode's env data;
-    ``progress`` gets a short line per episode (every :data:`PROGRESS_EVERY` for long trainings)."""
+    ``progress`` counts the episodes (and the ticks of a long one)."""
     started = time.perf_counter()
     n = len(scenario.robots)
-
-    ran = 0
-    length = scenario.episode_length()
-
-    def tick(ticks: int) -> None:  # (a long episode: it is going)
+    training = Training(scenario, method, seed, share=share)
+    if progress is not None:
+        progress.start(training.budget)
+        training.on_tick = ticking(training, progress)
+    while not training.finished:
+        records = training.run_episode()
         if progress is not None:
-            progress(f"episode {ran + 1}: tick {ticks:,} of {length:,}")
-
-    def report(index: int, budget: int, records: dict[str, EpisodeRecord]) -> None:
-        nonlocal ran
-        ran = index
-        if progress is not None and should_report(index, budget):
             done = sum(r.success for r in records.values())
             steps = max(r.steps for r in records.values())
-            progress(f"episode {index}/{budget}: {done}/{n} robots reached D, max steps {steps}")
-
-    run = train(scenario, method, seed, share=share, on_episode=report, on_tick=tick)
+            progress.advance(1, f"{done}/{n} robots reached D, max steps {steps}")
+    run = training.result()
     env = run.env
     assert env is not None
     return RunReport(
@@ -142,6 +128,18 @@ def run_scenario(
         sessions=[s.stats.records() for s in env.stations],
         wall_time=time.perf_counter() - started,
     )
+
+
+def ticking(training: Training, progress: Progress) -> Callable[[int], None]:
+    """A :attr:`~fleet.experiments.fleet_runs.Training.on_tick` that tells ``progress`` how far
+    the episode under way has got (a lifelong one of millions of ticks is one episode)."""
+    length = training.scenario.episode_length()
+
+    def tick(ticks: int) -> None:
+        note = f"episode {training.episodes}: tick {ticks:,} of {length:,}"
+        progress.within(ticks / length, note)
+
+    return tick
 
 
 def _row(record: EpisodeRecord, lifelong: bool) -> dict[str, Any]:

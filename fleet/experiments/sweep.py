@@ -13,11 +13,12 @@ import json
 import platform
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import closing, contextmanager, suppress
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import fleet
 from fleet.experiments import sweep_results as results
@@ -25,6 +26,9 @@ from fleet.experiments.executors import ExecutorName, run_tasks
 from fleet.experiments.metrics import fleet_episode, summarise
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
 from fleet.outputs import FolderBusy, LineFile, OutputFolder, WriteFailed, write_text
+
+if TYPE_CHECKING:
+    from fleet.cli.progress import Progress
 
 MANIFEST = "manifest.json"
 """The manifest's name in a sweep's output folder: what was run, how, and how far it got."""
@@ -78,10 +82,11 @@ def run_sweep(
     workers: int = 1,
     address: str | None = None,
     resume: bool = False,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> SweepReport:
     """Make every run of ``sweep`` not yet in ``out/results.csv``, appending one row each, then
-    (all in) rewrite it in run order. ``progress`` gets one line per finished run. Raises
+    (all in) rewrite it in run order. ``progress`` counts the runs (the parent's, as each
+    finished run's outcome reaches it) and gets the notes. Raises
     ``SweepError`` if the results exist and ``resume`` is off, or are another sweep's, or another
     sweep is writing to ``out``; ``ExecutorError`` if the executor cannot start or broke down (the
     rows written stand); a ``KeyboardInterrupt`` is passed on after the manifest says so."""
@@ -92,7 +97,8 @@ def run_sweep(
         now = code_digest()
         if progress is not None and (other := [code for code in codes if code != now]):
             made = f"were made by other code ({', '.join(other)}; now {now})"
-            progress(f"note: runs already in {csv_path} {made}: theirs and this code's may differ")
+            note = f"note: runs already in {csv_path} {made}: theirs and this code's may differ"
+            progress.say(note, always=True)
         if now not in codes:
             codes.append(now)
         report = SweepReport(planned=len(sweep.runs), skipped=len(done))
@@ -101,6 +107,8 @@ def run_sweep(
         workers = max(1, min(workers, len(todo)))  # (no idle worker is started)
         how = {"executor": executor, "workers": workers, "started": _now()}
         _write_manifest(out, sweep, header, report, how, codes)
+        if progress is not None:
+            progress.start(report.planned, done=report.skipped)
         try:
             outcomes = run_tasks(executor, run_task, todo, workers, address) if todo else _none()
             with LineFile(csv_path) as file, closing(outcomes):
@@ -116,7 +124,7 @@ def run_sweep(
                         file.write(results.csv_line(row))
                         report.done += 1
                     if progress is not None:
-                        progress(_progress_line(report, run, outcome))
+                        progress.advance(1, f"{len(report.failed)} failed" if report.failed else "")
             report.status = "incomplete" if report.failed else "complete"
         except BaseException as exc:
             report.status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
@@ -224,18 +232,6 @@ def code_digest() -> str:
 
 def _none() -> Iterator[Outcome]:
     yield from ()
-
-
-def _progress_line(report: SweepReport, run: Run, outcome: Outcome) -> str:
-    count = f"[{report.skipped + report.done + len(report.failed)}/{report.planned}]"
-    cell = " ".join(f"{key}={results.cell_text(value)}" for key, value in run.cell.items())
-    if outcome.error is not None or outcome.metrics is None:
-        return f"{count} {cell}: FAILED: {outcome.error}"
-    m = outcome.metrics
-    return (
-        f"{count} {cell}: completion {m['completion_rate']:.2f}, wait {m['wait_mean']:.1f}, "
-        f"depleted {m['depleted']:g}, {outcome.wall_time:.2f} s"
-    )
 
 
 def _now() -> str:

@@ -11,17 +11,22 @@ import csv
 import io
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from arp_agent.records import EpisodeRecord
 from fleet.experiments import checkpoint
 from fleet.experiments.checkpoint import CURVE_COLUMNS
 from fleet.experiments.fleet_runs import Training
-from fleet.experiments.run_command import should_report
+from fleet.experiments.run_command import ticking
 from fleet.outputs.appending import LineFile
 from fleet.reports.figures import new_figure, save_figure
 from fleet.scenario.model import Scenario
+
+if TYPE_CHECKING:
+    from fleet.cli.progress import Progress
 
 LEARNERS: tuple[str, ...] = ("fql", "ql")
 
@@ -105,27 +110,29 @@ def train_scenario(
     *,
     episodes: int | None = None,
     checkpoint_every: int = 10,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
     stop: Callable[[], bool] | None = None,
+    tensorboard: Path | None = None,
 ) -> TrainReport:
     """Train until ``episodes`` episodes in all (None: the scenario's rule), writing the curve
-    and checkpoints into ``out``. ``stop`` is asked after every episode: True ends training
-    there, with a checkpoint of every episode run (a Ctrl-C in ``fleet train``)."""
+    and checkpoints into ``out`` (and each episode's scalars into ``tensorboard``, a folder:
+    :mod:`fleet.experiments.tensorboard_log`). ``stop`` is asked after every episode: True ends
+    training there, with a checkpoint of every episode run (a Ctrl-C in ``fleet train``)."""
+    from fleet.experiments.tensorboard_log import EpisodeLog
+
     out.mkdir(parents=True, exist_ok=True)
     started, resumed_from = time.perf_counter(), training.episodes
     in_episodes, stopped = 0.0, False
     total = episodes if episodes is not None else training.budget
-
-    if progress is not None:  # (a long episode: it is going)
-        length = training.scenario.episode_length()
-        training.on_tick = lambda ticks: progress(
-            f"episode {training.episodes}: tick {ticks:,} of {length:,}"
-        )
+    log = EpisodeLog(tensorboard) if tensorboard is not None else nullcontext()
+    if progress is not None:  # (after the writer's imports, which may take seconds: torch)
+        progress.start(total, done=training.episodes)
+        training.on_tick = ticking(training, progress)
 
     def more() -> bool:
         return training.episodes < total and (episodes is not None or not training.finished)
 
-    with LineFile(out / CURVE, "w") as file:
+    with LineFile(out / CURVE, "w") as file, log:
         file.write(_csv_lines([list(CURVE_COLUMNS), *map(_as_text, curve)]))
         while more():
             tick = time.perf_counter()
@@ -134,11 +141,12 @@ def train_scenario(
             row = curve_row(training, records)
             curve.append(row)
             file.write(_csv_lines([_as_text(row)]))
+            if isinstance(log, EpisodeLog):
+                log.add(training, records, row)
             if training.episodes % checkpoint_every == 0:
                 checkpoint.save_checkpoint(training, out / CHECKPOINT, curve)
-            index = training.episodes
-            if progress is not None and (should_report(index, total) or index == total):
-                progress(_progress_line(training, row, total))
+            if progress is not None:
+                progress.advance(1, _progress_note(row))
             # Asked after the last one too (a Ctrl-C's grace ends there), but done then anyway.
             if stop is not None and stop() and more():
                 stopped = True
@@ -200,13 +208,9 @@ def format_report(report: TrainReport) -> str:
     return "\n".join(lines)
 
 
-def _progress_line(training: Training, row: dict[str, float], total: int) -> str:
-    width = 20
-    filled = round(width * training.episodes / total) if total else width
-    bar = "#" * filled + "." * (width - filled)
+def _progress_note(row: dict[str, float]) -> str:
     return (
-        f"[{bar}] episode {training.episodes}/{total}: {row['success_rate']:.0%} at D, "
-        f"{int(row['depleted'])} depleted, eps {row['epsilon']:.4f}"
+        f"{row['success_rate']:.0%} at D, {int(row['depleted'])} depleted, eps {row['epsilon']:.4f}"
     )
 
 
