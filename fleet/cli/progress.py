@@ -86,16 +86,28 @@ class Progress:
             return
         self.done += units
         self._bar.set_postfix_str(note, refresh=False)
-        self._bar.update(units)
+        self._move(self.done)
         self._line(self.done, note)
 
     def within(self, share: float, note: str) -> None:
-        """The unit under way is ``share`` (0-1) done, as ``note`` says (a long episode)."""
+        """The unit under way is ``share`` (0-1) done, as ``note`` says (a long episode): the
+        bar moves on by that share, so its rate and ETA hold inside one long unit too."""
         if self._bar is None:
             return
+        position = self.done + round(min(max(share, 0.0), 1.0), 2)
+        self._bar.set_postfix_str(note, refresh=False)
+        self._move(position)
+        self._line(position, note)
+
+    def _move(self, position: float) -> None:
+        """The bar at ``position``, through tqdm's update (which keeps its rate)."""
+        bar = self._bar
+        assert bar is not None
+        if position > bar.n:
+            bar.update(position - bar.n)
+        bar.n = position  # (exact, not a sum of float steps)
         if self.live:
-            self._bar.set_postfix_str(note)
-        self._line(self.done + min(max(share, 0.0), 1.0), note)
+            bar.refresh()
 
     def say(self, line: str, always: bool = False) -> None:
         """A line of its own (a command's banner; a note if ``always``: shown even quiet),
