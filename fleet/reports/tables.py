@@ -328,8 +328,10 @@ def _written(report: ReproductionReport) -> str:
     from fleet.reports.headline import HEADLINE_JSON
 
     headline = f", {report.csv_path.with_name(HEADLINE_JSON)}" if report.headline else ""
+    written = report.csv_path.with_name("profile.json")  # (reproduce_file's, not in-memory runs')
+    profile = f", {written}" if written.exists() else ""
     figures = f", {len(report.figures)} figures" if report.figures else ""
-    return f"Wrote {report.csv_path}{headline}{figures}"
+    return f"Wrote {report.csv_path}{headline}{profile}{figures}"
 
 
 def format_report(report: ReproductionReport, paper: PaperTables | None = None) -> str:
