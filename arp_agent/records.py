@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import weakref
-from collections import deque
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -11,12 +10,6 @@ from arp_agent.world import Cell
 
 Outcome = Literal["success", "depleted", "truncated"]
 """How an episode ended: D reached, battery at 0, or the step cap."""
-
-TRACE_STEPS_KEPT = 1_000_000
-"""Steps of per-step lists (trajectory, battery, actions) of earlier episodes that the runs of
-this process keep in all (about 70 bytes a step): past them, :class:`TraceBudget` empties the
-lists of those released first, so that neither a long training nor many runs hold every step
-they took. Read each time a run adds an episode."""
 
 
 @dataclass
@@ -67,11 +60,30 @@ class RunResult:
     table_bytes: int
     """Memory of the learned table (0 for methods without one)."""
     successes_wanted: int = 5
+    dropped: int = 0
+    """Episodes run but no longer in :attr:`episodes` (see :meth:`reported_only`)."""
+    reward: float | None = None
+    """Reward summed over every episode run, once :attr:`episodes` no longer holds them all."""
 
     @property
     def epochs(self) -> int:
         """Episodes run: the paper's "epochs" of Table 2 (meaningful for learners)."""
-        return len(self.episodes)
+        return self.dropped + len(self.episodes)
+
+    @property
+    def run_reward(self) -> float:
+        """Reward summed over every episode of the run (in episode order)."""
+        return sum(e.total_reward for e in self.episodes) if self.reward is None else self.reward
+
+    def reported_only(self) -> RunResult:
+        """The run with only its reported and newest episodes, its other episodes counted in
+        :attr:`epochs` and :attr:`run_reward`: what a reproduction's tables and figures read,
+        in memory that does not grow with the episodes the run took."""
+        reported, newest = self.reported, self.episodes[-1]
+        kept = [reported] if newest is reported else [reported, newest]
+        return dataclasses.replace(
+            self, episodes=kept, dropped=self.epochs - len(kept), reward=self.run_reward
+        )
 
     @property
     def reported(self) -> EpisodeRecord:
@@ -80,51 +92,21 @@ class RunResult:
         return wins[-1] if wins else self.episodes[-1]
 
 
-class TraceBudget:
-    """Keeps a run's per-step lists in bounded memory: each robot's newest episode and its last
-    success (what :attr:`RunResult.reported` and a run's figures read) always keep theirs; the
-    others, once released from that, keep theirs while the released lists of every run of the
-    process hold no more than :data:`TRACE_STEPS_KEPT` steps, and past that the earliest
-    released are emptied first. So runs shorter than that keep every list, as they always did;
-    the scalars of every record are always kept."""
+class ReportedLists:
+    """Keeps a run's per-step lists (trajectory, battery, actions) in bounded memory: a robot's
+    newest episode and its last success keep theirs (what :attr:`RunResult.reported` and a
+    run's figures and tables read); every other record's lists are emptied as soon as it is
+    neither, so a run holds at most two episodes' lists a robot besides the one running. The
+    scalars of every record are kept."""
 
     def __init__(self) -> None:
-        self._newest: dict[object, EpisodeRecord] = {}
-        self._success: dict[object, EpisodeRecord] = {}
-
-    def add(self, robot: object, record: EpisodeRecord) -> None:
-        """``record``, robot ``robot``'s newest episode; lists emptied past the budget."""
-        newest, success = self._newest.get(robot), self._success.get(robot)
-        self._newest[robot] = record
-        if record.success:
-            self._success[robot] = record
-        kept = (record, self._success.get(robot))
-        for old in (newest, success if success is not newest else None):
-            if old is not None and all(old is not other for other in kept):
-                _RELEASED.add(old)
-        _RELEASED.trim(TRACE_STEPS_KEPT)
-
-
-class _Released:
-    """The records whose lists may be emptied, over every run of the process, in the order
-    released; held weakly (a run dropped frees its records), with the steps they held."""
-
-    def __init__(self) -> None:
-        self.records: deque[tuple[weakref.ref[EpisodeRecord], int]] = deque()
-        self.held = 0
+        self.newest: EpisodeRecord | None = None
+        self.success: EpisodeRecord | None = None
 
     def add(self, record: EpisodeRecord) -> None:
-        steps = len(record.actions)
-        if steps:
-            self.records.append((weakref.ref(record), steps))
-            self.held += steps
-
-    def trim(self, steps: int) -> None:
-        while self.held > steps and self.records:
-            ref, held = self.records.popleft()
-            self.held -= held
-            if (old := ref()) is not None:
+        """``record`` is the robot's newest episode: empty the lists of those now neither."""
+        kept = (record, record if record.success else self.success)
+        for old in (self.newest, self.success):
+            if old is not None and all(old is not other for other in kept):
                 old.trajectory, old.battery, old.actions = [], [], []
-
-
-_RELEASED = _Released()
+        self.newest, self.success = kept

@@ -10,7 +10,7 @@ import numpy as np
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.policies.factory import METHODS, agent_for, make_policy
-from arp_agent.records import EpisodeRecord, RunResult, TraceBudget
+from arp_agent.records import EpisodeRecord, ReportedLists, RunResult
 from arp_agent.single_robot import SingleRobot
 from arp_agent.world import World
 
@@ -43,14 +43,14 @@ def run_method(
     policy = make_policy(method, agent, robot_generators(seed, 1)[0])
     robot = SingleRobot(world, agent_for(method, agent))
     episodes: list[EpisodeRecord] = []
-    kept = TraceBudget()  # (the fleet's runs keep the same lists: records stay comparable)
+    kept = ReportedLists()  # (the fleet's runs keep the same lists: records stay comparable)
     wins = 0
     wanted = training.successes if policy.stochastic else 1
     budget = training.max_episodes if policy.stochastic else 1
     while wins < wanted and len(episodes) < budget:
         record = robot.run_episode(policy, training.max_steps, len(episodes) + 1)  # type: ignore[arg-type]
         episodes.append(record)
-        kept.add(0, record)
+        kept.add(record)
         wins += record.success
     return RunResult(
         method=method,

@@ -12,10 +12,10 @@ at validation (``fleet validate`` refuses them too); :func:`run_problems`,
 The memory estimate (:class:`Demand`, :func:`memory_terms`) counts, from measurements of
 ``fleet run``, ``fleet train`` and ``fleet eval`` (peak RSS, docs in the module's constants):
 a robot's known-obstacle row (a byte a cell) and its records, a learner's table, the grid's
-arrays and route cache, every robot-step's station statistics, each training episode's records
-and learning-curve row, a task stream's tasks; for ``fleet run`` also the reported episode's
-trajectories and its figures, which grow with the episode. It leaves out the program itself
-(about 200 MB: Python, numpy, the compiled core).
+arrays and route cache, each training episode's records and learning-curve row, a task
+stream's tasks; for ``fleet run`` also the reported episode's trajectories, its stations'
+records of every visit and its figures, which grow with the episode. It leaves out the program
+itself (about 200 MB: Python, numpy, the compiled core).
 """
 
 from __future__ import annotations
@@ -26,8 +26,6 @@ import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
-
-from arp_agent.records import TRACE_STEPS_KEPT
 
 KB = 1024
 MB = 1024 * 1024
@@ -80,8 +78,8 @@ ROBOTS = Limit("ARP_FLEET_MAX_ROBOTS", 10_000, "robots")
 """Robots in a scenario, listed or generated (``robots.count``)."""
 STEPS = Limit("ARP_FLEET_MAX_STEPS", 10_000_000, "steps")
 """Steps of an episode: ``training.max_steps``, ``episode.max_cycles``, ``episode.horizon``.
-Training, evaluation and sweeps no longer hold per-step lists they do not write out, so their
-memory grows with steps only by :data:`STEP_BYTES`; ``fleet run``'s figures do grow
+Training, evaluation and sweeps hold no per-step lists or visit records they do not write out, so
+their memory grows with steps only by :data:`STEP_BYTES`; ``fleet run``'s figures do grow
 (:data:`FIGURE_STEP_BYTES`), and :func:`run_problems` bounds them by memory."""
 EPISODES = Limit("ARP_FLEET_MAX_EPISODES", 1_000_000, "episodes")
 """Episodes of a run: ``training.max_episodes``, ``fleet train --episodes``, ``fleet eval
@@ -121,13 +119,14 @@ QL_TABLE_BYTES = 101**3 * 2 * 8
 writes into it (transparent huge pages; measured 14-16.5 MB a robot). Robots that share one
 (``--share``) count it once."""
 STEP_BYTES = 8
-"""A robot-step's share of what an episode keeps besides its visits (measured: 3 bytes)."""
-VISIT_BYTES = 1280
-"""A visit to a station, kept to the end of the episode for its statistics: the session with
-its SimPy process and request, its log entries and occupancy samples (measured: 850 bytes to
-1.24 KB). :func:`visit_rate` says how many a robot-step makes, for robots that charge when
-they need to; a learner that shuttles in and out of a station every other step makes 0.5 (0.6
-KB a step), which the estimate does not assume."""
+"""A robot-step's share of what an episode keeps besides its visits' records (measured: 3 bytes)."""
+VISIT_BYTES = 768
+"""A visit to a station whose records are kept (``fleet run``'s figures and station summary
+read them): its frozen record, its log entries and occupancy samples, to the end of the episode
+(measured: 650 bytes, tracemalloc over 5,000 visits to a linear charger). Training, evaluation
+and sweeps keep none: a visit over is tallied, and costs nothing more. :func:`visit_rate` says
+how many a robot-step makes, for robots that charge when they need to; a learner that shuttles
+in and out of a station every other step makes 0.5, which the estimate does not assume."""
 EPISODE_BYTES = 512
 """A training episode's learning-curve row (kept for the checkpoint and its plot)."""
 ROBOT_EPISODE_BYTES = 512
@@ -139,10 +138,8 @@ STOCHASTIC = frozenset({"fql", "ql", "random"})
 
 TRACE_STEP_BYTES = 80
 """A robot-step of an episode's trajectory, battery and action lists (measured: 30-70 bytes),
-which a run keeps for the episodes it reports (three at most: the one running, the last and
-the last success) and, within :data:`TRACES_KEPT` over the process, for earlier ones."""
-TRACES_KEPT = TRACE_STEPS_KEPT
-"""``arp_agent.records.TRACE_STEPS_KEPT``: steps of earlier episodes' lists a process keeps."""
+which a run keeps for the episodes it reports and no others (three at most a robot: the one
+running, the newest and the last success; ``arp_agent.records.ReportedLists``)."""
 FIGURE_STEP_BYTES = 1536
 """A robot-step of ``fleet run``'s figures, drawn from the reported episode: its route
 (markers), its battery line, its station samples (measured: 2.8 KB with 2 robots over 200,000
@@ -221,7 +218,8 @@ def memory_terms(
     demand: Demand, *, traces: bool = False, figures: bool = False, animate: bool = False
 ) -> list[Term]:
     """The estimate of ``demand``'s memory, term by term: what every command holds (training
-    or evaluating); with ``traces``, the per-step lists of the episodes a run reports; with
+    or evaluating); with ``traces``, the per-step lists of the episodes a run reports and its
+    stations' records of every visit; with
     ``figures`` (``fleet run``), its figures too, and its GIF with ``animate``."""
     d, locs = demand, demand.locs
     ql = sum(p == "ql" for p in d.policies)
@@ -230,12 +228,10 @@ def memory_terms(
     fields = min(FIELDS_KEPT, d.cells, d.task_cells + d.stations) if d.tasks else 0
     robots = d.robots * (ROBOT_BYTES + d.cells) + drawing * DRAWING_ROBOT_BYTES
     robots += tables * QL_TABLE_BYTES
-    steps = d.robot_steps * (STEP_BYTES + d.visits * VISIT_BYTES)
+    steps = d.robot_steps * STEP_BYTES
     episodes = d.episodes * (EPISODE_BYTES + d.robots * ROBOT_EPISODE_BYTES)
-    if traces or figures:
-        steps += 3 * d.robot_steps * TRACE_STEP_BYTES
-        if d.episodes > 1:  # (and earlier episodes' lists, within the records' budget)
-            steps += min(TRACES_KEPT, d.robot_steps * (d.episodes - 1)) * TRACE_STEP_BYTES
+    if traces or figures:  # (the lists of the episodes reported, the visits' records)
+        steps += d.robot_steps * (3 * TRACE_STEP_BYTES + d.visits * VISIT_BYTES)
     if figures:
         steps += d.robot_steps * FIGURE_STEP_BYTES
         robots += d.robots * FIGURE_ROBOT_BYTES
@@ -433,24 +429,34 @@ def _lines(where: str, problem: tuple[Loc, str] | None) -> list[str]:
     return [f"{where}: {path}: {message}" if path else f"{where}: {message}"]
 
 
+RUN_BYTES = 2 * KB
+"""A finished run of ``fleet reproduce`` besides its two records and their lists (which
+:meth:`arp_agent.records.RunResult.reported_only` keeps of it): the result, its row and its
+key, held until the results are written. Measured by the peak RSS of ``fleet reproduce
+scenarios/paper.yaml --no-figures`` (``/usr/bin/time -v``): 211 MB with 1 seed, 228 MB with 40,
+254 MB with 100: 4.1 KB a run in all, with the records and lists of episodes of about 30
+steps (the estimate counts the lists at ``training.max_steps``)."""
+
+
 def reproduce_problems(
     scenarios: Sequence[Any], methods: Sequence[str], seeds: int, *, where: str = "fleet reproduce"
 ) -> list[str]:
     """What ``fleet reproduce`` refuses: its runs (scenarios x methods x ``--seeds``) past
-    :data:`RUNS`, or what it holds past :data:`MEMORY_MB`: every run's records and the
-    lists of the episodes it reports, until the results are written. Lines ``<where>: ...``."""
+    :data:`RUNS`, or what it holds past :data:`MEMORY_MB`: every finished run's result (its
+    reported and newest episodes, lists and all, and :data:`RUN_BYTES`) until the results are
+    written, and the run under way with all its records. Lines ``<where>: ...``."""
     runs = len(scenarios) * len(methods) * seeds
     if (problem := RUNS.problem(runs)) is not None:
         made = f"{len(scenarios)} scenarios x {len(methods)} methods x {seeds} seeds"
         return [f"{where}: --seeds: {made}: {problem}"]
-    held = TRACES_KEPT * TRACE_STEP_BYTES  # (earlier episodes' lists, over all the runs)
+    held, running = 0.0, 0.0
     for scenario in scenarios:
         for method in methods:
             d = demand(scenario, method=method)
-            per_run = d.episodes * d.robots * ROBOT_EPISODE_BYTES
-            per_run += 2 * d.robot_steps * TRACE_STEP_BYTES  # (the last and the last success)
-            held += seeds * per_run
-    term = Term("runs", ("--seeds",), held, f"{runs} runs")
+            lists = d.robot_steps * TRACE_STEP_BYTES  # (at most: an episode of max_steps)
+            held += seeds * (RUN_BYTES + 2 * (d.robots * ROBOT_EPISODE_BYTES + lists))
+            running = max(running, d.episodes * d.robots * ROBOT_EPISODE_BYTES + 3 * lists)
+    term = Term("runs", ("--seeds",), held + running, f"{runs} runs")
     return _lines(where, memory_problem([term], "this reproduction"))
 
 

@@ -54,9 +54,12 @@ class ChargingStation:
         charge_model: ChargeModel | None = None,
         discipline: DisciplineName | Discipline = "fifo",
         critical: float = 10.0,
+        records: bool = True,
     ) -> None:
         """``charge_model`` None is the paper's :class:`InstantCharge`; ``critical`` (%) is the
-        level under which a robot preempts, used by the ``"preemptive"`` discipline."""
+        level under which a robot preempts, used by the ``"preemptive"`` discipline;
+        ``records`` False: the statistics keep no record, event or sample per visit
+        (:class:`~stations.stats.StationStats`), so memory does not grow with the visits."""
         if isinstance(chargers, bool) or not isinstance(chargers, int) or chargers < 1:
             raise ValueError(f'"chargers" must be an int >= 1, got {chargers!r}.')
         self.env = env
@@ -68,14 +71,17 @@ class ChargingStation:
         self.discipline: Discipline = discipline
         self.chargers: simpy.Resource = discipline.make_resource(env, chargers)
         """The SimPy resource whose ``capacity`` is the number of chargers."""
-        self.stats = StationStats(chargers, start=env.now)
+        self.stats = StationStats(chargers, start=env.now, records=records)
         self._present: dict[Hashable, ChargingSession] = {}
+        self._leaving: list[ChargingSession] = []
+        """Visits over whose process may still be running (it ends when SimPy next runs)."""
         self._counts: Counter[SessionState] = Counter()
         """How many present sessions are in each state."""
 
     def check_copyable(self) -> None:
         """Raise a ``TypeError`` saying why while a visit's SimPy process (a generator) runs."""
-        running = [s.robot for s in self.stats.sessions if s.process and s.process.is_alive]
+        visits = [*self._present.values(), *self._leaving]
+        running = [s.robot for s in visits if s.process and s.process.is_alive]
         if running:
             raise TypeError(
                 f"the station at {self.position} cannot be copied while a visit runs (of "
@@ -103,7 +109,7 @@ class ChargingStation:
         session = ChargingSession(self.env, robot, level, capacity, self.charge_model)
         self._present[robot] = session
         self._counts[session.state] += 1
-        self.stats.sessions.append(session)
+        self.stats.begin(session)
         self.stats.log(self.env.now, robot, "arrived")
         self._sample()
         if session.full:  # nothing to charge: done at once, no charger taken
@@ -145,6 +151,10 @@ class ChargingStation:
             self._enter(session, "done" if session.full else "left")
             if session.process is not None and session.process.is_alive:
                 session.process.interrupt(_LEAVE)
+        self._leaving = [s for s in self._leaving if s.process and s.process.is_alive]
+        if session.process is not None and session.process.is_alive:
+            self._leaving.append(session)
+        self.stats.end(session)
         return session
 
     @property

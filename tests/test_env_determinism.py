@@ -149,8 +149,8 @@ def test_an_env_with_a_visit_under_way_says_why_it_cannot_be_copied(chargers: in
     rng = np.random.default_rng(7)
     refused = 0
     while env.agents:
-        running = any(
-            s.process is not None and s.process.is_alive
+        running = any(  # (a visit over is a frozen record, without a process)
+            getattr(s, "process", None) is not None and s.process.is_alive
             for station in env.stations
             for s in station.stats.sessions
         )

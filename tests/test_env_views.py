@@ -702,10 +702,12 @@ def test_the_stations_hold_the_visits_levels_as_plain_floats() -> None:
         if not env.agents:
             break
         env.step(random_actions(env, rng, 0.5))
-    sessions = [s for station in env.stations for s in station.stats.sessions]
-    assert sessions
-    for s in sessions:
-        assert {type(s.initial_level), type(s.capacity), type(s.level)} == {float}
+    visits = [s for station in env.stations for s in station.stats.sessions]
+    assert visits
+    for s in visits:  # a visit under way (its session) or over (its frozen record)
+        if hasattr(s, "level"):
+            assert {type(s.initial_level), type(s.capacity), type(s.level)} == {float}
+        assert type(s.record().energy) is float
         assert s.robot in env.possible_agents
 
 

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import pytest
 
-import arp_agent.records as records
 from fleet import limits
 from fleet.env import FleetEnv
 from fleet.experiments import evaluation, fleet_runs
@@ -79,8 +78,9 @@ def test_steps_at_the_limit_pass_and_one_more_is_refused(
 
 
 def test_the_default_step_limit(tmp_path: Path) -> None:
-    """One robot may take 10,000,000 steps an episode; two that long pass the memory limit
-    (the stations' visit records: about 110 bytes a robot-step at 2 % a move)."""
+    """One robot may take 10,000,000 steps an episode; two that long may train (the stations
+    keep no record of a visit over), but pass the memory limit of ``fleet run`` (its figures
+    and the stations' visit records, about 1.7 KB a robot-step)."""
     at = limits.STEPS.default
     assert at == 10_000_000
     one = SMALL + "robots:\n  - {start: [0, 0], destination: [7, 7]}\n"
@@ -89,8 +89,10 @@ def test_the_default_step_limit(tmp_path: Path) -> None:
         f"FILE:8: training.max_steps: {past(at + 1, '10,000,000', 'steps', 'ARP_FLEET_MAX_STEPS')}"
     )
     assert problems(tmp_path, one + f"training: {{max_steps: {at + 1}}}\n") == [line]
-    [line] = problems(tmp_path, SMALL + LISTED + f"training: {{max_steps: {at}}}\n")
-    assert line.startswith("FILE:9: training.max_steps: the scenario needs about 2,")
+    two = SMALL + LISTED + f"training: {{max_steps: {at}}}\n"
+    assert problems(tmp_path, two) == []
+    [line] = limits.run_problems(load_scenarios(_write(tmp_path, two))[0])
+    assert line.startswith("fleet run: training.max_steps: a fleet run with its figures needs")
     assert "(10000000 steps x 2 robots: " in line
 
 
@@ -314,11 +316,9 @@ def test_a_training_without_traces_does_not_grow_with_the_horizon() -> None:
     short, short_steps = _peak(500, traces=False)
     long, long_steps = _peak(5000, traces=False)
     assert long_steps >= 8000  # both robots lasted (or nearly): ten times the steps
-    # Only the stations' visits grow (about 15 bytes a step here), as the estimate counts them.
+    # Nothing grows with the steps but what the estimate counts (the stations tally visits).
     grown = (long - short) / (long_steps - short_steps)
-    scenario = Scenario.model_validate(LIFELONG)
-    demand = limits.demand(scenario)
-    assert grown < limits.STEP_BYTES + demand.visits * limits.VISIT_BYTES < 40, grown
+    assert grown < limits.STEP_BYTES, grown
     kept, _ = _peak(5000, traces=True)  # and the measure does see lists when they are kept
     assert (kept - long) / long_steps > 30
 
@@ -333,33 +333,102 @@ def test_records_without_traces_have_the_same_numbers() -> None:
         for agent, record in full.items():
             other = tally[agent]
             assert other.trajectory == other.battery == other.actions == []
-            assert record.a1 == record.actions.count(0) and record.steps == len(record.actions)
+            if record is made[True][-1][agent] or record.actions:  # (the newest keeps its lists)
+                assert record.a1 == record.actions.count(0)
+                assert record.steps == len(record.actions)
             blank = {"trajectory": [], "battery": [], "actions": []}
             assert vars(other) == vars(record) | blank
 
 
-def test_a_long_training_keeps_the_lists_it_reports(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Past the budget, earlier episodes lose their lists, never the newest or the last
-    success; the numbers of every record stay what an unbounded run gives."""
+def test_a_training_keeps_the_lists_it_reports_and_no_others() -> None:
+    """A robot's newest episode and last success keep their lists, every other record loses
+    its lists as soon as it is neither; the numbers of every record are those of a run with
+    no lists at all."""
     scenario = Scenario.model_validate(
         LIFELONG | {"policy": "random", "episode": {"mode": "episodic"}}
     )
     scenario = scenario.model_copy(
         update={"training": scenario.training.model_copy(update={"successes": 6})}
     )
-    unbounded = fleet_runs.train(scenario, None, 1)
-    monkeypatch.setattr(records, "TRACE_STEPS_KEPT", 30)
-    bounded = fleet_runs.train(scenario, None, 1)
-    assert bounded.episodes == unbounded.episodes > 6
-    numbers = ("episode", "outcome", "steps", "final_bl", "a1", "a2", "total_reward", "charges")
-    for agent, run in bounded.robots.items():
-        whole = unbounded.robots[agent]
-        for ours, theirs in zip(run.episodes, whole.episodes, strict=True):
-            assert [getattr(ours, k) for k in numbers] == [getattr(theirs, k) for k in numbers]
-        assert run.episodes[-1] == whole.episodes[-1]  # the newest, lists and all
-        assert run.reported == whole.reported  # the last success, which reproduce draws
-        held = sum(len(e.actions) for e in run.episodes[:-1] if e is not run.reported)
-        assert held <= 30 and any(not e.actions for e in run.episodes)
+    run = fleet_runs.train(scenario, None, 1)
+    bare = fleet_runs.train(scenario, None, 1, traces=False)
+    assert run.episodes == bare.episodes > 6
+    for agent, result in run.robots.items():
+        newest, reported = result.episodes[-1], result.reported
+        for record, other in zip(result.episodes, bare.robots[agent].episodes, strict=True):
+            kept = record is newest or record is reported
+            assert len(record.actions) == (record.steps if kept else 0)
+            assert (
+                len(record.trajectory) == len(record.battery) == (record.steps + 1 if kept else 0)
+            )
+            blank = {"trajectory": [], "battery": [], "actions": []}
+            assert vars(record) | blank == vars(other)
+
+
+def test_a_reproduction_keeps_two_episodes_of_a_run() -> None:
+    """What a reproduction holds of a finished run: its reported and newest episodes, and the
+    numbers its tables read of the others."""
+    scenario = Scenario.model_validate(
+        LIFELONG
+        | {"policy": "random", "episode": {"mode": "episodic"}, "robots": LIFELONG["robots"][:1]}
+    )
+    whole = fleet_runs.train(scenario, "ql", 2).robots["robot_0"]
+    short = whole.reported_only()
+    assert whole.epochs > 2 and short.epochs == whole.epochs
+    assert short.episodes == [whole.reported, whole.episodes[-1]] or (
+        short.episodes == [whole.reported] and whole.reported is whole.episodes[-1]
+    )
+    assert short.reported == whole.reported and short.dropped == whole.epochs - len(short.episodes)
+    assert short.run_reward == sum(e.total_reward for e in whole.episodes)  # (the same order)
+    assert short.reported_only() == short
+
+
+def _visits_kept(horizon: int, traces: bool) -> int:
+    """Visit records, events and samples the stations hold after a training episode."""
+    scenario = Scenario.model_validate(
+        LIFELONG | {"episode": LIFELONG["episode"] | {"horizon": horizon}}
+    )
+    training = fleet_runs.Training(scenario, None, 0, traces=traces)
+    training.run_episode()
+    stats = [station.stats for station in training.env.stations]
+    return sum(len(s.sessions) + len(s.events) + len(s.series.samples) for s in stats)
+
+
+def test_the_stations_keep_no_record_per_visit_unless_asked() -> None:
+    """Without traces, a station holds its visits under way (at most the robots), no log and
+    two samples, however many visits the episode made; with them, every visit."""
+    assert _visits_kept(500, traces=False) == _visits_kept(5000, traces=False) <= 2 + 2
+    assert _visits_kept(5000, traces=True) > 10 * _visits_kept(500, traces=False)
+    assert _visits_kept(5000, traces=True) > 5 * _visits_kept(500, traces=True)
+
+
+def test_paper_yaml_with_200_seeds_fits_and_a_huge_reproduction_does_not() -> None:
+    from arp_agent.runner import METHODS
+
+    scenarios = load_scenarios(Path(__file__).parent.parent / "scenarios" / "paper.yaml")
+    assert limits.reproduce_problems(scenarios, METHODS, 200) == []
+    [line] = limits.reproduce_problems(scenarios, METHODS, 9000)
+    assert line.startswith("fleet reproduce: --seeds: this reproduction needs about 17,")
+    assert line.endswith("past the limit of 2,048 MB (ARP_FLEET_MAX_MEMORY_MB raises it)")
+    [line] = limits.reproduce_problems(scenarios, METHODS, 10**6)
+    assert line == (
+        "fleet reproduce: --seeds: 15 scenarios x 7 methods x 1000000 seeds: "
+        + past(105_000_000, "1,000,000", "runs", "ARP_FLEET_MAX_RUNS")
+    )
+
+
+def test_a_refused_reproduction_prints_its_one_line_first(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    from fleet import cli
+
+    out = tmp_path / "out"
+    assert cli.main(["reproduce", "--seeds", "9000", "--no-figures", "--out", str(out)]) == 2
+    said = capsys.readouterr()
+    assert said.out == ""
+    [line] = said.err.splitlines()  # (no banner before it)
+    assert line.startswith("fleet reproduce: --seeds: this reproduction needs about")
+    assert not out.exists()
 
 
 def test_evaluation_streams_its_episodes(monkeypatch: pytest.MonkeyPatch) -> None:

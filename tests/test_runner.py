@@ -41,7 +41,7 @@ def test_a_seeded_run_repeats_bit_for_bit(paper, method):
 def test_seeds_matter_for_stochastic_methods(paper, method):
     scenario = paper[0]
     runs = [run_method(scenario.to_world(), method, s, scenario.agent) for s in range(3)]
-    assert len({tuple(r.episodes[0].actions) for r in runs}) > 1
+    assert len({tuple((e.steps, e.a1, e.total_reward) for e in r.episodes) for r in runs}) > 1
 
 
 DIGEST = """
@@ -162,7 +162,7 @@ def test_episodes_longer_than_the_first_log_and_a_huge_step_cap():
     by until the cap); a cap of 10**12 steps where every episode ends allocates nothing of
     its size."""
     walled = World(6, frozenset({(4, 5), (5, 4), (4, 4)}), (0, 0), (5, 5), (0, 0))
-    training = TrainingConfig(max_steps=3000, max_episodes=2)
+    training = TrainingConfig(max_steps=3000, max_episodes=1)
     run = run_method(walled, "random", 1, AgentConfig(), training)
     first = run.episodes[0]
     assert first.outcome == "truncated" and first.steps == 3000 and len(first.battery) == 3001
@@ -176,10 +176,12 @@ def test_episodes_longer_than_the_first_log_and_a_huge_step_cap():
 def test_episode_bookkeeping_is_consistent(paper):
     scenario = paper[4]
     run = run_method(scenario.to_world(), "random", 1, scenario.agent, scenario.training)
-    for e in run.episodes:
-        assert e.steps == e.a1 + e.a2 == len(e.actions)
-        assert len(e.trajectory) == len(e.battery) == e.steps + 1
-        assert e.final_bl == e.battery[-1]
+    assert run.epochs > 2
+    for e in run.episodes:  # the newest and the last success keep their lists, no other
+        listed = e is run.episodes[-1] or e is run.reported
+        assert e.steps == e.a1 + e.a2 == (len(e.actions) if listed else e.steps)
+        assert len(e.trajectory) == len(e.battery) == (e.steps + 1 if listed else 0)
+        assert not listed or e.final_bl == e.battery[-1]
         assert all(0.0 <= b <= 100.0 for b in e.battery)
 
 
@@ -220,4 +222,5 @@ def test_fql_learns_to_recharge_on_long_trips(long_trips):
     for run in converged:
         wins = [e for e in run.episodes if e.success]
         assert len(wins) == 5
-        assert all(e.charges >= 1 and scenario.to_world().station in e.trajectory for e in wins)
+        assert all(e.charges >= 1 for e in wins)
+        assert scenario.to_world().station in run.reported.trajectory  # (its lists kept)

@@ -131,22 +131,36 @@ ACTIONS = st.lists(st.tuples(st.integers(0, 5), st.none() | st.floats(0, 100)), 
 )
 def test_random_schedules_keep_the_invariants(chargers, discipline, model, schedule):
     env = simpy.Environment()
-    station = ChargingStation(
-        env, (0, 0), chargers=chargers, charge_model=model, discipline=discipline
+    station, tallied = (
+        ChargingStation(
+            env, (0, 0), chargers=chargers, charge_model=model, discipline=discipline, records=k
+        )
+        for k in (True, False)
     )
     seen = {}  # session -> (level, charge_time) at the previous observation
     for actions in schedule:
         for robot, level in actions:
-            if level is None and robot in station:
-                station.leave(robot)
-            elif level is not None and robot not in station:
-                station.arrive(robot, level)
+            for one in (station, tallied):  # the same visits, kept or tallied
+                if level is None and robot in one:
+                    one.leave(robot)
+                elif level is not None and robot not in one:
+                    one.arrive(robot, level)
         env.run(until=env.now + 1)
+        # Tallied, a station keeps its visits under way only, and summarises them the same.
+        assert len(tallied.stats.sessions) == len(tallied.sessions) <= 6
+        assert len(tallied.stats.series.samples) <= 2 and not tallied.stats.events
+        ours, theirs = station.summary(), tallied.summary()
+        assert math.isnan(theirs.p95_wait)
+        for name in ("sessions", "busy_time", "elapsed", "mean_queue_length", "max_wait"):
+            assert repr(getattr(ours, name)) == repr(getattr(theirs, name)), name
+        assert theirs.energy == pytest.approx(ours.energy) and repr(ours.mean_wait) == repr(
+            theirs.mean_wait
+        )
         # Never more on a charger than there are chargers; sessions and SimPy agree.
         assert station.chargers_in_use <= station.capacity
         assert station.chargers_in_use == station.chargers.count
         assert station.queue_length == len(station.chargers.queue)
-        for session in station.stats.sessions:
+        for session in station.sessions.values():  # (a visit over is a frozen record)
             level, charge_time = seen.get(session, (session.initial_level, 0))
             # Energy only goes up, and only on a charger (for no time at all if instant).
             assert session.level >= level

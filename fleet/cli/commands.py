@@ -153,7 +153,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from arp_agent.runner import METHODS
     from fleet.experiments.executors import ExecutorError
-    from fleet.experiments.reproduce import reproduce
+    from fleet.experiments.reproduce import load_reproduction, reproduce
     from fleet.reports.tables import format_report
     from fleet.scenario.loader import ScenarioError
 
@@ -164,6 +164,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
+    try:  # (every refusal before the banner: one line and nothing else)
+        scenarios = load_reproduction(path, args.seeds, methods, overrides)
+    except ScenarioError as err:
+        return report_problems(err.problems)
     progress(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)")
     folder = OutputFolder(args.out, "fleet reproduce")
     try:
@@ -178,9 +182,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                 overrides=overrides,
                 via_fleet=args.via_fleet,
                 workers=args.workers,
+                scenarios=scenarios,
             )
-    except ScenarioError as err:
-        return report_problems(err.problems)
     except ExecutorError as err:  # a worker process died (killed, out of memory)
         print(f"fleet reproduce: {err}; {folder.left()}", file=sys.stderr)
         return 1

@@ -115,6 +115,7 @@ class FleetEnv(ParallelEnv):
         self.max_cycles = max_cycles if max_cycles is not None else self.scenario.episode_length()
         self.lifelong = self.scenario.episode.mode == "lifelong"
         self.route_info = route_info
+        self.visit_records = True  # the next reset's stations' ``records`` (fleet run reads them)
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
         # Built once: the spaces must be the same object every call (PettingZoo's API test).
@@ -218,6 +219,7 @@ class FleetEnv(ParallelEnv):
                 charge_model=spec.charge_model.build(),
                 discipline=spec.discipline,
                 critical=spec.critical,
+                records=self.visit_records,
             )
             for spec in self.scenario.stations
         ]
@@ -386,8 +388,7 @@ class FleetEnv(ParallelEnv):
     def _observe_again(
         self, step: np.ndarray, reached: list[int], views: np.ndarray, ends: int, out: tuple
     ) -> None:
-        """The step's rows ``reached`` observed again towards their new destinations, each
-        keeping its step's reward."""
+        """The step's rows ``reached`` observed again towards new destinations (rewards kept)."""
         counts, values, rows = out
         again = (
             np.empty(len(reached), SEEN_COUNTS),

@@ -15,7 +15,7 @@ import numpy as np
 
 from arp_agent.policies.base import Policy
 from arp_agent.policies.factory import METHODS, agent_for, make_policy, new_table
-from arp_agent.records import EpisodeRecord, Outcome, RunResult, TraceBudget
+from arp_agent.records import EpisodeRecord, Outcome, ReportedLists, RunResult
 from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv, load_scenario
 from fleet.scenario.model import Scenario
@@ -124,8 +124,9 @@ def policy_episode(
     on_tick: Ticker | None = None,
 ) -> dict:
     """One episode of the whole fleet; each robot's :class:`EpisodeRecord` (with its
-    trajectory, battery and actions if ``traces``: else memory does not grow with the steps);
-    ``on_tick`` as :data:`Ticker` says."""
+    trajectory, battery and actions if ``traces``, and the stations with every visit's record:
+    else memory does not grow with the steps); ``on_tick`` as :data:`Ticker` says."""
+    env.visit_records = traces
     _, infos = env.reset(seed=seed)
     for policy in policies.values():
         policy.begin_episode()
@@ -156,7 +157,9 @@ def play_episode(
     on_tick: Ticker | None = None,
 ) -> dict:
     """One episode of the fleet under ``actor``; each robot's :class:`EpisodeRecord` (its
-    per-step lists only if ``traces``); ``on_tick`` as :data:`Ticker` says."""
+    per-step lists and the stations' visit records only if ``traces``); ``on_tick`` as
+    :data:`Ticker` says."""
+    env.visit_records = traces
     observations, infos = env.reset(seed=seed)
     kept = _traces(infos, env.agents, traces)
     ticks = 0
@@ -207,8 +210,8 @@ class Training:
         """The ``max_cycles`` asked for (None: the scenario's)."""
         self.traces = traces
         """Whether records keep their per-step lists (trajectory, battery, actions): each
-        robot's newest episode and last success always do, earlier ones within
-        :class:`~arp_agent.records.TraceBudget`'s budget. False (what ``fleet train``, which
+        robot's newest episode and last success (:class:`~arp_agent.records.ReportedLists`; earlier
+        ones lose theirs). False (what ``fleet train``, which
         reads none, may set at any time): no lists, and memory that does not grow with the
         episodes' steps."""
         self.on_tick: Ticker | None = None
@@ -231,7 +234,7 @@ class Training:
         self.budget = scenario.training.max_episodes if self.learners else 1
         """Episodes :func:`train` runs at most."""
         self.history: dict[str, list[EpisodeRecord]] = {a: [] for a in self.env.possible_agents}
-        self._budget = TraceBudget()
+        self._lists = {a: ReportedLists() for a in self.env.possible_agents}
         self.wins = dict.fromkeys(self.env.possible_agents, 0)
         """Successful episodes of each robot so far."""
         self.episodes = 0
@@ -254,7 +257,7 @@ class Training:
             self.last = policy_episode(self.env, self.policies, self.episodes, seed, **options)
         for agent, record in self.last.items():
             self.history[agent].append(record)
-            self._budget.add(agent, record)
+            self._lists[agent].add(record)
             self.wins[agent] += record.success
         return self.last
 

@@ -105,8 +105,8 @@ class ResultRow:
             seed=run.seed,
             epochs=run.epochs if run.learns else None,
             converged=run.converged,
-            episodes=len(run.episodes),
-            run_reward=sum(e.total_reward for e in run.episodes),
+            episodes=run.epochs,
+            run_reward=run.run_reward,
             table_bytes=run.table_bytes,
             **{name: getattr(run.reported, name) for name in _EPISODE_FIELDS},
         )
@@ -185,9 +185,10 @@ RunTask = tuple[RunKey, ScenarioLike, Callable[[ScenarioLike, str, int], RunResu
 
 
 def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
-    """One run on a worker process (a top-level function: tasks travel by pickle)."""
+    """One run on a worker process (a top-level function: tasks travel by pickle), with only
+    the episodes the reports read (a reproduction holds every run until its results are out)."""
     key, scenario, run = task
-    return key, run(scenario, key[1], key[2])
+    return key, run(scenario, key[1], key[2]).reported_only()
 
 
 def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
@@ -271,6 +272,26 @@ def reproduce_scenarios(
     return report
 
 
+def load_reproduction(
+    path: Path | str, seeds: int, methods: Iterable[str], overrides: Sequence[str] = ()
+) -> list[ScenarioLike]:
+    """The scenarios of the file at ``path`` (``overrides`` applied, as ``--set``), checked for
+    one robot and one station each and against :func:`fleet.limits.reproduce_problems`: a
+    ``fleet.scenario.loader.ScenarioError`` before any work if not."""
+    from fleet.limits import reproduce_problems
+    from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
+
+    scenarios = load_scenarios(Path(path), overrides)
+    if crowded := [s for s in scenarios if len(s.robots) != 1 or len(s.stations) != 1]:
+        rule = "fleet reproduce runs one robot and one station per scenario, this one has"
+        how = "(run a fleet with fleet run or fleet train)"
+        problems = [f"{s.name!r}: {rule} {len(s.robots)} and {len(s.stations)}" for s in crowded]
+        raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
+    if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
+        raise ScenarioError(problems)
+    return list(scenarios)
+
+
 def reproduce(
     path: Path | str,
     out_dir: Path | str = "out",
@@ -282,22 +303,15 @@ def reproduce(
     overrides: Sequence[str] = (),
     via_fleet: bool = False,
     workers: int = 1,
+    scenarios: Sequence[ScenarioLike] | None = None,
 ) -> ReproductionReport:
     """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`);
-    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file.
-    Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems."""
-    from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
-
-    scenarios = load_scenarios(Path(path), overrides)
-    if crowded := [s for s in scenarios if len(s.robots) != 1 or len(s.stations) != 1]:
-        rule = "fleet reproduce runs one robot and one station per scenario, this one has"
-        how = "(run a fleet with fleet run or fleet train)"
-        problems = [f"{s.name!r}: {rule} {len(s.robots)} and {len(s.stations)}" for s in crowded]
-        raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
-    from fleet.limits import reproduce_problems
-
-    if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
-        raise ScenarioError(problems)
+    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file;
+    ``scenarios``: the file's, already loaded by :func:`load_reproduction`. Raises
+    ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems."""
+    methods = tuple(methods)
+    if scenarios is None:
+        scenarios = load_reproduction(path, seeds, methods, overrides)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
     return reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)

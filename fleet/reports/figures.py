@@ -129,7 +129,7 @@ def fig6_reward(scenarios: Sequence[ScenarioRuns], path: Path, seed: int = 0) ->
     fig = new_figure(8, 3.5)
     ax = fig.add_subplot()
     runs = [_run(s, "fql", seed) for s in scenarios]
-    totals = [sum(e.total_reward for e in r.episodes) if r else 0.0 for r in runs]
+    totals = [r.run_reward if r else 0.0 for r in runs]
     ax.bar(range(len(scenarios)), totals, color="tab:green")
     for xi, (r, total) in enumerate(zip(runs, totals, strict=True)):
         if r is not None and not r.converged:  # trained to the episode cap, never converging

@@ -67,7 +67,7 @@ def render(title: str, columns: Sequence[Column], notes: Sequence[str] = ()) -> 
 
 def counts(run: RunResult) -> bool:
     """Whether ``run`` has the episode the paper reports (its successes, or one episode at D)."""
-    return run.reported.success and (run.converged or len(run.episodes) == 1)
+    return run.reported.success and (run.converged or run.epochs == 1)
 
 
 def stat_cell(values: Sequence[float], total: int, digits: int, missing: str = "n.c.") -> str:
@@ -94,7 +94,7 @@ def _values(runs: Sequence[RunResult], metric: str) -> list[float]:
 
 def our_cell(runs: Sequence[RunResult], metric: str) -> str:
     """Our cell for ``metric`` over the seeds of one scenario and method."""
-    missing = "fail" if runs and all(len(r.episodes) == 1 for r in runs) else "n.c."
+    missing = "fail" if runs and all(r.epochs == 1 for r in runs) else "n.c."
     return stat_cell(_values(runs, metric), len(runs), _DIGITS[metric], missing)
 
 
