@@ -97,6 +97,25 @@ def add_out_option(
     parser.add_argument("--out", type=Path, default=default, metavar="DIR", help=help_text)
 
 
+def add_format_option(parser: argparse.ArgumentParser, tables: str) -> None:
+    """The ``--format`` option: ``parquet`` writes ``tables`` as Parquet too, beside the CSV."""
+    from fleet.outputs.parquet import FORMATS, INSTALL
+
+    help_text = (
+        f"csv, or parquet: also {tables} as typed Parquet beside the CSV, once complete "
+        f"(needs pyarrow: {INSTALL}; default: csv)"
+    )
+    parser.add_argument("--format", choices=FORMATS, default="csv", help=help_text)
+
+
+def format_problems(args: argparse.Namespace, command: str) -> list[str]:
+    """The line refusing ``--format parquet`` without pyarrow, before any work; else none."""
+    from fleet.outputs.parquet import parquet_problem
+
+    problem = parquet_problem() if args.format == "parquet" else None
+    return [f"{command}: {problem}"] if problem is not None else []
+
+
 def report_problems(lines: Sequence[str]) -> int:
     """Print each problem on stderr; the exit status for them."""
     for line in lines:

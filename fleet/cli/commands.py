@@ -13,9 +13,11 @@ from pathlib import Path
 from fleet import limits
 from fleet.cli import signals
 from fleet.cli.args import (
+    add_format_option,
     add_out_option,
     add_scenario_arguments,
     add_set_option,
+    format_problems,
     given_overrides,
     load_one,
     method_list,
@@ -66,6 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = f"comma-separated methods, of {', '.join(METHODS)} (default: all)"
     rep.add_argument("--methods", type=method_list, metavar="M1,M2", help=help_text)
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_format_option(rep, "results.csv")
     help_text = (
         "run each robot through the fleet env and the PettingZoo API (the same results, "
         "slower; by default a one-robot scenario runs on the single robot's own loop)"
@@ -103,6 +106,7 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
     run.add_argument(
         "--animate", action="store_true", help="also write animation.gif (needs pillow)"
     )
+    add_format_option(run, "episodes.csv and robots.csv")
     run.set_defaults(handler=_cmd_run)
 
 
@@ -124,6 +128,7 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
         "--resume", action="store_true", help="go on with DIR's results: skip the runs there"
     )
     swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_format_option(swp, "results.csv")
     swp.set_defaults(handler=_cmd_sweep)
 
 
@@ -159,6 +164,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     path = args.file if args.file is not None else default_scenarios()
     overrides = given_overrides(args)
+    if problems := format_problems(args, "fleet reproduce"):
+        return report_problems(problems)
     if problem := _workers_problem(args.workers):
         return report_problems([problem])
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
@@ -183,6 +190,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                 via_fleet=args.via_fleet,
                 workers=args.workers,
                 scenarios=scenarios,
+                parquet=args.format == "parquet",
             )
     except ExecutorError as err:  # a worker process died (killed, out of memory)
         print(f"fleet reproduce: {err}; {folder.left()}", file=sys.stderr)
@@ -218,6 +226,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from fleet.experiments.sweep_spec import load_sweep
     from fleet.scenario.loader import ScenarioError
 
+    if problems := format_problems(args, "fleet sweep"):
+        return report_problems(problems)
     if args.address and args.executor != "ray":
         return report_problems(["fleet sweep: --address is for --executor ray"])
     try:
@@ -257,6 +267,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             address=args.address,
             resume=args.resume,
             progress=progress,
+            parquet=args.format == "parquet",
         )
     except ScenarioError as err:
         return report_problems(err.problems)
@@ -313,6 +324,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from fleet.experiments import run_command
 
     started = time.perf_counter()
+    if problems := format_problems(args, "fleet run"):
+        return report_problems(problems)
     if args.animate and not run_command.pillow_available():
         return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
@@ -340,7 +353,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         with folder.open():
             report = run_command.run_scenario(scenario, args.method, seed, progress=progress)
-            run_command.write_outputs(report, out, animate=animate)
+            run_command.write_outputs(
+                report, out, animate=animate, parquet=args.format == "parquet"
+            )
     except KeyboardInterrupt as stop:
         return _stopped("fleet run", stop, folder.left())
     except WriteFailed as err:

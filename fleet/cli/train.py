@@ -18,9 +18,11 @@ from typing import Any
 from fleet import limits
 from fleet.cli import signals
 from fleet.cli.args import (
+    add_format_option,
     add_out_option,
     add_scenario_arguments,
     fleet_method_list,
+    format_problems,
     given_overrides,
     load_one,
     method_name,
@@ -80,6 +82,7 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
     )
     evl.add_argument("--baselines", type=_baselines, metavar="M1,M2", help=help_text)
     add_out_option(evl, "also write eval.csv")
+    add_format_option(evl, "eval.csv (with --out)")
     evl.set_defaults(handler=_cmd_eval)
 
 
@@ -222,7 +225,10 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.experiments import evaluation
     from fleet.experiments.checkpoint import CheckpointError, load_checkpoint, training_from
     from fleet.experiments.sweep_results import number_text
+    from fleet.outputs.parquet import Kind, write_parquet
 
+    if problems := format_problems(args, "fleet eval"):
+        return report_problems(problems)
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if not problems:
         problems = limits.eval_problems(scenario, args.episodes, where=str(args.file))
@@ -256,4 +262,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             [row.label, *(number_text(row.mean[key]) for key in columns)] for row in rows
         )
         print(f"wrote {write_text(args.out / 'eval.csv', buffer.getvalue())}")
+        if args.format == "parquet":
+            kinds: dict[str, Kind] = {"method": "str", **dict.fromkeys(columns, "float")}
+            print(f"wrote {write_parquet(args.out / 'eval.csv', kinds)}")
     return 0

@@ -16,12 +16,13 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
+from fleet.outputs.parquet import Kind
 
 CSV_COLUMNS: tuple[str, ...] = tuple(
     "scenario method seed epochs final_bl steps a1 a2 converged outcome total_reward charges "
@@ -29,6 +30,14 @@ CSV_COLUMNS: tuple[str, ...] = tuple(
 )
 """Columns of ``results.csv``; the episode columns describe the reported (5th successful)
 episode, ``episodes`` and ``run_reward`` the whole run."""
+
+CSV_KINDS: dict[str, Kind] = {"scenario": "str", "method": "str", "outcome": "str"} | {
+    "epochs": "int",
+    "final_bl": "float",
+    "total_reward": "float",
+    "run_reward": "float",
+}
+"""The Parquet types of the columns whose values may not tell theirs (see ``write_parquet``)."""
 
 _PAPER_NAME = re.compile(r"paper-0*(\d+)$")
 
@@ -136,6 +145,8 @@ class ReproductionReport:
     csv_path: Path
     figures: list[Path] = field(default_factory=list)
     workers: int = 1
+    parquet_path: Path | None = None
+    """``results.parquet``, if written."""
     """Processes the runs were made on (``seconds`` is their wall time)."""
 
 
@@ -213,8 +224,10 @@ def reproduce_scenarios(
     progress: bool = False,
     via_fleet: bool = False,
     workers: int = 1,
+    parquet: bool = False,
 ) -> ReproductionReport:
-    """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
+    """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``
+    (``results.csv``, and ``results.parquet`` too if ``parquet``).
     ``progress`` prints a line per finished scenario to stderr; ``via_fleet`` runs every robot
     through the fleet env; ``workers`` above 1 runs on that many processes (the scenarios must
     pickle). ``ValueError`` before any run if a scenario has more than one robot or station."""
@@ -265,6 +278,10 @@ def reproduce_scenarios(
         paper=numbers is not None,
         csv_path=write_results_csv(rows, out / "results.csv"),
     )
+    if parquet:
+        from fleet.outputs.parquet import write_parquet
+
+        report.parquet_path = write_parquet(report.csv_path, CSV_KINDS)
     if figures and done:
         from fleet.reports.figures import write_figures  # (matplotlib only when needed)
 
@@ -298,14 +315,12 @@ def reproduce(
     seeds: int = 1,
     methods: Iterable[str] = METHODS,
     *,
-    figures: bool = True,
-    progress: bool = False,
     overrides: Sequence[str] = (),
-    via_fleet: bool = False,
-    workers: int = 1,
     scenarios: Sequence[ScenarioLike] | None = None,
+    **options: Any,
 ) -> ReproductionReport:
-    """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`);
+    """Load the scenario file at ``path`` and reproduce it (:func:`reproduce_scenarios`, which
+    takes ``options``: ``figures``, ``progress``, ``via_fleet``, ``workers``, ``parquet``);
     ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file;
     ``scenarios``: the file's, already loaded by :func:`load_reproduction`. Raises
     ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems."""
@@ -313,5 +328,4 @@ def reproduce(
     if scenarios is None:
         scenarios = load_reproduction(path, seeds, methods, overrides)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
-    options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
     return reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)

@@ -22,6 +22,7 @@ from arp_agent.records import EpisodeRecord
 from fleet.experiments.fleet_runs import train
 from fleet.experiments.metrics import EpisodeResult, episode_result, summarise
 from fleet.outputs.atomic import write_text
+from fleet.outputs.parquet import Kind, write_parquet
 from fleet.scenario.model import Scenario
 from stations.stats import Sample, SessionRecord
 
@@ -214,12 +215,24 @@ def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict[str, Any]])
     return write_text(path, buffer.getvalue())
 
 
-def write_outputs(report: RunReport, out: Path, *, animate: bool = False) -> list[Path]:
-    """The tables, the figures (and the GIF if ``animate``) and ``summary.json`` into ``out``;
-    the files written, ``summary.json`` last."""
+TABLE_KINDS: dict[str, Kind] = {"robot": "str", "method": "str", "outcome": "str"} | {
+    "final_bl": "float",
+    "total_reward": "float",
+    "wait": "float",
+}
+"""The Parquet types of the columns whose values may not tell theirs (see ``write_parquet``)."""
+
+
+def write_outputs(
+    report: RunReport, out: Path, *, animate: bool = False, parquet: bool = False
+) -> list[Path]:
+    """The tables (as Parquet too if ``parquet``), the figures (and the GIF if ``animate``) and
+    ``summary.json`` into ``out``; the files written, ``summary.json`` last."""
     from fleet.reports.run_figures import write_animation, write_run_figures
 
     files = write_tables(report, out)
+    if parquet:
+        files += [write_parquet(path, TABLE_KINDS) for path in files]
     files += write_run_figures(report, out)
     if animate:
         files.append(write_animation(report, out / "animation.gif"))

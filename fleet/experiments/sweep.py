@@ -25,6 +25,7 @@ from fleet.experiments.executors import ExecutorName, run_tasks
 from fleet.experiments.metrics import fleet_episode, summarise
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
 from fleet.outputs import FolderBusy, LineFile, OutputFolder, WriteFailed, write_text
+from fleet.outputs.parquet import write_parquet
 
 MANIFEST = "manifest.json"
 """The manifest's name in a sweep's output folder: what was run, how, and how far it got."""
@@ -79,12 +80,14 @@ def run_sweep(
     address: str | None = None,
     resume: bool = False,
     progress: Callable[[str], None] | None = None,
+    parquet: bool = False,
 ) -> SweepReport:
     """Make every run of ``sweep`` not yet in ``out/results.csv``, appending one row each, then
-    (all in) rewrite it in run order. ``progress`` gets one line per finished run. Raises
-    ``SweepError`` if the results exist and ``resume`` is off, or are another sweep's, or another
-    sweep is writing to ``out``; ``ExecutorError`` if the executor cannot start or broke down (the
-    rows written stand); a ``KeyboardInterrupt`` is passed on after the manifest says so."""
+    (all in) rewrite it in run order, and with ``parquet`` write it as ``results.parquet`` too.
+    ``progress`` gets one line per finished run. Raises ``SweepError`` if the results exist and
+    ``resume`` is off, or are another sweep's, or another sweep is writing to ``out``;
+    ``ExecutorError`` if the executor cannot start or broke down (the rows written stand); a
+    ``KeyboardInterrupt`` is passed on after the manifest says so."""
     folder = OutputFolder(out, "fleet sweep", f"fleet sweep {sweep.source} --out {out} --resume")
     with _locked(folder):
         csv_path, header = out / results.RESULTS, results.columns(sweep)
@@ -128,6 +131,9 @@ def run_sweep(
             folder.stopped(f"{len(report.failed)} of its runs failed")
         if report.status == "complete":
             results.sort_results(csv_path, header, [run.run_id for run in sweep.runs])
+            if parquet:
+                floats = [*results.metric_columns(sweep), "wall_time"]  # (a hex id: text)
+                write_parquet(csv_path, {"run_id": "str"} | dict.fromkeys(floats, "float"))
         return report
 
 

@@ -325,7 +325,8 @@ def settings(report: ReproductionReport) -> str:
 
 def _written(report: ReproductionReport) -> str:
     figures = f", {len(report.figures)} figures" if report.figures else ""
-    return f"Wrote {report.csv_path}{figures}"
+    parquet = f", {report.parquet_path}" if report.parquet_path else ""
+    return f"Wrote {report.csv_path}{parquet}{figures}"
 
 
 def format_report(report: ReproductionReport, paper: PaperTables | None = None) -> str:
