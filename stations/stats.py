@@ -149,6 +149,7 @@ class VisitTally:
         self.energy += record.energy
 
     def copy(self) -> VisitTally:
+        """A tally of the same visits, to add to without changing this one."""
         return VisitTally(self.sessions, self.wait, self.max_wait, self.energy)
 
 
