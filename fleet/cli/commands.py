@@ -13,10 +13,12 @@ from pathlib import Path
 from fleet import limits
 from fleet.cli import signals
 from fleet.cli.args import (
+    add_format_option,
     add_out_option,
     add_quiet_option,
     add_scenario_arguments,
     add_set_option,
+    format_problems,
     given_overrides,
     load_one,
     method_list,
@@ -67,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = f"comma-separated methods, of {', '.join(METHODS)} (default: all)"
     rep.add_argument("--methods", type=method_list, metavar="M1,M2", help=help_text)
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_format_option(rep, "results.csv")
     help_text = (
         "run each robot through the fleet env and the PettingZoo API (the same results, "
         "slower; by default a one-robot scenario runs on the single robot's own loop)"
@@ -112,6 +115,7 @@ def _add_run(commands: argparse._SubParsersAction) -> None:
         help="also write animation.gif and animation.svg (need pillow)",
     )
     add_quiet_option(run)
+    add_format_option(run, "episodes.csv and robots.csv")
     run.set_defaults(handler=_cmd_run)
 
 
@@ -134,6 +138,7 @@ def _add_sweep(commands: argparse._SubParsersAction) -> None:
     )
     swp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     add_quiet_option(swp)
+    add_format_option(swp, "results.csv")
     swp.set_defaults(handler=_cmd_sweep)
 
 
@@ -164,17 +169,23 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from arp_agent.runner import METHODS
     from fleet.experiments.executors import ExecutorError
     from fleet.experiments.profiles import PROFILES, profile_problem
-    from fleet.experiments.reproduce import reproduce
+    from fleet.experiments.reproduce import load_reproduction, reproduce
     from fleet.reports.tables import format_report
     from fleet.scenario.loader import ScenarioError
 
     path = args.file if args.file is not None else default_scenarios()
+    if problems := format_problems(args, "fleet reproduce"):
+        return report_problems(problems)
     if problem := _workers_problem(args.workers) or profile_problem(args.profile):
         return report_problems([problem])
     overrides = PROFILES[args.profile] + given_overrides(args)
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
+    try:  # (every refusal before the banner: one line and nothing else)
+        scenarios = load_reproduction(path, args.seeds, methods, overrides)
+    except ScenarioError as err:
+        return report_problems(err.problems)
     bar = Progress("fleet reproduce", "run", quiet=args.quiet)
     bar.say(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)")
     folder = OutputFolder(args.out, "fleet reproduce")
@@ -191,9 +202,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                 via_fleet=args.via_fleet,
                 workers=args.workers,
                 profile=args.profile,
+                scenarios=scenarios,
+                parquet=args.format == "parquet",
             )
-    except ScenarioError as err:
-        return report_problems(err.problems)
     except ExecutorError as err:  # a worker process died (killed, out of memory)
         print(f"fleet reproduce: {err}; {folder.left()}", file=sys.stderr)
         return 1
@@ -228,6 +239,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from fleet.experiments.sweep_spec import load_sweep
     from fleet.scenario.loader import ScenarioError
 
+    if problems := format_problems(args, "fleet sweep"):
+        return report_problems(problems)
     if args.address and args.executor != "ray":
         return report_problems(["fleet sweep: --address is for --executor ray"])
     try:
@@ -269,6 +282,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 address=args.address,
                 resume=args.resume,
                 progress=bar,
+                parquet=args.format == "parquet",
             )
     except ScenarioError as err:
         return report_problems(err.problems)
@@ -325,6 +339,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from fleet.experiments import run_command
 
     started = time.perf_counter()
+    if problems := format_problems(args, "fleet run"):
+        return report_problems(problems)
     if args.animate and not run_command.pillow_available():
         return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
@@ -352,7 +368,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         with folder.open():
             with bar:
                 report = run_command.run_scenario(scenario, args.method, seed, progress=bar)
-            run_command.write_outputs(report, out, animate=animate)
+            parquet = args.format == "parquet"
+            run_command.write_outputs(report, out, animate=animate, parquet=parquet)
     except KeyboardInterrupt as stop:
         return _stopped("fleet run", stop, folder.left())
     except WriteFailed as err:

@@ -117,6 +117,7 @@ class FleetEnv(ParallelEnv):
         self.render_mode, self.route_info = render_mode, route_info
         self.max_cycles = max_cycles if max_cycles is not None else self.scenario.episode_length()
         self.lifelong = self.scenario.episode.mode == "lifelong"
+        self.visit_records = True  # the next reset's stations' ``records`` (fleet run reads them)
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
         # Built once: the spaces must be the same object every call (PettingZoo's API test).
@@ -222,7 +223,9 @@ class FleetEnv(ParallelEnv):
         if (redraw := self._redraw) is not None and redraw.redraws_world():
             self._lay_out(redrawn(self.source, self._rng))
         self.sim = TickClock()
-        self.stations = [spec.build(self.sim) for spec in self.scenario.stations]
+        self.stations = [
+            spec.build(self.sim, records=self.visit_records) for spec in self.scenario.stations
+        ]
         core.restart_all(self.robots_array, self.known, self.world)
         if redraw is not None and redraw.battery is not None:
             draw_levels(self.robots_array, redraw.battery, self._rng)
@@ -390,8 +393,7 @@ class FleetEnv(ParallelEnv):
     def _observe_again(
         self, step: np.ndarray, reached: list[int], views: np.ndarray, ends: int, out: tuple
     ) -> None:
-        """The step's rows ``reached`` observed again towards their new destinations, each
-        keeping its step's reward."""
+        """The step's rows ``reached`` observed again towards new destinations (rewards kept)."""
         counts, values, rows = out
         again = (
             np.empty(len(reached), SEEN_COUNTS),

@@ -16,12 +16,13 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
+from fleet.outputs.parquet import Kind
 
 if TYPE_CHECKING:
     from fleet.cli.progress import Progress
@@ -33,6 +34,14 @@ CSV_COLUMNS: tuple[str, ...] = tuple(
 )
 """Columns of ``results.csv``; the episode columns describe the reported (5th successful)
 episode, ``episodes`` and ``run_reward`` the whole run."""
+
+CSV_KINDS: dict[str, Kind] = {"scenario": "str", "method": "str", "outcome": "str"} | {
+    "epochs": "int",
+    "final_bl": "float",
+    "total_reward": "float",
+    "run_reward": "float",
+}
+"""The Parquet types of the columns whose values may not tell theirs (see ``write_parquet``)."""
 
 _PAPER_NAME = re.compile(r"paper-0*(\d+)$")
 
@@ -109,8 +118,8 @@ class ResultRow:
             seed=run.seed,
             epochs=run.epochs if run.learns else None,
             converged=run.converged,
-            episodes=len(run.episodes),
-            run_reward=sum(e.total_reward for e in run.episodes),
+            episodes=run.epochs,
+            run_reward=run.run_reward,
             table_bytes=run.table_bytes,
             **{name: getattr(run.reported, name) for name in _EPISODE_FIELDS},
         )
@@ -140,6 +149,8 @@ class ReproductionReport:
     csv_path: Path
     figures: list[Path] = field(default_factory=list)
     workers: int = 1
+    parquet_path: Path | None = None
+    """``results.parquet``, if written."""
     """Processes the runs were made on (``seconds`` is their wall time)."""
     headline: Headline | None = None
     """FQL against QL, tested (:mod:`fleet.reports.headline`), written beside ``csv_path``;
@@ -194,9 +205,10 @@ RunTask = tuple[RunKey, ScenarioLike, Callable[[ScenarioLike, str, int], RunResu
 
 
 def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
-    """One run on a worker process (a top-level function: tasks travel by pickle)."""
+    """One run on a worker process (a top-level function: tasks travel by pickle), with only
+    the episodes the reports read (a reproduction holds every run until its results are out)."""
     key, scenario, run = task
-    return key, run(scenario, key[1], key[2])
+    return key, run(scenario, key[1], key[2]).reported_only()
 
 
 def write_results_csv(rows: Sequence[ResultRow], path: Path) -> Path:
@@ -221,8 +233,10 @@ def reproduce_scenarios(
     progress: Progress | None = None,
     via_fleet: bool = False,
     workers: int = 1,
+    parquet: bool = False,
 ) -> ReproductionReport:
-    """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``.
+    """Run every scenario x method x seed (seeds 0..seeds-1) and write the results into ``out_dir``
+    (``results.csv``, and ``results.parquet`` too if ``parquet``).
     ``progress`` counts the runs as they finish; ``via_fleet`` runs every robot
     through the fleet env; ``workers`` above 1 runs on that many processes (the scenarios must
     pickle). ``ValueError`` before any run if a scenario has more than one robot or station."""
@@ -279,6 +293,10 @@ def reproduce_scenarios(
         write_headline(report.headline, out / HEADLINE_JSON)
     else:  # not FQL and QL both: an earlier run's figures would no longer match results.csv
         (out / HEADLINE_JSON).unlink(missing_ok=True)
+    if parquet:
+        from fleet.outputs.parquet import write_parquet
+
+        report.parquet_path = write_parquet(report.csv_path, CSV_KINDS)
     if figures and done:
         from fleet.reports.figures import write_figures  # (matplotlib only when needed)
 
@@ -286,23 +304,13 @@ def reproduce_scenarios(
     return report
 
 
-def reproduce(
-    path: Path | str,
-    out_dir: Path | str = "out",
-    seeds: int = 1,
-    methods: Iterable[str] = METHODS,
-    *,
-    figures: bool = True,
-    progress: Progress | None = None,
-    overrides: Sequence[str] = (),
-    via_fleet: bool = False,
-    workers: int = 1,
-    profile: str = "design",
-) -> ReproductionReport:
-    """Load the scenario file at ``path`` and reproduce it (see :func:`reproduce_scenarios`);
-    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file,
-    the ``profile``'s first (its name and values go to ``profile.json`` beside results.csv).
-    Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override has problems."""
+def load_reproduction(
+    path: Path | str, seeds: int, methods: Iterable[str], overrides: Sequence[str] = ()
+) -> list[ScenarioLike]:
+    """The scenarios of the file at ``path`` (``overrides`` applied, as ``--set``), checked for
+    one robot and one station each and against :func:`fleet.limits.reproduce_problems`: a
+    ``fleet.scenario.loader.ScenarioError`` before any work if not."""
+    from fleet.limits import reproduce_problems
     from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
 
     scenarios = load_scenarios(Path(path), overrides)
@@ -311,16 +319,40 @@ def reproduce(
         how = "(run a fleet with fleet run or fleet train)"
         problems = [f"{s.name!r}: {rule} {len(s.robots)} and {len(s.stations)}" for s in crowded]
         raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
-    from fleet.limits import reproduce_problems
-
-    if via_fleet and (ending := [s.name for s in scenarios if s.agent.charger_ends != "no"]):
-        why = "agent.charger_ends is the single robot's rule: the fleet env does not end episodes"
-        raise ScenarioError([f"{path}: --via-fleet: {why} at the station ({', '.join(ending)})"])
-
     if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
         raise ScenarioError(problems)
+    return list(scenarios)
+
+
+def reproduce(
+    path: Path | str,
+    out_dir: Path | str = "out",
+    seeds: int = 1,
+    methods: Iterable[str] = METHODS,
+    *,
+    overrides: Sequence[str] = (),
+    scenarios: Sequence[ScenarioLike] | None = None,
+    profile: str = "design",
+    **options: Any,
+) -> ReproductionReport:
+    """Load the scenario file at ``path`` and reproduce it (:func:`reproduce_scenarios`, which
+    takes ``options``: ``figures``, ``progress``, ``via_fleet``, ``workers``, ``parquet``);
+    ``overrides`` (``agent.apf.rho0=1.0``, as ``--set``) change every scenario of the file;
+    ``scenarios``: the file's, already loaded by :func:`load_reproduction`; ``profile``: the
+    name of the profile whose values lead ``overrides`` (both go to ``profile.json`` beside
+    results.csv). Raises ``fleet.scenario.loader.ScenarioError`` when the file or an override
+    has problems."""
+    methods = tuple(methods)
+    if scenarios is None:
+        scenarios = load_reproduction(path, seeds, methods, overrides)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
-    options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
+    if options.get("via_fleet") and (
+        ending := [s.name for s in scenarios if s.agent.charger_ends != "no"]
+    ):
+        from fleet.scenario.loader import ScenarioError
+
+        why = "agent.charger_ends is the single robot's rule: the fleet env does not end episodes"
+        raise ScenarioError([f"{path}: --via-fleet: {why} at the station ({', '.join(ending)})"])
     report = reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)
     report.profile = profile
     _write_profile(Path(out_dir), profile, overrides)

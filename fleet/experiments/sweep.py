@@ -26,6 +26,7 @@ from fleet.experiments.executors import ExecutorName, run_tasks
 from fleet.experiments.metrics import fleet_episode, summarise
 from fleet.experiments.sweep_spec import Run, Sweep, SweepError
 from fleet.outputs import FolderBusy, LineFile, OutputFolder, WriteFailed, write_text
+from fleet.outputs.parquet import write_parquet
 
 if TYPE_CHECKING:
     from fleet.cli.progress import Progress
@@ -83,13 +84,15 @@ def run_sweep(
     address: str | None = None,
     resume: bool = False,
     progress: Progress | None = None,
+    parquet: bool = False,
 ) -> SweepReport:
     """Make every run of ``sweep`` not yet in ``out/results.csv``, appending one row each, then
-    (all in) rewrite it in run order. ``progress`` counts the runs (the parent's, as each
-    finished run's outcome reaches it) and gets the notes. Raises
-    ``SweepError`` if the results exist and ``resume`` is off, or are another sweep's, or another
-    sweep is writing to ``out``; ``ExecutorError`` if the executor cannot start or broke down (the
-    rows written stand); a ``KeyboardInterrupt`` is passed on after the manifest says so."""
+    (all in) rewrite it in run order, and with ``parquet`` write it as ``results.parquet`` too.
+    ``progress`` counts the runs (the parent's, as each finished run's outcome reaches it) and
+    gets the notes. Raises ``SweepError`` if the results exist and ``resume`` is off, or are
+    another sweep's, or another sweep is writing to ``out``; ``ExecutorError`` if the executor
+    cannot start or broke down (the rows written stand); a ``KeyboardInterrupt`` is passed on
+    after the manifest says so."""
     folder = OutputFolder(out, "fleet sweep", f"fleet sweep {sweep.source} --out {out} --resume")
     with _locked(folder):
         csv_path, header = out / results.RESULTS, results.columns(sweep)
@@ -136,6 +139,9 @@ def run_sweep(
             folder.stopped(f"{len(report.failed)} of its runs failed")
         if report.status == "complete":
             results.sort_results(csv_path, header, [run.run_id for run in sweep.runs])
+            if parquet:
+                floats = [*results.metric_columns(sweep), "wall_time"]  # (a hex id: text)
+                write_parquet(csv_path, {"run_id": "str"} | dict.fromkeys(floats, "float"))
         return report
 
 

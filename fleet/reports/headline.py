@@ -157,13 +157,9 @@ def paired(scenarios: Sequence[ScenarioRuns]) -> list[Pair]:
         cap = s.training.max_episodes
         for fql, ql in zip(s.runs["fql"], s.runs["ql"], strict=True):
             to_converge = (epochs_to_converge(fql, cap), epochs_to_converge(ql, cap))
-            ties = (fql.tied_share, ql.tied_share, _decisions(fql), _decisions(ql))
+            ties = (fql.tied_share, ql.tied_share, fql.decisions, ql.decisions)
             pairs.append(Pair(s.name, fql.seed, *to_converge, *ties))
     return pairs
-
-
-def _decisions(run: RunResult) -> int:
-    return sum(e.steps for e in run.episodes)
 
 
 def _tie_shares(pairs: Sequence[Pair], method: str) -> tuple[float, float]:

@@ -81,11 +81,18 @@ class StationSpec(Frozen):
     ``lowest_battery_first`` orders by; rates and knee are in BL points): under ``preemptive``
     it displaces a non-critical robot from a charger; the other disciplines ignore it."""
 
-    def build(self, clock: Any) -> ChargingStation:
-        """This station on ``clock`` (an episode's :class:`~stations.clock.TickClock`)."""
+    def build(self, clock: Any, *, records: bool = True) -> ChargingStation:
+        """This station on ``clock`` (an episode's :class:`~stations.clock.TickClock`), keeping
+        every visit's record if ``records`` (else only their tallies)."""
         model, discipline = self.charge_model.build(), self.discipline
         return ChargingStation(
-            clock, self.position, self.chargers, model, discipline, critical=self.critical
+            clock,
+            self.position,
+            self.chargers,
+            model,
+            discipline,
+            critical=self.critical,
+            records=records,
         )
 
     @field_validator("charge_model", mode="wrap")
