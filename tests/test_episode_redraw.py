@@ -27,6 +27,7 @@ from fleet.experiments.train_command import curve_row
 from fleet.scenario.episodes import RedrawError, redrawn
 from fleet.scenario.grid import RandomObstacles
 from fleet.scenario.loader import ScenarioError, load_scenarios
+from fleet.scheduling.reservation import ReservationPlanner
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIED_FILE = ROOT / "scenarios" / "fleet_one_charger_varied.yaml"
@@ -142,7 +143,23 @@ def _check_world(env: FleetEnv, count: int) -> None:
             assert before != task
 
 
-ENVS = {name: FleetEnv(scenario) for name, scenario in (("varied", VARIED), ("lifelong", LIFELONG))}
+def _with_redraw(scenario, **redraw) -> dict:
+    """``scenario`` (a mapping or a model) with its ``episode.redraw`` updated by ``redraw``."""
+    data = (
+        scenario
+        if isinstance(scenario, dict)
+        else scenario.model_dump(mode="json", exclude_none=True)
+    )
+    episode = data.get("episode", {})
+    return data | {"episode": episode | {"redraw": episode.get("redraw", {}) | redraw}}
+
+
+FAR = _with_redraw(VARIED, min_distance=9)
+"""VARIED with every trip at least 9 moves (of at most 22 on its 12 x 12 grid)."""
+ENVS = {
+    name: FleetEnv(scenario)
+    for name, scenario in (("varied", VARIED), ("lifelong", LIFELONG), ("far", FAR))
+}
 """Built once: ``reset(seed)`` alone decides an episode (the test above)."""
 
 
@@ -159,6 +176,45 @@ def test_every_redrawn_world_passes_the_load_time_checks(seed: int):
     _check_world(lifelong, 8)
     assert [len(r.tasks) for r in lifelong.scenario.robots] == [3, 1]
     assert [r.level for r in lifelong.robots.values()] == [100.0, 100.0]  # (no battery asked)
+    far = ENVS["far"]
+    far.reset(seed=seed)
+    _check_world(far, 10)
+    graph = _free_graph(far)
+    for robot in far.robots.values():
+        assert nx.shortest_path_length(graph, robot.start, robot.destination) >= 9
+
+
+# A 4 x 4 grid, no obstacle, the station at (3, 3): the cells 5 moves or more from (0, 0) are
+# (2, 3) and (3, 2) (5 moves) and the station's (6 moves; no robot's position).
+CORNER = {
+    "name": "corner",
+    "grid": {"size": 4, "obstacles": []},
+    "robots": [{"start": [0, 0], "destination": [1, 0]}],
+    "stations": [{"position": [3, 3]}],
+}
+
+
+@pytest.mark.parametrize("end", ["destination", "start"])
+def test_min_distance_keeps_redrawn_trips_that_long(end: str):
+    ends = ([0, 0], [1, 0]) if end == "destination" else ([1, 0], [0, 0])  # (kept: (0, 0))
+    corner = CORNER | {"robots": [dict(zip(("start", "destination"), ends, strict=True))]}
+    plural = f"{end}s"
+    env = FleetEnv(_with_redraw(corner, **{plural: True, "min_distance": 5}))
+    drawn = {getattr(_robot(env, seed), end) for seed in range(30)}
+    assert drawn == {(2, 3), (3, 2)}
+    anywhere = FleetEnv(_with_redraw(corner, **{plural: True}))  # (without: of every length)
+    assert len({getattr(_robot(anywhere, seed), end) for seed in range(30)}) > 5
+
+
+def _robot(env: FleetEnv, seed: int):
+    env.reset(seed=seed)
+    return env.robots["robot_0"]
+
+
+def test_a_min_distance_no_trip_can_have_is_refused_at_load_time():
+    refused = _refusal(_with_redraw(CORNER, destinations=True, min_distance=7))
+    assert "no draw of 1000 placed the robots: a redrawn trip found no free cell 7 moves" in refused
+    assert "episode.redraw.min_distance" in _refusal(_with_redraw(STREAM, min_distance=3))
 
 
 def test_lifelong_tasks_and_a_poisson_stream_are_redrawn():
@@ -209,6 +265,16 @@ def test_eval_over_three_seeds_plays_three_episodes():
         assert evaluate_method(VARIED, method, episodes=3, seed=1).played == 3
 
 
+def test_the_reservation_planner_plans_on_each_episodes_map():
+    env = FleetEnv(VARIED, route_info=True)
+    planner = ReservationPlanner(env)
+    for seed in (0, 1, 2):
+        observations, infos = env.reset(seed=seed)
+        planner(observations, infos)
+        blocked = {env.cells[c] for c in np.flatnonzero(planner.routes.blocked).tolist()}
+        assert blocked == env.obstacles != env.source.obstacle_cells()
+
+
 def test_a_sweep_run_plays_the_episode_of_its_seed():
     """What a sweep runs for each of its run seeds (a baseline: one episode)."""
     runs = [fleet_episode(VARIED, "threshold", seed) for seed in (0, 1, 2, 0)]
@@ -246,6 +312,9 @@ BAD = [
     ("{}", "episode.redraw: redraws nothing: set starts, destinations, tasks or obstacles, or"),
     ("{walls: true}", "episode.redraw.walls: unknown field (allowed: starts, destinations,"),
     ("{tasks: true}", "episode.redraw.tasks: only lifelong robots have tasks to redraw"),
+    ("{starts: true, min_distance: 0}", "episode.redraw.min_distance: Input should be greater"),
+    ("{battery: [50, 60], min_distance: 3}", "episode.redraw.min_distance: lengthens redrawn"),
+    ("{destinations: true, min_distance: 2.5}", "episode.redraw.min_distance: Input should be"),
 ]
 
 

@@ -194,8 +194,8 @@ class FleetEnv(ParallelEnv):
         n, k = len(self.possible_agents), len(self.station_cells)
         per_robot = [self.size - 1, self.size - 1, 100.0, len(STATUSES) - 1, 1.0]
         per_station = [float(n), float(max(s.chargers for s in self.scenario.stations))]
-        redrawn = self._redraw is not None and self._redraw.tasks  # (then as many as drawn)
-        most = math.inf if redrawn else len(self.dispatching.tasks) if self.dispatching else 0
+        unbounded = self._redraw is not None and self._redraw.tasks  # (as many as drawn)
+        most = math.inf if unbounded else len(self.dispatching.tasks) if self.dispatching else 0
         tasks = [] if self.dispatching is None else [most] * 4
         high = np.array(per_robot * n + per_station * k + tasks, dtype=np.float32)
         return gymnasium.spaces.Box(np.zeros_like(high), high, dtype=np.float32)
@@ -231,7 +231,7 @@ class FleetEnv(ParallelEnv):
         self.visits = Visits(self.possible_agents, self.fleet, self.stations)
         if self.dispatching is not None:
             self.dispatching.reset()
-        # Lifelong destinations past the task lists: the same draws every episode (not redrawn).
+        # Lifelong destinations past the task lists: the same every episode (unless redrawn).
         self._task_rng = np.random.default_rng(self.scenario.episode.task_seed)
         self.agents = list(self.possible_agents)
         self._ids = np.arange(len(self.agents), dtype=np.int64)

@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Collection, Sequence
 from typing import TYPE_CHECKING
 
+import networkx as nx
 import numpy as np
 
 from arp_agent.world import Cell
@@ -46,9 +47,10 @@ def redraw_problems(scenario: Scenario, drawable: bool) -> list[Problem]:
     if spec.obstacles and scenario.grid.random is None:
         message = "redraws random obstacles: give the grid 'random: {count: N, seed: S}'"
         problems.append(Problem((*REDRAW, "obstacles"), f"{message} (these are written out)"))
-    if spec.destinations and scenario.tasks is not None:
-        message = "robots wait for the stream's tasks: they have no destinations to redraw"
-        problems.append(Problem((*REDRAW, "destinations"), message))
+    for key in ("destinations", "min_distance"):
+        if getattr(spec, key) and scenario.tasks is not None:
+            message = "robots wait for the stream's tasks: they have no destinations to redraw"
+            problems.append(Problem((*REDRAW, key), message))
     if spec.tasks and scenario.episode.mode != "lifelong":
         message = "only lifelong robots have tasks to redraw: set episode.mode 'lifelong'"
         problems.append(Problem((*REDRAW, "tasks"), message))
@@ -65,24 +67,30 @@ def redraw_problems(scenario: Scenario, drawable: bool) -> list[Problem]:
 
 def redrawn(scenario: Scenario, rng: np.random.Generator) -> Scenario:
     """``scenario`` with what its ``episode.redraw`` names drawn anew from ``rng``: obstacles,
-    then starts and destinations (until every robot passes the load-time checks, at most
-    :data:`~fleet.scenario.draw.ATTEMPTS` times), then task lists and seeds; a
-    :class:`RedrawError` if it cannot be drawn."""
+    then starts and destinations (until every robot passes the load-time checks and
+    ``min_distance``, at most :data:`~fleet.scenario.draw.ATTEMPTS` times), then task lists and
+    seeds; a :class:`RedrawError` if it cannot be drawn."""
     spec = scenario.episode.redraw
     assert spec is not None
     grid = _obstacles(scenario, spec, rng) if spec.obstacles else scenario.grid
     pool = robot_pool(grid, 0, scenario.stations)[0]
     cells = task_cells(grid, scenario.stations) if spec.tasks else ()
+    graph = grid.free_graph() if spec.min_distance else None
+    why = ""
     for _ in range(ATTEMPTS):
-        robots = _robots(scenario.robots, spec, pool, cells, rng)
+        if (trips := _trips(scenario.robots, spec, pool, graph, rng)) is None:
+            why = f"a redrawn trip found no free cell {spec.min_distance} moves away (min_distance)"
+            continue
+        robots = _robots(scenario.robots, spec, *trips, cells, rng)
         problems = [
             *placement_problems(grid, robots, scenario.stations),
             *reachability_problems(grid, robots, scenario.stations, set()),
         ]
         if not problems:
             break
+        why = problems[0].message
     else:
-        raise RedrawError(f"no draw of {ATTEMPTS} placed the robots: {problems[0].message}")
+        raise RedrawError(f"no draw of {ATTEMPTS} placed the robots: {why}")
     update: dict[str, object] = {"grid": grid, "robots": robots}
     if spec.tasks:
         update["episode"] = scenario.episode.model_copy(
@@ -112,23 +120,75 @@ def _obstacles(scenario: Scenario, spec: RedrawSpec, rng: np.random.Generator) -
     return grid
 
 
-def _robots(
+Trips = tuple[list[Cell | None], list[Cell | None]]
+"""Each robot's start, and each one's destination (None: it has none), in robot order."""
+
+
+def _trips(
     robots: Sequence[RobotSpec],
     spec: RedrawSpec,
     pool: Sequence[Cell],
-    cells: Sequence[Cell],
+    graph: nx.Graph | None,
     rng: np.random.Generator,
-) -> tuple[RobotSpec, ...]:
-    """The robots with their starts, destinations (of ``pool``, the free cells reachable from
-    the stations, off them) and task lists (of the task ``cells``) drawn as ``spec`` says."""
+) -> Trips | None:
+    """The robots' starts and destinations, drawn of ``pool`` (the free cells reachable from
+    the stations, off them) as ``spec`` says; with ``min_distance``, robot by robot on
+    ``graph`` (the true map's), and None if a trip found no cell that far."""
     n = len(robots)
-    starts, goals = [r.start for r in robots], [r.destination for r in robots]
+    starts: list[Cell | None] = [r.start for r in robots]
+    goals = [r.destination for r in robots]
+    if graph is not None:
+        return _far(starts, goals, spec, pool, graph, rng)
     if spec.starts and spec.destinations:
         starts, goals = (list(cells) for cells in zip(*draw_tasks(pool, n, rng), strict=True))
     elif spec.starts:
-        starts = _distinct(pool, goals, n, rng, "starts")
+        starts = list(_distinct(pool, goals, n, rng, "starts"))
     elif spec.destinations:
-        goals = _distinct(pool, starts, n, rng, "destinations")
+        goals = list(_distinct(pool, starts, n, rng, "destinations"))
+    return starts, goals
+
+
+def _far(
+    starts: list[Cell | None],
+    goals: list[Cell | None],
+    spec: RedrawSpec,
+    pool: Sequence[Cell],
+    graph: nx.Graph,
+    rng: np.random.Generator,
+) -> Trips | None:
+    """Robot by robot, a start redrawn off the cells taken (away from a destination kept),
+    then a destination redrawn at least ``spec.min_distance`` moves from the start on
+    ``graph``, each uniformly; None if one finds no cell that far."""
+    taken = {*(() if spec.starts else starts), *(() if spec.destinations else goals)}
+
+    def draw(anchor: Cell | None) -> Cell | None:
+        moves = None if anchor is None else nx.single_source_shortest_path_length(graph, anchor)
+        far = [c for c in pool if c not in taken and (moves is None or moves.get(c, -1) >= least)]
+        cell = far[int(rng.integers(len(far)))] if far else None
+        taken.add(cell)
+        return cell
+
+    least = spec.min_distance or 0
+    for i in range(len(starts)):
+        if spec.starts:
+            starts[i] = draw(None if spec.destinations else goals[i])
+        if spec.destinations and starts[i] is not None:
+            goals[i] = draw(starts[i])
+        if starts[i] is None or goals[i] is None:
+            return None
+    return starts, goals
+
+
+def _robots(
+    robots: Sequence[RobotSpec],
+    spec: RedrawSpec,
+    starts: list[Cell | None],
+    goals: list[Cell | None],
+    cells: Sequence[Cell],
+    rng: np.random.Generator,
+) -> tuple[RobotSpec, ...]:
+    """The robots with these ``starts`` and ``goals``, and task lists (of the task ``cells``)
+    drawn as ``spec`` says."""
     made = []
     for robot, start, goal in zip(robots, starts, goals, strict=True):
         tasks, before = list(robot.tasks), goal

@@ -101,12 +101,18 @@ class RedrawSpec(Frozen):
     battery: tuple[Percent, Percent] | None = None
     """``[low, high]``: each robot starts with a level drawn uniformly in this percentage of its
     capacity (none: full)."""
+    min_distance: Annotated[StrictInt, Field(ge=1)] | None = None
+    """Redrawn starts or destinations: each robot's trip from its start to its (first)
+    destination at least this many moves on the true map's shortest route (none: any)."""
 
     @model_validator(mode="after")
     def _check(self) -> Self:
         if self.battery is not None and self.battery[0] > self.battery[1]:
             message = f"[low, high] with low <= high, got {list(self.battery)}"
             raise_problems([Problem(("battery",), message)])
+        if self.min_distance is not None and not (self.starts or self.destinations):
+            message = "lengthens redrawn trips: set starts or destinations too"
+            raise_problems([Problem(("min_distance",), message)])
         if not (self.battery or self.redraws_world()):
             message = "redraws nothing: set starts, destinations, tasks or obstacles, or battery"
             raise_problems([Problem((), message)])
