@@ -72,10 +72,14 @@ class RunResult:
     equal, FQL's as the rule weight on rules whose two q were (0 for the other methods)."""
 
     @property
+    def decisions(self) -> int:
+        """Decisions of the run: one a step."""
+        return sum(e.steps for e in self.episodes)
+
+    @property
     def tied_share(self) -> float:
-        """:attr:`tied` over the decisions of the run (its steps): 1.0, every one was tied."""
-        decisions = sum(e.steps for e in self.episodes)
-        return self.tied / decisions if decisions else 0.0
+        """:attr:`tied` over the :attr:`decisions` of the run: 1.0, every one was tied."""
+        return self.tied / self.decisions if self.decisions else 0.0
 
     @property
     def epochs(self) -> int:

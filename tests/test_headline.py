@@ -4,8 +4,10 @@ given by scipy's documentation, on hand-made pairs and runs."""
 from __future__ import annotations
 
 import json
+import tracemalloc
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from arp_agent.config import AgentConfig, TrainingConfig
@@ -102,3 +104,33 @@ def test_a_run_counts_its_decisions_on_tied_values() -> None:
     # Both learners start on all-zero tables: their first decision is tied, later ones less.
     assert 0 < runs["fql"].tied_share < 1 and 0 < runs["ql"].tied_share <= 1
     assert runs["fis"].tied == 0.0
+
+
+def test_one_pair_is_tested_and_named_in_the_singular() -> None:
+    # One difference, +1: W- = 0, and P(W- <= 0) = 1/2 for n = 1, so two-sided p = 1; the sign
+    # test likewise (FQL faster in 0 of 1: p = 2 x 1/2).
+    found = summarise([Pair("s", 0, 6, 5)], [500])
+    assert found.wilcoxon == (0.0, 1.0) and found.sign_p == 1.0
+    assert str(found.difference) == "1"  # (one value: no interval)
+    assert "(1 pair: 1 scenario x 1 seed;" in found.lines()[0]
+
+
+def test_the_bootstrap_holds_a_batch_of_resamples_at_a_time() -> None:
+    from scipy.stats import bootstrap
+
+    values = [float(v % 37) for v in range(2000)]
+    tracemalloc.start()
+    try:
+        found = median_estimate(values)
+    finally:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    assert peak < 40e6  # (all 10,000 resamples at once: 10,000 x 2,000 x 8 B = 160 MB, twice)
+    # The same interval as one batch of all the resamples: the same draws in the same order.
+    for data in (values, [5, 5, 6, 9, 5, 12, 500, 5, 7, 30, 5, 8, 6]):
+        whole = bootstrap(
+            (data,), np.median, n_resamples=10_000, method="percentile",
+            rng=np.random.default_rng(2022),
+        ).confidence_interval  # fmt: skip
+        assert (whole.low, whole.high) == (median_estimate(data).low, median_estimate(data).high)
+    assert found == median_estimate(values)

@@ -27,6 +27,9 @@ BOOTSTRAP_SEED = 2022
 """Seed of the generator every bootstrap interval resamples with: the output is deterministic."""
 RESAMPLES = 10_000
 CONFIDENCE = 0.95
+BATCH = 500
+"""Resamples drawn and taken the median of at once: memory of ``BATCH`` x the values, not
+:data:`RESAMPLES` x (the same draws, in the same order, as one batch)."""
 
 
 def epochs_to_converge(run: RunResult, cap: int) -> int:
@@ -75,7 +78,7 @@ def median_estimate(values: Sequence[float]) -> Estimate:
     rng = np.random.default_rng(BOOTSTRAP_SEED)
     found = bootstrap(
         (data,), np.median, n_resamples=RESAMPLES, confidence_level=CONFIDENCE,
-        method="percentile", rng=rng,
+        method="percentile", rng=rng, batch=BATCH,
     ).confidence_interval  # fmt: skip
     return Estimate(median, float(found.low), float(found.high))
 
@@ -134,7 +137,7 @@ class Headline:
             for m, (mean, pooled) in self.tie_shares.items()
         )
         return [
-            f"Headline, FQL vs QL paired by scenario and seed ({n} pairs: "
+            f"Headline, FQL vs QL paired by scenario and seed ({plural(n, 'pair')}: "
             f"{plural(scenarios, 'scenario')} x {plural(seeds, 'seed')}; n.c. counted as the "
             f"cap, {caps} episodes): "
             f"median epochs [95 % bootstrap CI] FQL {self.fql} vs QL {self.ql}; FQL - QL "
@@ -157,13 +160,9 @@ def paired(scenarios: Sequence[ScenarioRuns]) -> list[Pair]:
         cap = s.training.max_episodes
         for fql, ql in zip(s.runs["fql"], s.runs["ql"], strict=True):
             to_converge = (epochs_to_converge(fql, cap), epochs_to_converge(ql, cap))
-            ties = (fql.tied_share, ql.tied_share, _decisions(fql), _decisions(ql))
+            ties = (fql.tied_share, ql.tied_share, fql.decisions, ql.decisions)
             pairs.append(Pair(s.name, fql.seed, *to_converge, *ties))
     return pairs
-
-
-def _decisions(run: RunResult) -> int:
-    return sum(e.steps for e in run.episodes)
 
 
 def _tie_shares(pairs: Sequence[Pair], method: str) -> tuple[float, float]:
