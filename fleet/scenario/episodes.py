@@ -22,7 +22,6 @@ from fleet.scenario.world import (
     placement_problems,
     reachability_problems,
     robot_pool,
-    task_cells,
 )
 
 if TYPE_CHECKING:
@@ -74,7 +73,7 @@ def redrawn(scenario: Scenario, rng: np.random.Generator) -> Scenario:
     assert spec is not None
     grid = _obstacles(scenario, spec, rng) if spec.obstacles else scenario.grid
     pool = robot_pool(grid, 0, scenario.stations)[0]
-    cells = task_cells(grid, scenario.stations) if spec.tasks else ()
+    cells = tuple(pool) if spec.tasks else ()  # (the task cells: the same free area)
     graph = grid.free_graph() if spec.min_distance else None
     why = ""
     for _ in range(ATTEMPTS):

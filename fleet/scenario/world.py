@@ -77,10 +77,9 @@ def generated_world(
 
 
 def task_cells(grid: GridSpec, stations: Sequence[StationSpec]) -> tuple[Cell, ...]:
-    """The cells a lifelong task may send a robot to: free, reachable, no station; sorted."""
-    at = {s.position for s in stations}
-    reached = area(grid.size, grid.cells(), stations[0].position, lambda found: False)
-    return tuple(sorted(reached - at))
+    """The cells a lifelong task may send a robot to: free, reachable, no station; sorted (the
+    cells robots are drawn from)."""
+    return tuple(robot_pool(grid, 0, stations)[0])
 
 
 def _positions(
