@@ -4,6 +4,8 @@ without it every reset replays the one world the file gives."""
 
 from __future__ import annotations
 
+import copy
+import pickle
 from pathlib import Path
 
 import gymnasium
@@ -273,6 +275,25 @@ def test_the_reservation_planner_plans_on_each_episodes_map():
         planner(observations, infos)
         blocked = {env.cells[c] for c in np.flatnonzero(planner.routes.blocked).tolist()}
         assert blocked == env.obstacles != env.source.obstacle_cells()
+
+
+def test_a_copied_env_plays_its_redrawn_episode_on_and_draws_the_same_next_one():
+    env = FleetEnv(VARIED)
+    env.reset(seed=6)
+    for _ in range(3):
+        env.step(dict.fromkeys(env.agents, 1))
+    twins = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    assert all(t.obstacles == env.obstacles and t.scenario == env.scenario for t in twins)
+
+    def rest(e: FleetEnv) -> list:
+        states = []
+        while e.agents:
+            e.step(dict.fromkeys(e.agents, 0))
+            states.append(e.state().tolist())
+        return [*states, _first(e, None)]  # (then the next, unseeded episode)
+
+    played = rest(env)
+    assert all(rest(twin) == played for twin in twins)
 
 
 def test_a_sweep_run_plays_the_episode_of_its_seed():

@@ -134,3 +134,13 @@ def test_the_bootstrap_holds_a_batch_of_resamples_at_a_time() -> None:
         ).confidence_interval  # fmt: skip
         assert (whole.low, whole.high) == (median_estimate(data).low, median_estimate(data).high)
     assert found == median_estimate(values)
+
+
+def test_tied_differences_get_the_exact_permutation_p() -> None:
+    # Twelve differences of size 1, two of them negative: every |d| has rank 6.5, W- = 13. With
+    # ties the table of untied ranks does not apply; under the null each sign is a fair coin,
+    # so P(W- <= 13) = P(at most 2 negative) = (1 + 12 + 66) / 4096, two-sided 158 / 4096
+    # (the normal approximation would give 0.021).
+    found = summarise(pairs_differing_by([1] * 10 + [-1] * 2), [500])
+    assert found.wilcoxon == (13.0, pytest.approx(158 / 4096))
+    assert found.sign_p == pytest.approx(158 / 4096)  # (here the same count of signs)

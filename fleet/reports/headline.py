@@ -99,7 +99,8 @@ class Headline:
     slower: int
     wilcoxon: tuple[float, float] | None
     """Signed-rank statistic (the smaller rank sum) and two-sided p over the non-zero
-    differences (``None``: no pair differs)."""
+    differences (``None``: no pair differs): scipy's exact p up to 50 of them, or with tied
+    ranks over all sign flips up to 13, else its normal approximation (tie-corrected)."""
     sign_p: float | None
     """Two-sided sign test: FQL faster in ``faster`` of ``faster + slower`` pairs, p = 1/2."""
     tie_shares: dict[str, tuple[float, float]]
