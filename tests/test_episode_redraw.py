@@ -357,6 +357,24 @@ def test_a_malformed_redraw_block_is_one_line_naming_it(
     assert capsys.readouterr().err.strip().startswith(f"{path}:{line}: ")
 
 
+def test_a_reset_whose_draws_all_fail_is_one_line_and_exit_2(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+):
+    import fleet.env.fleet_env as fleet_env
+
+    def fail(scenario: object, rng: object) -> None:  # (the load-time draw has passed)
+        raise RedrawError("no draw of 1000 placed the robots: start (1, 1) is not reachable")
+
+    monkeypatch.setattr(fleet_env, "redrawn", fail)
+    out = tmp_path / "out"
+    for argv in (["run", "--method", "threshold"], ["train", "--method", "fql"]):
+        assert main([*argv, str(VARIED_FILE), "--out", str(out)]) == 2
+        last = capsys.readouterr().err.strip().splitlines()[-1]
+        assert last == f"{VARIED_FILE}: episode.redraw: at a reset, no draw of 1000 placed the " + (
+            "robots: start (1, 1) is not reachable"
+        )
+
+
 def _refusal(data: dict) -> str:
     with pytest.raises(ValidationError) as caught:
         load_scenario(data)

@@ -29,6 +29,7 @@ from fleet.cli.args import (
 )
 from fleet.cli.train import add_train_commands
 from fleet.outputs import FolderBusy, OutputFolder, WriteFailed
+from fleet.scenario.episodes import RedrawError
 from fleet.scenario.file_text import missing_file
 
 DEFAULT_SCENARIOS = Path("scenarios") / "paper.yaml"
@@ -352,9 +353,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     A signal (SIGINT, SIGTERM) stops it at once with one line and ``128 + signal`` (130 for
     Ctrl-C); a file it cannot write (a full disk) is one line and 1; a folder another command
-    is writing in, one line and 2. The commands say more where they know it (how to resume)."""
+    is writing in, or an episode that could not be redrawn, one line and 2. The commands say
+    more where they know it (how to resume)."""
     with signals.interrupting():
-        command = "fleet"
+        command, args = "fleet", None
         try:
             args = build_parser().parse_args(argv)
             command = f"fleet {args.command}"
@@ -369,6 +371,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         except FolderBusy as busy:
             return report_problems(busy.problems)
+        except RedrawError as err:  # (a reset's draws all failed; the load-time draw did not)
+            where = getattr(args, "file", None) or command
+            return report_problems([f"{where}: episode.redraw: at a reset, {err}"])
 
 
 if __name__ == "__main__":
