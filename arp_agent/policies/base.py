@@ -134,7 +134,9 @@ class Method:
 
     @property
     def tied(self) -> float:
-        """Decisions (QL) or rule weight (FQL) taken on tied values since training began."""
+        """Decisions (QL) or rule weight (FQL) taken on tied values since the policy was made
+        (a checkpoint does not keep it: a resumed training counts from its resume, as its
+        ``RunResult``'s episodes do)."""
         return float(self.learner[0]["tied"])
 
     def begin_episode(self) -> None:
