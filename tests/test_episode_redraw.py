@@ -4,6 +4,8 @@ without it every reset replays the one world the file gives."""
 
 from __future__ import annotations
 
+import copy
+import pickle
 from pathlib import Path
 
 import gymnasium
@@ -27,6 +29,7 @@ from fleet.experiments.train_command import curve_row
 from fleet.scenario.episodes import RedrawError, redrawn
 from fleet.scenario.grid import RandomObstacles
 from fleet.scenario.loader import ScenarioError, load_scenarios
+from fleet.scheduling.reservation import ReservationPlanner
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIED_FILE = ROOT / "scenarios" / "fleet_one_charger_varied.yaml"
@@ -142,7 +145,23 @@ def _check_world(env: FleetEnv, count: int) -> None:
             assert before != task
 
 
-ENVS = {name: FleetEnv(scenario) for name, scenario in (("varied", VARIED), ("lifelong", LIFELONG))}
+def _with_redraw(scenario, **redraw) -> dict:
+    """``scenario`` (a mapping or a model) with its ``episode.redraw`` updated by ``redraw``."""
+    data = (
+        scenario
+        if isinstance(scenario, dict)
+        else scenario.model_dump(mode="json", exclude_none=True)
+    )
+    episode = data.get("episode", {})
+    return data | {"episode": episode | {"redraw": episode.get("redraw", {}) | redraw}}
+
+
+FAR = _with_redraw(VARIED, min_distance=9)
+"""VARIED with every trip at least 9 moves (of at most 22 on its 12 x 12 grid)."""
+ENVS = {
+    name: FleetEnv(scenario)
+    for name, scenario in (("varied", VARIED), ("lifelong", LIFELONG), ("far", FAR))
+}
 """Built once: ``reset(seed)`` alone decides an episode (the test above)."""
 
 
@@ -159,6 +178,45 @@ def test_every_redrawn_world_passes_the_load_time_checks(seed: int):
     _check_world(lifelong, 8)
     assert [len(r.tasks) for r in lifelong.scenario.robots] == [3, 1]
     assert [r.level for r in lifelong.robots.values()] == [100.0, 100.0]  # (no battery asked)
+    far = ENVS["far"]
+    far.reset(seed=seed)
+    _check_world(far, 10)
+    graph = _free_graph(far)
+    for robot in far.robots.values():
+        assert nx.shortest_path_length(graph, robot.start, robot.destination) >= 9
+
+
+# A 4 x 4 grid, no obstacle, the station at (3, 3): the cells 5 moves or more from (0, 0) are
+# (2, 3) and (3, 2) (5 moves) and the station's (6 moves; no robot's position).
+CORNER = {
+    "name": "corner",
+    "grid": {"size": 4, "obstacles": []},
+    "robots": [{"start": [0, 0], "destination": [1, 0]}],
+    "stations": [{"position": [3, 3]}],
+}
+
+
+@pytest.mark.parametrize("end", ["destination", "start"])
+def test_min_distance_keeps_redrawn_trips_that_long(end: str):
+    ends = ([0, 0], [1, 0]) if end == "destination" else ([1, 0], [0, 0])  # (kept: (0, 0))
+    corner = CORNER | {"robots": [dict(zip(("start", "destination"), ends, strict=True))]}
+    plural = f"{end}s"
+    env = FleetEnv(_with_redraw(corner, **{plural: True, "min_distance": 5}))
+    drawn = {getattr(_robot(env, seed), end) for seed in range(30)}
+    assert drawn == {(2, 3), (3, 2)}
+    anywhere = FleetEnv(_with_redraw(corner, **{plural: True}))  # (without: of every length)
+    assert len({getattr(_robot(anywhere, seed), end) for seed in range(30)}) > 5
+
+
+def _robot(env: FleetEnv, seed: int):
+    env.reset(seed=seed)
+    return env.robots["robot_0"]
+
+
+def test_a_min_distance_no_trip_can_have_is_refused_at_load_time():
+    refused = _refusal(_with_redraw(CORNER, destinations=True, min_distance=7))
+    assert "no draw of 1000 placed the robots: a redrawn trip found no free cell 7 moves" in refused
+    assert "episode.redraw.min_distance" in _refusal(_with_redraw(STREAM, min_distance=3))
 
 
 def test_lifelong_tasks_and_a_poisson_stream_are_redrawn():
@@ -209,6 +267,35 @@ def test_eval_over_three_seeds_plays_three_episodes():
         assert evaluate_method(VARIED, method, episodes=3, seed=1).played == 3
 
 
+def test_the_reservation_planner_plans_on_each_episodes_map():
+    env = FleetEnv(VARIED, route_info=True)
+    planner = ReservationPlanner(env)
+    for seed in (0, 1, 2):
+        observations, infos = env.reset(seed=seed)
+        planner(observations, infos)
+        blocked = {env.cells[c] for c in np.flatnonzero(planner.routes.blocked).tolist()}
+        assert blocked == env.obstacles != env.source.obstacle_cells()
+
+
+def test_a_copied_env_plays_its_redrawn_episode_on_and_draws_the_same_next_one():
+    env = FleetEnv(VARIED)
+    env.reset(seed=6)
+    for _ in range(3):
+        env.step(dict.fromkeys(env.agents, 1))
+    twins = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    assert all(t.obstacles == env.obstacles and t.scenario == env.scenario for t in twins)
+
+    def rest(e: FleetEnv) -> list:
+        states = []
+        while e.agents:
+            e.step(dict.fromkeys(e.agents, 0))
+            states.append(e.state().tolist())
+        return [*states, _first(e, None)]  # (then the next, unseeded episode)
+
+    played = rest(env)
+    assert all(rest(twin) == played for twin in twins)
+
+
 def test_a_sweep_run_plays_the_episode_of_its_seed():
     """What a sweep runs for each of its run seeds (a baseline: one episode)."""
     runs = [fleet_episode(VARIED, "threshold", seed) for seed in (0, 1, 2, 0)]
@@ -246,6 +333,9 @@ BAD = [
     ("{}", "episode.redraw: redraws nothing: set starts, destinations, tasks or obstacles, or"),
     ("{walls: true}", "episode.redraw.walls: unknown field (allowed: starts, destinations,"),
     ("{tasks: true}", "episode.redraw.tasks: only lifelong robots have tasks to redraw"),
+    ("{starts: true, min_distance: 0}", "episode.redraw.min_distance: Input should be greater"),
+    ("{battery: [50, 60], min_distance: 3}", "episode.redraw.min_distance: lengthens redrawn"),
+    ("{destinations: true, min_distance: 2.5}", "episode.redraw.min_distance: Input should be"),
 ]
 
 
@@ -265,6 +355,24 @@ def test_a_malformed_redraw_block_is_one_line_naming_it(
     assert problem.startswith(f"{path}:{line}: {expected}")
     assert main(["validate", str(path)]) == 2
     assert capsys.readouterr().err.strip().startswith(f"{path}:{line}: ")
+
+
+def test_a_reset_whose_draws_all_fail_is_one_line_and_exit_2(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+):
+    import fleet.env.fleet_env as fleet_env
+
+    def fail(scenario: object, rng: object) -> None:  # (the load-time draw has passed)
+        raise RedrawError("no draw of 1000 placed the robots: start (1, 1) is not reachable")
+
+    monkeypatch.setattr(fleet_env, "redrawn", fail)
+    out = tmp_path / "out"
+    for argv in (["run", "--method", "threshold"], ["train", "--method", "fql"]):
+        assert main([*argv, str(VARIED_FILE), "--out", str(out)]) == 2
+        last = capsys.readouterr().err.strip().splitlines()[-1]
+        assert last == f"{VARIED_FILE}: episode.redraw: at a reset, no draw of 1000 placed the " + (
+            "robots: start (1, 1) is not reachable"
+        )
 
 
 def _refusal(data: dict) -> str:

@@ -27,6 +27,9 @@ BOOTSTRAP_SEED = 2022
 """Seed of the generator every bootstrap interval resamples with: the output is deterministic."""
 RESAMPLES = 10_000
 CONFIDENCE = 0.95
+BATCH = 500
+"""Resamples drawn and taken the median of at once: memory of ``BATCH`` x the values, not
+:data:`RESAMPLES` x (the same draws, in the same order, as one batch)."""
 
 
 def epochs_to_converge(run: RunResult, cap: int) -> int:
@@ -75,7 +78,7 @@ def median_estimate(values: Sequence[float]) -> Estimate:
     rng = np.random.default_rng(BOOTSTRAP_SEED)
     found = bootstrap(
         (data,), np.median, n_resamples=RESAMPLES, confidence_level=CONFIDENCE,
-        method="percentile", rng=rng,
+        method="percentile", rng=rng, batch=BATCH,
     ).confidence_interval  # fmt: skip
     return Estimate(median, float(found.low), float(found.high))
 
@@ -96,7 +99,8 @@ class Headline:
     slower: int
     wilcoxon: tuple[float, float] | None
     """Signed-rank statistic (the smaller rank sum) and two-sided p over the non-zero
-    differences (``None``: no pair differs)."""
+    differences (``None``: no pair differs): scipy's exact p up to 50 of them, or with tied
+    ranks over all sign flips up to 13, else its normal approximation (tie-corrected)."""
     sign_p: float | None
     """Two-sided sign test: FQL faster in ``faster`` of ``faster + slower`` pairs, p = 1/2."""
     tie_shares: dict[str, tuple[float, float]]
@@ -134,7 +138,7 @@ class Headline:
             for m, (mean, pooled) in self.tie_shares.items()
         )
         return [
-            f"Headline, FQL vs QL paired by scenario and seed ({n} pairs: "
+            f"Headline, FQL vs QL paired by scenario and seed ({plural(n, 'pair')}: "
             f"{plural(scenarios, 'scenario')} x {plural(seeds, 'seed')}; n.c. counted as the "
             f"cap, {caps} episodes): "
             f"median epochs [95 % bootstrap CI] FQL {self.fql} vs QL {self.ql}; FQL - QL "
