@@ -104,6 +104,13 @@ def test_a_run_counts_its_decisions_on_tied_values() -> None:
     # Both learners start on all-zero tables: their first decision is tied, later ones less.
     assert 0 < runs["fql"].tied_share < 1 and 0 < runs["ql"].tied_share <= 1
     assert runs["fis"].tied == 0.0
+    # A reproduction keeps only the reported and newest episodes of a run: the share stays
+    # the whole run's (every decision counted), not the kept episodes'.
+    for run in runs.values():
+        kept = run.reported_only()
+        assert kept.decisions == run.decisions == sum(e.steps for e in run.episodes)
+        assert kept.tied_share == run.tied_share
+    assert len(runs["ql"].reported_only().episodes) < len(runs["ql"].episodes)
 
 
 def test_one_pair_is_tested_and_named_in_the_singular() -> None:
