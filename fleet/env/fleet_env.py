@@ -222,10 +222,8 @@ class FleetEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
         if (redraw := self._redraw) is not None and redraw.redraws_world():
             self._lay_out(redrawn(self.source, self._rng))
-        self.sim = TickClock()
-        self.stations = [
-            spec.build(self.sim, records=self.visit_records) for spec in self.scenario.stations
-        ]
+        self.sim, records = TickClock(), self.visit_records
+        self.stations = [spec.build(self.sim, records=records) for spec in self.scenario.stations]
         core.restart_all(self.robots_array, self.known, self.world)
         if redraw is not None and redraw.battery is not None:
             draw_levels(self.robots_array, redraw.battery, self._rng)
@@ -239,9 +237,8 @@ class FleetEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._ids = np.arange(len(self.agents), dtype=np.int64)
         self._id_list = self._ids.tolist()
-        self._step_rows["robot"] = self._ids
-        self.cycles = 0
-        step = self._step_rows
+        step, self.cycles = self._step_rows, 0
+        step["robot"] = self._ids
         step["ending"], step["result"], step["bumps"] = 0, -1, 0
         observations, _, _, _, infos = self._outputs(step, truncate=False, reset=True)
         return observations, infos
