@@ -644,3 +644,17 @@ def test_a_fleet_file_is_one_line_per_scenario_and_exit_2(
         "per scenario, this one has 4 and 1 (run a fleet with fleet run or fleet train)"
     )
     assert not any("Traceback" in line for line in err)
+
+
+def test_the_settings_line_names_every_reading_off_its_default(
+    fake_runs: list[tuple], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fleet import cli
+
+    argv = ["reproduce", "--out", str(tmp_path), "--methods", "fis", "--no-figures", "-q"]
+    assert cli.main(argv) == 0
+    assert "other readings" not in capsys.readouterr().out  # the paper's file: all defaults
+    ties = ["--set", "agent.learning.ql_ties=random", "--set", "agent.reward.state=before"]
+    assert cli.main([*argv, *ties]) == 0
+    settings = " ".join(capsys.readouterr().out.split()).split("Settings: ")[1]
+    assert "other readings: learning.ql_ties=random, reward.state=before" in settings

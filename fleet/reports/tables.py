@@ -15,6 +15,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from arp_agent.config import AgentConfig
 from arp_agent.records import RunResult
 from fleet.reports.paper_values import PAPER_METHODS, PaperTables, load_paper_tables
 
@@ -320,8 +321,29 @@ def settings(report: ReproductionReport) -> str:
         f"max_steps={training.max_steps}, successes={training.successes}, "
         f"max_episodes={training.max_episodes}"
     )
+    if changed := _other_readings(agent):
+        text += f"; other readings: {', '.join(changed)}"
     same = all(s.agent == agent and s.training == training for s in report.scenarios)
     return text + ("" if same else " (first scenario; others differ)")
+
+
+_IN_SETTINGS = {"sensing", "planner", "learning.lam", "learning.epsilon_scale", "apf.rho0"}
+"""The agent's fields :func:`settings` names whatever their value."""
+
+
+def _other_readings(agent: AgentConfig) -> list[str]:
+    """``field=value`` for every other field of ``agent`` off its default (``docs/design.md``'s
+    knobs, e.g. ``learning.ql_ties=random``): what the settings line would otherwise hide."""
+
+    def flat(data: dict, prefix: str = "") -> dict[str, object]:
+        out: dict[str, object] = {}
+        for key, value in data.items():
+            name = f"{prefix}{key}"
+            out |= flat(value, f"{name}.") if isinstance(value, dict) else {name: value}
+        return out
+
+    ours, default = flat(agent.model_dump()), flat(AgentConfig().model_dump())
+    return [f"{k}={v}" for k, v in ours.items() if k not in _IN_SETTINGS and v != default.get(k)]
 
 
 def _written(report: ReproductionReport) -> str:
