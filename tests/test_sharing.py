@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import fleet_scenario
 
 from arp_agent.config import AgentConfig, FuzzyConfig, LearningConfig
 from arp_agent.policies.base import Percept
 from arp_agent.policies.factory import make_policies, make_policy, new_table
 from arp_agent.policies.fql import FqlTable, FuzzyQLearning
 from arp_agent.policies.ql import QTable, TabularQLearning
+from arp_agent.runner import robot_generators
+from fleet.env import load_scenario
+from fleet.experiments.fleet_runs import Training
 
 GREEDY = 10**15
 """T that makes eps = 1e-14: the greedy choice, so the hand-computed numbers are exact."""
@@ -245,13 +249,34 @@ def test_make_policies_without_a_table_ignores_share(method: str) -> None:
 
 
 def test_make_policy_uses_the_shared_table_or_refuses_it():
-    table = new_table("fql")
+    table = new_table("fql", LearningConfig(), np.random.default_rng(0))
     policy = make_policy("fql", AgentConfig(), np.random.default_rng(0), table)
     assert policy.table is table  # type: ignore[attr-defined]
-    assert new_table("fis") is None and isinstance(new_table("ql"), QTable)
+    assert new_table("fis", LearningConfig(), np.random.default_rng(0)) is None
+    assert isinstance(new_table("ql", LearningConfig(), np.random.default_rng(0)), QTable)
     with pytest.raises(ValueError, match="'ql' takes a shared QTable, got a FqlTable"):
         make_policy("ql", AgentConfig(), np.random.default_rng(0), table)
     with pytest.raises(ValueError, match="'fis' has no table"):
         make_policy("fis", AgentConfig(), np.random.default_rng(0), table)
     with pytest.raises(ValueError, match="unknown method 'sarsa'"):
         make_policy("sarsa", AgentConfig(), np.random.default_rng(0), table)
+
+
+@pytest.mark.parametrize("share", [True, False])
+def test_a_fleet_starts_its_ql_tables_from_ql_init_as_single_robots_of_its_seeds_would(share):
+    """``ql_init`` > 0 in a fleet: robot k's table (or, shared, the one table, robot 0's) is
+    the one a single QL robot drawing from robot k's generator starts from, and that
+    generator goes on to the decisions from the same state (shared, the others drew none)."""
+    mapping = fleet_scenario(3, seed=4)
+    mapping["agent"]["learning"] = {"ql_init": 0.5}
+    training = Training(load_scenario(mapping), "ql", 7, share=share)
+    policies = list(training.policies.values())
+    rngs = robot_generators(7, 3)
+    alone = [TabularQLearning(LearningConfig(ql_init=0.5), rng) for rng in rngs]
+    assert len({id(p.table) for p in policies}) == (1 if share else 3)
+    for k, policy in enumerate(policies):
+        own = alone[0 if share else k]
+        assert np.array_equal(policy.q, own.q)
+        drew = alone[k].rng if k == 0 or not share else robot_generators(7, 3)[k]
+        assert policy.rng.bit_generator.state == drew.bit_generator.state
+    assert 0.0 < policies[0].q.min() and policies[0].q.max() < 0.5

@@ -9,12 +9,15 @@ through the PettingZoo API) and the single robot's compiled loop decide with the
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol, Self
 
 import numpy as np
 
 from arp_agent.core import decisions
 from arp_agent.core.decisions import LEARNER
+
+if TYPE_CHECKING:
+    from arp_agent.config import LearningConfig
 
 
 @dataclass(frozen=True)
@@ -86,6 +89,12 @@ class LearnedTable:
         """The table, all zero at the start of training."""
         self._flat = self.q.reshape(-1)
         self._steps = np.zeros(1, np.int64)
+
+    @classmethod
+    def initial(cls, learning: LearningConfig, rng: np.random.Generator) -> Self:
+        """A new table as ``learning`` starts it: zeros (a learner that draws its initial
+        values overrides this, drawing them from ``rng``)."""
+        return cls()  # type: ignore[call-arg]
 
     @property
     def steps(self) -> int:

@@ -10,7 +10,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from arp_agent.config import AgentConfig
+from arp_agent.config import AgentConfig, LearningConfig
 from arp_agent.policies.base import Policy
 from arp_agent.policies.fis import FixedFuzzy
 from arp_agent.policies.fql import FqlTable, FuzzyQLearning
@@ -75,16 +75,30 @@ def make_policies(
     With ``share``, the learners all use one new table (parameter sharing); otherwise each has
     its own. Methods without a table ignore ``share``: one independent object per robot.
     """
-    table = new_table(method) if share else None
-    if share and method == "ql":  # (a shared table starts as the first robot's would)
-        table = QTable.initial(agent.learning, rngs[0])
-    return [make_policy(method, agent, rng, table) for rng in rngs]
+    return fleet_policies([method] * len(rngs), [agent] * len(rngs), rngs, share)
 
 
-def new_table(method: str) -> Table | None:
-    """An empty table for ``method`` (``None`` if it has no table)."""
+def fleet_policies(
+    methods: list[str], agents: list[AgentConfig], rngs: list[np.random.Generator], share: bool
+) -> list[Policy]:
+    """Robot k's ``methods[k]`` policy, set up from ``agents[k]`` and drawing from ``rngs[k]``;
+    with ``share``, the robots of one learning method use one table, which starts as the
+    first of them would start its own (:func:`new_table`, from that robot's config and
+    generator: a QL table with ``ql_init`` is the one a single robot of that seed draws)."""
+    first = {m: k for k, m in reversed(list(enumerate(methods)))} if share else {}
+    tables = {m: new_table(m, agents[k].learning, rngs[k]) for m, k in first.items()}
+    return [
+        make_policy(m, agents[k], rngs[k], tables.get(m)) for k, m in enumerate(methods)
+    ]
+
+
+def new_table(
+    method: str, learning: LearningConfig, rng: np.random.Generator
+) -> Table | None:
+    """A new table for ``method`` as ``learning`` starts it (QL's ``ql_init`` values drawn
+    from ``rng``, before the robot's first decision); ``None`` if the method has no table."""
     kind = _TABLES.get(method)
-    return kind() if kind is not None else None
+    return kind.initial(learning, rng) if kind is not None else None
 
 
 def _as(kind: type[_T], method: str, shared: Table | None) -> _T | None:

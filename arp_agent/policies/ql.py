@@ -29,7 +29,9 @@ class QTable(LearnedTable):
     @classmethod
     def initial(cls, learning: LearningConfig, rng: np.random.Generator) -> QTable:
         """A new table as ``learning.ql_init`` starts it: zeros, or uniform on [0, ql_init)
-        drawn from ``rng`` (which then goes on to the run's decisions)."""
+        drawn from ``rng`` (which then goes on to the run's decisions). A table shared by
+        several robots starts as the first of them would start its own, from its generator
+        (:func:`~arp_agent.policies.factory.new_table`)."""
         table = cls()
         if learning.ql_init > 0:
             table.q[...] = rng.random(table.q.shape) * learning.ql_init

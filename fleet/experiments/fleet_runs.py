@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from arp_agent.policies.base import Policy
-from arp_agent.policies.factory import METHODS, agent_for, make_policy, new_table
+from arp_agent.policies.factory import METHODS, agent_for, fleet_policies
 from arp_agent.records import EpisodeRecord, Outcome, RunResult, TraceBudget
 from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv, load_scenario
@@ -178,12 +178,7 @@ def make_fleet_policies(
     """One policy per robot, with its own generator (the i-th child of the seed); learners of
     one method share a table when ``share``. Also each robot's agent config for its method."""
     agents = [agent_for(m, scenario.agent_for(i)) for i, m in enumerate(methods)]
-    tables = {m: new_table(m) for m in set(methods)} if share else {}
-    rngs = robot_generators(seed, len(methods))
-    policies = [
-        make_policy(m, agents[i], rngs[i], shared=tables.get(m)) for i, m in enumerate(methods)
-    ]
-    return policies, agents
+    return fleet_policies(methods, agents, robot_generators(seed, len(methods)), share), agents
 
 
 class Training:
