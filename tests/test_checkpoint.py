@@ -92,9 +92,9 @@ def test_pickled_objects_are_never_loaded(good: Path, tmp_path: Path):
 
 
 def test_another_format_version(good: Path, tmp_path: Path):
-    path = _edited(good, tmp_path, version=np.array(3))
+    path = _edited(good, tmp_path, version=np.array(4))
     line = _problem(path)
-    assert "not a valid checkpoint: format version 3; this arp-fleet reads 1 and 2" in line
+    assert "not a valid checkpoint: format version 4; this arp-fleet reads 1, 2 and 3" in line
 
 
 def test_a_rule_base_of_26_rules(good: Path, tmp_path: Path):

@@ -12,6 +12,7 @@ from hypothesis.extra.numpy import arrays
 
 from fleet.env import load_scenario
 from fleet.experiments.checkpoint import (
+    VERSION,
     CheckpointError,
     checkpoint_arrays,
     load_checkpoint,
@@ -19,6 +20,7 @@ from fleet.experiments.checkpoint import (
     training_from,
 )
 from fleet.experiments.fleet_runs import Training
+from fleet.experiments.learner_state import COUNTERS
 from fleet.experiments.sparse_tables import to_dense, to_sparse
 from fleet.experiments.train_command import curve_row
 
@@ -41,7 +43,7 @@ def test_a_checkpoint_keeps_the_written_states_and_gives_back_the_same_bits(trai
     path = tmp_path / "c.npz"
     save_checkpoint(training, path, curve)
     with np.load(path, allow_pickle=False) as data:
-        assert "ql_q" not in data.files and int(data["version"]) == 2
+        assert "ql_q" not in data.files and int(data["version"]) == VERSION >= 2
         written = len(data["ql_positions"])
     tables = [training.policies[a].table.q for a in training.env.possible_agents]
     assert written == sum(int(np.count_nonzero(bits(t).reshape(-1, 2).any(axis=1))) for t in tables)
@@ -55,6 +57,8 @@ def test_a_version_1_checkpoint_with_whole_tables_still_resumes(trained, tmp_pat
     positions, values = entries.pop("ql_positions"), entries.pop("ql_values")
     entries["ql_q"] = to_dense(positions, values, len(entries["ql_steps"]), (101,) * 3 + (2,))
     entries["version"] = np.array(1)
+    for name in COUNTERS:  # (version 3 on)
+        del entries[name]
     old, new = tmp_path / "v1.npz", tmp_path / "v2.npz"
     np.savez(old, **entries)
     save_checkpoint(training, new, curve)

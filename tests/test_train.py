@@ -19,8 +19,14 @@ from conftest import fleet_scenario
 from arp_agent.policies.fql import FuzzyQLearning
 from fleet.cli.commands import main
 from fleet.env import load_scenario
-from fleet.experiments.checkpoint import load_checkpoint, save_checkpoint, training_from
+from fleet.experiments.checkpoint import (
+    checkpoint_arrays,
+    load_checkpoint,
+    save_checkpoint,
+    training_from,
+)
 from fleet.experiments.fleet_runs import Training
+from fleet.experiments.learner_state import COUNTERS
 from fleet.experiments.train_command import CURVE, curve_row, start_training, train_scenario
 
 FLEET = fleet_scenario(3, chargers=1, seed=4, drain=6.0, max_steps=40)
@@ -43,6 +49,16 @@ def _steps(training: Training) -> list[int]:
     return [p.table.steps for p in training.policies.values() if hasattr(p, "table")]
 
 
+def _tied(training: Training) -> list[float]:
+    return [p.tied for p in training.policies.values()]
+
+
+def _with_clock(clock: str) -> dict:
+    """:data:`FLEET` with ``agent.learning.epsilon_clock`` = ``clock``."""
+    agent = FLEET["agent"] | {"learning": {"epsilon_clock": clock}}
+    return FLEET | {"agent": agent}
+
+
 def _histories(training: Training) -> list[tuple]:
     return [
         (r.outcome, r.steps, r.total_reward, tuple(r.actions))
@@ -51,9 +67,24 @@ def _histories(training: Training) -> list[tuple]:
     ]
 
 
-@pytest.mark.parametrize(("method", "share"), [("fql", False), ("fql", True), ("ql", False)])
-def test_a_resumed_training_is_the_unbroken_one(tmp_path: Path, method: str, share: bool):
-    scenario = load_scenario(FLEET)
+@pytest.mark.parametrize(
+    ("method", "share", "clock"),
+    [
+        ("fql", False, "decisions"),
+        ("fql", True, "decisions"),
+        ("ql", False, "decisions"),
+        ("fql", False, "episodes"),
+        ("ql", True, "episodes"),
+        ("fql", True, "episode_steps"),
+        ("ql", False, "episode_steps"),
+    ],
+)
+def test_a_resumed_training_is_the_unbroken_one(
+    tmp_path: Path, method: str, share: bool, clock: str
+):
+    """Every ``epsilon_clock``: T of eps (the table's decisions, the episodes begun, the
+    episode's steps) and the ``tied`` diagnostic go on from where the checkpoint left them."""
+    scenario = load_scenario(_with_clock(clock))
     unbroken = Training(scenario, method, 7, share=share)
     whole = _run(unbroken, 25)
 
@@ -69,6 +100,7 @@ def test_a_resumed_training_is_the_unbroken_one(tmp_path: Path, method: str, sha
     assert _steps(resumed) == _steps(unbroken)
     assert len(_steps(unbroken)) == 3 and min(_steps(unbroken)) > 0
     assert resumed.wins == unbroken.wins
+    assert _tied(resumed) == _tied(unbroken) and sum(_tied(unbroken)) > 0
     # The episodes after the checkpoint are the unbroken run's last 15, action for action.
     tail = [
         (r.outcome, r.steps, r.total_reward, tuple(r.actions))
@@ -79,6 +111,26 @@ def test_a_resumed_training_is_the_unbroken_one(tmp_path: Path, method: str, sha
     assert curve == whole
     # And the run did learn something: the tables moved from zero.
     assert any(np.abs(t).sum() > 0 for t in _tables(unbroken))
+
+
+def test_a_version_2_checkpoint_without_the_counters_resumes_as_the_unbroken_run(tmp_path):
+    """Before version 3 a checkpoint kept no counters: every robot began each episode, so
+    eps by ``episodes`` goes on from where it was; only ``tied`` starts again at 0."""
+    scenario = load_scenario(_with_clock("episodes"))
+    first = Training(scenario, "ql", 7)
+    curve = _run(first, 5)
+    entries = checkpoint_arrays(first, curve)
+    for name in COUNTERS:
+        del entries[name]
+    np.savez(tmp_path / "v2.npz", **(entries | {"version": np.array(2)}))
+    save_checkpoint(first, tmp_path / "v3.npz", curve)
+    old, new = (
+        training_from(load_checkpoint(tmp_path / name), scenario, same_scenario=True)
+        for name in ("v2.npz", "v3.npz")
+    )
+    assert [p.learner[0]["begins"] for p in old.policies.values()] == [5] * 3
+    assert _run(old, 5) == _run(new, 5)
+    assert _tied(old) < _tied(new)
 
 
 def test_shared_tables_stay_shared_after_a_restore(tmp_path: Path):

@@ -28,11 +28,14 @@ from arp_agent.policies.ql import LEVELS
 from fleet.experiments.fleet_runs import Training
 from fleet.experiments.json_text import first_difference, read_json
 from fleet.experiments.learner_state import (
+    COUNTERS,
     TABLE_SHAPES,
+    counters_of,
     distinct_tables,
     last_q_of,
     q_of,
     rng_state_of,
+    restore_counters,
     table_of,
     traces_of,
     written_states,
@@ -45,9 +48,10 @@ from fleet.scenario.loader import ScenarioError
 from fleet.scenario.model import Scenario
 
 FORMAT = "arp-fleet-checkpoint"
-VERSION = 2
-READS = (1, 2)
-"""The versions this arp-fleet loads: 1 kept QL tables whole, 2 keeps their written states."""
+VERSION = 3
+READS = (1, 2, 3)
+"""The versions this arp-fleet loads: 1 kept QL tables whole, 2 keeps their written states,
+3 also each robot's :data:`~fleet.experiments.learner_state.COUNTERS`."""
 SPARSE = "ql"
 """The kind of table kept as its written states (``ql_positions``, ``ql_values``)."""
 
@@ -142,7 +146,7 @@ def checkpoint_arrays(training: Training, curve: list[dict[str, float]]) -> dict
         "last_q": np.array([last_q_of(p) for p in policies], dtype=float),
         "rngs": np.array(json.dumps([rng_state_of(p) for p in policies])),
         "env_rng": np.array(json.dumps(training.env.rng.bit_generator.state)),
-    }
+    } | counters_of(policies)
     for kind, shape in TABLE_SHAPES.items():
         found = tables[kind]
         arrays[f"{kind}_steps"] = np.array([t.steps for t in found], dtype=np.int64)
@@ -238,7 +242,7 @@ def _read_entries(path: Path, archive: NpzArchive, fleet: int | None) -> dict[st
     _check_scalar(path, entries["version"], "i")
     version = int(archive.read(entries["version"]))
     if version not in READS:
-        reads = " and ".join(map(str, READS))
+        reads = ", ".join(map(str, READS[:-1])) + f" and {READS[-1]}"
         raise _invalid(path, f"format version {version}; this arp-fleet reads {reads}")
     names = _entry_names(version)
     if unknown := [name for name in archive.names if name not in names]:
@@ -258,7 +262,7 @@ def _require(path: Path, present: set[str], names: list[str]) -> None:
 
 def _entry_names(version: int) -> list[str]:
     """The entries a checkpoint of ``version`` has, in the order they are checked."""
-    names = [*_SCALARS, *_PER_ROBOT, "traces"]
+    names = [*_SCALARS, *_PER_ROBOT, *(COUNTERS if version >= 3 else ()), "traces"]
     for kind in TABLE_SHAPES:
         parts = ("positions", "values") if kind == SPARSE and version >= 2 else ("q",)
         names += [f"{kind}_{part}" for part in ("steps", *parts)]
@@ -283,8 +287,9 @@ def _check_entries(
     limits = {"methods": MAX_NAME_BYTES, "method": MAX_NAME_BYTES} | dict.fromkeys(_JSON, texts)
     for name, most in limits.items():
         _check_size(path, entries[name], most)
-    for name, kind in _PER_ROBOT.items():
-        _check(path, entries[name], kind, (robots,))
+    for name, kind in (_PER_ROBOT | COUNTERS).items():
+        if name in entries:  # (the counters from version 3 on)
+            _check(path, entries[name], kind, (robots,))
     _check(path, entries["traces"], "f", (robots, N_RULES, 2))
     for kind, shape in TABLE_SHAPES.items():
         steps, whole = entries[f"{kind}_steps"], entries.get(f"{kind}_q")
@@ -448,6 +453,7 @@ def restore(training: Training, checkpoint: Checkpoint) -> None:
             if states[robot] is None:
                 raise _invalid(path, f"robot {robot} has no generator state")
             _set_state(path, rng, states[robot])
+        restore_counters(policy, arrays, robot)
         training.wins[agent] = int(arrays["wins"][robot])
     _set_state(path, training.env.rng, json.loads(str(arrays["env_rng"])))
     training.episodes = checkpoint.episodes

@@ -72,3 +72,33 @@ def rng_state_of(policy: object) -> dict[str, Any] | None:
     """A policy's generator state (None: it draws nothing)."""
     rng = getattr(policy, "rng", None)
     return rng.bit_generator.state if isinstance(rng, np.random.Generator) else None
+
+
+COUNTERS: dict[str, str] = {"begins": "i", "episode_steps": "i", "tied": "f"}
+"""The :data:`~arp_agent.core.decisions.LEARNER` counters a checkpoint keeps for each robot
+(format version 3 on), with their numpy kind: the episodes begun and the current one's steps
+(T of eps for ``epsilon_clock`` ``episodes`` and ``episode_steps``), and ``tied``."""
+
+
+def counters_of(policies: list[object]) -> dict[str, np.ndarray]:
+    """Each robot's :data:`COUNTERS`, one array a counter (0 for a policy without a record)."""
+    rows = [getattr(p, "learner", None) for p in policies]
+    return {
+        name: np.array([0 if r is None else r[0][name] for r in rows], dtype=f"{kind}8")
+        for name, kind in COUNTERS.items()
+    }
+
+
+def restore_counters(policy: object, arrays: dict[str, np.ndarray], robot: int) -> None:
+    """Robot ``robot``'s counters back from a checkpoint's ``arrays``. One before version 3
+    has none, and the run they give is still the unbroken one but for ``tied``, which starts
+    again at 0: every robot began each of the ``episodes`` (``begins``), and the steps of the
+    episode are counted afresh as the next one begins."""
+    learner = getattr(policy, "learner", None)
+    if learner is None:
+        return
+    if "begins" not in arrays:
+        learner[0]["begins"] = int(arrays["episodes"])
+    for name in COUNTERS:
+        if name in arrays:
+            learner[0][name] = arrays[name][robot]
