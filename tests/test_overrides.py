@@ -130,12 +130,47 @@ def test_a_bad_value_is_named_by_its_override(tmp_path: Path) -> None:
     ]
 
 
-def test_a_bad_value_is_reported_for_every_scenario(tmp_path: Path) -> None:
+def test_a_bad_value_alike_in_every_scenario_is_one_line(tmp_path: Path) -> None:
     assert problems_of(write(tmp_path, SUITE), "agent.apf.rho0=abc") == [
-        f"FILE: scenarios[{i}].agent.apf.rho0: Input should be a valid number, unable to parse "
-        "string as a number, got 'abc' (from --set agent.apf.rho0=abc)"
-        for i in (0, 1)
+        "FILE: agent.apf.rho0: Input should be a valid number, unable to parse string as a "
+        "number, got 'abc' (from --set agent.apf.rho0=abc, in all 2 scenarios)"
     ]
+
+
+def test_a_problem_that_differs_between_scenarios_is_told_for_each(tmp_path: Path) -> None:
+    text = SUITE.replace("    name: second\n", "    name: second\n    policy: fis\n")
+    assert problems_of(write(tmp_path, text), "policy.x=1", "agent.apf.rho0=-1") == [
+        "FILE: scenarios[1].policy: cannot set 'x' in a string (from --set policy.x=1)",
+        "FILE: agent.apf.rho0: Input should be greater than 0, got -1 (from --set "
+        "agent.apf.rho0=-1, in all 2 scenarios)",
+        "FILE: scenarios[0].policy: Input should be 'fql', 'ql', 'fis', 'threshold', "
+        "'reserve', 'oracle' or 'random' (from --set policy.x=1)",
+    ]
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["validate", str(SCENARIOS / "paper.yaml")],
+        ["reproduce", str(SCENARIOS / "paper.yaml"), "--seeds", "1", "--no-figures"],
+        ["run", str(SCENARIOS / "paper.yaml"), "--scenario", "paper-01"],
+        ["train", str(SCENARIOS / "paper.yaml"), "--scenario", "paper-03"],
+        ["eval", str(SCENARIOS / "paper.yaml"), "--scenario", "paper-15"],
+    ],
+)
+def test_a_knob_out_of_its_set_on_the_paper_suite_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: list[str]
+) -> None:
+    from fleet.cli.commands import main
+
+    out = ["--out", str(tmp_path / "out")] if command[0] != "validate" else []
+    assert main([*command, *out, "--set", "agent.learning.ql_ties=maybe"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == (
+        f"{SCENARIOS / 'paper.yaml'}: agent.learning.ql_ties: Input should be 'a1' or "
+        "'random', got 'maybe' (from --set agent.learning.ql_ties=maybe, in all 15 scenarios)"
+    )
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize(

@@ -171,7 +171,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if problems := missing_file(path) or override_problems(overrides) or out_problems(args.out):
         return report_problems(problems)
     methods = args.methods or METHODS
-    progress(f"fleet reproduce {path}: {len(methods)} methods x {args.seeds} seed(s)")
     folder = OutputFolder(args.out, "fleet reproduce")
     try:
         with folder.open():

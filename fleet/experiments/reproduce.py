@@ -318,11 +318,14 @@ def reproduce(
         why = "agent.charger_ends is the single robot's rule: the fleet env does not end episodes"
         raise ScenarioError([f"{path}: --via-fleet: {why} at the station ({', '.join(ending)})"])
 
-    if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
+    chosen = check_request(seeds, methods)
+    if problems := reproduce_problems(scenarios, chosen, seeds):
         raise ScenarioError(problems)
+    if progress:  # (once the scenarios are known good: a problem is the only line)
+        print(f"fleet reproduce {path}: {len(chosen)} methods x {seeds} seed(s)", file=sys.stderr)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
     options = {"figures": figures, "progress": progress, "via_fleet": via_fleet, "workers": workers}
-    report = reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)
+    report = reproduce_scenarios(scenarios, out_dir, seeds, chosen, source=source, **options)
     report.profile = profile
     _write_profile(Path(out_dir), profile, overrides)
     return report

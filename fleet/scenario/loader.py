@@ -1,6 +1,8 @@
 """Read scenario files: YAML in, checked :class:`~fleet.scenario.model.Scenario` objects out; a
 :class:`ScenarioError` lists every problem, ``<file>:<line>: <field path>: <what is wrong>`` (one
-an override causes has no line and ends ``(from --set KEY=VALUE)``)."""
+an override causes has no line and ends ``(from --set KEY=VALUE)``; one it causes alike in every
+scenario of a suite is one line, the field path below a scenario's, ``(from --set KEY=VALUE, in
+all N scenarios)``)."""
 
 from __future__ import annotations
 
@@ -46,6 +48,8 @@ class Override:
 
 _Written = dict[Loc, str]
 """Field paths (relative to one scenario) that overrides wrote, each with the override's text."""
+_Caused = tuple[Loc, str, str]
+"""A problem an override caused: the field path, the message and the override's text."""
 
 
 def parse_overrides(texts: Sequence[str]) -> list[Override]:
@@ -101,8 +105,7 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
     except RecursionError:
         raise ScenarioError([too_deep(name)]) from None
     model: type[Scenario | ScenarioSuite] = ScenarioSuite if "scenarios" in data else Scenario
-    data, written, unapplied = _with_overrides(data, model is ScenarioSuite, changes)
-    found += [(None, loc, msg) for loc, msg in unapplied]
+    data, written, caused = _with_overrides(data, model is ScenarioSuite, changes)
     scenarios: list[Scenario] = []
     try:
         checked = model.model_validate(data)
@@ -112,9 +115,10 @@ def load_scenarios(path: str | Path, overrides: Sequence[str] = ()) -> list[Scen
             if (source := _override_of(loc, model is ScenarioSuite, written)) is None:
                 found.append((line_of(root, loc), loc, msg))
             else:
-                found.append((None, loc, f"{msg} (from --set {source})"))
+                caused.append((loc, msg, source))
     except RecursionError:  # an alias that contains itself (&a [*a])
         found.append((None, (), "the document refers to itself (a cyclic alias)"))
+    found += [(None, loc, msg) for loc, msg in _from_set(caused, len(written))]
     if found:  # in file order; the sort is stable, so pydantic's order stays within a line
         found.sort(key=lambda item: item[0] if item[0] is not None else 1 << 30)
         raise ScenarioError([_line(name, *problem) for problem in found])
@@ -183,15 +187,15 @@ def _kind(value: object) -> str:
 
 def _with_overrides(
     data: dict[Any, Any], suite: bool, overrides: Sequence[Override]
-) -> tuple[dict[Any, Any], list[_Written], list[tuple[Loc, str]]]:
+) -> tuple[dict[Any, Any], list[_Written], list[_Caused]]:
     """``data`` with ``overrides`` applied to a deep copy of each scenario (aliases share dicts),
-    what they wrote per scenario, and ``(field path, message)`` for each not applied."""
+    what they wrote per scenario (a suite's, one each), and the problem of each not applied."""
     items = data.get("scenarios") if suite else [data]
     if not overrides or not isinstance(items, list):
         return data, [], []  # a suite that is not a list: validation reports it
     copies = [copy.deepcopy(item) for item in items]
     written: list[_Written] = [{} for _ in copies]
-    problems: list[tuple[Loc, str]] = []
+    problems: list[_Caused] = []
     for i, (scenario, table) in enumerate(zip(copies, written, strict=True)):
         if not isinstance(scenario, dict):
             continue  # validation reports it
@@ -200,8 +204,30 @@ def _with_overrides(
             problem = _apply(scenario, override, table)
             if problem is not None:
                 loc, message = problem
-                problems.append(((*prefix, *loc), f"{message} (from --set {override.text})"))
+                problems.append(((*prefix, *loc), message, override.text))
     return ({**data, "scenarios": copies} if suite else copies[0]), written, problems
+
+
+def _from_set(caused: list[_Caused], scenarios: int) -> list[tuple[Loc, str]]:
+    """The problems ``--set`` options caused, as ``(field path, message)`` in order: one that
+    each of a suite's ``scenarios`` (more than one) has alike is one problem, at the field
+    below a scenario, rather than one a scenario."""
+    where: dict[_Caused, set[Any]] = {}
+    for loc, message, text in caused:
+        where.setdefault((loc[2:], message, text), set()).add(loc[1] if len(loc) > 1 else None)
+    every = {alike for alike, found in where.items() if scenarios > 1 and len(found) == scenarios}
+    problems: list[tuple[Loc, str]] = []
+    for loc, message, text in caused:
+        if (alike := (loc[2:], message, text)) not in every:
+            problems.append((loc, f"{message} (from --set {text})"))
+        elif alike not in where:
+            continue  # (told already, at the first scenario)
+        else:
+            del where[alike]
+            problems.append(
+                (loc[2:], f"{message} (from --set {text}, in all {scenarios} scenarios)")
+            )
+    return problems
 
 
 def _apply(
