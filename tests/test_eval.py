@@ -72,6 +72,26 @@ def test_greedy_never_explores_learns_or_draws():
     np.testing.assert_array_equal(learner.q, np.tile([0.0, 1.0], (27, 1)))
 
 
+@pytest.mark.parametrize("ties", ["a1", "random"])
+def test_ql_greedy_breaks_ties_as_ql_ties_says_from_the_evaluation_generator(ties: str):
+    """On an empty table every state ties: to a1, drawing nothing, or (``random``) a2 exactly
+    when the evaluation generator's uniform is below 0.5; the learner's generator and T stay."""
+    learner = TabularQLearning(LearningConfig(ql_ties=ties), np.random.default_rng(0))
+    learner.q[50, 20, 80] = [0.0, 0.5]  # one state that does not tie
+    state = learner.rng.bit_generator.state
+    greedy = Greedy(learner, np.random.default_rng(3))
+    percepts = [_percept(bl, 40.0, 60.0) for bl in range(40)] + [_percept(50.0, 20.0, 80.0)]
+    actions = [greedy.act(p) for p in percepts]
+    picks = np.random.default_rng(3).random(len(percepts))
+    expected = [int(u < 0.5) if ties == "random" else A1 for u in picks[:-1]]
+    assert actions == [*expected, A2]
+    assert A1 in actions[:-1] and (A2 in actions[:-1]) == (ties == "random")
+    assert learner.rng.bit_generator.state == state and learner.table.steps == 0
+    if ties == "random":
+        with pytest.raises(ValueError, match="breaks ties at random: give Greedy a generator"):
+            Greedy(learner)
+
+
 def test_ql_greedy_is_the_argmax_at_the_rounded_state():
     learner = TabularQLearning(LearningConfig(), np.random.default_rng(0))
     learner.q[50, 20, 80] = [0.0, 0.5]

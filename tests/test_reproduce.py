@@ -544,10 +544,9 @@ def test_validate_with_a_bad_set_value_exits_2(capsys: pytest.CaptureFixture[str
     assert cli.main(["validate", str(paper), "--set", "agent.learning.gamma=2"]) == 2
     out, err = capsys.readouterr()
     assert out == ""
-    assert err.splitlines() == [
-        f"{paper}: scenarios[{k}].agent.learning.gamma: Input should be less than or equal to 1, "
-        "got 2 (from --set agent.learning.gamma=2)"
-        for k in range(15)
+    assert err.splitlines() == [  # (alike in the 15 scenarios: one line for them all)
+        f"{paper}: agent.learning.gamma: Input should be less than or equal to 1, got 2 "
+        "(from --set agent.learning.gamma=2, in all 15 scenarios)"
     ]
 
 

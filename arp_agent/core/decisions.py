@@ -205,10 +205,8 @@ def ql_act(learner: np.ndarray, table: tuple, draws: np.ndarray, inputs: tuple) 
         me["tied"] += 1.0
     if explore < epsilon(learner, steps):
         action = 1 if pick < 0.5 else 0
-    elif me["random_ties"] and q[index + 1] == q[index]:
-        action = 1 if pick < 0.5 else 0
     else:
-        action = 1 if q[index + 1] > q[index] else 0
+        action = ql_argmax(learner, q, index, pick)
     me["last"] = index + action
     _tick(me, steps)
     return action
@@ -231,10 +229,20 @@ def ql_learn(learner: np.ndarray, q: np.ndarray, reward: float, after: tuple, en
 
 
 @jit
-def ql_greedy(q: np.ndarray, inputs: tuple) -> int:
-    """argmax Q at the state, ties to a1 (no exploration, T unchanged)."""
-    index = 2 * ql_state(inputs)
-    return 1 if q[index + 1] > q[index] else 0
+def ql_argmax(learner: np.ndarray, q: np.ndarray, index: int, pick: float) -> int:
+    """The action of the larger of Q(s, a1) and Q(s, a2) at ``index`` = 2 s: ties to a1, or
+    with ``random_ties`` to a2 when the uniform ``pick`` < 0.5."""
+    q1, q2 = q[index], q[index + 1]
+    if learner[0]["random_ties"] and q1 == q2:
+        return 1 if pick < 0.5 else 0
+    return 1 if q2 > q1 else 0
+
+
+@jit
+def ql_greedy(learner: np.ndarray, q: np.ndarray, inputs: tuple, pick: float) -> int:
+    """:func:`ql_argmax` at the inputs' state (no exploration, T unchanged); ``pick`` the
+    uniform a tie takes with ``random_ties``."""
+    return ql_argmax(learner, q, 2 * ql_state(inputs), pick)
 
 
 @jit

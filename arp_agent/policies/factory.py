@@ -87,14 +87,10 @@ def fleet_policies(
     generator: a QL table with ``ql_init`` is the one a single robot of that seed draws)."""
     first = {m: k for k, m in reversed(list(enumerate(methods)))} if share else {}
     tables = {m: new_table(m, agents[k].learning, rngs[k]) for m, k in first.items()}
-    return [
-        make_policy(m, agents[k], rngs[k], tables.get(m)) for k, m in enumerate(methods)
-    ]
+    return [make_policy(m, agents[k], rngs[k], tables.get(m)) for k, m in enumerate(methods)]
 
 
-def new_table(
-    method: str, learning: LearningConfig, rng: np.random.Generator
-) -> Table | None:
+def new_table(method: str, learning: LearningConfig, rng: np.random.Generator) -> Table | None:
     """A new table for ``method`` as ``learning`` starts it (QL's ``ql_init`` values drawn
     from ``rng``, before the robot's first decision); ``None`` if the method has no table."""
     kind = _TABLES.get(method)

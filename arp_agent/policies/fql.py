@@ -112,7 +112,7 @@ class FuzzyQLearning(Drawing):
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         decisions.fql_learn(self.learner, self.table.q, reward, next_percept[:3], terminal)
 
-    def greedy_action(self, percept: Percept) -> int:
+    def greedy_action(self, percept: Percept, pick: float = 1.0) -> int:
         """Eq 5 with every rule on its best action (no exploration, no trace, T unchanged):
-        what the learned table does, for evaluation."""
+        what the learned table does, for evaluation (ties to a1: ``pick`` is unused)."""
         return decisions.fql_greedy(self.learner, self.table.q, percept[:3])

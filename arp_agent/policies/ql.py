@@ -74,6 +74,12 @@ class TabularQLearning(Drawing):
     def learn(self, reward: float, next_percept: Percept, terminal: bool) -> None:
         decisions.ql_learn(self.learner, self.table.arrays[0], reward, next_percept[:3], terminal)
 
-    def greedy_action(self, percept: Percept) -> int:
-        """argmax Q at the percept's state, ties to a1 (no exploration, T unchanged)."""
-        return decisions.ql_greedy(self.table.arrays[0], percept[:3])
+    @property
+    def random_ties(self) -> bool:
+        """Whether the argmax breaks ties by a uniform (``ql_ties=random``), not to a1."""
+        return bool(self.learner[0]["random_ties"])
+
+    def greedy_action(self, percept: Percept, pick: float = 1.0) -> int:
+        """argmax Q at the percept's state (no exploration, T unchanged); a tie to a1, or with
+        :attr:`random_ties` to a2 when the uniform ``pick`` < 0.5."""
+        return decisions.ql_greedy(self.learner, self.table.arrays[0], percept[:3], pick)

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from typing import Protocol
 
+import numpy as np
+
 from arp_agent.core import decisions
 from arp_agent.core.decisions import ORACLE, RANDOM, RESERVE, THRESHOLD
 from arp_agent.policies.base import Drawing, Method, Percept
@@ -86,20 +88,30 @@ class Learner(Protocol):
 
     name: str
 
-    def greedy_action(self, percept: Percept) -> int:
-        """The best action by the table, without exploring or learning."""
+    def greedy_action(self, percept: Percept, pick: float = 1.0) -> int:
+        """The best action by the table, without exploring or learning; ``pick``, a uniform,
+        breaks a tie where the learner's reading draws one (QL's ``ql_ties=random``)."""
 
 
 class Greedy(Method):
-    """``learner``'s greedy action at every step: no exploration, no learning, no draws.
+    """``learner``'s greedy action at every step: no exploration, no learning, and no draws
+    but a tie's under QL's ``ql_ties=random``, one uniform a decision from ``rng`` (the
+    evaluation's, never the learner's generator: evaluating changes nothing of the learner).
 
     The table stays the learner's (shared tables stay shared); evaluating never changes it.
     """
 
-    def __init__(self, learner: Learner) -> None:
+    def __init__(self, learner: Learner, rng: np.random.Generator | None = None) -> None:
         super().__init__()
         self.learner_of = learner
         self.name = f"{learner.name} (greedy)"
+        random_ties = getattr(learner, "random_ties", False)
+        if random_ties and rng is None:
+            raise ValueError(f"{learner.name} breaks ties at random: give Greedy a generator.")
+        self.ties = rng if random_ties else None
+        """The generator of the ties' uniforms (None: ties to a1, nothing drawn)."""
+        self.stochastic = self.ties is not None
 
     def act(self, percept: Percept) -> int:
-        return self.learner_of.greedy_action(percept)
+        pick = 1.0 if self.ties is None else float(self.ties.random())
+        return self.learner_of.greedy_action(percept, pick)

@@ -23,6 +23,7 @@ import numpy as np
 from arp_agent.policies.base import Policy
 from arp_agent.policies.rules import Greedy
 from arp_agent.records import EpisodeRecord
+from arp_agent.runner import robot_generators
 from fleet.env import FleetEnv, load_scenario
 from fleet.experiments import fleet_runs
 from fleet.experiments.metrics import METRICS, episode_result, summarise
@@ -183,7 +184,7 @@ def evaluate_method(
         return evaluate_actor(scenario, actor, episodes=episodes, seed=seed, label=method, env=env)
     methods = [method] * len(scenario.robots)
     policies, agents = fleet_runs.make_fleet_policies(scenario, methods, seed, share=False)
-    greedy = [_greedy(p) for p in policies]
+    greedy = _greedy(policies, seed)
     return evaluate_policies(
         scenario, greedy, agents, episodes=episodes, seed=seed, label=method, max_cycles=max_cycles
     )
@@ -194,7 +195,7 @@ def evaluate_training(
 ) -> Evaluation:
     """The fleet a ``Training`` has trained, greedy, on its own scenario."""
     agents = training.env.possible_agents
-    greedy = [_greedy(training.policies[a]) for a in agents]
+    greedy = _greedy([training.policies[a] for a in agents], seed)
     configs = [training.env.robots[a].config for a in agents]
     label = label or f"{training.method or 'mixed'} (trained, {training.episodes} episodes)"
     scenario, cycles = training.scenario, training.max_cycles
@@ -249,8 +250,14 @@ def _evaluate(env: FleetEnv, play: _Play, episodes: int, seed: int, label: str) 
     return Evaluation(label, rows, episodes, totals or None)
 
 
-def _greedy(policy: Policy) -> Policy:
-    return Greedy(policy) if hasattr(policy, "greedy_action") else policy  # type: ignore[arg-type]
+def _greedy(policies: list[Policy], seed: int) -> list[Policy]:
+    """The learners among ``policies`` acting greedily; robot k's ties, where its reading
+    breaks them at random, drawn from the k-th child of the evaluation's ``seed``."""
+    rngs = robot_generators(seed, len(policies))
+    return [
+        Greedy(p, rngs[k]) if hasattr(p, "greedy_action") else p  # type: ignore[arg-type]
+        for k, p in enumerate(policies)
+    ]
 
 
 def _mean(values: Iterable[float]) -> float:
