@@ -184,7 +184,23 @@ def test_ending_at_the_station_is_refused_where_the_fleet_env_would_run(tmp_path
             ],
         )
     (problem,) = caught.value.problems
-    assert "agent.charger_ends: ends episodes at the station in the single robot's run" in problem
+    assert problem == (
+        f"{path}: agent.charger_ends: 'failure' ends episodes at the station in the single "
+        "robot's run only (one robot, one instant station, episodic, the same agent): this "
+        "scenario runs in the fleet env, whose episodes never end there; set it to 'no' (from "
+        "--set agent.charger_ends=failure)"
+    )
+
+
+def test_a_robot_of_a_fleet_ending_at_the_station_is_named(tmp_path: Path) -> None:
+    """Only the second robot's own agent sets it: the problem names that robot's field."""
+    path = tmp_path / "s.yaml"
+    robots = "[{start: [0, 0], destination: [4, 4]}, {start: [0, 4], destination: [4, 4], "
+    path.write_text(BASE, encoding="utf-8")
+    with pytest.raises(ScenarioError) as caught:
+        load_scenarios(path, [f"robots={robots}agent: {{charger_ends: success}}}}]"])
+    (problem,) = caught.value.problems
+    assert ": robots[1].agent.charger_ends: 'success' ends episodes at the station" in problem
 
 
 def test_reproduce_via_the_fleet_refuses_ending_at_the_station(tmp_path: Path) -> None:

@@ -174,11 +174,23 @@ class Scenario(base.Extensible):
             problems.append(Problem(("episode", "mode"), message))
         problems += redraw_problems(self, drawable=not (problems or world))
         base.raise_problems(problems + world)
-        if self.agent_for(0).charger_ends != "no" and not self.runs_as_single_robot():
-            message = "ends episodes at the station in the single robot's run only (one robot, "
-            message += "one instant station, episodic): the fleet's stations do not"
-            base.raise_problems([Problem(("agent", "charger_ends"), message)])
+        if problem := self._charger_ends_problem():
+            base.raise_problems([problem])
         return self
+
+    def _charger_ends_problem(self) -> Problem | None:
+        """``charger_ends`` set (the scenario's or a robot's own) where the fleet env would
+        run the scenario: its episodes never end at a station, so it would be ignored."""
+        ending = [i for i in range(len(self.robots)) if self.agent_for(i).charger_ends != "no"]
+        if not ending or self.runs_as_single_robot():
+            return None
+        i, own = ending[0], self.robots[ending[0]].agent or {}
+        mine = ("robots", i, "agent", "charger_ends")
+        value = self.agent_for(i).charger_ends
+        message = f"{value!r} ends episodes at the station in the single robot's run only (one "
+        message += "robot, one instant station, episodic, the same agent): this scenario runs "
+        message += "in the fleet env, whose episodes never end there; set it to 'no'"
+        return Problem(mine if "charger_ends" in own else ("agent", "charger_ends"), message)
 
     def _own_problems(self) -> Iterator[Problem]:
         """Seeds distinct; a task stream with a dispatcher, in lifelong mode; task lists only
