@@ -4,7 +4,10 @@ Each combination is a set of ``--set`` values (the knobs of ``arp_agent/config.p
 ``fleet reproduce`` runs it: FIS, QL and FQL on the 15 maps of ``scenarios/paper.yaml``, seeds
 0..N-1. Stage 1 changes one knob at a time from the default, and reruns the default on other
 maps and other seeds (how far our maps and seeds alone move the distances); stage 2 is the
-full factorial over the ``--factorial`` single changes closest to the paper.
+full factorial over the ``--factorial`` single changes closest to the paper; stage 3 is greedy
+forward selection from the closest combination so far: each round adds every single change on a
+knob the combination leaves alone, in turn, and keeps the one that lowers ``overall`` most,
+until none does (or ``--rounds`` rounds). A combination scored before is not run again.
 
     python scripts/search_readings.py --seeds 10 --workers 2 --out out/search
 
@@ -13,7 +16,9 @@ zero a2 counts for FIS compare in counts), ours the mean over the seeds that rea
 5th success (epochs: the median over the converged seeds); a cell no seed filled scores 1.
 A table's distance is the mean over its cells; the headline's, over the headline numbers
 (:data:`HEADLINE`); ``overall`` is the mean of the four tables' and the headline's. Prints
-every combination, closest first, and writes them to ``OUT/search.csv``.
+every combination, closest first, with how far each is behind the closest and whether that is
+within one sd of the default's ``overall`` over its map and seed sets (the search's own noise),
+and writes them to ``OUT/search.csv``.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -190,9 +196,6 @@ def run_all(combos: list[Combination], workers: int) -> list[list[dict[str, list
     return out
 
 
-COLUMNS = ("stage", "label", "set", "t2", "t3", "t4", "t5", "headline", "overall")
-
-
 def score(combos: list[Combination], workers: int, paper: PaperTables) -> list[dict[str, object]]:
     """One row per combination: its distances and headline numbers."""
     rows = []
@@ -210,13 +213,170 @@ def score(combos: list[Combination], workers: int, paper: PaperTables) -> list[d
     return rows
 
 
+Reading = tuple[str, tuple[str, ...]]
+"""(label, overrides): a combination of single changes."""
+
+
+def _knobs(sets: Sequence[str]) -> set[str]:
+    return {o.split("=", 1)[0] for o in sets}
+
+
+def additions(current: Reading, singles: Sequence[Reading]) -> list[Reading]:
+    """``current`` plus each single change on knobs it leaves alone (so never two values of
+    one knob), in the order of ``singles``."""
+    used = _knobs(current[1])
+    return [
+        (f"{current[0]} + {label}" if current[1] else label, current[1] + sets)
+        for label, sets in singles
+        if not used & _knobs(sets)
+    ]
+
+
+def forward_select(
+    start: Reading,
+    start_score: float,
+    singles: Sequence[Reading],
+    evaluate: Callable[[list[Reading]], list[float]],
+    rounds: int,
+) -> list[tuple[Reading, float]]:
+    """Greedy forward selection: from ``start``, add the single change whose combination
+    ``evaluate`` scores lowest, while that lowers the score, for at most ``rounds`` rounds
+    (ties: the first in ``singles``). The readings kept, ``start`` first, with their scores."""
+    path = [(start, start_score)]
+    for _ in range(rounds):
+        options = additions(path[-1][0], singles)
+        if not options:
+            break
+        score, pick = min(zip(evaluate(options), options, strict=True), key=lambda x: x[0])
+        if score >= path[-1][1]:
+            break
+        path.append((pick, score))
+    return path
+
+
+RERUNS = ("seeds", "maps")
+"""The stages that rerun the default on other seeds and maps: with ``design``, their spread is
+the search's noise."""
+NOISE = ("design", *RERUNS)
+
+
+def stage_one(paper_file: Path, seeds: range) -> list[Combination]:
+    """The default, on other seeds and other maps, and each single change."""
+    base = load_scenarios(paper_file)
+    n = len(seeds)
+    combos: list[Combination] = [("design", "default (design)", (), base, seeds)]
+    combos.append(("seeds", f"default, seeds {n}-{2 * n - 1}", (), base, range(n, 2 * n)))
+    for k in range(2023, 2023 + MAP_REDRAWS):
+        label = f"default, maps redrawn (seed {k})"
+        combos.append(("maps", label, (), redrawn_maps(base, k), seeds))
+    return combos + [
+        ("single", label, sets, load_scenarios(paper_file, sets), seeds) for label, sets in SINGLES
+    ]
+
+
+def stage_two(rows: list[dict[str, object]], factorial: int) -> list[Reading]:
+    """Every combination of two or more of the ``factorial`` single changes closest to the
+    paper (and closer than the default)."""
+    singles = sorted((r for r in rows if r["stage"] == "single"), key=lambda r: r["overall"])
+    default = next(r["overall"] for r in rows if r["stage"] == "design")
+    better = [r for r in singles if r["overall"] < default][:factorial]  # type: ignore[operator]
+    chosen = [(str(r["label"]), dict(SINGLES)[str(r["label"])]) for r in better]
+    return [
+        (" + ".join(label for label, _ in picks), tuple(o for _, sets in picks for o in sets))
+        for n in range(2, len(chosen) + 1)
+        for picks in itertools.combinations(chosen, n)
+    ]
+
+
+class Scorer:
+    """Scores readings on the paper's maps, each set of overrides once, into ``rows``."""
+
+    def __init__(self, paper_file: Path, seeds: range, workers: int) -> None:
+        self.paper_file, self.seeds, self.workers = paper_file, seeds, workers
+        self.paper = load_paper_tables()
+        self.rows: list[dict[str, object]] = []
+
+    def run(self, combos: list[Combination]) -> None:
+        """Score ``combos`` and keep their rows."""
+        if combos:
+            self.rows += score(combos, self.workers, self.paper)
+
+    def scored(self) -> dict[frozenset[str], dict[str, object]]:
+        """The rows on the paper's maps and seeds, by their set of overrides."""
+        return {frozenset(str(r["set"]).split()): r for r in self.rows if r["stage"] not in RERUNS}
+
+    def overall(self, stage: str, readings: list[Reading]) -> list[float]:
+        """Each reading's ``overall``, running (as ``stage``) those not scored yet."""
+        known = self.scored()
+        todo = {frozenset(sets): (label, sets) for label, sets in readings}
+        self.run(
+            [
+                (stage, label, sets, load_scenarios(self.paper_file, sets), self.seeds)
+                for key, (label, sets) in todo.items()
+                if key not in known
+            ]
+        )
+        known = self.scored()
+        return [float(known[frozenset(sets)]["overall"]) for _, sets in readings]  # type: ignore[arg-type]
+
+
+def mark_noise(rows: list[dict[str, object]]) -> tuple[float, float]:
+    """Add each row's ``behind`` (its ``overall`` minus the closest reading's) and
+    ``within_sd`` (whether that is at most the default's sd); the best and the sd."""
+    same = [float(r["overall"]) for r in rows if r["stage"] in NOISE]  # type: ignore[arg-type]
+    sd = statistics.stdev(same)
+    best = min(float(r["overall"]) for r in rows if r["stage"] not in RERUNS)  # type: ignore[arg-type]
+    for r in rows:
+        r["behind"] = float(r["overall"]) - best  # type: ignore[arg-type]
+        r["within_sd"] = "yes" if r["behind"] <= sd else "no"
+    return best, sd
+
+
 def _line(row: dict[str, object]) -> str:
-    keys = ("t2", "t3", "t4", "t5", "headline", "overall")
-    numbers = " ".join(f"{row[k]:7.3f}" for k in keys)
+    keys = ("t2", "t3", "t4", "t5", "headline", "overall", "behind")
+    numbers = " ".join(f"{row[k]:7.3f}" for k in keys) + ("*" if row["within_sd"] == "yes" else " ")
     heads = f"{row['FQL median epochs']:5.1f} {row['QL median epochs']:5.1f}"
     heads += f" {row['FQL converged']:5.1f} {row['QL converged']:5.1f}"
     heads += f" {row['FIS min steps']:3.0f}-{row['FIS max steps']:<3.0f}"
-    return f"{row['stage']:<7} {row['label']:<40.40} {numbers} {heads}"
+    return f"{row['stage']:<7} {numbers} {heads} {row['label']}"
+
+
+def report(rows: list[dict[str, object]], out: Path) -> None:
+    """Print every row, closest first, the noise and the rows within it; write the CSV."""
+    best, sd = mark_noise(rows)
+    print(
+        f"{'stage':<7} {'T2':>7} {'T3':>7} {'T4':>7} {'T5':>7} {'head':>7} {'overall':>7} "
+        f"{'behind':>7}  FQLep  QLep FQLcv  QLcv FISsteps combination"
+    )
+    for row in sorted(rows, key=lambda r: r["overall"]):
+        print(_line(row))
+    same = [r for r in rows if r["stage"] in NOISE]
+    for key in ("t2", "t3", "t4", "t5", "headline", "overall"):
+        values = [float(r[key]) for r in same]  # type: ignore[arg-type]
+        print(
+            f"default on {len(same)} map/seed sets: {key} {min(values):.3f}-{max(values):.3f} "
+            f"(sd {statistics.stdev(values):.3f})"
+        )
+    near = sorted(
+        (r for r in rows if r["within_sd"] == "yes" and r["stage"] not in RERUNS),
+        key=lambda r: r["overall"],
+    )
+    lead = f"The closest, {near[0]['label']} ({best:.3f}), leads"
+    if len(near) == 1:
+        print(f"{lead} every other reading by more than one sd ({sd:.3f})")
+    else:
+        print(
+            f"{lead} {len(near) - 1} readings (*) by one sd ({sd:.3f}) or less, within the "
+            "noise: " + "; ".join(f"{r['label']} ({r['overall']:.3f})" for r in near[1:])
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "search.csv", "w", newline="", encoding="utf-8") as file:
+        writer = csv.DictWriter(file, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(
+            {k: f"{v:.4f}" if isinstance(v, float) else v for k, v in r.items()} for r in rows
+        )
+    print(f"Wrote {out / 'search.csv'}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -224,49 +384,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--factorial", type=int, default=4, help="single changes to combine")
+    parser.add_argument("--rounds", type=int, default=3, help="stage 3's rounds at most")
     parser.add_argument("--out", type=Path, default=Path("out/search"))
     args = parser.parse_args(argv)
     start = time.perf_counter()
     paper_file = ROOT / "scenarios" / "paper.yaml"
-    base = load_scenarios(paper_file)
-    seeds = range(args.seeds)
-    combos: list[Combination] = [("design", "default (design)", (), base, seeds)]
-    combos.append(
-        (
-            "seeds",
-            f"default, seeds {args.seeds}-{2 * args.seeds - 1}",
-            (),
-            base,
-            range(args.seeds, 2 * args.seeds),
-        )
+    scorer = Scorer(paper_file, range(args.seeds), args.workers)
+    scorer.run(stage_one(paper_file, scorer.seeds))
+    scorer.overall("factor", stage_two(scorer.rows, args.factorial))
+    first = min((r for r in scorer.rows if r["stage"] not in RERUNS), key=lambda r: r["overall"])
+    sets = tuple(str(first["set"]).split())
+    path = forward_select(
+        (str(first["label"]) if sets else "", sets),
+        float(first["overall"]),  # type: ignore[arg-type]
+        SINGLES,
+        partial(scorer.overall, "greedy"),
+        args.rounds,
     )
-    for k in range(1, MAP_REDRAWS + 1):
-        combos.append(
-            (
-                "maps",
-                f"default, maps redrawn (seed {2022 + k})",
-                (),
-                redrawn_maps(base, 2022 + k),
-                seeds,
-            )
-        )
-    combos += [
-        ("single", label, sets, load_scenarios(paper_file, sets), seeds) for label, sets in SINGLES
-    ]
-    paper = load_paper_tables()
-    rows = score(combos, args.workers, paper)
-    singles = sorted((r for r in rows if r["stage"] == "single"), key=lambda r: r["overall"])
-    better = [r for r in singles if r["overall"] < rows[0]["overall"]][: args.factorial]
-    chosen = [next(s for label, s in SINGLES if label == r["label"]) for r in better]
-    factorial: list[Combination] = []
-    for picks in itertools.product((False, True), repeat=len(chosen)):
-        if sum(picks) >= 2:
-            sets = tuple(
-                o for keep, group in zip(picks, chosen, strict=True) if keep for o in group
-            )
-            label = " + ".join(r["label"] for keep, r in zip(picks, better, strict=True) if keep)
-            factorial.append(("factor", label, sets, load_scenarios(paper_file, sets), seeds))
-    rows += score(factorial, args.workers, paper)
+    print(
+        "stage 3 kept: " + " -> ".join(f"{label or 'default'} ({v:.3f})" for (label, _), v in path)
+    )
     seconds = time.perf_counter() - start
     cpu = sum(
         (u.ru_utime + u.ru_stime)
@@ -276,30 +413,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     )
     print(
-        f"{len(rows)} combinations x 15 maps x {len(METHODS)} methods x {args.seeds} seeds "
-        f"in {seconds:.0f} s on {args.workers} worker(s), {cpu:.0f} s of CPU"
+        f"{len(scorer.rows)} combinations x 15 maps x {len(METHODS)} methods x {args.seeds} "
+        f"seeds in {seconds:.0f} s on {args.workers} worker(s), {cpu:.0f} s of CPU"
     )
-    print(
-        f"{'stage':<7} {'combination':<40} {'T2':>7} {'T3':>7} {'T4':>7} {'T5':>7} "
-        f"{'head':>7} {'overall':>7}  FQLep  QLep FQLcv  QLcv FISsteps"
-    )
-    for row in sorted(rows, key=lambda r: r["overall"]):
-        print(_line(row))
-    same = [r for r in rows if r["stage"] in ("design", "seeds", "maps")]
-    for key in ("t2", "t3", "t4", "t5", "headline", "overall"):
-        values = [float(r[key]) for r in same]  # type: ignore[arg-type]
-        print(
-            f"default on {len(same)} map/seed sets: {key} {min(values):.3f}-{max(values):.3f} "
-            f"(sd {statistics.stdev(values):.3f})"
-        )
-    args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "search.csv", "w", newline="", encoding="utf-8") as file:
-        writer = csv.DictWriter(file, fieldnames=list(rows[0]), lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(
-            {k: f"{v:.4f}" if isinstance(v, float) else v for k, v in r.items()} for r in rows
-        )
-    print(f"Wrote {args.out / 'search.csv'}")
+    report(scorer.rows, args.out)
     return 0
 
 

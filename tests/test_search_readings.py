@@ -4,6 +4,7 @@ the paper's cells, and a hand-computed value for one cell off."""
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -53,3 +54,60 @@ def test_one_cell_ten_percent_off() -> None:
     fql_mean = sum(PAPER.value(3, k, "FQL", "final_bl") for k in range(1, 16)) / 15
     expected = (7.44 / 15) / fql_mean / 13
     assert search.headline(by_map(7.44), PAPER)["distance"] == pytest.approx(expected)
+
+
+# Stage 3 on a fake scorer: each override adds its own number to the distance (lower is closer).
+COST = {"a=1": -0.3, "b=1": -0.1, "b=2": -0.2, "c=1": 0.05, "d=1": -0.05}
+SINGLES = [(o, (o,)) for o in COST]
+
+
+def fake(calls: list[list[str]]) -> Callable[[list[search.Reading]], list[float]]:
+    def evaluate(readings: list[search.Reading]) -> list[float]:
+        calls.append([label for label, _ in readings])
+        return [1.0 + sum(COST[o] for o in sets) for _, sets in readings]
+
+    return evaluate
+
+
+def test_greedy_adds_the_closest_change_each_round_and_stops_when_none_lowers() -> None:
+    calls: list[list[str]] = []
+    path = search.forward_select(("a=1", ("a=1",)), 0.7, SINGLES, fake(calls), rounds=9)
+    kept = [(sets, round(score, 6)) for (_, sets), score in path]
+    # b=2 (-0.2) beats b=1 (-0.1); then b=1 is out (knob b taken), d=1 lowers, c=1 does not.
+    assert kept == [(("a=1",), 0.7), (("a=1", "b=2"), 0.5), (("a=1", "b=2", "d=1"), 0.45)]
+    assert calls == [
+        ["a=1 + b=1", "a=1 + b=2", "a=1 + c=1", "a=1 + d=1"],
+        ["a=1 + b=2 + c=1", "a=1 + b=2 + d=1"],
+        ["a=1 + b=2 + d=1 + c=1"],  # raises the distance: stop
+    ]
+
+
+def test_greedy_keeps_its_start_when_no_change_helps_and_honours_the_round_bound() -> None:
+    calls: list[list[str]] = []
+    assert search.forward_select(("", ()), 0.0, SINGLES, fake(calls), rounds=9) == [(("", ()), 0.0)]
+    assert len(calls) == 1 and len(calls[0]) == len(COST)  # every single change, from the default
+    path = search.forward_select(("", ()), 1.0, SINGLES, fake([]), rounds=1)
+    assert [sets for (_, sets), _ in path] == [(), ("a=1",)]
+
+
+def test_the_noise_marks_rows_within_one_sd_of_the_closest() -> None:
+    rows = [
+        {"stage": "design", "overall": 0.5},
+        {"stage": "seeds", "overall": 0.6},  # default's sd over 0.5, 0.6, 0.7: 0.1
+        {"stage": "maps", "overall": 0.7},
+        {"stage": "single", "overall": 0.25},
+        {"stage": "greedy", "overall": 0.2},
+    ]
+    assert search.mark_noise(rows) == pytest.approx((0.2, 0.1))
+    assert [r["within_sd"] for r in rows] == ["no", "no", "no", "yes", "yes"]
+    assert rows[3]["behind"] == pytest.approx(0.05)
+
+
+def test_stage_two_combines_the_closest_single_changes_better_than_the_default() -> None:
+    (a, sa), (b, _), (c, sc) = search.SINGLES[:3]
+    rows = [{"stage": "design", "overall": 0.5}]
+    rows += [
+        {"stage": "single", "label": x, "overall": v} for x, v in ((a, 0.4), (b, 0.6), (c, 0.3))
+    ]
+    assert search.stage_two(rows, 4) == [(f"{c} + {a}", sc + sa)]  # b is behind the default
+    assert len(search.stage_two([{**r, "overall": 0.1} for r in rows[1:]] + rows[:1], 3)) == 4
