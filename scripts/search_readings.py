@@ -384,7 +384,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--factorial", type=int, default=4, help="single changes to combine")
-    parser.add_argument("--rounds", type=int, default=3, help="stage 3's rounds at most")
+    parser.add_argument("--rounds", type=int, default=12, help="stage 3's rounds at most")
     parser.add_argument("--out", type=Path, default=Path("out/search"))
     args = parser.parse_args(argv)
     start = time.perf_counter()
@@ -401,8 +401,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         partial(scorer.overall, "greedy"),
         args.rounds,
     )
+    stop = (
+        f"the bound of {args.rounds} rounds" if len(path) > args.rounds else "no addition lowers it"
+    )
     print(
-        "stage 3 kept: " + " -> ".join(f"{label or 'default'} ({v:.3f})" for (label, _), v in path)
+        "stage 3 kept: "
+        + " -> ".join(f"{label or 'default'} ({v:.3f})" for (label, _), v in path)
+        + f"; stopped: {stop}"
     )
     seconds = time.perf_counter() - start
     cpu = sum(

@@ -3,6 +3,7 @@ the settings line and written to profile.json; an unknown name is one line and e
 
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 
@@ -62,3 +63,13 @@ def test_an_unknown_profile_is_one_line_and_exit_2(
         "--profile: unknown profile 'best'; choose one of design, paper-fit\n"
     )
     assert not (tmp_path / "o").exists()
+
+
+def test_paper_fit_is_the_searchs_closest_row() -> None:
+    # docs/readings_search.csv is scripts/search_readings.py's table; paper-fit is its closest
+    # reading on the paper's maps and seeds (the reruns on other maps and seeds left out).
+    with open(REPO / "docs" / "readings_search.csv", encoding="utf-8") as file:
+        rows = [r for r in csv.DictReader(file) if r["stage"] not in ("seeds", "maps")]
+    best = min(rows, key=lambda r: float(r["overall"]))
+    assert best["behind"] == "0.0000" and best["stage"] == "greedy"
+    assert tuple(best["set"].split()) == PROFILES["paper-fit"]

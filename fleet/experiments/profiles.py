@@ -6,12 +6,22 @@ from __future__ import annotations
 
 PROFILES: dict[str, tuple[str, ...]] = {
     "design": (),
-    "paper-fit": ("agent.sensing=full",),
+    "paper-fit": (
+        "agent.sensing=full",
+        "agent.learning.ql_ties=random",
+        "agent.learning.fql_action=argmax",
+        "agent.charger_ends=failure",
+        "agent.apf.repulsion=printed",
+        "training.max_steps=50",
+        "agent.reward.sets=weighted",
+    ),
 }
 """``design``: our readings, the defaults. ``paper-fit``: the combination closest to the
 paper's Tables 2-5 in ``scripts/search_readings.py``'s run (seeds 0-9, every map alike:
-never tuned per map; ``docs/reproduction.md``, ``docs/readings_search.csv``): the robot knows
-the obstacles from the start."""
+never tuned per map; ``docs/reproduction.md``, ``docs/readings_search.csv``), in the order its
+greedy stage added them: the obstacles known, QL's ties at random, eq 5 as the argmax of the
+fuzzy Q, the station ending an episode as a failure, eq 2 as printed, a 50-step cap and eq 12
+by memberships. Its lead over the next readings is within the search's noise."""
 
 DEFAULT_PROFILE = "design"
 
