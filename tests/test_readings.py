@@ -211,3 +211,17 @@ def test_reproduce_via_the_fleet_refuses_ending_at_the_station(tmp_path: Path) -
         reproduce(paper, tmp_path, via_fleet=True, overrides=["agent.charger_ends=success"])
     (problem,) = caught.value.problems
     assert problem.startswith(f"{paper}: --via-fleet: agent.charger_ends is the single robot's")
+
+
+def test_fleet_reproduce_via_the_fleet_refuses_it_in_one_line_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fleet import cli
+
+    out = tmp_path / "out"
+    argv = ["reproduce", "--via-fleet", "--set", "agent.charger_ends=failure", "--out", str(out)]
+    assert cli.main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and len(captured.err.splitlines()) == 1
+    assert "--via-fleet: agent.charger_ends is the single robot's rule" in captured.err
+    assert not out.exists()

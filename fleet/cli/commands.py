@@ -184,7 +184,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         return report_problems(problems)
     methods = args.methods or METHODS
     try:  # (every refusal before the banner: one line and nothing else)
-        scenarios = load_reproduction(path, args.seeds, methods, overrides)
+        scenarios = load_reproduction(
+            path, args.seeds, methods, overrides, via_fleet=args.via_fleet
+        )
     except ScenarioError as err:
         return report_problems(err.problems)
     bar = Progress("fleet reproduce", "run", quiet=args.quiet)

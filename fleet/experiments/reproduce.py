@@ -305,11 +305,17 @@ def reproduce_scenarios(
 
 
 def load_reproduction(
-    path: Path | str, seeds: int, methods: Iterable[str], overrides: Sequence[str] = ()
+    path: Path | str,
+    seeds: int,
+    methods: Iterable[str],
+    overrides: Sequence[str] = (),
+    *,
+    via_fleet: bool = False,
 ) -> list[ScenarioLike]:
     """The scenarios of the file at ``path`` (``overrides`` applied, as ``--set``), checked for
-    one robot and one station each and against :func:`fleet.limits.reproduce_problems`: a
-    ``fleet.scenario.loader.ScenarioError`` before any work if not."""
+    one robot and one station each, for what the fleet env cannot run if ``via_fleet``, and
+    against :func:`fleet.limits.reproduce_problems`: a ``fleet.scenario.loader.ScenarioError``
+    before any work if not."""
     from fleet.limits import reproduce_problems
     from fleet.scenario.loader import ScenarioError, load_scenarios  # (not for in-memory ones)
 
@@ -319,6 +325,9 @@ def load_reproduction(
         how = "(run a fleet with fleet run or fleet train)"
         problems = [f"{s.name!r}: {rule} {len(s.robots)} and {len(s.stations)}" for s in crowded]
         raise ScenarioError([f"{path}: scenario {problem} {how}" for problem in problems])
+    if via_fleet and (ending := [s.name for s in scenarios if s.agent.charger_ends != "no"]):
+        why = "agent.charger_ends is the single robot's rule: the fleet env does not end episodes"
+        raise ScenarioError([f"{path}: --via-fleet: {why} at the station ({', '.join(ending)})"])
     if problems := reproduce_problems(scenarios, check_request(seeds, methods), seeds):
         raise ScenarioError(problems)
     return list(scenarios)
@@ -344,15 +353,9 @@ def reproduce(
     has problems."""
     methods = tuple(methods)
     if scenarios is None:
-        scenarios = load_reproduction(path, seeds, methods, overrides)
+        via_fleet = bool(options.get("via_fleet"))
+        scenarios = load_reproduction(path, seeds, methods, overrides, via_fleet=via_fleet)
     source = " ".join([str(path), *(f"--set {o}" for o in overrides)])
-    if options.get("via_fleet") and (
-        ending := [s.name for s in scenarios if s.agent.charger_ends != "no"]
-    ):
-        from fleet.scenario.loader import ScenarioError
-
-        why = "agent.charger_ends is the single robot's rule: the fleet env does not end episodes"
-        raise ScenarioError([f"{path}: --via-fleet: {why} at the station ({', '.join(ending)})"])
     report = reproduce_scenarios(scenarios, out_dir, seeds, methods, source=source, **options)
     report.profile = profile
     _write_profile(Path(out_dir), profile, overrides)
