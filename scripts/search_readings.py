@@ -18,7 +18,11 @@ A table's distance is the mean over its cells; the headline's, over the headline
 (:data:`HEADLINE`); ``overall`` is the mean of the four tables' and the headline's. Prints
 every combination, closest first, with how far each is behind the closest and whether that is
 within one sd of the default's ``overall`` over its map and seed sets (the search's own noise),
-and writes them to ``OUT/search.csv``.
+and the row the one-standard-error rule chooses (:func:`choose`), and writes them to
+``OUT/search.csv`` (its ``chosen`` column). ``--from-csv FILE`` ranks and chooses again from a
+table written before, running nothing:
+
+    python scripts/search_readings.py --from-csv docs/readings_search.csv --out out/search
 """
 
 from __future__ import annotations
@@ -332,6 +336,29 @@ def mark_noise(rows: list[dict[str, object]]) -> tuple[float, float]:
     return best, sd
 
 
+def choose(rows: list[dict[str, object]]) -> dict[str, object]:
+    """The one-standard-error rule (Breiman et al.'s for model selection): of the rows on the
+    paper's maps and seeds within one sd of the closest (``within_sd``, from :func:`mark_noise`),
+    the one with the fewest changes, ties to the lower ``overall``; it is marked ``chosen``."""
+    near = [r for r in rows if r["within_sd"] == "yes" and r["stage"] not in RERUNS]
+    pick = min(near, key=lambda r: (len(str(r["set"]).split()), float(r["overall"])))  # type: ignore[arg-type]
+    for r in rows:
+        r["chosen"] = "yes" if r is pick else "no"
+    return pick
+
+
+TEXT = ("stage", "label", "set", "seeds", "within_sd", "chosen")
+"""The columns of ``search.csv`` that are not numbers."""
+
+
+def read_rows(path: Path) -> list[dict[str, object]]:
+    """The rows of a ``search.csv`` written before, numbers as floats."""
+    with open(path, newline="", encoding="utf-8") as file:
+        return [
+            {k: v if k in TEXT else float(v) for k, v in r.items()} for r in csv.DictReader(file)
+        ]
+
+
 def _line(row: dict[str, object]) -> str:
     keys = ("t2", "t3", "t4", "t5", "headline", "overall", "behind")
     numbers = " ".join(f"{row[k]:7.3f}" for k in keys) + ("*" if row["within_sd"] == "yes" else " ")
@@ -369,6 +396,13 @@ def report(rows: list[dict[str, object]], out: Path) -> None:
             f"{lead} {len(near) - 1} readings (*) by one sd ({sd:.3f}) or less, within the "
             "noise: " + "; ".join(f"{r['label']} ({r['overall']:.3f})" for r in near[1:])
         )
+    pick = choose(rows)
+    print(
+        f"Chosen by the one-standard-error rule (of the {len(near)} readings within one sd, "
+        f"{sd:.3f}, of the closest, {best:.3f}, the fewest changes; ties: the closer): "
+        f"{pick['label']} ({pick['overall']:.3f}, {len(str(pick['set']).split())} changes: "
+        f"{pick['set']})"
+    )
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "search.csv", "w", newline="", encoding="utf-8") as file:
         writer = csv.DictWriter(file, fieldnames=list(rows[0]), lineterminator="\n")
@@ -386,7 +420,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--factorial", type=int, default=4, help="single changes to combine")
     parser.add_argument("--rounds", type=int, default=12, help="stage 3's rounds at most")
     parser.add_argument("--out", type=Path, default=Path("out/search"))
+    parser.add_argument("--from-csv", type=Path, help="rank and choose from this table, no runs")
     args = parser.parse_args(argv)
+    if args.from_csv:
+        try:
+            rows = read_rows(args.from_csv)
+            report(rows, args.out)
+        except (OSError, KeyError, ValueError, StopIteration) as err:
+            print(f"--from-csv: {args.from_csv}: not a search table ({err})", file=sys.stderr)
+            return 2
+        return 0
     start = time.perf_counter()
     paper_file = ROOT / "scenarios" / "paper.yaml"
     scorer = Scorer(paper_file, range(args.seeds), args.workers)

@@ -65,11 +65,12 @@ def test_an_unknown_profile_is_one_line_and_exit_2(
     assert not (tmp_path / "o").exists()
 
 
-def test_paper_fit_is_the_searchs_closest_row() -> None:
-    # docs/readings_search.csv is scripts/search_readings.py's table; paper-fit is its closest
-    # reading on the paper's maps and seeds (the reruns on other maps and seeds left out).
+def test_paper_fit_is_the_searchs_chosen_row() -> None:
+    # docs/readings_search.csv is scripts/search_readings.py's table; paper-fit is the row its
+    # one-standard-error rule chose: the fewest changes within one sd of the closest.
     with open(REPO / "docs" / "readings_search.csv", encoding="utf-8") as file:
-        rows = [r for r in csv.DictReader(file) if r["stage"] not in ("seeds", "maps")]
-    best = min(rows, key=lambda r: float(r["overall"]))
-    assert best["behind"] == "0.0000" and best["stage"] == "greedy"
-    assert tuple(best["set"].split()) == PROFILES["paper-fit"]
+        rows = list(csv.DictReader(file))
+    (chosen,) = [r for r in rows if r["chosen"] == "yes"]
+    assert chosen["within_sd"] == "yes" and chosen["stage"] not in ("seeds", "maps")
+    assert tuple(chosen["set"].split()) == PROFILES["paper-fit"]
+    assert float(chosen["behind"]) > 0  # not the closest row: its lead is within the noise

@@ -111,3 +111,36 @@ def test_stage_two_combines_the_closest_single_changes_better_than_the_default()
     ]
     assert search.stage_two(rows, 4) == [(f"{c} + {a}", sc + sa)]  # b is behind the default
     assert len(search.stage_two([{**r, "overall": 0.1} for r in rows[1:]] + rows[:1], 3)) == 4
+
+
+def test_the_one_sd_rule_takes_the_fewest_changes_within_the_noise_ties_by_overall() -> None:
+    rows = [
+        {"stage": "design", "set": "", "overall": 0.5},
+        {"stage": "seeds", "set": "", "overall": 0.3},  # a rerun of the default: never chosen
+        {"stage": "maps", "set": "", "overall": 0.7},  # sd over 0.5, 0.3, 0.7: 0.2
+        {"stage": "single", "set": "a=1", "overall": 0.35},  # 0.25 behind: outside
+        {"stage": "factor", "set": "a=1 b=1", "overall": 0.3},
+        {"stage": "factor", "set": "a=1 c=1", "overall": 0.25},  # as few changes, closer
+        {"stage": "greedy", "set": "a=1 c=1 d=1", "overall": 0.1},  # the closest
+    ]
+    assert search.mark_noise(rows) == pytest.approx((0.1, 0.2))
+    assert search.choose(rows) is rows[5]
+    assert [r["chosen"] for r in rows] == ["no"] * 5 + ["yes", "no"]
+    rows[3]["overall"] = 0.3  # now within one sd, with one change
+    search.mark_noise(rows)
+    assert search.choose(rows) is rows[3]
+
+
+def test_from_csv_ranks_and_chooses_again_without_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    table = tmp_path / "in.csv"
+    table.write_text(
+        (Path(__file__).resolve().parents[1] / "docs" / "readings_search.csv").read_text()
+    )
+    assert search.main(["--from-csv", str(table), "--out", str(tmp_path / "out")]) == 0
+    again = search.read_rows(tmp_path / "out" / "search.csv")
+    assert again == search.read_rows(table)  # the docs' table is this ranking's output
+    assert "Chosen by the one-standard-error rule" in capsys.readouterr().out
+    assert search.main(["--from-csv", str(tmp_path / "none.csv")]) == 2
+    assert capsys.readouterr().err.startswith(f"--from-csv: {tmp_path / 'none.csv'}: ")

@@ -6,22 +6,15 @@ from __future__ import annotations
 
 PROFILES: dict[str, tuple[str, ...]] = {
     "design": (),
-    "paper-fit": (
-        "agent.sensing=full",
-        "agent.learning.ql_ties=random",
-        "agent.learning.fql_action=argmax",
-        "agent.charger_ends=failure",
-        "agent.apf.repulsion=printed",
-        "training.max_steps=50",
-        "agent.reward.sets=weighted",
-    ),
+    "paper-fit": ("agent.sensing=full", "agent.learning.ql_ties=random"),
 }
-"""``design``: our readings, the defaults. ``paper-fit``: the combination closest to the
-paper's Tables 2-5 in ``scripts/search_readings.py``'s run (seeds 0-9, every map alike:
-never tuned per map; ``docs/reproduction.md``, ``docs/readings_search.csv``), in the order its
-greedy stage added them: the obstacles known, QL's ties at random, eq 5 as the argmax of the
-fuzzy Q, the station ending an episode as a failure, eq 2 as printed, a 50-step cap and eq 12
-by memberships. Its lead over the next readings is within the search's noise."""
+"""``design``: our readings, the defaults. ``paper-fit``: the obstacles known and QL's ties at
+random, every map alike (never tuned per map), the row ``scripts/search_readings.py`` chooses
+by the one-standard-error rule (Breiman et al.): of the readings within one sd of the default's
+``overall`` over its map and seed sets (0.051) of the closest, the one with the fewest changes
+(ties: the closer). The closest row (seven changes, 0.239) leads this one (0.269) by less than
+that noise, so its five further changes are not shown to bring us closer to the paper's Tables
+2-5 (``docs/reproduction.md``, ``docs/readings_search.csv``'s ``chosen``)."""
 
 DEFAULT_PROFILE = "design"
 
