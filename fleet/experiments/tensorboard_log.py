@@ -46,8 +46,8 @@ class EpisodeLog:
         values = {key: row[key] for key in CURVE_COLUMNS[1:]}
         values["wait_mean"] = sum(waits.values()) / len(waits)
         values["charges_mean"] = sum(r.charges for r in records.values()) / len(records)
-        for name, value in values.items():
-            self.writer.add_scalar(f"episode/{name}", value, training.episodes)
+        for name in SCALARS:  # (the one list of tags, which the docs and tests read too)
+            self.writer.add_scalar(f"episode/{name}", values[name], training.episodes)
 
     def __enter__(self) -> EpisodeLog:
         return self
