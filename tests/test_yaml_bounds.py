@@ -233,7 +233,7 @@ def test_loading_leaves_merge_keys_in_the_tree() -> None:
 
 
 def test_a_real_file_is_far_within_the_bounds() -> None:
-    root = yaml_text.compose(PAPER.read_text(encoding="utf-8"))
+    root = yaml_text.read(PAPER.read_text(encoding="utf-8")).root
     assert root is not None
     size = yaml_text.expanded_size(root)
     assert 1000 < size.values < yaml_text.MAX_NODES // 100
@@ -282,7 +282,7 @@ def expanded(data: Any) -> int:
 @given(documents(), st.integers(1, 60))
 def test_the_bound_counts_the_expanded_data(text: str, budget: int) -> None:
     plain = yaml.load(text, Loader=yaml_text.NumbersLoader)
-    root = yaml_text.compose(text)
+    root = yaml_text.read(text).root
     assert root is not None
     assert yaml_text.expanded_size(root).values == expanded(plain)
     assert yaml_text.load(text) == plain

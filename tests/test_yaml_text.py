@@ -40,7 +40,7 @@ def test_everything_else_is_the_safe_loaders() -> None:
         yaml_text.load("x: !!python/object/apply:os.system [ls]")
 
 
-def test_compose_reads_the_same_numbers() -> None:
-    root = yaml_text.compose("x: 1e-3\n")
+def test_the_node_tree_reads_the_same_numbers() -> None:
+    root = yaml_text.read("x: 1e-3\n").root
     assert root is not None
     assert root.value[0][1].tag == "tag:yaml.org,2002:float"

@@ -102,19 +102,6 @@ def load(text: str) -> Any:
     return read(text).data
 
 
-def compose(text: str) -> Node | None:
-    """The node tree of ``text`` (for lines and duplicate keys), as :func:`load` reads it and
-    checked against the same bounds."""
-    loader = NumbersLoader(text)
-    try:
-        root = loader.get_single_node()
-    finally:
-        loader.dispose()
-    if root is not None:
-        _check(root)
-    return root
-
-
 def expanded_size(root: Node) -> Size:
     """The size of the data ``root`` loads to, each alias counted in full; a
     :class:`BoundError` past a bound. Cheap: a node that aliases share is walked once."""
