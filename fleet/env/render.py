@@ -60,13 +60,14 @@ def draw_grid(
         """The top, left and side in pixels of a square ``margin`` inside cell ``at``."""
         return at[1] * cell + margin, at[0] * cell + margin, cell - 2 * margin
 
-    for name, cells in (("obstacle", obstacles), ("destination", destinations)):
+    for name, cells in (
+        ("obstacle", obstacles),
+        ("destination", destinations),
+        ("station", stations),
+    ):
         for at in cells:
             top, left, side = box(at, 0)
             image[top : top + side, left : left + side] = COLOURS[name]
-    for at in stations:
-        top, left, side = box(at, 0)
-        image[top : top + side, left : left + side] = COLOURS["station"]
     margin = max(cell // 6, 1)
     bar = max(cell // 8, 1)
     for robot in robots:
