@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Hashable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 from simpy.core import SimTime
@@ -150,7 +150,7 @@ class VisitTally:
 
     def copy(self) -> VisitTally:
         """A tally of the same visits, to add to without changing this one."""
-        return VisitTally(self.sessions, self.wait, self.max_wait, self.energy)
+        return replace(self)
 
 
 def summarise(
