@@ -48,6 +48,8 @@ class FuzzyQLearning(Drawing):
     kind = FQL
     learns = True
     draws_each = MOST_DRAWS
+    random_ties = False
+    """Greedy, a tie of the vote goes to a1 (eq 5): no uniform is drawn for it."""
 
     def __init__(
         self,

@@ -88,6 +88,10 @@ class Learner(Protocol):
 
     name: str
 
+    @property
+    def random_ties(self) -> bool:
+        """Whether a greedy tie takes the uniform ``pick`` (QL's ``ql_ties=random``)."""
+
     def greedy_action(self, percept: Percept, pick: float = 1.0) -> int:
         """The best action by the table, without exploring or learning; ``pick``, a uniform,
         breaks a tie where the learner's reading draws one (QL's ``ql_ties=random``)."""
@@ -105,10 +109,9 @@ class Greedy(Method):
         super().__init__()
         self.learner_of = learner
         self.name = f"{learner.name} (greedy)"
-        random_ties = getattr(learner, "random_ties", False)
-        if random_ties and rng is None:
+        if learner.random_ties and rng is None:
             raise ValueError(f"{learner.name} breaks ties at random: give Greedy a generator.")
-        self.ties = rng if random_ties else None
+        self.ties = rng if learner.random_ties else None
         """The generator of the ties' uniforms (None: ties to a1, nothing drawn)."""
         self.stochastic = self.ties is not None
 
