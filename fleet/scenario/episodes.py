@@ -5,10 +5,10 @@ the checks, that a scenario file's own positions pass at load time (:mod:`fleet.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Collection, Sequence
 from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 
 from arp_agent.world import Cell
@@ -26,6 +26,7 @@ from fleet.scenario.world import (
 
 if TYPE_CHECKING:
     from fleet.scenario.model import Scenario
+    from fleet.scheduling.routes import Routes
 
 REDRAW = ("episode", "redraw")
 SEEDS = 1 << 63
@@ -74,10 +75,10 @@ def redrawn(scenario: Scenario, rng: np.random.Generator) -> Scenario:
     grid = _obstacles(scenario, spec, rng) if spec.obstacles else scenario.grid
     pool = robot_pool(grid, 0, scenario.stations)[0]
     cells = tuple(pool) if spec.tasks else ()  # (the task cells: the same free area)
-    graph = grid.free_graph() if spec.min_distance else None
+    routes = _routes(grid, scenario) if spec.min_distance else None
     why = ""
     for _ in range(ATTEMPTS):
-        if (trips := _trips(scenario.robots, spec, pool, graph, rng)) is None:
+        if (trips := _trips(scenario.robots, spec, pool, routes, rng)) is None:
             why = f"a redrawn trip found no free cell {spec.min_distance} moves away (min_distance)"
             continue
         robots = _robots(scenario.robots, spec, *trips, cells, rng)
@@ -127,17 +128,17 @@ def _trips(
     robots: Sequence[RobotSpec],
     spec: RedrawSpec,
     pool: Sequence[Cell],
-    graph: nx.Graph | None,
+    routes: Routes | None,
     rng: np.random.Generator,
 ) -> Trips | None:
     """The robots' starts and destinations, drawn of ``pool`` (the free cells reachable from
     the stations, off them) as ``spec`` says; with ``min_distance``, robot by robot on
-    ``graph`` (the true map's), and None if a trip found no cell that far."""
+    ``routes`` (the true map's), and None if a trip found no cell that far."""
     n = len(robots)
     starts: list[Cell | None] = [r.start for r in robots]
     goals = [r.destination for r in robots]
-    if graph is not None:
-        return _far(starts, goals, spec, pool, graph, rng)
+    if routes is not None:
+        return _far(starts, goals, spec, pool, routes, rng)
     if spec.starts and spec.destinations:
         starts, goals = (list(cells) for cells in zip(*draw_tasks(pool, n, rng), strict=True))
     elif spec.starts:
@@ -152,20 +153,25 @@ def _far(
     goals: list[Cell | None],
     spec: RedrawSpec,
     pool: Sequence[Cell],
-    graph: nx.Graph,
+    routes: Routes,
     rng: np.random.Generator,
 ) -> Trips | None:
     """Robot by robot, a start redrawn off the cells taken (away from a destination kept),
     then a destination redrawn at least ``spec.min_distance`` moves from the start on
-    ``graph``, each uniformly; None if one finds no cell that far."""
+    ``routes``, each uniformly; None if one finds no cell that far."""
     taken = {*(() if spec.starts else starts), *(() if spec.destinations else goals)}
 
     def draw(anchor: Cell | None) -> Cell | None:
-        moves = None if anchor is None else nx.single_source_shortest_path_length(graph, anchor)
-        far = [c for c in pool if c not in taken and (moves is None or moves.get(c, -1) >= least)]
+        moves = None if anchor is None else routes.field(anchor)
+        far = [c for c in pool if c not in taken and (moves is None or reach(moves, c) >= least)]
         cell = far[int(rng.integers(len(far)))] if far else None
         taken.add(cell)
         return cell
+
+    def reach(moves: np.ndarray, cell: Cell) -> float:
+        """Moves to ``cell``; -1 where it cannot be reached (never far enough)."""
+        found = moves[cell[0] * routes.size + cell[1]]
+        return -1.0 if found == math.inf else float(found)
 
     least = spec.min_distance or 0
     for i in range(len(starts)):
@@ -208,3 +214,11 @@ def _distinct(
         there = f"the stations' area has {len(choices)} besides the kept positions"
         raise RedrawError(f"{n} robots need {n} cells for their {what}, {there}")
     return [choices[int(k)] for k in rng.choice(len(choices), size=n, replace=False)]
+
+
+def _routes(grid: GridSpec, scenario: Scenario) -> Routes:
+    """Route lengths on ``grid`` (the true map), the fleet's own measure
+    (:class:`~fleet.scheduling.routes.Routes`); imported here, not where scenarios load."""
+    from fleet.scheduling.routes import Routes
+
+    return Routes(grid.size, grid.cells(), [s.position for s in scenario.stations])
