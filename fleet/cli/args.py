@@ -109,10 +109,11 @@ def add_format_option(parser: argparse.ArgumentParser, tables: str) -> None:
 
 
 def format_problems(args: argparse.Namespace, command: str) -> list[str]:
-    """The line refusing ``--format parquet`` without pyarrow, before any work; else none."""
+    """The line refusing ``--format parquet`` without pyarrow, before any work; else none (a
+    command without ``--format`` has none)."""
     from fleet.outputs.parquet import parquet_problem
 
-    problem = parquet_problem() if args.format == "parquet" else None
+    problem = parquet_problem() if getattr(args, "format", "csv") == "parquet" else None
     return [f"{command}: {problem}"] if problem is not None else []
 
 

@@ -175,8 +175,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from fleet.scenario.loader import ScenarioError
 
     path = args.file if args.file is not None else default_scenarios()
-    if problems := format_problems(args, "fleet reproduce"):
-        return report_problems(problems)
     if problem := _workers_problem(args.workers) or profile_problem(args.profile):
         return report_problems([problem])
     overrides = PROFILES[args.profile] + given_overrides(args)
@@ -242,8 +240,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from fleet.experiments.sweep_spec import load_sweep
     from fleet.scenario.loader import ScenarioError
 
-    if problems := format_problems(args, "fleet sweep"):
-        return report_problems(problems)
     if args.address and args.executor != "ray":
         return report_problems(["fleet sweep: --address is for --executor ray"])
     try:
@@ -342,8 +338,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from fleet.experiments import run_command
 
     started = time.perf_counter()
-    if problems := format_problems(args, "fleet run"):
-        return report_problems(problems)
     if args.animate and not run_command.pillow_available():
         return report_problems(["fleet run: --animate needs pillow (pip install pillow)"])
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
@@ -394,7 +388,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             args = build_parser().parse_args(argv)
             command = f"fleet {args.command}"
-            if problems := limits.env_problems():
+            if problems := limits.env_problems() or format_problems(args, command):
                 return report_problems(problems)
             return int(args.handler(args))
         except KeyboardInterrupt as stop:

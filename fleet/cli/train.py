@@ -24,7 +24,6 @@ from fleet.cli.args import (
     add_quiet_option,
     add_scenario_arguments,
     fleet_method_list,
-    format_problems,
     given_overrides,
     load_one,
     method_name,
@@ -244,8 +243,6 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from fleet.experiments.sweep_results import number_text
     from fleet.outputs.parquet import Kind, write_parquet
 
-    if problems := format_problems(args, "fleet eval"):
-        return report_problems(problems)
     scenario, problems = load_one(args.file, args.scenario, given_overrides(args))
     if not problems:
         problems = limits.eval_problems(scenario, args.episodes, where=str(args.file))
