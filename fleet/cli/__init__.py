@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 
 from fleet.cli import signals
@@ -17,8 +16,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             return command(argv)
         except KeyboardInterrupt as stop:
-            print(f"fleet: {signals.why(stop)}", file=sys.stderr)
-            return signals.exit_status(stop)
+            return signals.stopped("fleet", stop)
 
 
 __all__ = ["main"]

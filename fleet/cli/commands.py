@@ -210,7 +210,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print(f"fleet reproduce: {err}; {folder.left()}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as stop:
-        return _stopped("fleet reproduce", stop, folder.left())
+        return signals.stopped("fleet reproduce", stop, folder.left())
     except WriteFailed as err:
         print(f"fleet reproduce: {err}; {folder.left()}: {_AGAIN}", file=sys.stderr)
         return 1
@@ -225,12 +225,6 @@ def _workers_problem(workers: int | None) -> str | None:
 
 _GO_ON = "go on with --resume"
 _AGAIN = "free some space and run it again"
-
-
-def _stopped(command: str, stop: KeyboardInterrupt, left: str) -> int:
-    """A command stopped by a signal: its one line (what it left), and its exit status."""
-    print(f"{command}: {signals.why(stop)}; {left}", file=sys.stderr)
-    return signals.exit_status(stop)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -291,7 +285,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         print(f"fleet sweep: {err}; the rows written stand: {_GO_ON}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as stop:
-        return _stopped("fleet sweep", stop, f"the rows written stand: {_GO_ON}")
+        return signals.stopped("fleet sweep", stop, f"the rows written stand: {_GO_ON}")
     except WriteFailed as err:
         print(
             f"fleet sweep: {err}; the rows written stand: free some space, then {_GO_ON}",
@@ -368,7 +362,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             parquet = args.format == "parquet"
             run_command.write_outputs(report, out, animate=animate, parquet=parquet)
     except KeyboardInterrupt as stop:
-        return _stopped("fleet run", stop, folder.left())
+        return signals.stopped("fleet run", stop, folder.left())
     except WriteFailed as err:
         print(f"fleet run: {err}; {folder.left()}: {_AGAIN}", file=sys.stderr)
         return 1
@@ -392,8 +386,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return report_problems(problems)
             return int(args.handler(args))
         except KeyboardInterrupt as stop:
-            print(f"{command}: {signals.why(stop)}", file=sys.stderr)
-            return signals.exit_status(stop)
+            return signals.stopped(command, stop)
         except WriteFailed as err:
             print(f"{command}: {err}", file=sys.stderr)
             return 1

@@ -51,6 +51,13 @@ def exit_status(stop: KeyboardInterrupt) -> int:
     return stop.status if isinstance(stop, Interrupted) else 128 + signal.SIGINT
 
 
+def stopped(command: str, stop: KeyboardInterrupt, left: str | None = None) -> int:
+    """A command stopped by a signal: its one line on stderr (``command: why``, then what it
+    ``left`` if said), and its exit status."""
+    print(f"{command}: {why(stop)}" + (f"; {left}" if left is not None else ""), file=sys.stderr)
+    return exit_status(stop)
+
+
 _AGAIN_AFTER = 0.001
 """Seconds before a swallowed signal is sent again."""
 

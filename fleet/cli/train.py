@@ -157,8 +157,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         if isinstance(stop, WriteFailed):
             print(f"fleet train: {stop}; free some space, then {_go_on(last)}", file=sys.stderr)
             return 1
-        print(f"fleet train: {signals.why(stop)}; {_go_on(last)}", file=sys.stderr)
-        return signals.exit_status(stop)
+        return signals.stopped("fleet train", stop, _go_on(last))
     if report.stopped:
         print(
             f"fleet train: interrupted after episode {report.training.episodes}; go on with "
