@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with its subcommands."""
     from arp_agent.policies.factory import METHODS
     from fleet import __version__
+    from fleet.experiments.profiles import DEFAULT_PROFILE, PROFILES
 
     parser = argparse.ArgumentParser(
         prog="fleet", description="Autonomous recharging problem: scenarios and experiments."
@@ -80,9 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--workers", type=positive_int, default=1, metavar="N", help=help_text)
     add_set_option(rep)
     help_text = (
-        "a named set of --set values, before any --set given (design, paper-fit; default: design)"
+        f"a named set of --set values, before any --set given ({', '.join(PROFILES)}; "
+        f"default: {DEFAULT_PROFILE})"
     )
-    rep.add_argument("--profile", default="design", metavar="NAME", help=help_text)
+    rep.add_argument("--profile", default=DEFAULT_PROFILE, metavar="NAME", help=help_text)
     add_quiet_option(rep)
     rep.set_defaults(handler=_cmd_reproduce)
 

@@ -22,6 +22,7 @@ from arp_agent.config import AgentConfig, TrainingConfig
 from arp_agent.records import RunResult
 from arp_agent.runner import METHODS
 from arp_agent.world import World
+from fleet.experiments.profiles import DEFAULT_PROFILE
 from fleet.outputs.parquet import Kind
 
 if TYPE_CHECKING:
@@ -155,7 +156,7 @@ class ReproductionReport:
     headline: Headline | None = None
     """FQL against QL, tested (:mod:`fleet.reports.headline`), written beside ``csv_path``;
     ``None`` unless both were run."""
-    profile: str = "design"
+    profile: str = DEFAULT_PROFILE
     """The ``--profile`` whose ``--set`` values lead ``source``'s (written to profile.json)."""
 
 
@@ -341,7 +342,7 @@ def reproduce(
     *,
     overrides: Sequence[str] = (),
     scenarios: Sequence[ScenarioLike] | None = None,
-    profile: str = "design",
+    profile: str = DEFAULT_PROFILE,
     **options: Any,
 ) -> ReproductionReport:
     """Load the scenario file at ``path`` and reproduce it (:func:`reproduce_scenarios`, which
