@@ -45,7 +45,7 @@ from make_paper_scenarios import PAPER, PAPER_OBSTACLES, draw_obstacles, reachab
 
 from arp_agent.records import RunResult
 from fleet.experiments.executors import run_local
-from fleet.experiments.reproduce import run_robot
+from fleet.experiments.reproduce import RunTask, run_robot, run_task
 from fleet.reports.paper_values import PaperTables, load_paper_tables
 from fleet.scenario.loader import load_scenarios
 from fleet.scenario.model import Scenario
@@ -177,23 +177,17 @@ Combination = tuple[str, str, tuple[str, ...], list[Scenario], range]
 """(stage, label, overrides, the 15 scenarios, the seeds)."""
 
 
-def _task(task: tuple[int, Scenario, str, int]) -> tuple[int, str, int, RunResult]:
-    flat, scenario, method, seed = task
-    return flat, method, seed, run_robot(scenario, method, seed)
-
-
 def run_all(combos: list[Combination], workers: int) -> list[list[dict[str, list[RunResult]]]]:
     """Every combination's runs, on one pool: ``[combination][map][method]``, in seed order."""
     flat = [(c, k) for c in range(len(combos)) for k in range(len(combos[c][3]))]
-    tasks = [
-        (i, combos[c][3][k], m, seed)
+    tasks: list[RunTask] = [
+        ((i, m, seed), combos[c][3][k], run_robot)
         for i, (c, k) in enumerate(flat)
         for m in METHODS
         for seed in combos[c][4]
     ]
-    found: dict[tuple[int, str, int], RunResult] = {}
-    for i, method, seed, run in run_local(_task, tasks, workers):
-        found[(i, method, seed)] = run
+    # (reproduce's own task: each run back with only the episodes the tables read)
+    found: dict[tuple[int, str, int], RunResult] = dict(run_local(run_task, tasks, workers))
     out: list[list[dict[str, list[RunResult]]]] = [[] for _ in combos]
     for i, (c, _) in enumerate(flat):
         out[c].append({m: [found[(i, m, s)] for s in combos[c][4]] for m in METHODS})

@@ -205,7 +205,7 @@ RunTask = tuple[RunKey, ScenarioLike, Callable[[ScenarioLike, str, int], RunResu
 (:func:`run_robot` or :func:`run_robot_in_fleet`, which pickle by name)."""
 
 
-def _run_task(task: RunTask) -> tuple[RunKey, RunResult]:
+def run_task(task: RunTask) -> tuple[RunKey, RunResult]:
     """One run on a worker process (a top-level function: tasks travel by pickle), with only
     the episodes the reports read (a reproduction holds every run until its results are out)."""
     key, scenario, run = task
@@ -256,7 +256,7 @@ def reproduce_scenarios(
     results: dict[RunKey, RunResult] = {}
     if progress is not None:
         progress.start(len(tasks))
-    for key, result in run_local(_run_task, tasks, workers):
+    for key, result in run_local(run_task, tasks, workers):
         results[key] = result
         if progress is not None:
             progress.advance(1, scenarios[key[0]].name)
