@@ -16,6 +16,7 @@ from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from arp_agent.world import Cell
 from fleet.env.render import COLOURS, ROBOT_MARKS, Robot, draw_grid
 from fleet.outputs.atomic import replaced
 
@@ -86,15 +87,35 @@ def robots_at(report: RunReport, visits: dict[str, list[Span]], t: int) -> list[
     return found
 
 
-def frame(report: RunReport, robots: list[Robot], t: int) -> Image.Image:
-    """The picture of tick ``t`` with ``robots`` (of :func:`robots_at`), as a palette image."""
+Layers = tuple[frozenset[Cell], list[Cell], list[Cell]]
+"""What every frame of an episode draws alike: its obstacles, destinations and stations."""
+
+
+def layers(report: RunReport) -> Layers:
+    """The reported episode's :data:`Layers`, the same for each of its ticks."""
+    scenario = report.scenario
+    destinations = [c for robot in scenario.robots for c in robot.destinations()]
+    return scenario.obstacle_cells(), destinations, [s.position for s in scenario.stations]
+
+
+def episode_robots(report: RunReport) -> list[list[Robot]]:
+    """The robots of every tick of the reported episode (of :func:`robots_at`), in order."""
+    visits = spans(report)
+    ticks = max((len(r.trajectory) for r in report.reported.values()), default=1)
+    return [robots_at(report, visits, t) for t in range(ticks)]
+
+
+def frame(
+    report: RunReport, robots: list[Robot], t: int, fixed: Layers | None = None
+) -> Image.Image:
+    """The picture of tick ``t`` with ``robots`` (of :func:`robots_at`), as a palette image;
+    ``fixed``: the episode's :func:`layers`, if made already."""
     from PIL import Image, ImageDraw
 
     scenario = report.scenario
     size, cell = scenario.grid.size, cell_pixels(scenario.grid.size)
-    destinations = [c for robot in scenario.robots for c in robot.destinations()]
-    stations = [s.position for s in scenario.stations]
-    grid = draw_grid(size, scenario.obstacle_cells(), destinations, stations, robots, cell)
+    obstacles, destinations, stations = fixed if fixed is not None else layers(report)
+    grid = draw_grid(size, obstacles, destinations, stations, robots, cell)
     rows = 2 + len(LEGEND) + 1 + min(len(robots), LISTED + 1)
     height = max(grid.shape[0], rows * ROW + 8)
     image = Image.new("RGB", (grid.shape[1] + PANEL, height), (255, 255, 255))
@@ -184,9 +205,8 @@ def _palette() -> Image.Image:
 
 def write_animation(report: RunReport, path: Path, fps: int = FPS) -> Path:
     """A GIF of the reported episode at ``path``, one frame a tick, whole or not at all."""
-    visits = spans(report)
-    ticks = max((len(r.trajectory) for r in report.reported.values()), default=1)
-    frames = [frame(report, robots_at(report, visits, t), t) for t in range(ticks)]
+    fixed = layers(report)
+    frames = [frame(report, robots, t, fixed) for t, robots in enumerate(episode_robots(report))]
     with replaced(path) as temporary:
         frames[0].save(
             temporary,

@@ -13,7 +13,7 @@ from xml.sax.saxutils import escape
 
 from fleet.env.render import COLOURS, ROBOT_MARKS, Robot, draw_grid
 from fleet.outputs.atomic import write_text
-from fleet.reports.animation import FPS, cell_pixels, robots_at, spans
+from fleet.reports.animation import FPS, cell_pixels, episode_robots, layers
 
 if TYPE_CHECKING:
     from fleet.experiments.run_command import RunReport
@@ -29,12 +29,9 @@ def replay_svg(report: RunReport, fps: int = FPS) -> str:
 
     scenario = report.scenario
     size, cell = scenario.grid.size, cell_pixels(scenario.grid.size)
-    visits = spans(report)
-    ticks = max((len(r.trajectory) for r in report.reported.values()), default=1)
-    frames = [robots_at(report, visits, t) for t in range(ticks)]
-    destinations = [c for robot in scenario.robots for c in robot.destinations()]
-    stations = [s.position for s in scenario.stations]
-    grid = draw_grid(size, scenario.obstacle_cells(), destinations, stations, [], cell)
+    frames = episode_robots(report)
+    ticks = len(frames)
+    grid = draw_grid(size, *layers(report), [], cell)
     png = io.BytesIO()
     Image.fromarray(grid).save(png, "PNG")
     side, margin, bar = size * cell, max(cell // 6, 1), max(cell // 8, 1)
