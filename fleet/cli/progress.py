@@ -10,22 +10,30 @@ report: their results reach the parent, which advances the bar as they arrive.
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from types import TracebackType
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
-from tqdm import tqdm
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 STEPS = 10
 """Lines a non-terminal shows for the whole work: one per tenth."""
 
 
-class _Bar(tqdm):
+@functools.cache
+def _bar_class() -> type[tqdm]:
     """tqdm without its monitor thread: a second thread would make a sweep spawn its workers
-    instead of forking them (:func:`fleet.experiments.executors.start_method`)."""
+    instead of forking them (:func:`fleet.experiments.executors.start_method`). Imported when a
+    bar starts, not with the command line (``fleet validate`` and ``--help`` draw none)."""
+    from tqdm import tqdm
 
-    monitor_interval = 0
+    class Bar(tqdm):
+        monitor_interval = 0
+
+    return Bar
 
 
 class _Nowhere:
@@ -69,7 +77,7 @@ class Progress:
         self.close()
         self.total, self.done = total, done
         self._shown = self._tenths(done)
-        self._bar = _Bar(
+        self._bar = _bar_class()(
             total=total,
             initial=done,
             desc=self.what,
@@ -154,4 +162,4 @@ class Progress:
         whole = position == int(position)
         meter = dict(self._bar.format_dict, ncols=0, postfix=note or None)
         meter["n"] = int(position) if whole else round(position, 2)
-        print(_Bar.format_meter(**meter), file=self.stream, flush=True)
+        print(self._bar.format_meter(**meter), file=self.stream, flush=True)
