@@ -6,13 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from fleet.cli.args import fleet_method_list, positive_int
+from fleet.cli.args import add_quiet_option, baseline_list, positive_int
 from fleet.experiments.evaluation import BASELINES
-
-
-def _baselines(text: str) -> tuple[str, ...]:
-    return () if text.strip().lower() == "none" else fleet_method_list(text)
-
 
 OPTIONS: tuple[tuple[str, Any, Any, str, str], ...] = (
     ("--timesteps", positive_int, 100_000, "STEPS", "robot-steps PPO trains for"),
@@ -24,7 +19,7 @@ OPTIONS: tuple[tuple[str, Any, Any, str, str], ...] = (
         "and at most training.max_episodes)",
     ),
     (
-        "--baselines", _baselines, BASELINES, "M1,M2",
+        "--baselines", baseline_list, BASELINES, "M1,M2",
         f"methods evaluated beside PPO and FQL, or 'none' (default: {','.join(BASELINES)})",
     ),
     ("--eval-every", int, 5_000, "STEPS", "robot-steps between points of PPO's curve, 0: none"),
@@ -49,6 +44,5 @@ def build_parser() -> argparse.ArgumentParser:
     for flag, kind, default, metavar, text in OPTIONS:
         said = text if "default:" in text or default is None else f"{text} (default: {default})"
         parser.add_argument(flag, type=kind, default=default, metavar=metavar, help=said)
-    help_text = "show no progress on stderr"
-    parser.add_argument("-q", "--quiet", "--no-progress", action="store_true", help=help_text)
+    add_quiet_option(parser)
     return parser

@@ -49,6 +49,11 @@ def fleet_method_list(text: str) -> tuple[str, ...]:
     return _methods(text, FLEET_METHODS)
 
 
+def baseline_list(text: str) -> tuple[str, ...]:
+    """argparse type: :func:`fleet_method_list`, or ``none`` for no method."""
+    return () if text.strip().lower() == "none" else fleet_method_list(text)
+
+
 def _methods(text: str, known: tuple[str, ...]) -> tuple[str, ...]:
     chosen = tuple(m.strip().lower() for m in text.split(",") if m.strip())
     unknown = [m for m in chosen if m not in known]

@@ -23,7 +23,7 @@ from fleet.cli.args import (
     add_out_option,
     add_quiet_option,
     add_scenario_arguments,
-    fleet_method_list,
+    baseline_list,
     given_overrides,
     load_one,
     method_name,
@@ -87,15 +87,11 @@ def add_train_commands(commands: argparse._SubParsersAction) -> None:
         f"methods to compare with, of {', '.join(FLEET_METHODS)}, or 'none' "
         "(default: fis,threshold,reserve,oracle,random)"
     )
-    evl.add_argument("--baselines", type=_baselines, metavar="M1,M2", help=help_text)
+    evl.add_argument("--baselines", type=baseline_list, metavar="M1,M2", help=help_text)
     add_out_option(evl, "also write eval.csv")
     add_quiet_option(evl)
     add_format_option(evl, "eval.csv (with --out)")
     evl.set_defaults(handler=_cmd_eval)
-
-
-def _baselines(text: str) -> tuple[str, ...]:
-    return () if text.strip().lower() == "none" else fleet_method_list(text)
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
