@@ -22,7 +22,7 @@ from arp_agent.core import robots as core
 from arp_agent.core.navigation import DEPLETED, REACHED, STEP_KINDS
 from arp_agent.policies.base import Percept, RouteLengths
 from fleet.env.actions import checked_actions
-from fleet.env.arrays import FleetArrays, draw_levels, fleet_arrays
+from fleet.env.arrays import draw_levels, fleet_arrays
 from fleet.env.dispatching import Dispatching
 from fleet.env.episode_metrics import episode_metrics
 from fleet.env.kernel import step as kernel
@@ -158,17 +158,17 @@ class FleetEnv(ParallelEnv):
         self.shared_cells = frozenset(self.cells[c] for c in shared)
         """The cells robots may share: the stations' and the destinations' (the world's)."""
         self._stations, self._home_stations = arrays.stations, arrays.home_stations
-        self.dispatching = self._dispatching(arrays) if scenario.tasks is not None else None
+        self.routes = arrays.routes  # (the true map's lengths, as a fleet manager measures)
+        self.dispatching = self._dispatching() if scenario.tasks is not None else None
         """The task stream and its dispatcher (None: every robot keeps its own destinations)."""
-        self._rules = (self.world[4], self.size)  # (the rule bases' fuzzy sets, the grid's side)
-        self._drains = self.robots_array["drain"].tolist()
+        self._rules, self._drains = (self.world[4], self.size), self.robots_array["drain"].tolist()
 
-    def _dispatching(self, arrays: FleetArrays) -> Dispatching:
+    def _dispatching(self) -> Dispatching:
         reserves = [agent.policy.reserve for agent in self.robot_agents]
         dispatcher = DISPATCHERS[self.scenario.dispatch]()
         records = (self.robots_array, self.fleet)
         tasks = self.scenario.task_stream()
-        return Dispatching(dispatcher, tasks, records, arrays.routes, reserves)
+        return Dispatching(dispatcher, tasks, records, self.routes, reserves)
 
     def _make_views(self) -> dict[str, RobotView]:
         return {

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from arp_agent.policies.rules import Reserve
-from fleet.scheduling.routes import Routes
 
 AT_STATION = ("queued", "charging")
 """Statuses of a robot whose charge has begun (its slot is in use)."""
@@ -52,8 +51,8 @@ class ReservationPlanner:
             raise ValueError(
                 "the reservation planner reads route lengths: build the env with route_info=True"
             )
-        self.env, self.routes, self._map = env, _routes(scenario), scenario
-        """The env, and route lengths on the map of its episode (``_map``: redrawn, another)."""
+        self.env, self.routes = env, env.routes
+        """The env, and route lengths on the map of its episode (``env.routes``)."""
         self.models = [spec.charge_model.build() for spec in scenario.stations]
         self.chargers = [spec.chargers for spec in scenario.stations]
         agents = {name: view.config for name, view in env.robots.items()}
@@ -74,10 +73,7 @@ class ReservationPlanner:
 
     def __call__(self, observations: dict, infos: dict[str, dict]) -> dict[str, int]:
         if any(info["step"] == "reset" for info in infos.values()):
-            self.now, self.bookings = 0, {}
-            if self.env.scenario is not self._map:  # (a redrawn episode: another map)
-                self._map = self.env.scenario
-                self.routes = _routes(self._map)
+            self.now, self.bookings, self.routes = 0, {}, self.env.routes  # (redrawn: anew)
         else:
             self.now += 1
         live = {name: info for name, info in infos.items() if name in observations}
@@ -181,9 +177,3 @@ class ReservationPlanner:
         _, moves = self._to_station(info)
         booking.departed |= self.now >= min(booking.start - moves, self._latest(name, info))
         return 1 if booking.departed else 0
-
-
-def _routes(scenario: Any) -> Routes:
-    """Route lengths on ``scenario``'s true map."""
-    stations = [spec.position for spec in scenario.stations]
-    return Routes(scenario.grid.size, scenario.obstacle_cells(), stations)
