@@ -46,7 +46,8 @@ from make_paper_scenarios import PAPER, PAPER_OBSTACLES, draw_obstacles, reachab
 from arp_agent.records import RunResult
 from fleet.experiments.executors import run_local
 from fleet.experiments.reproduce import RunTask, run_robot, run_task
-from fleet.reports.paper_values import PaperTables, load_paper_tables
+from fleet.reports.paper_values import TABLE_METRICS, PaperTables, load_paper_tables
+from fleet.reports.tables import counted_values
 from fleet.scenario.loader import load_scenarios
 from fleet.scenario.model import Scenario
 
@@ -78,31 +79,23 @@ MAP_REDRAWS = 4
 """Stage 1 also runs the default on this many other draws of the 15 maps (seeds 2023...)."""
 
 
-def _epochs(runs: Sequence[RunResult]) -> float | None:
-    done = [r.epochs for r in runs if r.converged]
-    return float(statistics.median(done)) if done else None
-
-
-def _mean(runs: Sequence[RunResult], metric: str) -> float | None:
-    kept = [getattr(r.reported, metric) for r in runs if r.reported.success and r.converged]
-    return float(statistics.fmean(kept)) if kept else None
-
-
 def _error(ours: float | None, paper: float) -> float:
     return 1.0 if ours is None else abs(ours - paper) / max(abs(paper), 1.0)
 
 
 def _cell(runs: Sequence[RunResult], metric: str) -> float | None:
-    return _epochs(runs) if metric == "epochs" else _mean(runs, metric)
-
-
-TABLES = {2: ("epochs",), 3: ("final_bl",), 4: ("steps",), 5: ("a1", "a2")}
+    """Our value of a table's cell, made of what the printed cell is (``counted_values``):
+    the median epochs, else the mean; None where no run counts."""
+    values = counted_values(runs, metric)
+    if not values:
+        return None
+    return float(statistics.median(values) if metric == "epochs" else statistics.fmean(values))
 
 
 def table_distances(by_map: list[dict[str, list[RunResult]]], paper: PaperTables) -> list[float]:
     """Tables 2-5's mean relative errors; ``by_map[k]`` the runs on the paper's map k + 1."""
     out = []
-    for table, metrics in TABLES.items():
+    for table, metrics in TABLE_METRICS.items():
         errors = [
             _error(_cell(runs[m], metric), value)
             for k, runs in enumerate(by_map)
@@ -115,14 +108,11 @@ def table_distances(by_map: list[dict[str, list[RunResult]]], paper: PaperTables
 
 
 def _pool(by_map: list[dict[str, list[RunResult]]], method: str, metric: str) -> list[float]:
-    if metric == "epochs":
-        return [float(r.epochs) for runs in by_map for r in runs[method] if r.converged]
-    runs = [r for runs in by_map for r in runs[method] if r.reported.success and r.converged]
-    return [float(getattr(r.reported, metric)) for r in runs]
+    return counted_values([r for runs in by_map for r in runs[method]], metric)
 
 
 def _paper_pool(paper: PaperTables, method: str, metric: str) -> list[float]:
-    table = next(t for t, ms in TABLES.items() if metric in ms)
+    table = next(t for t, ms in TABLE_METRICS.items() if metric in ms)
     return [paper.value(table, k, method, metric) or 0.0 for k in range(1, 16)]
 
 

@@ -20,7 +20,7 @@ PAPER = load_paper_tables()
 
 def paper_run(method: str, k: int, bl_shift: float = 0.0) -> RunResult:
     """A run whose epochs and 5th success are the paper's cells for map ``k``."""
-    cell = {m: PAPER.value(t, k, method, m) for t, ms in search.TABLES.items() for m in ms}
+    cell = {m: PAPER.value(t, k, method, m) for t, ms in search.TABLE_METRICS.items() for m in ms}
     won = EpisodeRecord(
         1, "success", int(cell["steps"]), cell["final_bl"] + bl_shift, int(cell["a1"]),
         int(cell["a2"]), 0.0, 0, 0,

@@ -86,8 +86,9 @@ def stat_cell(values: Sequence[float], total: int, digits: int, missing: str = "
     return text
 
 
-def _values(runs: Sequence[RunResult], metric: str) -> list[float]:
-    """``metric`` of the runs that count for it (epochs: those that converged)."""
+def counted_values(runs: Sequence[RunResult], metric: str) -> list[float]:
+    """``metric`` of the runs that count for it (epochs: those that converged): what a cell of
+    Tables 2-5 is made of."""
     if metric == "epochs":
         return [float(r.epochs) for r in runs if r.converged]
     return [float(getattr(r.reported, metric)) for r in runs if counts(r)]
@@ -96,7 +97,7 @@ def _values(runs: Sequence[RunResult], metric: str) -> list[float]:
 def our_cell(runs: Sequence[RunResult], metric: str) -> str:
     """Our cell for ``metric`` over the seeds of one scenario and method."""
     missing = "fail" if runs and all(r.epochs == 1 for r in runs) else "n.c."
-    return stat_cell(_values(runs, metric), len(runs), _DIGITS[metric], missing)
+    return stat_cell(counted_values(runs, metric), len(runs), _DIGITS[metric], missing)
 
 
 def paper_cell(paper: PaperTables, table: int, number: int, method: str, metric: str) -> str:
@@ -181,7 +182,7 @@ def table5(report: ReproductionReport, paper: PaperTables | None = None) -> str:
 
 
 def _pooled(report: ReproductionReport, method: str, metric: str) -> list[float]:
-    return _values([r for s in report.scenarios for r in s.runs.get(method, [])], metric)
+    return counted_values([r for s in report.scenarios for r in s.runs.get(method, [])], metric)
 
 
 def _paper_pooled(paper: PaperTables, table: int, method: str, metric: str) -> list[float]:
